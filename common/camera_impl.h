@@ -1,0 +1,2 @@
+// Templated camera projection; included by camera.h only.
+#pragma once

@@ -1,0 +1,54 @@
+// Grayscale float image with precomputed gradients and bilinear
+// interpolation of intensity and gradient together (the idea of DSO's
+// getInterpolatedElement33). Intensities are grey levels in 0..255.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace cv {
+class Mat;
+}
+
+namespace dpba {
+
+class Image {
+ public:
+  Image() = default;
+  // From an 8-bit (CV_8U: 0..255) or 16-bit (CV_16U: scaled by 255/65535)
+  // single-channel image; colour (CV_8UC3, BGR) is converted to grey. Also
+  // computes the central-difference gradients.
+  explicit Image(const cv::Mat& grey_or_colour);
+
+  int width() const { return width_; }
+  int height() const { return height_; }
+  bool empty() const { return width_ == 0; }
+
+  // Pixel intensity at integer coordinates (no bounds check beyond assert).
+  float Intensity(int x, int y) const;
+
+  // True when (u, v) is at least `margin` pixels inside the area where
+  // Interpolate is defined (1 <= u <= width-2, likewise v, shrunk by margin).
+  bool InBounds(double u, double v, double margin) const;
+
+  // Bilinear interpolation of (I, dI/du, dI/dv) at (u, v). Requires
+  // InBounds(u, v, 0).
+  Eigen::Vector3f Interpolate(double u, double v) const;
+
+  // Bytes held by the pixel data (for memory reports).
+  size_t NumBytes() const;
+
+ private:
+  int width_ = 0;
+  int height_ = 0;
+  // Row-major (I, dx, dy) per pixel.
+  std::vector<Eigen::Vector3f> pixels_;
+};
+
+// Reads an image file with OpenCV (8/16-bit grey or colour). Throws
+// InputError naming the path when it is missing or unreadable.
+Image LoadImage(const std::string& path);
+
+}  // namespace dpba

@@ -1,0 +1,76 @@
+// The in-memory map: keyframes, landmarks, observations, loop edges and
+// optional ground truth (MAP_FORMAT.md, version 1). Poses are stored as the
+// paper's world-to-camera T_i (`cam_from_world`); files hold camera-to-world.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "common/camera.h"
+#include "common/geometry.h"
+
+namespace dpba {
+
+using FrameId = int64_t;
+using PointId = int64_t;
+
+struct Frame {
+  FrameId id = 0;
+  double timestamp = 0.0;  // seconds
+  std::string image;       // path relative to the map directory
+  SE3 cam_from_world;      // the paper's T_i
+  double a = 0.0;          // affine brightness, eq. (2)
+  double b = 0.0;
+};
+
+struct Point {
+  PointId id = 0;
+  FrameId host = 0;
+  Vec2 uv_host = Vec2::Zero();  // pixel in the host image
+  double inv_dist_host = 0.0;   // 1/||X|| from the host centre, d_q of eq. (3)
+};
+
+struct Observation {
+  PointId point = 0;
+  FrameId target = 0;
+};
+
+struct LoopEdge {
+  FrameId a = 0;
+  FrameId b = 0;
+  // The pose of b in the frame of a (T_a_b, with scale), when measured.
+  std::optional<Sim3> a_from_b;
+};
+
+struct TimedPose {
+  double timestamp = 0.0;
+  SE3 world_from_cam;
+};
+
+struct Map {
+  Camera camera;
+  std::string directory;  // where `Frame::image` paths are relative to
+  std::vector<Frame> frames;
+  std::vector<Point> points;
+  std::vector<Observation> observations;
+  std::vector<LoopEdge> loops;
+  std::vector<TimedPose> groundtruth;  // empty when the map has none
+
+  // Position of an id in `frames` / `points`, or -1. Valid after
+  // RebuildIndex() and until the vectors change.
+  int64_t FrameIndex(FrameId id) const;
+  int64_t PointIndex(PointId id) const;
+  void RebuildIndex();
+
+ private:
+  std::unordered_map<FrameId, int64_t> frame_index_;
+  std::unordered_map<PointId, int64_t> point_index_;
+};
+
+// Camera-to-world poses of all frames, sorted by timestamp (for TUM output).
+std::vector<TimedPose> FrameTrajectory(const Map& map);
+
+}  // namespace dpba
