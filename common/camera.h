@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,13 @@ class Camera {
   // Projects a point in camera coordinates to a pixel. Returns false when the
   // point is behind the camera or outside the model's valid domain. Templated
   // so that Ceres autodiff can use it (T = double or ceres::Jet).
+  //
+  // Valid domain: pinhole and radtan need z > kMinDepth; radtan also needs the
+  // normalised radius (x/z, y/z) inside the region where the radial
+  // distortion r (1 + k1 r^2 + k2 r^4) is increasing, so that far-off points
+  // cannot fold back into the image. kannala_brandt accepts any direction
+  // (also z <= 0) with the angle to the optical axis theta < max_theta(): the
+  // first zero of d(theta_d)/d(theta), capped at kMaxFisheyeTheta.
   template <typename T>
   bool Project(const T* point_cam, T* uv) const;
 
@@ -54,12 +62,31 @@ class Camera {
   // True when margin <= u <= width-1-margin and likewise for v.
   bool IsInImage(const Eigen::Vector2d& uv, double margin) const;
 
+  // Smallest accepted z for pinhole and radtan, and smallest accepted
+  // distance from the camera centre for kannala_brandt.
+  static constexpr double kMinDepth = 1e-6;
+  // Cap on the kannala_brandt angle to the optical axis (135 degrees, wider
+  // than any fisheye lens; keeps away from the singular direction straight
+  // behind the camera).
+  static constexpr double kMaxFisheyeTheta = 0.75 * 3.14159265358979323846;
+  // kannala_brandt uses a series in r^2 / z^2 below this value (its dropped
+  // terms are below 1e-16 relative).
+  static constexpr double kFisheyeSeriesRadius2 = 1e-8;
+
+  // Upper bound (exclusive) of the kannala_brandt angle theta, in radians.
+  double max_theta() const { return max_theta_; }
+  // Upper bound (exclusive) of the squared normalised radius for radtan;
+  // infinity when the radial distortion is increasing everywhere.
+  double max_radius2() const { return max_radius2_; }
+
  private:
   CameraModel model_ = CameraModel::kPinhole;
   int width_ = 0;
   int height_ = 0;
   std::array<double, 4> intrinsics_{};
   std::vector<double> distortion_;
+  double max_theta_ = kMaxFisheyeTheta;
+  double max_radius2_ = std::numeric_limits<double>::infinity();
 };
 
 }  // namespace dpba

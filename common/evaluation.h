@@ -37,8 +37,8 @@ struct AteResult {
   Sim3 groundtruth_from_estimate;  // the alignment found
 };
 
-// Pairs each estimate with the ground-truth pose of nearest timestamp
-// within max_time_difference. Throws std::invalid_argument with fewer than
+// Pairs each stamp of the shorter trajectory (the estimate on a tie) with
+// the nearest stamp of the other within max_time_difference, as evo does. Throws std::invalid_argument with fewer than
 // 3 pairs.
 AteResult ComputeAte(const std::vector<TimedPose>& groundtruth,
                      const std::vector<TimedPose>& estimate,

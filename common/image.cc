@@ -1,0 +1,113 @@
+#include "common/image.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "common/error.h"
+
+namespace dpba {
+namespace {
+
+bool IsSupportedType(const cv::Mat& mat, std::string* why) {
+  if (mat.depth() != CV_8U && mat.depth() != CV_16U) {
+    *why = "unsupported pixel depth (need 8-bit or 16-bit unsigned)";
+    return false;
+  }
+  if (mat.channels() != 1 && mat.channels() != 3 && mat.channels() != 4) {
+    *why = "unsupported channel count " + std::to_string(mat.channels()) +
+           " (need 1, 3 or 4)";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+Image::Image(const cv::Mat& grey_or_colour) {
+  if (grey_or_colour.empty()) return;
+  std::string why;
+  if (!IsSupportedType(grey_or_colour, &why)) throw std::invalid_argument(why);
+  cv::Mat grey;
+  if (grey_or_colour.channels() == 3) {
+    cv::cvtColor(grey_or_colour, grey, cv::COLOR_BGR2GRAY);
+  } else if (grey_or_colour.channels() == 4) {
+    cv::cvtColor(grey_or_colour, grey, cv::COLOR_BGRA2GRAY);
+  } else {
+    grey = grey_or_colour;
+  }
+  cv::Mat intensity;
+  grey.convertTo(intensity, CV_32F,
+                 grey.depth() == CV_16U ? 255.0 / 65535.0 : 1.0);
+
+  width_ = intensity.cols;
+  height_ = intensity.rows;
+  pixels_.resize(static_cast<size_t>(width_) * height_);
+  for (int y = 0; y < height_; ++y) {
+    const float* row = intensity.ptr<float>(y);
+    for (int x = 0; x < width_; ++x) {
+      pixels_[static_cast<size_t>(y) * width_ + x][0] = row[x];
+    }
+  }
+  // Central differences inside; one-sided differences on the border rows and
+  // columns (zero along a dimension of size 1).
+  for (int y = 0; y < height_; ++y) {
+    const int y0 = std::max(y - 1, 0);
+    const int y1 = std::min(y + 1, height_ - 1);
+    for (int x = 0; x < width_; ++x) {
+      const int x0 = std::max(x - 1, 0);
+      const int x1 = std::min(x + 1, width_ - 1);
+      Eigen::Vector3f& p = pixels_[static_cast<size_t>(y) * width_ + x];
+      p[1] = x1 > x0 ? (Intensity(x1, y) - Intensity(x0, y)) / (x1 - x0) : 0.f;
+      p[2] = y1 > y0 ? (Intensity(x, y1) - Intensity(x, y0)) / (y1 - y0) : 0.f;
+    }
+  }
+}
+
+float Image::Intensity(int x, int y) const {
+  assert(x >= 0 && x < width_ && y >= 0 && y < height_);
+  return pixels_[static_cast<size_t>(y) * width_ + x][0];
+}
+
+bool Image::InBounds(double u, double v, double margin) const {
+  return u >= 1.0 + margin && v >= 1.0 + margin &&
+         u <= width_ - 2 - margin && v <= height_ - 2 - margin;
+}
+
+Eigen::Vector3f Image::Interpolate(double u, double v) const {
+  assert(InBounds(u, v, 0.0));
+  const int x = static_cast<int>(u);
+  const int y = static_cast<int>(v);
+  const float du = static_cast<float>(u - x);
+  const float dv = static_cast<float>(v - y);
+  const Eigen::Vector3f* p = &pixels_[static_cast<size_t>(y) * width_ + x];
+  // At u = width-2 (v = height-2) the far column (row) has weight 0.
+  return (1.f - dv) * ((1.f - du) * p[0] + du * p[1]) +
+         dv * ((1.f - du) * p[width_] + du * p[width_ + 1]);
+}
+
+size_t Image::NumBytes() const {
+  return pixels_.size() * sizeof(Eigen::Vector3f);
+}
+
+Image LoadImage(const std::string& path) {
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(path, error)) {
+    ThrowInputError(path, 0, "", "image file does not exist");
+  }
+  const cv::Mat mat = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (mat.empty()) {
+    ThrowInputError(path, 0, "", "cannot read or decode the image");
+  }
+  std::string why;
+  if (!IsSupportedType(mat, &why)) ThrowInputError(path, 0, "", why);
+  return Image(mat);
+}
+
+}  // namespace dpba

@@ -1,0 +1,252 @@
+#include "common/image.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "common/error.h"
+
+namespace dpba {
+namespace {
+
+// Float interpolation of grey levels 0..255.
+constexpr float kIntensityTol = 1e-4f;
+// Gradients of exact ramps, in grey levels per pixel.
+constexpr float kGradientTol = 1e-4f;
+
+cv::Mat RandomImage8U(int width, int height, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> level(0, 255);
+  cv::Mat mat(height, width, CV_8UC1);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) mat.at<uint8_t>(y, x) = level(rng);
+  }
+  return mat;
+}
+
+// I(x, y) = 2 x + 3 y + 1.
+cv::Mat RampImage(int width, int height) {
+  cv::Mat mat(height, width, CV_8UC1);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) mat.at<uint8_t>(y, x) = 2 * x + 3 * y + 1;
+  }
+  return mat;
+}
+
+// A fresh directory for this test's files.
+std::filesystem::path TestDir() {
+  const testing::TestInfo* info =
+      testing::UnitTest::GetInstance()->current_test_info();
+  const std::filesystem::path dir =
+      std::filesystem::path(testing::TempDir()) /
+      (std::string("image_test_") + info->test_suite_name() + "_" +
+       info->name());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+TEST(Image, DefaultAndEmptyMatAreEmpty) {
+  EXPECT_TRUE(Image().empty());
+  const Image image{cv::Mat()};
+  EXPECT_TRUE(image.empty());
+  EXPECT_EQ(image.NumBytes(), 0u);
+}
+
+TEST(Image, IntensityEqualsPixels) {
+  const cv::Mat mat = RandomImage8U(23, 17, 1);
+  const Image image(mat);
+  ASSERT_EQ(image.width(), 23);
+  ASSERT_EQ(image.height(), 17);
+  for (int y = 0; y < 17; ++y) {
+    for (int x = 0; x < 23; ++x) {
+      EXPECT_EQ(image.Intensity(x, y), mat.at<uint8_t>(y, x));
+    }
+  }
+}
+
+TEST(Image, InterpolateAtIntegerPositionsEqualsPixelAndGradient) {
+  const cv::Mat mat = RandomImage8U(23, 17, 2);
+  const Image image(mat);
+  for (int y = 1; y <= 15; ++y) {
+    for (int x = 1; x <= 21; ++x) {
+      const Eigen::Vector3f value = image.Interpolate(x, y);
+      EXPECT_EQ(value[0], mat.at<uint8_t>(y, x));
+      EXPECT_EQ(value[1], 0.5f * (mat.at<uint8_t>(y, x + 1) -
+                                  mat.at<uint8_t>(y, x - 1)));
+      EXPECT_EQ(value[2], 0.5f * (mat.at<uint8_t>(y + 1, x) -
+                                  mat.at<uint8_t>(y - 1, x)));
+    }
+  }
+}
+
+TEST(Image, InterpolateIsBilinearBetweenPixels) {
+  const cv::Mat mat = RandomImage8U(23, 17, 3);
+  const Image image(mat);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u_dist(1.0, 21.0);
+  std::uniform_real_distribution<double> v_dist(1.0, 15.0);
+  for (int i = 0; i < 500; ++i) {
+    const double u = u_dist(rng);
+    const double v = v_dist(rng);
+    const int x = static_cast<int>(std::floor(u));
+    const int y = static_cast<int>(std::floor(v));
+    const double a = u - x;
+    const double b = v - y;
+    const Eigen::Vector3f expected =
+        (1 - a) * (1 - b) * image.Interpolate(x, y) +
+        a * (1 - b) * image.Interpolate(x + 1, y) +
+        (1 - a) * b * image.Interpolate(x, y + 1) +
+        a * b * image.Interpolate(x + 1, y + 1);
+    EXPECT_LT((image.Interpolate(u, v) - expected).norm(), kIntensityTol)
+        << u << " " << v;
+  }
+  // Midpoint of four pixels is their mean.
+  const float mean = 0.25f * (mat.at<uint8_t>(5, 7) + mat.at<uint8_t>(5, 8) +
+                              mat.at<uint8_t>(6, 7) + mat.at<uint8_t>(6, 8));
+  EXPECT_NEAR(image.Interpolate(7.5, 5.5)[0], mean, kIntensityTol);
+}
+
+TEST(Image, GradientOfLinearRampEqualsSlope) {
+  const Image image(RampImage(40, 30));
+  for (int y = 0; y < 30; ++y) {
+    for (int x = 0; x < 40; ++x) {
+      ASSERT_EQ(image.Intensity(x, y), 2 * x + 3 * y + 1);
+    }
+  }
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u_dist(1.0, 38.0);
+  std::uniform_real_distribution<double> v_dist(1.0, 28.0);
+  for (int i = 0; i < 500; ++i) {
+    const double u = u_dist(rng);
+    const double v = v_dist(rng);
+    const Eigen::Vector3f value = image.Interpolate(u, v);
+    EXPECT_NEAR(value[0], 2 * u + 3 * v + 1, kIntensityTol);
+    EXPECT_NEAR(value[1], 2.0f, kGradientTol);
+    EXPECT_NEAR(value[2], 3.0f, kGradientTol);
+  }
+  // The far corner of the defined area reads the border pixels with zero
+  // weight.
+  const Eigen::Vector3f corner = image.Interpolate(38.0, 28.0);
+  EXPECT_EQ(corner[0], 2 * 38 + 3 * 28 + 1);
+  EXPECT_EQ(corner[1], 2.0f);
+  EXPECT_EQ(corner[2], 3.0f);
+}
+
+TEST(Image, InBoundsCoversInterpolationArea) {
+  const Image image(RandomImage8U(20, 10, 6));
+  EXPECT_TRUE(image.InBounds(1.0, 1.0, 0.0));
+  EXPECT_TRUE(image.InBounds(18.0, 8.0, 0.0));
+  EXPECT_FALSE(image.InBounds(0.999, 5.0, 0.0));
+  EXPECT_FALSE(image.InBounds(5.0, 0.999, 0.0));
+  EXPECT_FALSE(image.InBounds(18.001, 5.0, 0.0));
+  EXPECT_FALSE(image.InBounds(5.0, 8.001, 0.0));
+  EXPECT_TRUE(image.InBounds(3.0, 3.0, 2.0));
+  EXPECT_FALSE(image.InBounds(2.999, 3.0, 2.0));
+  EXPECT_TRUE(image.InBounds(16.0, 6.0, 2.0));
+  EXPECT_FALSE(image.InBounds(16.001, 6.0, 2.0));
+  EXPECT_FALSE(image.InBounds(5.0, 6.001, 2.0));
+}
+
+TEST(Image, SixteenBitIsScaledTo255) {
+  cv::Mat mat(4, 5, CV_16UC1, cv::Scalar(13107));  // 13107 = 65535 / 5.
+  mat.at<uint16_t>(2, 3) = 65535;
+  mat.at<uint16_t>(1, 1) = 0;
+  const Image image(mat);
+  EXPECT_NEAR(image.Intensity(0, 0), 51.0f, kIntensityTol);
+  EXPECT_NEAR(image.Intensity(3, 2), 255.0f, kIntensityTol);
+  EXPECT_EQ(image.Intensity(1, 1), 0.0f);
+}
+
+TEST(Image, ColourIsConvertedToGrey) {
+  cv::Mat mat(3, 4, CV_8UC3, cv::Scalar(10, 200, 30));  // B, G, R.
+  mat.at<cv::Vec3b>(1, 2) = cv::Vec3b(255, 255, 255);
+  const Image image(mat);
+  // 0.299 R + 0.587 G + 0.114 B, rounded to 8 bits by OpenCV.
+  EXPECT_NEAR(image.Intensity(0, 0), 0.299 * 30 + 0.587 * 200 + 0.114 * 10,
+              0.5);
+  EXPECT_EQ(image.Intensity(2, 1), 255.0f);
+
+  cv::Mat bgra(3, 4, CV_8UC4, cv::Scalar(10, 200, 30, 77));
+  EXPECT_EQ(Image(bgra).Intensity(1, 1), image.Intensity(0, 0));
+}
+
+TEST(Image, RejectsUnsupportedTypes) {
+  EXPECT_THROW(Image(cv::Mat(4, 4, CV_32FC1, cv::Scalar(1.0))),
+               std::invalid_argument);
+  EXPECT_THROW(Image(cv::Mat(4, 4, CV_8UC2, cv::Scalar(1, 2))),
+               std::invalid_argument);
+}
+
+TEST(Image, NumBytesCountsPixelData) {
+  const Image image(RandomImage8U(20, 10, 7));
+  EXPECT_EQ(image.NumBytes(), 20u * 10u * 3u * sizeof(float));
+}
+
+TEST(LoadImage, ReadsEightAndSixteenBitPng) {
+  const std::filesystem::path dir = TestDir();
+  const cv::Mat mat8 = RandomImage8U(12, 9, 8);
+  const std::string path8 = (dir / "grey8.png").string();
+  ASSERT_TRUE(cv::imwrite(path8, mat8));
+  const Image image8 = LoadImage(path8);
+  ASSERT_EQ(image8.width(), 12);
+  ASSERT_EQ(image8.height(), 9);
+  EXPECT_EQ(image8.Intensity(4, 7), mat8.at<uint8_t>(7, 4));
+
+  cv::Mat mat16(9, 12, CV_16UC1, cv::Scalar(65535));
+  const std::string path16 = (dir / "grey16.png").string();
+  ASSERT_TRUE(cv::imwrite(path16, mat16));
+  EXPECT_NEAR(LoadImage(path16).Intensity(3, 3), 255.0f, kIntensityTol);
+
+  cv::Mat colour(9, 12, CV_8UC3, cv::Scalar(10, 200, 30));
+  const std::string path_colour = (dir / "colour.png").string();
+  ASSERT_TRUE(cv::imwrite(path_colour, colour));
+  EXPECT_EQ(LoadImage(path_colour).Intensity(0, 0),
+            Image(colour).Intensity(0, 0));
+}
+
+TEST(LoadImage, MissingFileThrowsInputErrorNamingPath) {
+  const std::string path = (TestDir() / "no_such_image.png").string();
+  try {
+    LoadImage(path);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
+TEST(LoadImage, UndecodableFileThrowsInputErrorNamingPath) {
+  const std::string path = (TestDir() / "garbage.png").string();
+  std::ofstream(path) << "this is not an image";
+  try {
+    LoadImage(path);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
+TEST(LoadImage, UnsupportedDepthThrowsInputError) {
+  const std::string path = (TestDir() / "float.tiff").string();
+  ASSERT_TRUE(cv::imwrite(path, cv::Mat(4, 4, CV_32FC1, cv::Scalar(0.5))));
+  try {
+    LoadImage(path);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("depth"), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace dpba

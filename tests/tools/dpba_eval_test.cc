@@ -1,0 +1,151 @@
+// Runs the dpba_eval binary and checks its output and exit codes.
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "common/evaluation.h"
+#include "common/trajectory.h"
+
+namespace dpba {
+namespace {
+
+constexpr double kPrintRelTol = 1e-7;  // the tool prints 9 significant digits
+
+const std::filesystem::path kAteReferenceDir =
+    std::filesystem::path(DPBA_SHARED_DATA_DIR) / "ate_reference";
+
+struct RunResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr
+};
+
+RunResult RunEval(const std::string& args) {
+  const std::string command =
+      std::string("'") + DPBA_BINARY_DIR + "/bin/dpba_eval' " + args + " 2>&1";
+  RunResult result;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  char buffer[4096];
+  for (size_t n; (n = fread(buffer, 1, sizeof(buffer), pipe)) > 0;) {
+    result.output.append(buffer, n);
+  }
+  const int status = pclose(pipe);
+  if (WIFEXITED(status)) result.exit_code = WEXITSTATUS(status);
+  return result;
+}
+
+std::string Quoted(const std::filesystem::path& path) {
+  return "'" + path.string() + "'";
+}
+
+// "name value" lines of the tool's output.
+std::map<std::string, double> ParseFigures(const std::string& output) {
+  std::map<std::string, double> figures;
+  std::istringstream lines(output);
+  std::string name;
+  double value = 0.0;
+  while (lines >> name >> value) figures[name] = value;
+  return figures;
+}
+
+TEST(DpbaEval, PrintsTheLibraryAteOnEvoReferenceData) {
+  if (!std::filesystem::is_directory(kAteReferenceDir)) {
+    GTEST_SKIP() << "shared test data not found at " << kAteReferenceDir
+                 << " (a fresh clone has no ../shared/data)";
+  }
+  const std::filesystem::path gt_path =
+      kAteReferenceDir / "freiburg1_xyz-groundtruth.txt";
+  const std::filesystem::path est_path =
+      kAteReferenceDir / "freiburg1_xyz-ORB_kf_mono.txt";
+  const auto groundtruth = ReadTum(gt_path.string());
+  const auto estimate = ReadTum(est_path.string());
+  for (Alignment alignment : {Alignment::kSim3, Alignment::kSE3}) {
+    AteOptions options;
+    options.alignment = alignment;
+    const AteResult expected = ComputeAte(groundtruth, estimate, options);
+    const RunResult run = RunEval(Quoted(gt_path) + " " + Quoted(est_path) +
+                                  " --align " + ToString(alignment));
+    ASSERT_EQ(run.exit_code, 0) << run.output;
+    const std::map<std::string, double> figures = ParseFigures(run.output);
+    ASSERT_EQ(figures.size(), 7u) << run.output;
+    EXPECT_EQ(figures.at("pairs"), static_cast<double>(expected.num_pairs));
+    const std::map<std::string, double> expected_figures = {
+        {"rmse", expected.rmse}, {"mean", expected.mean},
+        {"median", expected.median}, {"std", expected.std},
+        {"min", expected.min},   {"max", expected.max}};
+    for (const auto& [name, value] : expected_figures) {
+      EXPECT_NEAR(figures.at(name), value, kPrintRelTol * value)
+          << ToString(alignment) << " " << name;
+    }
+  }
+}
+
+TEST(DpbaEval, MaxTimeDifferenceChangesThePairs) {
+  if (!std::filesystem::is_directory(kAteReferenceDir)) {
+    GTEST_SKIP() << "shared test data not found at " << kAteReferenceDir;
+  }
+  const std::string files =
+      Quoted(kAteReferenceDir / "fr2_desk_groundtruth.txt") + " " +
+      Quoted(kAteReferenceDir / "fr2_desk_ORB_kf_mono.txt");
+  const RunResult wide = RunEval(files + " --max-time-difference 0.01");
+  const RunResult narrow = RunEval(files + " --max-time-difference 0.0005");
+  ASSERT_EQ(wide.exit_code, 0) << wide.output;
+  ASSERT_EQ(narrow.exit_code, 0) << narrow.output;
+  EXPECT_LT(ParseFigures(narrow.output).at("pairs"),
+            ParseFigures(wide.output).at("pairs"));
+}
+
+TEST(DpbaEval, BadCommandLineIsAUsageError) {
+  for (const std::string& args :
+       {std::string(""), std::string("only_one.tum"),
+        std::string("a.tum b.tum --align sim4"),
+        std::string("a.tum b.tum --max-time-difference"),
+        std::string("a.tum b.tum --max-time-difference abc"),
+        std::string("a.tum b.tum --max-time-difference -1"),
+        std::string("a.tum b.tum --frobnicate")}) {
+    const RunResult run = RunEval(args);
+    EXPECT_EQ(run.exit_code, 2) << "args: " << args << "\n" << run.output;
+    EXPECT_NE(run.output.find("usage"), std::string::npos) << args;
+  }
+}
+
+TEST(DpbaEval, UnreadableFileIsAnInputError) {
+  const std::filesystem::path missing =
+      std::filesystem::temp_directory_path() /
+      ("dpba_eval_test_" + std::to_string(getpid()) + "_missing.tum");
+  const RunResult run = RunEval(Quoted(missing) + " " + Quoted(missing));
+  EXPECT_EQ(run.exit_code, 1) << run.output;
+  EXPECT_NE(run.output.find(missing.string()), std::string::npos)
+      << run.output;
+}
+
+TEST(DpbaEval, TooFewPairsIsAnInputError) {
+  // Three valid poses each, but their stamps are 1 s apart.
+  const std::string prefix =
+      (std::filesystem::temp_directory_path() /
+       ("dpba_eval_test_" + std::to_string(getpid()) + "_"))
+          .string();
+  const std::filesystem::path gt_path = prefix + "gt.tum";
+  const std::filesystem::path est_path = prefix + "est.tum";
+  std::ofstream(gt_path) << "0 0 0 0 0 0 0 1\n1 1 0 0 0 0 0 1\n"
+                            "2 0 1 0 0 0 0 1\n";
+  std::ofstream(est_path) << "0.5 0 0 0 0 0 0 1\n1.5 1 0 0 0 0 0 1\n"
+                             "2.5 0 1 0 0 0 0 1\n";
+  const RunResult run = RunEval(Quoted(gt_path) + " " + Quoted(est_path));
+  EXPECT_EQ(run.exit_code, 1) << run.output;
+  EXPECT_NE(run.output.find("0 pose pairs"), std::string::npos) << run.output;
+  std::filesystem::remove(gt_path);
+  std::filesystem::remove(est_path);
+}
+
+}  // namespace
+}  // namespace dpba
