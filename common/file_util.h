@@ -1,7 +1,12 @@
-// Atomic file output: nothing already written is lost if a run dies.
+// Atomic file output (nothing already written is lost if a run dies), and
+// the delimited-text reading and exact number formatting shared by the map
+// and trajectory readers and writers.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 namespace dpba {
 
@@ -12,5 +17,57 @@ void WriteFileAtomic(const std::string& path, const std::string& content);
 
 // Creates a directory and its parents; throws InputError naming the path.
 void CreateDirectories(const std::string& path);
+
+// A path next to `path` that does not exist yet: path.<tag>-<pid>-<n>.
+// Create it exclusively (O_EXCL, mkdir) and retry if that finds it taken.
+std::string FreshSiblingPath(const std::string& path, const std::string& tag);
+
+// One line of a delimited text file, split into fields.
+struct TextRow {
+  int line = 0;  // 1-based
+  std::vector<std::string> fields;
+};
+
+// Reads `path` as rows split at each `delimiter`, or at runs of spaces and
+// tabs when `delimiter` is ' '. A trailing '\r' and the spaces and tabs
+// around each field are dropped. Blank lines, and lines that start with
+// `comment` when it is not '\0', are skipped. There is no quoting. Throws
+// InputError when the file cannot be read.
+std::vector<TextRow> ReadTextRows(const std::string& path, char delimiter,
+                                  char comment);
+
+// Typed access to the fields of one row. Every error is an InputError
+// naming the file, the line and the column.
+class RowParser {
+ public:
+  // The row must have columns.size() fields, or exactly `num_required` when
+  // the remaining columns are left out. The arguments must outlive *this.
+  RowParser(const std::string& file, const TextRow& row,
+            const std::vector<std::string>& columns, size_t num_required);
+
+  int line() const { return row_.line; }
+  size_t size() const { return row_.fields.size(); }
+  bool IsEmpty(size_t col) const { return row_.fields[col].empty(); }
+  const std::string& Text(size_t col) const { return row_.fields[col]; }
+  // A finite floating-point number.
+  double Double(size_t col) const;
+  // A non-negative decimal integer.
+  int64_t Id(size_t col) const;
+
+  [[noreturn]] void Fail(size_t col, const std::string& message) const;
+  [[noreturn]] void Fail(const std::string& field,
+                         const std::string& message) const;
+
+ private:
+  const std::string& file_;
+  const TextRow& row_;
+  const std::vector<std::string>& columns_;
+};
+
+// The shortest text that reads back as exactly `value` ("0.1", "1e-20");
+// negative zero is written as 0.
+std::string FormatDouble(double value);
+// As FormatDouble, but never in exponent notation (for timestamps).
+std::string FormatFixed(double value);
 
 }  // namespace dpba

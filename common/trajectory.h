@@ -1,9 +1,11 @@
 // TUM trajectory files: "timestamp tx ty tz qx qy qz qw", camera-to-world.
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
+#include "common/file_util.h"
 #include "common/map.h"
 
 namespace dpba {
@@ -16,5 +18,14 @@ std::vector<TimedPose> ReadTum(const std::string& path,
 
 // Writes poses atomically (temporary file, then rename), full precision.
 void WriteTum(const std::string& path, const std::vector<TimedPose>& poses);
+
+// The pose in the 7 columns tx ty tz qx qy qz qw of `row` starting at
+// `first` (the TUM layout, also used by the map's CSV files). The quaternion
+// is normalised, except that one already unit to rounding keeps its bits, so
+// that writing and reading a pose reproduces it exactly.
+SE3 ParsePose(const RowParser& row, size_t first, double max_quat_norm_error);
+
+// "tx ty tz qx qy qz qw", joined by `delimiter`, each value exact.
+std::string FormatPose(const SE3& pose, char delimiter);
 
 }  // namespace dpba
