@@ -1,0 +1,252 @@
+#include "common/augmentation.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+namespace dpba {
+namespace {
+
+// The observations of a map by position in map.frames / map.points.
+struct ObservationIndex {
+  std::vector<int64_t> host;  // frame index of each point's host
+  // Target frame indices of point q: targets[offsets[q] .. offsets[q + 1]).
+  std::vector<int64_t> offsets;
+  std::vector<int64_t> targets;
+  // The observation graph: sorted neighbour frame indices of each frame.
+  std::vector<std::vector<int64_t>> neighbours;
+
+  bool HasObservation(int64_t point, int64_t target) const {
+    return std::find(targets.begin() + offsets[point],
+                     targets.begin() + offsets[point + 1],
+                     target) != targets.begin() + offsets[point + 1];
+  }
+};
+
+int64_t FrameIndexOrThrow(const Map& map, FrameId id, const char* what) {
+  const int64_t index = map.FrameIndex(id);
+  if (index < 0) {
+    throw std::invalid_argument(std::string("augmentation: ") + what +
+                                " names unknown frame " + std::to_string(id));
+  }
+  return index;
+}
+
+ObservationIndex BuildObservationIndex(const Map& map) {
+  ObservationIndex index;
+  const size_t num_points = map.points.size();
+  index.host.resize(num_points);
+  for (size_t q = 0; q < num_points; ++q) {
+    index.host[q] = FrameIndexOrThrow(map, map.points[q].host, "a point host");
+  }
+
+  // Resolve ids once, then fill the per-point lists (counting sort).
+  std::vector<std::pair<int64_t, int64_t>> resolved;
+  resolved.reserve(map.observations.size());
+  index.offsets.assign(num_points + 1, 0);
+  for (const Observation& observation : map.observations) {
+    const int64_t point = map.PointIndex(observation.point);
+    if (point < 0) {
+      throw std::invalid_argument(
+          "augmentation: an observation names unknown point " +
+          std::to_string(observation.point));
+    }
+    resolved.emplace_back(
+        point, FrameIndexOrThrow(map, observation.target, "an observation"));
+    ++index.offsets[point + 1];
+  }
+  for (size_t q = 0; q < num_points; ++q) {
+    index.offsets[q + 1] += index.offsets[q];
+  }
+  index.targets.resize(resolved.size());
+  std::vector<int64_t> fill(index.offsets.begin(), index.offsets.end() - 1);
+  index.neighbours.resize(map.frames.size());
+  for (const auto& [point, target] : resolved) {
+    index.targets[fill[point]++] = target;
+    const int64_t host = index.host[point];
+    if (host != target) {
+      index.neighbours[host].push_back(target);
+      index.neighbours[target].push_back(host);
+    }
+  }
+  for (std::vector<int64_t>& list : index.neighbours) {
+    std::sort(list.begin(), list.end());
+    list.erase(std::unique(list.begin(), list.end()), list.end());
+  }
+  return index;
+}
+
+// Candidate pairs (first < second) of frame indices, sorted and unique.
+std::vector<std::pair<int64_t, int64_t>> CandidatePairIndices(
+    const Map& map, const ObservationIndex& index) {
+  std::vector<std::pair<int64_t, int64_t>> pairs;
+  for (const LoopEdge& loop : map.loops) {
+    const int64_t a = FrameIndexOrThrow(map, loop.a, "a loop edge");
+    const int64_t b = FrameIndexOrThrow(map, loop.b, "a loop edge");
+    std::vector<int64_t> side_a = index.neighbours[a];
+    side_a.push_back(a);
+    std::vector<int64_t> side_b = index.neighbours[b];
+    side_b.push_back(b);
+    for (int64_t i : side_a) {
+      for (int64_t j : side_b) {
+        const std::vector<int64_t>& joined = index.neighbours[i];
+        if (i != j && !std::binary_search(joined.begin(), joined.end(), j)) {
+          pairs.emplace_back(std::min(i, j), std::max(i, j));
+        }
+      }
+    }
+  }
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  return pairs;
+}
+
+}  // namespace
+
+bool AugmentationOptions::Check(std::string* why) const {
+  if (!(std::isfinite(margin_px) && margin_px >= 0.0)) {
+    *why = "margin_px must be a finite number of pixels >= 0, got " +
+           std::to_string(margin_px);
+    return false;
+  }
+  if (!(min_relative_scale > 0.0 && min_relative_scale < 1.0)) {
+    *why = "min_relative_scale must be in (0, 1), got " +
+           std::to_string(min_relative_scale);
+    return false;
+  }
+  if (!(std::isfinite(max_relative_scale) && max_relative_scale > 1.0)) {
+    *why = "max_relative_scale must be a finite number > 1, got " +
+           std::to_string(max_relative_scale);
+    return false;
+  }
+  if (num_threads < 1) {
+    *why = "num_threads must be > 0, got " + std::to_string(num_threads);
+    return false;
+  }
+  return true;
+}
+
+std::vector<std::pair<FrameId, FrameId>> AugmentationCandidatePairs(
+    const Map& map) {
+  const ObservationIndex index = BuildObservationIndex(map);
+  std::vector<std::pair<FrameId, FrameId>> pairs;
+  for (const auto& [i, j] : CandidatePairIndices(map, index)) {
+    const FrameId id_i = map.frames[i].id;
+    const FrameId id_j = map.frames[j].id;
+    pairs.emplace_back(std::min(id_i, id_j), std::max(id_i, id_j));
+  }
+  std::sort(pairs.begin(), pairs.end());
+  return pairs;
+}
+
+AugmentationResult AugmentMap(const AugmentationOptions& options, Map* map) {
+  const auto start = std::chrono::steady_clock::now();
+  std::string why;
+  if (!options.Check(&why)) {
+    throw std::invalid_argument("AugmentationOptions: " + why);
+  }
+  AugmentationResult result;
+  result.num_observations_before =
+      static_cast<int64_t>(map->observations.size());
+  const auto finish = [&]() {
+    result.seconds = std::chrono::duration<double>(
+                         std::chrono::steady_clock::now() - start)
+                         .count();
+    return result;
+  };
+  if (!options.enabled) return finish();
+
+  const ObservationIndex index = BuildObservationIndex(*map);
+  const std::vector<std::pair<int64_t, int64_t>> pairs =
+      CandidatePairIndices(*map, index);
+  result.num_candidate_pairs = static_cast<int64_t>(pairs.size());
+
+  // Hosted points (and their coordinates in the host camera) of the frames
+  // in some candidate pair. A pixel that cannot be unprojected is left out.
+  const size_t num_frames = map->frames.size();
+  std::vector<char> in_pair(num_frames, 0);
+  for (const auto& [i, j] : pairs) in_pair[i] = in_pair[j] = 1;
+  std::vector<std::vector<int64_t>> hosted(num_frames);
+  std::vector<Vec3> point_host(map->points.size());
+  for (size_t q = 0; q < map->points.size(); ++q) {
+    const int64_t host = index.host[q];
+    if (!in_pair[host]) continue;
+    const Point& point = map->points[q];
+    Vec3 bearing_host;
+    if (!map->camera.Unproject(point.uv_host, &bearing_host)) continue;
+    point_host[q] = bearing_host / point.inv_dist_host;
+    hosted[host].push_back(static_cast<int64_t>(q));
+  }
+
+  // Appends (point, target) indices of the new observations to `out`.
+  const auto reproject = [&](int64_t host, int64_t target,
+                             std::vector<std::pair<int64_t, int64_t>>* out) {
+    const SE3 target_from_host = map->frames[target].cam_from_world *
+                                 map->frames[host].cam_from_world.Inverse();
+    const Mat3 R_target_host = target_from_host.RotationMatrix();
+    const Vec3& t_target_host = target_from_host.translation;
+    for (int64_t q : hosted[host]) {
+      const Vec3 point_target = R_target_host * point_host[q] + t_target_host;
+      // Distance in host over distance in target; 1/inv_dist = ||point_host||.
+      const double relative_scale =
+          1.0 / (map->points[q].inv_dist_host * point_target.norm());
+      if (!(relative_scale > options.min_relative_scale &&
+            relative_scale < options.max_relative_scale)) {
+        continue;
+      }
+      Vec2 uv_target;
+      if (!map->camera.Project(point_target, &uv_target) ||
+          !map->camera.IsInImage(uv_target, options.margin_px) ||
+          index.HasObservation(q, target)) {
+        continue;
+      }
+      out->emplace_back(q, target);
+    }
+  };
+  // Thread k takes the pairs k, k + num_threads, ...; the final sort makes
+  // the result independent of the split. A point hosted in i meets target j
+  // only through the pair {i, j}, so the added observations are distinct.
+  const size_t num_threads =
+      std::min(static_cast<size_t>(options.num_threads),
+               std::max<size_t>(pairs.size(), 1));
+  std::vector<std::vector<std::pair<int64_t, int64_t>>> added(num_threads);
+  const auto run = [&](size_t thread) {
+    for (size_t k = thread; k < pairs.size(); k += num_threads) {
+      reproject(pairs[k].first, pairs[k].second, &added[thread]);
+      reproject(pairs[k].second, pairs[k].first, &added[thread]);
+    }
+  };
+  std::vector<std::thread> workers;
+  for (size_t thread = 1; thread < num_threads; ++thread) {
+    workers.emplace_back(run, thread);
+  }
+  run(0);
+  for (std::thread& worker : workers) worker.join();
+
+  size_t num_added = 0;
+  for (const auto& list : added) num_added += list.size();
+  std::vector<Observation> observations;
+  observations.reserve(num_added);
+  for (const auto& list : added) {
+    for (const auto& [q, target] : list) {
+      observations.push_back({map->points[q].id, map->frames[target].id});
+    }
+  }
+  std::sort(observations.begin(), observations.end(),
+            [](const Observation& x, const Observation& y) {
+              return x.point != y.point ? x.point < y.point
+                                        : x.target < y.target;
+            });
+  map->observations.insert(map->observations.end(), observations.begin(),
+                           observations.end());
+  result.num_added = static_cast<int64_t>(observations.size());
+  if (result.num_observations_before > 0) {
+    result.added_fraction = static_cast<double>(result.num_added) /
+                            static_cast<double>(result.num_observations_before);
+  }
+  return finish();
+}
+
+}  // namespace dpba
