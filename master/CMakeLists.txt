@@ -1,0 +1,6 @@
+find_package(nlohmann_json 3 REQUIRED)
+add_library(dpba_master_lib STATIC master.cc run_report.cc)
+target_link_libraries(dpba_master_lib PUBLIC dpba_worker dpba_proto
+  nlohmann_json::nlohmann_json)
+add_executable(dpba_master main.cc)
+target_link_libraries(dpba_master PRIVATE dpba_master_lib)

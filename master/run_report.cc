@@ -1,0 +1,114 @@
+#include "master/run_report.h"
+
+#include <algorithm>
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
+
+namespace dpba {
+namespace {
+
+std::string Format(const char* format, double value) {
+  char text[64];
+  std::snprintf(text, sizeof(text), format, value);
+  return text;
+}
+
+std::string Megabytes(int64_t bytes) {
+  return Format("%.1f MB", static_cast<double>(bytes) / (1024.0 * 1024.0));
+}
+
+}  // namespace
+
+std::string RunReportToJson(const RunReport& report) {
+  using nlohmann::json;
+  const MapStats& s = report.map_stats;
+  json root;
+  root["map"] = {{"directory", report.map_directory},
+                 {"frames", s.num_frames},
+                 {"points", s.num_points},
+                 {"observations", s.num_observations},
+                 {"loops", s.num_loops},
+                 {"measured_loops", s.num_measured_loops},
+                 {"groundtruth_poses", s.num_groundtruth_poses},
+                 {"graph_edges", s.num_graph_edges},
+                 {"graph_components", s.num_graph_components},
+                 {"largest_component_frames", s.largest_component_frames}};
+  json ate = json::object();
+  json time = json::object();
+  for (const StageReport& stage : report.stages) {
+    time[stage.name] = stage.time_s;
+    if (!stage.ate) continue;
+    const AteResult& a = *stage.ate;
+    ate[stage.name] = {{"alignment", ToString(report.alignment)},
+                       {"pairs", a.num_pairs},
+                       {"rmse", a.rmse},
+                       {"mean", a.mean},
+                       {"median", a.median},
+                       {"std", a.std},
+                       {"min", a.min},
+                       {"max", a.max}};
+  }
+  time["total"] = report.total_time_s;
+  root["ate"] = ate;
+  root["time_s"] = time;
+  json ranks = json::array();
+  for (const proto::WorkerReport& rank : report.ranks) {
+    ranks.push_back({{"rank", rank.rank},
+                     {"role", rank.rank == 0 ? "master" : "worker"},
+                     {"hostname", rank.hostname},
+                     {"peak_rss_bytes", rank.peak_rss_bytes},
+                     {"bytes_sent", rank.bytes_sent},
+                     {"bytes_received", rank.bytes_received}});
+  }
+  root["ranks"] = ranks;
+  return root.dump(2) + "\n";
+}
+
+std::string RunReportToTable(const RunReport& report) {
+  const MapStats& s = report.map_stats;
+  std::string out = "dpba result for " + report.map_directory + "\n";
+  out += "  keyframes " + std::to_string(s.num_frames) + ", points " +
+         std::to_string(s.num_points) + ", observations " +
+         std::to_string(s.num_observations) + ", loop edges " +
+         std::to_string(s.num_loops) + " (" +
+         std::to_string(s.num_measured_loops) + " measured)\n";
+  out += "  observation graph: " + std::to_string(s.num_graph_edges) +
+         " edges, " + std::to_string(s.num_graph_components) +
+         " component(s), largest " +
+         std::to_string(s.largest_component_frames) + " keyframes\n";
+  out += "\n  stage    ATE rmse [m]  ATE median [m]  ATE max [m]  time [s]\n";
+  for (const StageReport& stage : report.stages) {
+    char line[160];
+    if (stage.ate) {
+      std::snprintf(line, sizeof(line), "  %-7s  %12.6f  %14.6f  %11.6f  %8.2f\n",
+                    stage.name.c_str(), stage.ate->rmse, stage.ate->median,
+                    stage.ate->max, stage.time_s);
+    } else {
+      std::snprintf(line, sizeof(line), "  %-7s  %12s  %14s  %11s  %8.2f\n",
+                    stage.name.c_str(), "-", "-", "-", stage.time_s);
+    }
+    out += line;
+  }
+  if (report.stages.empty() || !report.stages.front().ate) {
+    out += "  (no ground truth: ATE not evaluated)\n";
+  } else {
+    out += "  ATE after " + ToString(report.alignment) + " alignment over " +
+           std::to_string(report.stages.front().ate->num_pairs) +
+           " keyframes\n";
+  }
+  out += "\n  rank  role    peak RSS      sent        received\n";
+  for (const proto::WorkerReport& rank : report.ranks) {
+    char line[160];
+    std::snprintf(line, sizeof(line), "  %4d  %-6s  %-12s  %-10s  %-10s\n",
+                  rank.rank, rank.rank == 0 ? "master" : "worker",
+                  Megabytes(rank.peak_rss_bytes).c_str(),
+                  Megabytes(rank.bytes_sent).c_str(),
+                  Megabytes(rank.bytes_received).c_str());
+    out += line;
+  }
+  out += "  total time " + Format("%.2f s", report.total_time_s) + "\n";
+  return out;
+}
+
+}  // namespace dpba

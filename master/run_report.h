@@ -1,0 +1,36 @@
+// What a run measured, written to metrics.json and printed as the result
+// table (MAP_FORMAT.md "Outputs of a run").
+#pragma once
+
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "common/evaluation.h"
+#include "common/map_stats.h"
+#include "proto/messages.h"
+
+namespace dpba {
+
+struct StageReport {
+  std::string name;             // init, pgo, pba, dpba
+  std::optional<AteResult> ate;  // when the map has ground truth
+  double time_s = 0.0;          // wall time of the stage
+};
+
+struct RunReport {
+  std::string map_directory;
+  MapStats map_stats;
+  Alignment alignment = Alignment::kSim3;
+  std::vector<StageReport> stages;
+  // Rank 0 first, then each worker as it reported itself.
+  std::vector<proto::WorkerReport> ranks;
+  double total_time_s = 0.0;
+};
+
+std::string RunReportToJson(const RunReport& report);
+// The human-readable table printed at the end of a run.
+std::string RunReportToTable(const RunReport& report);
+
+}  // namespace dpba

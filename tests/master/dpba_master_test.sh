@@ -1,0 +1,93 @@
+#!/usr/bin/env bash
+# End-to-end test of `mpirun -np N dpba_master config.yaml` on a generated
+# scene: outputs at several rank counts, and clean nonzero exits (no hang)
+# on bad input. Usage: dpba_master_test.sh BIN_DIR WORK_DIR
+set -uo pipefail
+bin=$1
+work=$2
+here=$(cd "$(dirname "$0")" && pwd)
+source "$here/../../deploy/mpi_env.sh"
+
+failures=0
+passes=0
+check() {  # check NAME CONDITION...
+  local name=$1
+  shift
+  if "$@"; then
+    passes=$((passes + 1))
+  else
+    echo "FAIL: $name" >&2
+    failures=$((failures + 1))
+  fi
+}
+run_master() {  # run_master NP CONFIG LOG -> exit code of mpirun
+  timeout 120 mpirun -np "$1" --oversubscribe "$bin/dpba_master" "$2" >"$3.out" 2>"$3.err"
+}
+contains() { grep -q -- "$2" "$1"; }
+
+rm -rf "$work"
+mkdir -p "$work"
+"$bin/dpba_synth" --preset tiny --seed 3 --out "$work/map" >/dev/null || {
+  echo "FAIL: dpba_synth could not generate the test scene" >&2
+  exit 1
+}
+
+for np in 1 3; do
+  printf 'map: map\noutput: out_np%s\n' "$np" >"$work/config_np$np.yaml"
+  run_master "$np" "$work/config_np$np.yaml" "$work/np$np"
+  code=$?
+  check "np=$np exits 0 (got $code; $(tail -n 3 "$work/np$np.err" | tr '\n' ' '))" test "$code" -eq 0
+  out="$work/out_np$np"
+  for file in config.yaml trajectory_init.tum metrics.json; do
+    check "np=$np writes $file" test -s "$out/$file"
+  done
+  check "np=$np metrics list every rank and an init ATE" python3 - "$out/metrics.json" "$np" <<'PY'
+import json, sys
+metrics = json.load(open(sys.argv[1]))
+np = int(sys.argv[2])
+assert [r["rank"] for r in metrics["ranks"]] == list(range(np)), metrics["ranks"]
+assert all(r["peak_rss_bytes"] > 0 for r in metrics["ranks"])
+assert metrics["map"]["frames"] > 0 and metrics["map"]["observations"] > 0
+ate = metrics["ate"]["init"]
+assert ate["pairs"] == metrics["map"]["frames"], ate
+assert 0.0 < ate["rmse"] < 10.0, ate
+PY
+  check "np=$np prints the result table" contains "$work/np$np.out" "ATE rmse"
+  check "np=$np trajectory has one pose per keyframe" \
+    test "$(grep -vc '^#' "$out/trajectory_init.tum")" -eq \
+    "$(python3 -c "import json;print(json.load(open('$out/metrics.json'))['map']['frames'])")"
+done
+
+# The effective config is itself a valid config.
+cp "$work/out_np1/config.yaml" "$work/effective.yaml"
+run_master 1 "$work/effective.yaml" "$work/effective"
+check "effective config runs again" test $? -eq 0
+
+expect_failure() {  # expect_failure NAME NP CONFIG MESSAGE...
+  local name=$1 np=$2 config=$3
+  shift 3
+  run_master "$np" "$config" "$work/$name"
+  local code=$?
+  check "$name: nonzero exit (got $code)" test "$code" -ne 0 -a "$code" -ne 124
+  for message in "$@"; do
+    check "$name: message names '$message'" contains "$work/$name.err" "$message"
+  done
+  check "$name: no stack trace or signal" bash -c "! grep -qiE 'segmentation|core dumped|terminate called|Signal:' '$work/$name.err'"
+}
+
+for np in 1 3; do
+  expect_failure "missing_config_np$np" "$np" "$work/absent.yaml" "absent.yaml" "not found"
+  printf 'map: map\noutput: o\nmapp: x\n' >"$work/unknown_key.yaml"
+  expect_failure "unknown_key_np$np" "$np" "$work/unknown_key.yaml" "unknown_key.yaml:3" "'mapp'"
+  printf 'map: nowhere\noutput: o\n' >"$work/missing_map.yaml"
+  expect_failure "missing_map_np$np" "$np" "$work/missing_map.yaml" "nowhere"
+done
+
+cp -r "$work/map" "$work/bad_map"
+sed -i '3s/^\([0-9]*\),\([0-9]*\),/\1,999999,/' "$work/bad_map/points.csv"
+printf 'map: bad_map\noutput: o_bad\n' >"$work/bad_map.yaml"
+expect_failure "unknown_host_np3" 3 "$work/bad_map.yaml" "points.csv:3" "host"
+check "failed run writes no metrics" test ! -e "$work/o_bad/metrics.json"
+
+echo "$passes passed, $failures failed"
+test "$failures" -eq 0
