@@ -1,0 +1,2 @@
+add_executable(dpba_bench_residual residual_throughput.cc)
+target_link_libraries(dpba_bench_residual PRIVATE dpba_common)

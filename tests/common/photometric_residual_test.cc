@@ -1,0 +1,910 @@
+#include "common/photometric_residual.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <iomanip>
+#include <memory>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <ceres/ceres.h>
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <opencv2/core.hpp>
+
+#include "common/error.h"
+#include "common/frame_manifold.h"
+#include "common/options.h"
+
+namespace dpba {
+namespace {
+
+using RowMajor8x9 = Eigen::Matrix<double, 8, 9, Eigen::RowMajor>;
+using RowMajor9x8 = Eigen::Matrix<double, 9, 8, Eigen::RowMajor>;
+using Residuals = Eigen::Matrix<double, 8, 1>;
+
+// Manifold arithmetic of the same rotation in two implementations.
+constexpr double kManifoldTol = 1e-14;
+// Analytic vs autodiff: same formula, different operation order (grey
+// levels for residuals, relative to the row norm for Jacobians).
+constexpr double kAutodiffResidualTol = 1e-9;
+constexpr double kAutodiffJacobianRelTol = 1e-6;
+// Analytic vs numeric differentiation of the geometry (p' through
+// FrameManifold::Plus, steps of 1e-6) chained with the same interpolated
+// image gradient, relative to the row norm: only the rounding of uv (~1e-13
+// px over 1e-3 px differences) and O(h²) remain.
+constexpr double kGeometryJacobianRelTol = 1e-6;
+// Analytic vs central numeric differentiation of the whole residual over
+// ~±0.5 px, relative to the row norm. The analytic path uses the
+// interpolated central-difference gradient, the numeric one the slope of the
+// bilinear interpolant; they differ by up to ~|I''| * 0.5 px, which on these
+// textures (wavelength ~90-300 px, |I''| / max|I'| ~ 0.05 per px) is a few
+// percent where the gradient is small. Measured over the 3 models: worst row
+// 4.4e-2, median 2e-3 to 4e-3.
+constexpr double kNumericJacobianRelTol = 8e-2;
+constexpr double kNumericJacobianMedianRelTol = 8e-3;
+// The same cost summed in different orders (Ceres, threads, reference).
+constexpr double kCostRelTol = 1e-10;
+// At the ground-truth state of a rendered scene the residuals are only
+// rendering and interpolation errors, in grey levels (RMS over pixels).
+constexpr double kGroundTruthRmsResidual = 0.1;
+// Float bearings reproject to the pattern pixels within this, in px.
+constexpr double kBearingReprojectionTolPx = 2e-4;
+
+constexpr double kSphereRadius = 6.0;  // m, textured sphere around the rig
+constexpr int kNumFrames = 4;
+constexpr int kPointsPerFrame = 30;
+constexpr int kImageBorderPx = 12;  // host pixels are kept this far inside
+
+Camera MakeCamera(CameraModel model) {
+  switch (model) {
+    case CameraModel::kPinhole:
+      return Camera(CameraModel::kPinhole, 752, 480,
+                    {458.654, 457.296, 367.215, 248.375}, {});
+    case CameraModel::kRadTan:  // EuRoC cam0
+      return Camera(CameraModel::kRadTan, 752, 480,
+                    {458.654, 457.296, 367.215, 248.375},
+                    {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05});
+    case CameraModel::kKannalaBrandt:
+      return Camera(CameraModel::kKannalaBrandt, 752, 480,
+                    {380.0, 380.0, 376.0, 240.0},
+                    {0.0045, 0.0034, -0.0026, 0.0004});
+  }
+  return Camera();
+}
+
+const CameraModel kModels[] = {CameraModel::kPinhole, CameraModel::kRadTan,
+                               CameraModel::kKannalaBrandt};
+
+// Smooth texture on the world sphere, grey levels 128 +- 75.
+double Texture(const Vec3& x_world) {
+  return 128.0 + 30.0 * std::sin(3.1 * x_world.x() + 1.3 * x_world.y() + 0.3) +
+         25.0 * std::sin(-1.7 * x_world.y() + 4.2 * x_world.z() + 1.1) +
+         20.0 * std::sin(2.3 * x_world.x() - 3.9 * x_world.z() + 2.0);
+}
+
+// Distance along the unit ray from `origin` (inside the sphere) to it.
+double RayToSphere(const Vec3& origin, const Vec3& direction) {
+  const double b = origin.dot(direction);
+  const double c = origin.squaredNorm() - kSphereRadius * kSphereRadius;
+  return -b + std::sqrt(b * b - c);
+}
+
+// The sphere seen by a frame, I = exp(a) Texture + b (the model of eq. 2),
+// as 16-bit grey to keep the quantisation far below the residual scale.
+Image Render(const Camera& camera, const FrameParameters& frame) {
+  const SE3 world_from_cam = CamFromWorld(frame).Inverse();
+  const double gain = std::exp(frame[7]);
+  cv::Mat mat(camera.height(), camera.width(), CV_16UC1);
+  for (int y = 0; y < camera.height(); ++y) {
+    for (int x = 0; x < camera.width(); ++x) {
+      Vec3 bearing;
+      double value = 128.0;
+      if (camera.Unproject(Vec2(x, y), &bearing)) {
+        const Vec3 direction = world_from_cam.rotation * bearing;
+        const Vec3 origin = world_from_cam.translation;
+        value = gain * Texture(origin + RayToSphere(origin, direction) *
+                                            direction) +
+                frame[8];
+      }
+      mat.at<uint16_t>(y, x) = static_cast<uint16_t>(
+          std::lround(std::clamp(value, 0.0, 255.0) * 65535.0 / 255.0));
+    }
+  }
+  return Image(mat);
+}
+
+struct Scene {
+  Camera camera;
+  std::vector<FrameParameters> frames;  // ground truth
+  std::vector<Image> images;
+  std::vector<const Image*> image_ptrs;
+  std::vector<Vec2> uv_host;
+  std::vector<HostPatch> patches;
+  std::vector<double> inv_dist;  // ground truth
+  std::vector<PhotometricObservation> observations;
+};
+
+// kNumFrames frames near the sphere's centre, each hosting kPointsPerFrame
+// points seen in all other frames.
+std::unique_ptr<Scene> MakeScene(CameraModel model, unsigned seed) {
+  auto scene = std::make_unique<Scene>();
+  scene->camera = MakeCamera(model);
+  const Camera& camera = scene->camera;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  auto random_vec = [&](double scale) {
+    return Vec3(scale * unit(rng), scale * unit(rng), scale * unit(rng));
+  };
+  for (int i = 0; i < kNumFrames; ++i) {
+    const SE3 world_from_cam(ExpSO3(random_vec(0.15)), random_vec(0.3));
+    scene->frames.push_back(ToFrameParameters(
+        world_from_cam.Inverse(), 0.1 * unit(rng), 5.0 * unit(rng)));
+    scene->images.push_back(Render(camera, scene->frames.back()));
+  }
+  for (const Image& image : scene->images) scene->image_ptrs.push_back(&image);
+  std::uniform_real_distribution<double> u_host(
+      kImageBorderPx, camera.width() - kImageBorderPx);
+  std::uniform_real_distribution<double> v_host(
+      kImageBorderPx, camera.height() - kImageBorderPx);
+  for (int i = 0; i < kNumFrames; ++i) {
+    const SE3 world_from_cam = CamFromWorld(scene->frames[i]).Inverse();
+    for (int n = 0; n < kPointsPerFrame; ++n) {
+      const Vec2 uv(std::round(u_host(rng)), std::round(v_host(rng)));
+      Vec3 bearing;
+      if (!camera.Unproject(uv, &bearing)) continue;
+      const double distance = RayToSphere(world_from_cam.translation,
+                                          world_from_cam.rotation * bearing);
+      const int64_t point = static_cast<int64_t>(scene->patches.size());
+      scene->uv_host.push_back(uv);
+      scene->patches.push_back(MakeHostPatch(camera, scene->images[i], uv));
+      scene->inv_dist.push_back(1.0 / distance);
+      for (int j = 0; j < kNumFrames; ++j) {
+        if (j != i) scene->observations.push_back({i, point, j, 1.0});
+      }
+    }
+  }
+  return scene;
+}
+
+// Rendering dominates the test time; build each model's scene once.
+const Scene& GetScene(CameraModel model) {
+  static std::unique_ptr<Scene> scenes[3];
+  std::unique_ptr<Scene>& scene = scenes[static_cast<int>(model)];
+  if (!scene) scene = MakeScene(model, 17 + static_cast<unsigned>(model));
+  return *scene;
+}
+
+// The scene's state moved by about a pixel of reprojection, with brightness
+// offsets that put some residuals beyond the Huber threshold.
+void PerturbState(unsigned seed, std::vector<FrameParameters>* frames,
+                  std::vector<double>* inv_dist) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const FrameManifold manifold;
+  for (FrameParameters& frame : *frames) {
+    double delta[8];
+    for (int c = 0; c < 3; ++c) delta[c] = 0.002 * normal(rng);
+    for (int c = 3; c < 6; ++c) delta[c] = 0.005 * normal(rng);
+    delta[6] = 0.02 * normal(rng);
+    delta[7] = 4.0 * normal(rng);
+    FrameParameters moved;
+    manifold.Plus(frame.data(), delta, moved.data());
+    frame = moved;
+  }
+  for (double& d : *inv_dist) d *= 1.0 + 0.03 * normal(rng);
+}
+
+struct BlockEvaluation {
+  Residuals residuals;
+  RowMajor8x9 J_host;
+  RowMajor8x9 J_target;
+  Residuals J_inv_dist;
+};
+
+BlockEvaluation EvaluateBlock(const ceres::CostFunction& cost,
+                              const FrameParameters& host,
+                              const FrameParameters& target, double inv_dist) {
+  BlockEvaluation out;
+  const double* parameters[3] = {host.data(), target.data(), &inv_dist};
+  double* jacobians[3] = {out.J_host.data(), out.J_target.data(),
+                          out.J_inv_dist.data()};
+  EXPECT_TRUE(cost.Evaluate(parameters, out.residuals.data(), jacobians));
+  return out;
+}
+
+Residuals EvaluateResiduals(const ceres::CostFunction& cost,
+                            const FrameParameters& host,
+                            const FrameParameters& target, double inv_dist) {
+  Residuals residuals;
+  const double* parameters[3] = {host.data(), target.data(), &inv_dist};
+  EXPECT_TRUE(cost.Evaluate(parameters, residuals.data(), nullptr));
+  return residuals;
+}
+
+// Pattern pixel k of an observation projected by plain SE(3) algebra,
+// independently of the cost functions: T_j T_i⁻¹ (f_k / d).
+bool ReferenceProjection(const Scene& scene, const FrameParameters& host,
+                         const FrameParameters& target, double inv_dist,
+                         const HostPatch& patch, int k, Vec2* uv) {
+  const Vec3 bearing(patch.bearing_host[k][0], patch.bearing_host[k][1],
+                     patch.bearing_host[k][2]);
+  const Vec3 x_target = CamFromWorld(target) *
+                        (CamFromWorld(host).Inverse() * (bearing / inv_dist));
+  return scene.camera.Project(x_target, uv);
+}
+
+std::string Scientific(double value) {
+  std::ostringstream text;
+  text << std::scientific << std::setprecision(2) << value;
+  return text.str();
+}
+
+double RowRelativeError(const Eigen::RowVectorXd& a,
+                        const Eigen::RowVectorXd& b) {
+  return (a - b).norm() / std::max(b.norm(), 1e-12);
+}
+
+TEST(FrameManifold, PlusMatchesProductManifoldWithHalfAngleTangent) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const FrameManifold frame_manifold;
+  const TrueFrameManifold true_manifold;
+  for (int trial = 0; trial < 20; ++trial) {
+    const FrameParameters x = ToFrameParameters(
+        SE3(ExpSO3(Vec3(unit(rng), unit(rng), unit(rng))),
+            Vec3(unit(rng), unit(rng), unit(rng))),
+        unit(rng), 10.0 * unit(rng));
+    double delta[8];
+    for (double& value : delta) value = 0.3 * unit(rng);
+    double delta_ceres[8];
+    std::copy(delta, delta + 8, delta_ceres);
+    for (int c = 0; c < 3; ++c) delta_ceres[c] = 0.5 * delta[c];
+    FrameParameters ours;
+    FrameParameters ceres_plus;
+    ASSERT_TRUE(frame_manifold.Plus(x.data(), delta, ours.data()));
+    ASSERT_TRUE(true_manifold.Plus(x.data(), delta_ceres, ceres_plus.data()));
+    for (int k = 0; k < 9; ++k) {
+      EXPECT_NEAR(ours[k], ceres_plus[k], kManifoldTol);
+    }
+    // The rotation is applied on the left: R ← Exp(δω) R.
+    const Quat expected =
+        ExpSO3(Vec3(delta[0], delta[1], delta[2])) * CamFromWorld(x).rotation;
+    EXPECT_NEAR(CamFromWorld(ours).rotation.angularDistance(expected), 0.0,
+                kManifoldTol);
+
+    double minus[8];
+    ASSERT_TRUE(frame_manifold.Minus(ours.data(), x.data(), minus));
+    for (int k = 0; k < 8; ++k) EXPECT_NEAR(minus[k], delta[k], 1e-12);
+  }
+}
+
+TEST(FrameManifold, JacobiansSelectTheTangentColumns) {
+  const FrameManifold manifold;
+  const FrameParameters x = ToFrameParameters(
+      SE3(ExpSO3(Vec3(0.3, -0.2, 0.1)), Vec3(1, 2, 3)), 0.1, 2.0);
+  RowMajor9x8 plus;
+  Eigen::Matrix<double, 8, 9, Eigen::RowMajor> minus;
+  ASSERT_TRUE(manifold.PlusJacobian(x.data(), plus.data()));
+  ASSERT_TRUE(manifold.MinusJacobian(x.data(), minus.data()));
+  RowMajor9x8 expected_plus = RowMajor9x8::Zero();
+  expected_plus.topRows<8>().setIdentity();
+  EXPECT_EQ(plus, expected_plus);
+  EXPECT_EQ(minus, expected_plus.transpose());
+}
+
+TEST(HostPatch, BearingsReprojectToPatternPixels) {
+  for (CameraModel model : kModels) {
+    SCOPED_TRACE(ToString(model));
+    const Scene& scene = GetScene(model);
+    for (size_t q = 0; q < scene.patches.size(); q += 7) {
+      const HostPatch& patch = scene.patches[q];
+      ASSERT_EQ(patch.valid_mask, 0xff);
+      for (int k = 0; k < kPatternSize; ++k) {
+        const Vec3 bearing(patch.bearing_host[k][0], patch.bearing_host[k][1],
+                           patch.bearing_host[k][2]);
+        EXPECT_NEAR(bearing.norm(), 1.0, 1e-6);
+        Vec2 uv;
+        ASSERT_TRUE(scene.camera.Project(bearing, &uv));
+        const Vec2 expected =
+            scene.uv_host[q] + Vec2(kPattern[k][0], kPattern[k][1]);
+        EXPECT_LT((uv - expected).norm(), kBearingReprojectionTolPx);
+      }
+    }
+  }
+}
+
+TEST(HostPatch, PixelsOutsideTheHostImageAreInvalid) {
+  const Scene& scene = GetScene(CameraModel::kPinhole);
+  // At u = 1, the pattern pixels with du < 0 fall outside Interpolate's area.
+  const HostPatch patch =
+      MakeHostPatch(scene.camera, scene.images[0], Vec2(1.0, 100.0));
+  for (int k = 0; k < kPatternSize; ++k) {
+    EXPECT_EQ(static_cast<bool>(patch.valid_mask & (1u << k)),
+              kPattern[k][0] >= 0)
+        << "pattern pixel " << k;
+  }
+}
+
+TEST(PhotometricCostFunction, GroundTruthResidualsAreSmall) {
+  const PhotometricOptions options;
+  for (CameraModel model : kModels) {
+    SCOPED_TRACE(ToString(model));
+    const Scene& scene = GetScene(model);
+    const PhotometricCostSummary truth = EvaluatePhotometricCost(
+        scene.camera, scene.image_ptrs, scene.frames, scene.patches,
+        scene.inv_dist, scene.observations, options);
+    ASSERT_GT(truth.num_valid, 0);
+    EXPECT_LT(std::sqrt(truth.cost / truth.num_valid), kGroundTruthRmsResidual);
+
+    std::vector<FrameParameters> frames = scene.frames;
+    std::vector<double> inv_dist = scene.inv_dist;
+    PerturbState(5, &frames, &inv_dist);
+    const PhotometricCostSummary perturbed = EvaluatePhotometricCost(
+        scene.camera, scene.image_ptrs, frames, scene.patches, inv_dist,
+        scene.observations, options);
+    EXPECT_GT(perturbed.cost, 100.0 * truth.cost);
+  }
+}
+
+// Observations of a perturbed scene whose whole pattern projects at least
+// `border_px` inside the target image.
+std::vector<PhotometricObservation> InsideObservations(
+    const Scene& scene, const std::vector<FrameParameters>& frames,
+    const std::vector<double>& inv_dist, double border_px) {
+  std::vector<PhotometricObservation> inside;
+  for (const PhotometricObservation& obs : scene.observations) {
+    bool all_inside = true;
+    for (int k = 0; k < kPatternSize; ++k) {
+      Vec2 uv;
+      all_inside = all_inside &&
+                   ReferenceProjection(scene, frames[obs.host],
+                                       frames[obs.target], inv_dist[obs.point],
+                                       scene.patches[obs.point], k, &uv) &&
+                   scene.camera.IsInImage(uv, border_px);
+    }
+    if (all_inside) inside.push_back(obs);
+  }
+  return inside;
+}
+
+// Row k of the Jacobian, [host tangent (8), target tangent (8), d].
+Eigen::Matrix<double, 1, 17> TangentRow(const BlockEvaluation& evaluation,
+                                        int k) {
+  Eigen::Matrix<double, 1, 17> row;
+  row << evaluation.J_host.row(k).head<8>(),
+      evaluation.J_target.row(k).head<8>(), evaluation.J_inv_dist[k];
+  return row;
+}
+
+TEST(PhotometricCostFunction, JacobianMatchesNumericGeometry) {
+  const PhotometricOptions options;
+  const double gamma = options.huber_gamma;
+  const FrameManifold manifold;
+  const double step = 1e-6;
+  for (CameraModel model : kModels) {
+    SCOPED_TRACE(ToString(model));
+    const Scene& scene = GetScene(model);
+    std::vector<FrameParameters> frames = scene.frames;
+    std::vector<double> inv_dist = scene.inv_dist;
+    PerturbState(7, &frames, &inv_dist);
+    const std::vector<PhotometricObservation> observations =
+        InsideObservations(scene, frames, inv_dist, 5.0);
+    ASSERT_GT(observations.size(), 100u);
+    double worst = 0.0;
+    for (const PhotometricObservation& obs : observations) {
+      const HostPatch& patch = scene.patches[obs.point];
+      const Image& image = scene.images[obs.target];
+      const double weight = 0.7;
+      const PhotometricCostFunction cost(patch, &scene.camera, &image, weight,
+                                         options);
+      const BlockEvaluation analytic = EvaluateBlock(
+          cost, frames[obs.host], frames[obs.target], inv_dist[obs.point]);
+      // Variable v in 0..16 moved by +-step: the pattern's pixels, and the
+      // residuals (for the affine columns, which do not move pixels).
+      auto moved = [&](int v, double h, Vec2 uv[kPatternSize]) {
+        FrameParameters host = frames[obs.host];
+        FrameParameters target = frames[obs.target];
+        double d = inv_dist[obs.point];
+        if (v == 16) {
+          d += h;
+        } else {
+          double delta[8] = {};
+          delta[v % 8] = h;
+          FrameParameters& x = v < 8 ? host : target;
+          const FrameParameters base = x;
+          manifold.Plus(base.data(), delta, x.data());
+        }
+        for (int k = 0; k < kPatternSize; ++k) {
+          EXPECT_TRUE(
+              ReferenceProjection(scene, host, target, d, patch, k, &uv[k]));
+        }
+        return EvaluateResiduals(cost, host, target, d);
+      };
+      Eigen::Matrix<double, 8, 17> numeric;
+      for (int v = 0; v < 17; ++v) {
+        Vec2 uv_plus[kPatternSize];
+        Vec2 uv_minus[kPatternSize];
+        const Residuals r_plus = moved(v, step, uv_plus);
+        const Residuals r_minus = moved(v, -step, uv_minus);
+        const bool affine = v % 8 == 6 || v % 8 == 7;
+        for (int k = 0; k < kPatternSize; ++k) {
+          if (affine && v != 16) {
+            numeric(k, v) = (r_plus[k] - r_minus[k]) / (2.0 * step);
+            continue;
+          }
+          // ∂f/∂p' = sqrt(w) s_k ∇I_j(p'), with s_k from the Huber branch.
+          const Vec2 uv = 0.5 * (uv_plus[k] + uv_minus[k]);
+          const Eigen::Vector3f I = image.Interpolate(uv.x(), uv.y());
+          const double f = analytic.residuals[k] / std::sqrt(weight);
+          const double s = std::abs(f) <= gamma ? 1.0 : gamma / std::abs(f);
+          numeric(k, v) = std::sqrt(weight) * s *
+                          Eigen::RowVector2d(I[1], I[2]).dot(
+                              (uv_plus[k] - uv_minus[k]) / (2.0 * step));
+        }
+      }
+      for (int k = 0; k < kPatternSize; ++k) {
+        worst = std::max(worst, RowRelativeError(TangentRow(analytic, k),
+                                                 numeric.row(k)));
+      }
+    }
+    EXPECT_LT(worst, kGeometryJacobianRelTol);
+    RecordProperty(ToString(model) + "_worst_rel_error", Scientific(worst));
+  }
+}
+
+TEST(PhotometricCostFunction, JacobianMatchesNumericDifferentiation) {
+  const PhotometricOptions options;
+  const FrameManifold manifold;
+  // Steps: ~0.5 px of reprojection for pose and inverse distance.
+  const double steps[8] = {1e-3, 1e-3, 1e-3, 5e-3, 5e-3, 5e-3, 1e-3, 1e-2};
+  const double inv_dist_step = 3e-3;
+  for (CameraModel model : kModels) {
+    SCOPED_TRACE(ToString(model));
+    const Scene& scene = GetScene(model);
+    std::vector<FrameParameters> frames = scene.frames;
+    std::vector<double> inv_dist = scene.inv_dist;
+    PerturbState(11, &frames, &inv_dist);
+    std::vector<double> errors;
+    int num_huber = 0;
+    int num_quadratic = 0;
+    for (const PhotometricObservation& obs :
+         InsideObservations(scene, frames, inv_dist, 10.0)) {
+      const HostPatch& patch = scene.patches[obs.point];
+      const FrameParameters& host = frames[obs.host];
+      const FrameParameters& target = frames[obs.target];
+      const double d = inv_dist[obs.point];
+      const PhotometricCostFunction cost(patch, &scene.camera,
+                                         scene.image_ptrs[obs.target], 1.0,
+                                         options);
+      const BlockEvaluation analytic = EvaluateBlock(cost, host, target, d);
+      for (int k = 0; k < kPatternSize; ++k) {
+        ++(std::abs(analytic.residuals[k]) > options.huber_gamma
+               ? num_huber
+               : num_quadratic);
+      }
+      Eigen::Matrix<double, 8, 17> numeric;
+      for (int frame = 0; frame < 2; ++frame) {
+        for (int c = 0; c < 8; ++c) {
+          double delta[8] = {};
+          FrameParameters plus;
+          FrameParameters minus;
+          const FrameParameters& x = frame == 0 ? host : target;
+          delta[c] = steps[c];
+          manifold.Plus(x.data(), delta, plus.data());
+          delta[c] = -steps[c];
+          manifold.Plus(x.data(), delta, minus.data());
+          const Residuals r_plus =
+              frame == 0 ? EvaluateResiduals(cost, plus, target, d)
+                         : EvaluateResiduals(cost, host, plus, d);
+          const Residuals r_minus =
+              frame == 0 ? EvaluateResiduals(cost, minus, target, d)
+                         : EvaluateResiduals(cost, host, minus, d);
+          numeric.col(8 * frame + c) = (r_plus - r_minus) / (2.0 * steps[c]);
+        }
+      }
+      numeric.col(16) =
+          (EvaluateResiduals(cost, host, target, d + inv_dist_step) -
+           EvaluateResiduals(cost, host, target, d - inv_dist_step)) /
+          (2.0 * inv_dist_step);
+      EXPECT_TRUE(analytic.J_host.col(8).isZero());
+      EXPECT_TRUE(analytic.J_target.col(8).isZero());
+      for (int k = 0; k < kPatternSize; ++k) {
+        errors.push_back(
+            RowRelativeError(TangentRow(analytic, k), numeric.row(k)));
+      }
+    }
+    ASSERT_GT(errors.size(), 200u);
+    EXPECT_GT(num_huber, 20);
+    EXPECT_GT(num_quadratic, 20);
+    std::sort(errors.begin(), errors.end());
+    EXPECT_LT(errors.back(), kNumericJacobianRelTol);
+    EXPECT_LT(errors[errors.size() / 2], kNumericJacobianMedianRelTol);
+    RecordProperty(ToString(model) + "_worst_rel_error",
+                   Scientific(errors.back()));
+  }
+}
+
+// Autodiff frame Jacobians, ambient 8x9, to FrameManifold's tangent.
+Eigen::Matrix<double, 8, 8> AutodiffToTangent(const RowMajor8x9& J_ambient,
+                                              const FrameParameters& x) {
+  const TrueFrameManifold manifold;
+  RowMajor9x8 plus_jacobian;
+  manifold.PlusJacobian(x.data(), plus_jacobian.data());
+  Eigen::Matrix<double, 8, 8> J = J_ambient * plus_jacobian;
+  J.leftCols<3>() *= 0.5;  // Ceres' quaternion tangent is δω / 2
+  return J;
+}
+
+TEST(PhotometricCostFunction, MatchesAutoDiff) {
+  const PhotometricOptions options;
+  for (CameraModel model : kModels) {
+    SCOPED_TRACE(ToString(model));
+    const Scene& scene = GetScene(model);
+    std::vector<FrameParameters> frames = scene.frames;
+    std::vector<double> inv_dist = scene.inv_dist;
+    PerturbState(13, &frames, &inv_dist);
+    int num_valid_rows = 0;
+    for (const PhotometricObservation& obs : scene.observations) {
+      const double weight = 0.5;
+      const PhotometricCostFunction analytic_cost(
+          scene.patches[obs.point], &scene.camera, scene.image_ptrs[obs.target],
+          weight, options);
+      const std::unique_ptr<ceres::CostFunction> autodiff_cost(
+          PhotometricAutoDiffCost::Create(scene.patches[obs.point],
+                                          &scene.camera,
+                                          scene.image_ptrs[obs.target], weight,
+                                          options));
+      const FrameParameters& host = frames[obs.host];
+      const FrameParameters& target = frames[obs.target];
+      const double d = inv_dist[obs.point];
+      const BlockEvaluation analytic =
+          EvaluateBlock(analytic_cost, host, target, d);
+      const BlockEvaluation autodiff =
+          EvaluateBlock(*autodiff_cost, host, target, d);
+      const Eigen::Matrix<double, 8, 8> J_host =
+          AutodiffToTangent(autodiff.J_host, host);
+      const Eigen::Matrix<double, 8, 8> J_target =
+          AutodiffToTangent(autodiff.J_target, target);
+      for (int k = 0; k < kPatternSize; ++k) {
+        EXPECT_NEAR(analytic.residuals[k], autodiff.residuals[k],
+                    kAutodiffResidualTol);
+        const Eigen::RowVectorXd row_analytic = TangentRow(analytic, k);
+        Eigen::RowVectorXd row_autodiff(17);
+        row_autodiff << J_host.row(k), J_target.row(k), autodiff.J_inv_dist[k];
+        if (row_autodiff.isZero()) {
+          EXPECT_TRUE(row_analytic.isZero());
+          continue;
+        }
+        ++num_valid_rows;
+        EXPECT_LT(RowRelativeError(row_analytic, row_autodiff),
+                  kAutodiffJacobianRelTol);
+      }
+      // Without Jacobians both take their plain double paths.
+      EXPECT_LT((EvaluateResiduals(analytic_cost, host, target, d) -
+                 EvaluateResiduals(*autodiff_cost, host, target, d))
+                    .lpNorm<Eigen::Infinity>(),
+                kAutodiffResidualTol);
+    }
+    EXPECT_GT(num_valid_rows, 500);
+  }
+}
+
+TEST(PhotometricCostFunction, InvalidPixelsAreZeroAndCounted) {
+  const PhotometricOptions options;
+  for (CameraModel model : kModels) {
+    SCOPED_TRACE(ToString(model));
+    const Scene& scene = GetScene(model);
+    std::mt19937 rng(23);
+    std::uniform_real_distribution<double> unit(-1.0, 1.0);
+    int64_t expected_out = 0;
+    int64_t expected_behind = 0;
+    int64_t num_valid = 0;
+    PhotometricStats analytic_stats;
+    PhotometricStats autodiff_stats;
+    for (size_t n = 0; n < scene.observations.size(); n += 3) {
+      const PhotometricObservation& obs = scene.observations[n];
+      // Targets turned by up to 180 degrees: in view, partly out of the
+      // image, or behind the camera.
+      FrameParameters target = scene.frames[obs.target];
+      const Vec3 turn(0.2 * unit(rng), 3.14 * unit(rng), 0.0);
+      const SE3 turned = SE3(ExpSO3(turn), Vec3::Zero()) * CamFromWorld(target);
+      target = ToFrameParameters(turned, target[7], target[8]);
+      const FrameParameters& host = scene.frames[obs.host];
+      const double d = scene.inv_dist[obs.point];
+      const HostPatch& patch = scene.patches[obs.point];
+      const PhotometricCostFunction analytic_cost(
+          patch, &scene.camera, scene.image_ptrs[obs.target], 1.0, options,
+          &analytic_stats);
+      const std::unique_ptr<ceres::CostFunction> autodiff_cost(
+          PhotometricAutoDiffCost::Create(patch, &scene.camera,
+                                          scene.image_ptrs[obs.target], 1.0,
+                                          options, &autodiff_stats));
+      const BlockEvaluation analytic =
+          EvaluateBlock(analytic_cost, host, target, d);
+      const BlockEvaluation autodiff =
+          EvaluateBlock(*autodiff_cost, host, target, d);
+      for (int k = 0; k < kPatternSize; ++k) {
+        Vec2 uv;
+        const bool projects =
+            ReferenceProjection(scene, host, target, d, patch, k, &uv);
+        const bool valid =
+            projects && scene.camera.IsInImage(uv, options.target_margin_px);
+        expected_behind += !projects;
+        expected_out += projects && !valid;
+        num_valid += valid;
+        if (valid) continue;
+        EXPECT_EQ(analytic.residuals[k], 0.0);
+        EXPECT_TRUE(analytic.J_host.row(k).isZero());
+        EXPECT_TRUE(analytic.J_target.row(k).isZero());
+        EXPECT_EQ(analytic.J_inv_dist[k], 0.0);
+        EXPECT_EQ(autodiff.residuals[k], 0.0);
+        EXPECT_TRUE(autodiff.J_host.row(k).isZero());
+        EXPECT_TRUE(autodiff.J_target.row(k).isZero());
+        EXPECT_EQ(autodiff.J_inv_dist[k], 0.0);
+      }
+    }
+    EXPECT_GT(expected_out, 50);
+    EXPECT_GT(expected_behind, 50);
+    EXPECT_GT(num_valid, 50);
+    EXPECT_EQ(analytic_stats.num_out_of_image.load(), expected_out);
+    EXPECT_EQ(analytic_stats.num_behind_camera.load(), expected_behind);
+    EXPECT_EQ(autodiff_stats.num_out_of_image.load(), expected_out);
+    EXPECT_EQ(autodiff_stats.num_behind_camera.load(), expected_behind);
+  }
+}
+
+TEST(EvaluatePhotometricCost, CountsInvalidPixels) {
+  const PhotometricOptions options;
+  const Scene& scene = GetScene(CameraModel::kPinhole);
+  std::vector<FrameParameters> frames = scene.frames;
+  // Frame 1 looks the other way: its targets' pixels are behind it.
+  const SE3 turned = SE3(ExpSO3(Vec3(0.0, 3.14159, 0.0)), Vec3::Zero()) *
+                     CamFromWorld(frames[1]);
+  frames[1] = ToFrameParameters(turned, frames[1][7], frames[1][8]);
+  // Point 0 sits on the host image border: 3 of its pixels are invalid.
+  std::vector<HostPatch> patches = scene.patches;
+  patches[0] = MakeHostPatch(scene.camera, scene.images[0], Vec2(1.0, 100.0));
+  const PhotometricCostSummary summary = EvaluatePhotometricCost(
+      scene.camera, scene.image_ptrs, frames, patches, scene.inv_dist,
+      scene.observations, options, 2);
+  int64_t expected_valid = 0;
+  int64_t expected_out = 0;
+  int64_t expected_behind = 0;
+  for (const PhotometricObservation& obs : scene.observations) {
+    const HostPatch& patch = patches[obs.point];
+    for (int k = 0; k < kPatternSize; ++k) {
+      Vec2 uv;
+      if (!(patch.valid_mask & (1u << k))) {
+        ++expected_out;
+      } else if (!ReferenceProjection(scene, frames[obs.host],
+                                      frames[obs.target],
+                                      scene.inv_dist[obs.point], patch, k,
+                                      &uv)) {
+        ++expected_behind;
+      } else if (!scene.camera.IsInImage(uv, options.target_margin_px)) {
+        ++expected_out;
+      } else {
+        ++expected_valid;
+      }
+    }
+  }
+  EXPECT_GE(expected_behind, kPatternSize * kPointsPerFrame);
+  EXPECT_GE(expected_out, 3 * (kNumFrames - 1));
+  EXPECT_EQ(summary.num_valid, expected_valid);
+  EXPECT_EQ(summary.num_out_of_image, expected_out);
+  EXPECT_EQ(summary.num_behind_camera, expected_behind);
+}
+
+// Reference eq. (1): each pattern pixel's Huber norm from plain SE(3)
+// algebra and the image (the patch's stored bearings and intensities).
+double ReferenceCost(const Scene& scene,
+                     const std::vector<FrameParameters>& frames,
+                     const std::vector<double>& inv_dist,
+                     const std::vector<PhotometricObservation>& observations,
+                     const PhotometricOptions& options) {
+  double cost = 0.0;
+  for (const PhotometricObservation& obs : observations) {
+    const HostPatch& patch = scene.patches[obs.point];
+    const FrameParameters& host = frames[obs.host];
+    const FrameParameters& target = frames[obs.target];
+    for (int k = 0; k < kPatternSize; ++k) {
+      Vec2 uv;
+      if (!ReferenceProjection(scene, host, target, inv_dist[obs.point], patch,
+                               k, &uv) ||
+          !scene.camera.IsInImage(uv, options.target_margin_px)) {
+        continue;
+      }
+      const Image& image = scene.images[obs.target];
+      const double r =
+          (image.Interpolate(uv.x(), uv.y())[0] - target[8]) -
+          std::exp(target[7] - host[7]) * (patch.intensity_host[k] - host[8]);
+      cost += obs.weight * HuberNorm(r, options.huber_gamma);
+    }
+  }
+  return cost;
+}
+
+TEST(EvaluatePhotometricCost, MatchesCeresAndReference) {
+  for (PhotometricJacobians jacobians :
+       {PhotometricJacobians::kAnalytic, PhotometricJacobians::kAutodiff}) {
+    SCOPED_TRACE(ToString(jacobians));
+    PhotometricOptions options;
+    options.jacobians = jacobians;
+    for (CameraModel model : kModels) {
+      SCOPED_TRACE(ToString(model));
+      const Scene& scene = GetScene(model);
+      std::vector<FrameParameters> frames = scene.frames;
+      std::vector<double> inv_dist = scene.inv_dist;
+      PerturbState(29, &frames, &inv_dist);
+      std::vector<PhotometricObservation> observations = scene.observations;
+      std::mt19937 rng(31);
+      std::uniform_real_distribution<double> weight(0.2, 1.0);
+      for (PhotometricObservation& obs : observations) obs.weight = weight(rng);
+
+      ceres::Problem problem;
+      ceres::Manifold* manifold = CreateFrameManifold(jacobians);
+      for (FrameParameters& frame : frames) {
+        problem.AddParameterBlock(frame.data(), kFrameAmbientSize, manifold);
+      }
+      for (const PhotometricObservation& obs : observations) {
+        problem.AddResidualBlock(
+            CreatePhotometricCostFunction(
+                scene.patches[obs.point], &scene.camera,
+                scene.image_ptrs[obs.target], obs.weight, options),
+            nullptr, frames[obs.host].data(), frames[obs.target].data(),
+            &inv_dist[obs.point]);
+      }
+      double ceres_cost = 0.0;
+      ASSERT_TRUE(problem.Evaluate(ceres::Problem::EvaluateOptions(),
+                                   &ceres_cost, nullptr, nullptr, nullptr));
+
+      const PhotometricCostSummary one_thread = EvaluatePhotometricCost(
+          scene.camera, scene.image_ptrs, frames, scene.patches, inv_dist,
+          observations, options, 1);
+      const PhotometricCostSummary three_threads = EvaluatePhotometricCost(
+          scene.camera, scene.image_ptrs, frames, scene.patches, inv_dist,
+          observations, options, 3);
+      const double reference =
+          ReferenceCost(scene, frames, inv_dist, observations, options);
+      EXPECT_NEAR(one_thread.cost, 2.0 * ceres_cost,
+                  kCostRelTol * one_thread.cost);
+      EXPECT_NEAR(three_threads.cost, one_thread.cost,
+                  kCostRelTol * one_thread.cost);
+      EXPECT_NEAR(reference, one_thread.cost, kCostRelTol * one_thread.cost);
+      EXPECT_EQ(three_threads.num_valid, one_thread.num_valid);
+    }
+  }
+}
+
+TEST(EvaluatePhotometricCost, WeightsScaleCostLinearly) {
+  const PhotometricOptions options;
+  const Scene& scene = GetScene(CameraModel::kKannalaBrandt);
+  std::vector<FrameParameters> frames = scene.frames;
+  std::vector<double> inv_dist = scene.inv_dist;
+  PerturbState(37, &frames, &inv_dist);
+  auto cost_of = [&](const std::vector<PhotometricObservation>& observations) {
+    return EvaluatePhotometricCost(scene.camera, scene.image_ptrs, frames,
+                                   scene.patches, inv_dist, observations,
+                                   options)
+        .cost;
+  };
+  const double unweighted = cost_of(scene.observations);
+  std::vector<PhotometricObservation> observations = scene.observations;
+  for (PhotometricObservation& obs : observations) obs.weight = 0.25;
+  EXPECT_NEAR(cost_of(observations), 0.25 * unweighted,
+              kCostRelTol * unweighted);
+
+  // Per observation: the weighted sum of the single-observation costs.
+  std::mt19937 rng(41);
+  std::uniform_real_distribution<double> weight(0.1, 1.0);
+  double expected = 0.0;
+  for (PhotometricObservation& obs : observations) {
+    obs.weight = 1.0;
+    const double single = cost_of({obs});
+    obs.weight = weight(rng);
+    expected += obs.weight * single;
+  }
+  EXPECT_NEAR(cost_of(observations), expected, kCostRelTol * expected);
+}
+
+TEST(EvaluatePhotometricCost, RejectsBadIndices) {
+  const Scene& scene = GetScene(CameraModel::kPinhole);
+  std::vector<PhotometricObservation> observations = {{0, 0, kNumFrames, 1.0}};
+  EXPECT_THROW(EvaluatePhotometricCost(scene.camera, scene.image_ptrs,
+                                       scene.frames, scene.patches,
+                                       scene.inv_dist, observations,
+                                       PhotometricOptions()),
+               std::invalid_argument);
+}
+
+TEST(PhotometricCostFunction, LevenbergMarquardtLowersCostWithBothJacobians) {
+  const Scene& scene = GetScene(CameraModel::kRadTan);
+  std::vector<double> final_costs;
+  for (PhotometricJacobians jacobians :
+       {PhotometricJacobians::kAnalytic, PhotometricJacobians::kAutodiff}) {
+    SCOPED_TRACE(ToString(jacobians));
+    PhotometricOptions options;
+    options.jacobians = jacobians;
+    std::vector<FrameParameters> frames = scene.frames;
+    std::vector<double> inv_dist = scene.inv_dist;
+    PerturbState(43, &frames, &inv_dist);
+    const double initial =
+        EvaluatePhotometricCost(scene.camera, scene.image_ptrs, frames,
+                                scene.patches, inv_dist, scene.observations,
+                                options)
+            .cost;
+    ceres::Problem problem;
+    ceres::Manifold* manifold = CreateFrameManifold(jacobians);
+    for (FrameParameters& frame : frames) {
+      problem.AddParameterBlock(frame.data(), kFrameAmbientSize, manifold);
+    }
+    for (const PhotometricObservation& obs : scene.observations) {
+      problem.AddResidualBlock(
+          CreatePhotometricCostFunction(scene.patches[obs.point], &scene.camera,
+                                        scene.image_ptrs[obs.target], 1.0,
+                                        options),
+          nullptr, frames[obs.host].data(), frames[obs.target].data(),
+          &inv_dist[obs.point]);
+      problem.SetParameterLowerBound(&inv_dist[obs.point], 0, 1e-6);
+    }
+    // Fix the gauge (the central solver leaves it to LM damping).
+    problem.SetParameterBlockConstant(frames[0].data());
+    ceres::Solver::Options solver_options;
+    solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
+    solver_options.max_num_iterations = 15;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_options, &problem, &summary);
+    const double final_cost =
+        EvaluatePhotometricCost(scene.camera, scene.image_ptrs, frames,
+                                scene.patches, inv_dist, scene.observations,
+                                options)
+            .cost;
+    EXPECT_NEAR(final_cost, 2.0 * summary.final_cost, kCostRelTol * final_cost);
+    EXPECT_LT(final_cost, 0.05 * initial);
+    final_costs.push_back(final_cost);
+  }
+  EXPECT_NEAR(final_costs[0], final_costs[1], 0.05 * final_costs[0]);
+}
+
+TEST(PhotometricOptions, LoadsFromYamlAndChecks) {
+  PhotometricOptions options;
+  LoadOptions(YAML::Load("{huber_gamma: 7.5, target_margin_px: 3, "
+                         "jacobians: autodiff}"),
+              "test.yaml", "photometric.", &options);
+  EXPECT_EQ(options.huber_gamma, 7.5);
+  EXPECT_EQ(options.target_margin_px, 3.0);
+  EXPECT_EQ(options.jacobians, PhotometricJacobians::kAutodiff);
+  EXPECT_THROW(LoadOptions(YAML::Load("{jacobians: numeric}"), "test.yaml",
+                           "photometric.", &options),
+               InputError);
+
+  std::string why;
+  options = PhotometricOptions();
+  EXPECT_TRUE(options.Check(&why));
+  options.target_margin_px = 0.5;
+  EXPECT_FALSE(options.Check(&why));
+  options = PhotometricOptions();
+  options.huber_gamma = 0.0;
+  EXPECT_FALSE(options.Check(&why));
+  for (PhotometricJacobians value :
+       {PhotometricJacobians::kAnalytic, PhotometricJacobians::kAutodiff}) {
+    PhotometricJacobians parsed;
+    ASSERT_TRUE(FromString(ToString(value), &parsed));
+    EXPECT_EQ(parsed, value);
+  }
+}
+
+TEST(HuberNorm, IsQuadraticThenLinear) {
+  const double gamma = 5.0;
+  EXPECT_DOUBLE_EQ(HuberNorm(3.0, gamma), 9.0);
+  EXPECT_DOUBLE_EQ(HuberNorm(-5.0, gamma), 25.0);
+  EXPECT_DOUBLE_EQ(HuberNorm(-8.0, gamma), 2.0 * 5.0 * 8.0 - 25.0);
+}
+
+}  // namespace
+}  // namespace dpba
