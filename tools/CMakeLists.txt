@@ -1,2 +1,6 @@
 add_executable(dpba_eval dpba_eval.cc)
 target_link_libraries(dpba_eval PRIVATE dpba_common)
+
+add_subdirectory(synth)
+add_executable(dpba_synth dpba_synth.cc)
+target_link_libraries(dpba_synth PRIVATE dpba_synth_lib)

@@ -1,0 +1,10 @@
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+add_library(dpba_synth_lib STATIC
+  point_selection.cc
+  scene.cc
+  scene_generator.cc
+)
+target_link_libraries(dpba_synth_lib
+  PUBLIC dpba_common
+  PRIVATE OpenMP::OpenMP_CXX)

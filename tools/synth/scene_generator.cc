@@ -1,0 +1,748 @@
+#include "tools/synth/scene_generator.h"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+
+#include <spdlog/spdlog.h>
+
+#include "common/error.h"
+#include "common/map_io.h"
+#include "tools/synth/random.h"
+
+namespace dpba {
+namespace synth {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDegToRad = kPi / 180.0;
+// Dense samples per lap when spacing the keyframes along the path.
+constexpr int kDenseSamplesPerLap = 4000;
+// Every this many dense samples is a point the boxes keep clear of.
+constexpr int kClearanceSampleStride = 8;
+// The path keeps this distance to the walls, floor and ceiling, m.
+constexpr double kWallMargin = 0.3;
+// DSO's 8-pixel residual pattern.
+constexpr std::array<std::array<int, 2>, 8> kPattern = {{
+    {0, -2}, {-1, -1}, {1, -1}, {-2, 0}, {0, 0}, {2, 0}, {-1, 1}, {0, 2}}};
+// Projections of a point and of its re-unprojected bearing must agree to
+// this angle; catches the fold-back of distortion models outside their
+// valid domain.
+constexpr double kRoundTripCosine = 0.99999;
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since)
+      .count();
+}
+
+bool Fail(std::string* why, const std::string& message) {
+  *why = message;
+  return false;
+}
+
+// World-from-camera rotation for a heading (yaw about world z, from the x
+// axis), pitch (positive up) and roll (about the viewing direction). Camera
+// axes: x right, y down, z forward; world z up.
+Mat3 CameraRotation(double yaw, double pitch, double roll) {
+  const Vec3 forward(std::cos(pitch) * std::cos(yaw),
+                     std::cos(pitch) * std::sin(yaw), std::sin(pitch));
+  const Vec3 right0 = forward.cross(Vec3::UnitZ()).normalized();
+  const Vec3 down0 = forward.cross(right0);
+  Mat3 world_from_cam;
+  world_from_cam.col(0) = std::cos(roll) * right0 + std::sin(roll) * down0;
+  world_from_cam.col(1) = -std::sin(roll) * right0 + std::cos(roll) * down0;
+  world_from_cam.col(2) = forward;
+  return world_from_cam;
+}
+
+// The true camera pose at path parameter u in [0, num_laps).
+SE3 PathPose(const PathOptions& path, double u) {
+  const double theta = 2.0 * kPi * u;
+  const double shrink = 1.0 - path.lap_radius_change * u;
+  const double rx = path.radii[0] * shrink;
+  const double ry = path.radii[1] * shrink;
+  const Vec3 position(
+      path.center[0] + rx * std::cos(theta), path.center[1] + ry * std::sin(theta),
+      path.height + path.height_amplitude * std::sin(path.height_cycles * theta) +
+          path.lap_height_change * u);
+  const double travel = std::atan2(ry * std::cos(theta), -rx * std::sin(theta));
+  const double yaw =
+      (path.yaw_turns == 1 ? travel : 0.0) +
+      kDegToRad * (path.yaw_offset_deg +
+                   path.yaw_amplitude_deg * std::sin(path.yaw_cycles * theta) +
+                   path.lap_yaw_change_deg * u);
+  const double pitch =
+      kDegToRad * (path.pitch_deg +
+                   path.pitch_amplitude_deg * std::sin(2.0 * theta + 0.5));
+  const double roll =
+      kDegToRad * path.roll_amplitude_deg * std::sin(3.0 * theta + 1.0);
+  return SE3(Quat(CameraRotation(yaw, pitch, roll)), position);
+}
+
+double RotationAngle(const Quat& a, const Quat& b) {
+  return 2.0 * std::atan2((a.conjugate() * b).vec().norm(),
+                          std::abs((a.conjugate() * b).w()));
+}
+
+// Path parameters of the keyframes, evenly spaced in
+// translation + rotation_weight * rotation angle.
+std::vector<double> KeyframeParameters(const PathOptions& path) {
+  const int num_dense = kDenseSamplesPerLap * path.num_laps;
+  std::vector<double> cumulative(num_dense + 1, 0.0);
+  SE3 previous = PathPose(path, 0.0);
+  for (int m = 1; m <= num_dense; ++m) {
+    const SE3 pose = PathPose(path, path.num_laps * static_cast<double>(m) / num_dense);
+    cumulative[m] = cumulative[m - 1] +
+                    (pose.translation - previous.translation).norm() +
+                    path.rotation_weight *
+                        RotationAngle(previous.rotation, pose.rotation);
+    previous = pose;
+  }
+  std::vector<double> parameters(path.num_keyframes);
+  const double spacing = cumulative.back() / path.num_keyframes;
+  int m = 0;
+  for (int k = 0; k < path.num_keyframes; ++k) {
+    const double target = k * spacing;
+    while (m + 1 < num_dense && cumulative[m + 1] < target) ++m;
+    const double span = cumulative[m + 1] - cumulative[m];
+    const double fraction =
+        span > 0.0 ? std::clamp((target - cumulative[m]) / span, 0.0, 1.0) : 0.0;
+    parameters[k] = path.num_laps * (m + fraction) / num_dense;
+  }
+  return parameters;
+}
+
+// A point selected in a keyframe, before its inverse-distance noise.
+struct HostedPoint {
+  Eigen::Vector2i pixel;
+  double inv_dist_true = 0.0;
+  std::vector<int> targets;  // keyframe indices
+};
+
+struct KeyframeResult {
+  cv::Mat image;
+  std::vector<HostedPoint> points;
+  SyntheticStats stats;  // only the counters
+};
+
+class Generator {
+ public:
+  explicit Generator(const SceneGeneratorOptions& options)
+      : options_(options), camera_(options.camera.ToCamera()) {}
+
+  SyntheticMap Run();
+
+ private:
+  void MakePath();
+  void MakePhotometric();
+  void MakeOdometry();
+  KeyframeResult ProcessKeyframe(int k) const;
+  void SelectAndObserve(int k, const cv::Mat& image,
+                        KeyframeResult* result) const;
+  void AssembleMap(std::vector<KeyframeResult>* results, SyntheticMap* out);
+  void MakeLoops(SyntheticMap* out) const;
+
+  const SceneGeneratorOptions& options_;
+  Camera camera_;
+  uint64_t seed_ = 0;
+  std::vector<SE3> world_from_cam_;  // true
+  std::vector<int> lap_;
+  std::vector<Vec3> clearance_points_;
+  std::vector<double> a_true_;
+  std::vector<double> b_true_;
+  std::vector<SE3> world_from_cam_init_;
+  std::vector<double> scale_init_;
+  std::unique_ptr<Scene> scene_;
+  std::unique_ptr<Renderer> renderer_;
+  cv::Mat valid_;
+};
+
+void Generator::MakePath() {
+  const PathOptions& path = options_.path;
+  const std::vector<double> parameters = KeyframeParameters(path);
+  for (double u : parameters) {
+    world_from_cam_.push_back(PathPose(path, u));
+    lap_.push_back(std::min(static_cast<int>(std::floor(u)), path.num_laps - 1));
+  }
+  const int num_dense = kDenseSamplesPerLap * path.num_laps;
+  for (int m = 0; m <= num_dense; m += kClearanceSampleStride) {
+    clearance_points_.push_back(
+        PathPose(path, path.num_laps * static_cast<double>(m) / num_dense)
+            .translation);
+  }
+}
+
+void Generator::MakePhotometric() {
+  const ImagingOptions& imaging = options_.imaging;
+  Rng rng(seed_, Stream::kPhotometric, 0);
+  const double phi1 = rng.Uniform(0.0, 2.0 * kPi);
+  const double phi2 = rng.Uniform(0.0, 2.0 * kPi);
+  const double phi3 = rng.Uniform(0.0, 2.0 * kPi);
+  const int n = options_.path.num_keyframes;
+  for (int k = 0; k < n; ++k) {
+    const double period = imaging.exposure_period;
+    a_true_.push_back(imaging.exposure_amplitude *
+                      (0.7 * std::sin(2.0 * kPi * k / period + phi1) +
+                       0.3 * std::sin(2.0 * kPi * k / (0.37 * period) + phi2)));
+    b_true_.push_back(imaging.offset_amplitude *
+                      std::sin(2.0 * kPi * k / imaging.offset_period + phi3));
+  }
+}
+
+void Generator::MakeOdometry() {
+  const DriftOptions& drift = options_.drift;
+  const int n = static_cast<int>(world_from_cam_.size());
+  world_from_cam_init_.resize(n);
+  scale_init_.resize(n);
+  world_from_cam_init_[0] = world_from_cam_[0];
+  scale_init_[0] = 1.0;
+  for (int k = 1; k < n; ++k) {
+    Rng rng(seed_, Stream::kDrift, k);
+    const SE3 prev_from_cur = world_from_cam_[k - 1].Inverse() * world_from_cam_[k];
+    scale_init_[k] = scale_init_[k - 1] * std::exp(drift.scale_sigma * rng.Gaussian());
+    const Vec3 t_noisy =
+        prev_from_cur.translation + drift.translation_sigma *
+                                        prev_from_cur.translation.norm() *
+                                        rng.Gaussian3();
+    const Quat r_noisy =
+        prev_from_cur.rotation *
+        ExpSO3(kDegToRad * drift.rotation_sigma_deg * rng.Gaussian3());
+    const SE3& prev = world_from_cam_init_[k - 1];
+    world_from_cam_init_[k] =
+        SE3(prev.rotation * r_noisy,
+            prev.translation + scale_init_[k] * (prev.rotation * t_noisy));
+  }
+}
+
+KeyframeResult Generator::ProcessKeyframe(int k) const {
+  KeyframeResult result;
+  std::vector<float> radiance;
+  renderer_->Render(*scene_, world_from_cam_[k], &radiance);
+
+  const int w = camera_.width();
+  const int h = camera_.height();
+  const double gain = std::exp(a_true_[k]);
+  const double sigma = options_.imaging.noise_sigma;
+  const uint64_t noise_key = StreamSeed(seed_, Stream::kImageNoise, k);
+  result.image.create(h, w, CV_8UC1);
+  for (int y = 0; y < h; ++y) {
+    uint8_t* row = result.image.ptr<uint8_t>(y);
+    for (int x = 0; x < w; ++x) {
+      const uint64_t pixel = static_cast<uint64_t>(y) * w + x;
+      const double noise =
+          ToGaussian(Mix64(noise_key + 2 * pixel), Mix64(noise_key + 2 * pixel + 1));
+      const double value = gain * radiance[pixel] + b_true_[k] + sigma * noise;
+      row[x] = static_cast<uint8_t>(std::clamp(std::lround(value), 0L, 255L));
+    }
+  }
+  SelectAndObserve(k, result.image, &result);
+  return result;
+}
+
+void Generator::SelectAndObserve(int k, const cv::Mat& image,
+                                 KeyframeResult* result) const {
+  const ObservationOptions& obs = options_.observations;
+  const int n = static_cast<int>(world_from_cam_.size());
+  const std::vector<Eigen::Vector2i> pixels = SelectPoints(
+      image, valid_, options_.points, StreamSeed(seed_, Stream::kPoints, k));
+  result->stats.num_selected = pixels.size();
+
+  const SE3& host = world_from_cam_[k];
+  const Mat3 host_rotation = host.RotationMatrix();
+  const int last_target = std::min(n - 1, k + obs.window_size - 1);
+  const double max_view_cos = std::cos(kDegToRad * obs.max_view_angle_deg);
+  for (const Eigen::Vector2i& pixel : pixels) {
+    // Bearings of the pattern pixels and their true surface points.
+    std::array<Vec3, kPattern.size()> bearings;
+    std::array<Vec3, kPattern.size()> surface_world;
+    double distance = 0.0;
+    bool usable = true;
+    for (size_t p = 0; p < kPattern.size() && usable; ++p) {
+      const Vec2 uv(pixel.x() + kPattern[p][0], pixel.y() + kPattern[p][1]);
+      RayHit hit;
+      usable = camera_.Unproject(uv, &bearings[p]) &&
+               scene_->CastRay(host.translation, host_rotation * bearings[p],
+                               &hit);
+      if (!usable) break;
+      surface_world[p] = host.translation + hit.distance * (host_rotation * bearings[p]);
+      if (kPattern[p][0] == 0 && kPattern[p][1] == 0) distance = hit.distance;
+    }
+    if (!usable || !(distance > 0.0)) {
+      ++result->stats.num_depth_edge;
+      continue;
+    }
+    for (size_t p = 0; p < kPattern.size() && usable; ++p) {
+      const double pattern_distance = (surface_world[p] - host.translation).norm();
+      usable = std::abs(pattern_distance / distance - 1.0) <=
+               obs.pattern_depth_tolerance;
+    }
+    if (!usable) {
+      ++result->stats.num_depth_edge;
+      continue;
+    }
+
+    HostedPoint point;
+    point.pixel = pixel;
+    point.inv_dist_true = 1.0 / distance;
+    const Vec3 point_world = host.translation + distance * (host_rotation * bearings[4]);
+    for (int j = k + 1; j <= last_target; ++j) {
+      ++result->stats.num_candidates;
+      const SE3 cam_from_world = world_from_cam_[j].Inverse();
+      const Vec3& center_j = world_from_cam_[j].translation;
+      // The residual model's pattern: each bearing at the centre's distance.
+      bool inside = true;
+      for (size_t p = 0; p < kPattern.size() && inside; ++p) {
+        const Vec3 model_world =
+            host.translation + distance * (host_rotation * bearings[p]);
+        Vec2 uv;
+        inside = camera_.Project(cam_from_world * model_world, &uv, nullptr) &&
+                 camera_.IsInImage(uv, obs.margin);
+      }
+      if (inside) {
+        const Vec3 point_cam = cam_from_world * point_world;
+        Vec2 uv;
+        Vec3 bearing;
+        inside = camera_.Project(point_cam, &uv, nullptr) &&
+                 camera_.Unproject(uv, &bearing) &&
+                 bearing.dot(point_cam.normalized()) > kRoundTripCosine;
+      }
+      if (!inside) {
+        ++result->stats.num_outside;
+        continue;
+      }
+      const Vec3 ray_host = point_world - host.translation;
+      const Vec3 ray_target = point_world - center_j;
+      const double scale = ray_target.norm() / ray_host.norm();
+      if (scale > obs.max_scale_change || scale * obs.max_scale_change < 1.0 ||
+          ray_host.normalized().dot(ray_target.normalized()) < max_view_cos) {
+        ++result->stats.num_view_change;
+        continue;
+      }
+      bool visible = true;
+      for (size_t p = 0; p < kPattern.size() && visible; ++p) {
+        const Vec3 ray = surface_world[p] - center_j;
+        const double expected = ray.norm();
+        RayHit hit;
+        visible = scene_->CastRay(center_j, ray / expected, &hit) &&
+                  hit.distance >= expected * (1.0 - obs.occlusion_tolerance);
+      }
+      if (!visible) {
+        ++result->stats.num_occluded;
+        continue;
+      }
+      point.targets.push_back(j);
+    }
+    if (point.targets.empty()) {
+      ++result->stats.num_unobserved;
+      continue;
+    }
+    result->points.push_back(std::move(point));
+  }
+}
+
+void Generator::AssembleMap(std::vector<KeyframeResult>* results,
+                            SyntheticMap* out) {
+  const int n = static_cast<int>(world_from_cam_.size());
+  const PathOptions& path = options_.path;
+  Map& map = out->map;
+  map.camera = camera_;
+  for (int k = 0; k < n; ++k) {
+    Rng rng(seed_, Stream::kPhotometric, 1 + static_cast<uint64_t>(k));
+    Frame frame;
+    frame.id = k;
+    frame.timestamp = path.start_time + k * path.keyframe_interval;
+    char name[32];
+    std::snprintf(name, sizeof(name), "images/%06d.png", k);
+    frame.image = name;
+    frame.cam_from_world = world_from_cam_init_[k].Inverse();
+    frame.a = a_true_[k] + options_.drift.a_sigma * rng.Gaussian();
+    frame.b = b_true_[k] + options_.drift.b_sigma * rng.Gaussian();
+    map.frames.push_back(frame);
+    map.groundtruth.push_back({frame.timestamp, world_from_cam_[k]});
+    out->cam_from_world_true.push_back(world_from_cam_[k].Inverse());
+  }
+  out->a_true = a_true_;
+  out->b_true = b_true_;
+  out->odometry_scale = scale_init_;
+  out->lap = lap_;
+
+  SyntheticStats& stats = out->stats;
+  for (int k = 0; k < n; ++k) {
+    KeyframeResult& result = (*results)[k];
+    Rng rng(seed_, Stream::kPointNoise, k);
+    for (const HostedPoint& hosted : result.points) {
+      Point point;
+      point.id = static_cast<PointId>(map.points.size());
+      point.host = k;
+      point.uv_host = hosted.pixel.cast<double>();
+      point.inv_dist_host = hosted.inv_dist_true / scale_init_[k] *
+                            std::exp(options_.drift.inv_dist_sigma * rng.Gaussian());
+      for (int target : hosted.targets) {
+        map.observations.push_back({point.id, static_cast<FrameId>(target)});
+      }
+      map.points.push_back(point);
+      out->inv_dist_true.push_back(hosted.inv_dist_true);
+    }
+    stats.num_selected += result.stats.num_selected;
+    stats.num_depth_edge += result.stats.num_depth_edge;
+    stats.num_unobserved += result.stats.num_unobserved;
+    stats.num_candidates += result.stats.num_candidates;
+    stats.num_outside += result.stats.num_outside;
+    stats.num_occluded += result.stats.num_occluded;
+    stats.num_view_change += result.stats.num_view_change;
+    out->images.push_back(std::move(result.image));
+    result = KeyframeResult();
+  }
+}
+
+void Generator::MakeLoops(SyntheticMap* out) const {
+  const LoopOptions& loops = options_.loops;
+  const int n = static_cast<int>(world_from_cam_.size());
+  const double max_cos = std::cos(kDegToRad * loops.max_angle_deg);
+  int last_b = std::numeric_limits<int>::min() / 2;
+  for (int b = 0; b < n; ++b) {
+    if (lap_[b] == 0 || b - last_b < loops.min_separation) continue;
+    const Vec3 forward_b = world_from_cam_[b].RotationMatrix().col(2);
+    int best_a = -1;
+    double best_distance = loops.max_distance;
+    for (int a = 0; a < n && lap_[a] < lap_[b]; ++a) {
+      const double distance =
+          (world_from_cam_[a].translation - world_from_cam_[b].translation).norm();
+      if (distance <= best_distance &&
+          world_from_cam_[a].RotationMatrix().col(2).dot(forward_b) >= max_cos) {
+        best_distance = distance;
+        best_a = a;
+      }
+    }
+    if (best_a < 0) continue;
+    last_b = b;
+    Rng rng(seed_, Stream::kLoops, b);
+    const SE3 a_from_b = world_from_cam_[best_a].Inverse() * world_from_cam_[b];
+    const Quat rotation =
+        a_from_b.rotation *
+        ExpSO3(kDegToRad * loops.rotation_sigma_deg * rng.Gaussian3());
+    const Vec3 translation = scale_init_[best_a] * a_from_b.translation +
+                             loops.translation_sigma * rng.Gaussian3();
+    const double scale = scale_init_[best_a] / scale_init_[b] *
+                         std::exp(loops.scale_sigma * rng.Gaussian());
+    LoopEdge edge;
+    edge.a = best_a;
+    edge.b = b;
+    edge.a_from_b = Sim3(rotation, translation, scale);
+    out->map.loops.push_back(edge);
+  }
+}
+
+SyntheticMap Generator::Run() {
+  const auto start = std::chrono::steady_clock::now();
+  seed_ = static_cast<uint64_t>(options_.seed);
+
+  MakePath();
+  MakePhotometric();
+  MakeOdometry();
+  scene_ = std::make_unique<Scene>(options_.scene, seed_, clearance_points_);
+  renderer_ = std::make_unique<Renderer>(
+      camera_, options_.imaging.supersampling, options_.imaging.blur);
+  valid_ = cv::Mat(camera_.height(), camera_.width(), CV_8UC1);
+  for (int y = 0; y < camera_.height(); ++y) {
+    for (int x = 0; x < camera_.width(); ++x) {
+      valid_.at<uint8_t>(y, x) = renderer_->PixelValid(x, y) ? 1 : 0;
+    }
+  }
+
+  const int n = static_cast<int>(world_from_cam_.size());
+  spdlog::info("synth: rendering {} keyframes of {}x{} with {} boxes", n,
+               camera_.width(), camera_.height(), scene_->boxes().size());
+  const auto render_start = std::chrono::steady_clock::now();
+  std::vector<KeyframeResult> results(n);
+  std::atomic<int> done{0};
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int k = 0; k < n; ++k) {
+    results[k] = ProcessKeyframe(k);
+    const int count = ++done;
+    if (n >= 100 && count % (n / 10) == 0) {
+      spdlog::info("synth: {}/{} keyframes, {:.1f} s", count, n,
+                   Seconds(render_start));
+    }
+  }
+
+  SyntheticMap out;
+  out.stats.render_seconds = Seconds(render_start);
+  AssembleMap(&results, &out);
+  MakeLoops(&out);
+  out.map.RebuildIndex();
+  out.stats.num_boxes = scene_->boxes().size();
+  out.stats.total_seconds = Seconds(start);
+  return out;
+}
+
+}  // namespace
+
+bool SynthCameraOptions::Check(std::string* why) const {
+  if (width < 16 || height < 16 || width > 8192 || height > 8192) {
+    return Fail(why, "width and height must be in [16, 8192]");
+  }
+  if (intrinsics.size() != 4) {
+    return Fail(why, "intrinsics must have 4 entries (fx, fy, cx, cy)");
+  }
+  try {
+    ToCamera();
+  } catch (const std::invalid_argument& e) {
+    return Fail(why, e.what());
+  }
+  return true;
+}
+
+Camera SynthCameraOptions::ToCamera() const {
+  if (intrinsics.size() != 4) {
+    throw std::invalid_argument("intrinsics must have 4 entries");
+  }
+  return Camera(model, width, height,
+                {intrinsics[0], intrinsics[1], intrinsics[2], intrinsics[3]},
+                distortion);
+}
+
+bool PathOptions::Check(std::string* why) const {
+  if (num_keyframes < 2 || num_keyframes > 1000000) {
+    return Fail(why, "num_keyframes must be in [2, 1e6]");
+  }
+  if (num_laps < 1 || num_laps > 100) return Fail(why, "num_laps must be in [1, 100]");
+  if (center.size() != 2 || radii.size() != 2) {
+    return Fail(why, "center and radii must have 2 entries (x, y)");
+  }
+  if (!(radii[0] > 0.0) || !(radii[1] > 0.0)) return Fail(why, "radii must be > 0");
+  if (height_cycles < 0 || yaw_cycles < 0) {
+    return Fail(why, "height_cycles and yaw_cycles must be >= 0");
+  }
+  if (yaw_turns != 0 && yaw_turns != 1) return Fail(why, "yaw_turns must be 0 or 1");
+  if (!(lap_radius_change >= 0.0 && lap_radius_change * num_laps <= 0.5)) {
+    return Fail(why, "lap_radius_change must be >= 0, at most 0.5 / num_laps");
+  }
+  if (!(rotation_weight >= 0.0)) return Fail(why, "rotation_weight must be >= 0");
+  if (!(keyframe_interval > 0.02)) {
+    return Fail(why, "keyframe_interval must be > 0.02 s (ground-truth pairing)");
+  }
+  if (!(start_time >= 0.0)) return Fail(why, "start_time must be >= 0");
+  return true;
+}
+
+bool ImagingOptions::Check(std::string* why) const {
+  if (supersampling < 1 || supersampling > 8) {
+    return Fail(why, "supersampling must be in [1, 8]");
+  }
+  if (!(noise_sigma >= 0.0)) return Fail(why, "noise_sigma must be >= 0");
+  if (!(blur >= 0.0 && blur <= 10.0)) return Fail(why, "blur must be in [0, 10]");
+  if (!(exposure_amplitude >= 0.0 && exposure_amplitude <= 1.0)) {
+    return Fail(why, "exposure_amplitude must be in [0, 1]");
+  }
+  if (!(offset_amplitude >= 0.0 && offset_amplitude <= 50.0)) {
+    return Fail(why, "offset_amplitude must be in [0, 50]");
+  }
+  if (!(exposure_period > 0.0) || !(offset_period > 0.0)) {
+    return Fail(why, "exposure_period and offset_period must be > 0");
+  }
+  return true;
+}
+
+bool ObservationOptions::Check(std::string* why) const {
+  if (window_size < 2 || window_size > 1000) {
+    return Fail(why, "window_size must be in [2, 1000]");
+  }
+  if (!(margin >= 0.0)) return Fail(why, "margin must be >= 0");
+  if (!(occlusion_tolerance > 0.0 && occlusion_tolerance < 0.5)) {
+    return Fail(why, "occlusion_tolerance must be in (0, 0.5)");
+  }
+  if (!(max_scale_change >= 1.0)) return Fail(why, "max_scale_change must be >= 1");
+  if (!(max_view_angle_deg > 0.0 && max_view_angle_deg <= 180.0)) {
+    return Fail(why, "max_view_angle_deg must be in (0, 180]");
+  }
+  if (!(pattern_depth_tolerance > 0.0)) {
+    return Fail(why, "pattern_depth_tolerance must be > 0");
+  }
+  return true;
+}
+
+bool DriftOptions::Check(std::string* why) const {
+  for (double sigma : {rotation_sigma_deg, translation_sigma, scale_sigma,
+                       inv_dist_sigma, a_sigma, b_sigma}) {
+    if (!(sigma >= 0.0)) return Fail(why, "every drift sigma must be >= 0");
+  }
+  if (rotation_sigma_deg > 10.0 || translation_sigma > 1.0 || scale_sigma > 0.5 ||
+      inv_dist_sigma > 1.0) {
+    return Fail(why,
+                "drift sigmas too large (rotation <= 10 deg, translation <= 1, "
+                "scale <= 0.5, inv_dist <= 1)");
+  }
+  return true;
+}
+
+bool LoopOptions::Check(std::string* why) const {
+  if (!(max_distance > 0.0)) return Fail(why, "max_distance must be > 0");
+  if (!(max_angle_deg > 0.0 && max_angle_deg <= 180.0)) {
+    return Fail(why, "max_angle_deg must be in (0, 180]");
+  }
+  if (min_separation < 1) return Fail(why, "min_separation must be >= 1");
+  if (!(rotation_sigma_deg >= 0.0) || !(translation_sigma >= 0.0) ||
+      !(scale_sigma >= 0.0)) {
+    return Fail(why, "loop noise sigmas must be >= 0");
+  }
+  return true;
+}
+
+bool SceneGeneratorOptions::Check(std::string* why) const {
+  if (seed < 0) return Fail(why, "seed must be >= 0");
+  if (!camera.Check(why) || !scene.Check(why) || !path.Check(why) ||
+      !imaging.Check(why) || !points.Check(why) || !observations.Check(why) ||
+      !drift.Check(why) || !loops.Check(why)) {
+    return false;
+  }
+  // The path must stay inside the room.
+  for (int i = 0; i < 2; ++i) {
+    if (std::abs(path.center[i]) + path.radii[i] + kWallMargin >
+        0.5 * scene.room_size[i]) {
+      return Fail(why, std::string("path leaves the room along ") +
+                           (i == 0 ? "x" : "y") +
+                           ": need |center| + radius + 0.3 m <= room_size / 2");
+    }
+  }
+  const double z_lo = path.height - std::abs(path.height_amplitude) -
+                      std::max(0.0, -path.lap_height_change * path.num_laps);
+  const double z_hi = path.height + std::abs(path.height_amplitude) +
+                      std::max(0.0, path.lap_height_change * path.num_laps);
+  if (z_lo < kWallMargin || z_hi > scene.room_size[2] - kWallMargin) {
+    return Fail(why, "camera height leaves [0.3 m, room height - 0.3 m]");
+  }
+  return true;
+}
+
+std::vector<std::string> PresetNames() { return {"tiny", "small", "euroc"}; }
+
+SceneGeneratorOptions PresetOptions(const std::string& name) {
+  SceneGeneratorOptions o;
+  if (name == "tiny") {
+    o.camera.width = 160;
+    o.camera.height = 120;
+    o.camera.intrinsics = {100.0, 100.0, 79.5, 59.5};
+    o.scene.room_size = {6.0, 6.0, 3.0};
+    o.scene.num_boxes = 8;
+    o.scene.box_size_min = 0.3;
+    o.scene.box_size_max = 1.0;
+    o.scene.box_height_max = 1.8;
+    o.scene.clearance = 0.4;
+    TextureOptions& t = o.scene.texture;
+    t.max_wavelength = 1.5;
+    t.min_wavelength = 0.1;
+    t.blob_cell = 0.7;
+    t.detail_cell = 0.3;
+    t.edge_width = 0.03;
+    t.line_width = 0.05;
+    t.tile_size = 0.8;
+    t.seam_width = 0.1;
+    o.path.num_keyframes = 40;
+    o.path.center = {0.0, -1.2};
+    o.path.radii = {1.2, 0.6};
+    o.path.height_amplitude = 0.2;
+    o.path.yaw_turns = 0;
+    o.path.yaw_offset_deg = 90.0;
+    o.path.yaw_amplitude_deg = 20.0;
+    o.path.yaw_cycles = 1;
+    o.path.pitch_amplitude_deg = 3.0;
+    o.path.roll_amplitude_deg = 2.0;
+    o.path.lap_height_change = 0.12;
+    o.path.lap_yaw_change_deg = 4.0;
+    o.imaging.exposure_period = 16.0;
+    o.imaging.offset_period = 25.0;
+    o.points.num_points = 120;
+    o.drift.rotation_sigma_deg = 0.03;
+    o.drift.scale_sigma = 0.003;
+    o.loops.max_distance = 0.35;
+    o.loops.min_separation = 2;
+  } else if (name == "small") {
+    o.camera.width = 320;
+    o.camera.height = 240;
+    o.camera.intrinsics = {170.0, 170.0, 159.5, 119.5};
+    o.scene.room_size = {8.0, 6.0, 3.0};
+    o.scene.num_boxes = 10;
+    TextureOptions& t = o.scene.texture;
+    t.min_wavelength = 0.05;
+    t.detail_cell = 0.2;
+    t.edge_width = 0.015;
+    t.line_width = 0.03;
+    t.seam_width = 0.06;
+    o.path.num_keyframes = 140;
+    o.path.radii = {2.2, 1.4};
+    o.path.yaw_amplitude_deg = 6.0;
+    o.path.yaw_cycles = 3;
+    o.imaging.exposure_period = 40.0;
+    o.points.num_points = 400;
+    o.drift.rotation_sigma_deg = 0.02;
+    o.drift.scale_sigma = 0.002;
+    o.loops.min_separation = 4;
+  } else if (name == "euroc") {
+    o.camera.model = CameraModel::kRadTan;
+    o.camera.width = 752;
+    o.camera.height = 480;
+    o.camera.intrinsics = {458.654, 457.296, 367.215, 248.375};
+    o.camera.distortion = {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05};
+    o.scene.room_size = {14.0, 10.0, 4.0};
+    o.scene.num_boxes = 16;
+    o.scene.box_size_min = 0.4;
+    o.scene.box_size_max = 1.6;
+    o.scene.box_height_min = 0.4;
+    o.scene.box_height_max = 2.5;
+    o.scene.clearance = 0.6;
+    TextureOptions& t = o.scene.texture;
+    t.max_wavelength = 1.5;
+    t.min_wavelength = 0.03;
+    t.blob_cell = 0.6;
+    t.detail_cell = 0.2;
+    t.edge_width = 0.008;
+    t.line_width = 0.02;
+    t.tile_size = 0.8;
+    t.seam_width = 0.04;
+    o.path.num_keyframes = 700;
+    o.path.num_laps = 3;
+    o.path.radii = {4.2, 2.6};
+    o.path.height = 1.5;
+    o.path.height_amplitude = 0.4;
+    o.path.yaw_amplitude_deg = 8.0;
+    o.path.lap_radius_change = 0.05;
+    o.path.lap_height_change = 0.12;
+    o.imaging.exposure_period = 120.0;
+    o.imaging.offset_period = 200.0;
+    o.points.num_points = 1500;
+    o.drift.rotation_sigma_deg = 0.01;
+    o.drift.scale_sigma = 0.0015;
+    o.loops.min_separation = 10;
+  } else {
+    std::string names;
+    for (const std::string& preset : PresetNames()) {
+      names += (names.empty() ? "" : ", ") + preset;
+    }
+    ThrowInputError("command line", 0, "preset",
+                    "unknown preset '" + name + "' (expected one of: " + names + ")");
+  }
+  return o;
+}
+
+SyntheticMap GenerateSyntheticMap(const SceneGeneratorOptions& options) {
+  std::string why;
+  if (!options.Check(&why)) {
+    ThrowInputError("synthetic scene options", 0, "", why);
+  }
+  return Generator(options).Run();
+}
+
+void WriteSyntheticMap(const SyntheticMap& synthetic,
+                       const std::string& directory) {
+  WriteMap(synthetic.map, directory, &synthetic.images);
+}
+
+}  // namespace synth
+}  // namespace dpba
