@@ -28,3 +28,10 @@ dpba_add_test(pgo_test common/pgo_test.cc)
 dpba_add_test(synth_test tools/synth_test.cc)
 target_link_libraries(synth_test PRIVATE dpba_synth_lib)
 dpba_add_test(photometric_residual_test common/photometric_residual_test.cc)
+
+# End-to-end: mpirun -np 1 and 3 dpba_master on a generated scene, and clean
+# failures on bad input.
+add_test(NAME dpba_master_end_to_end
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/master/dpba_master_test.sh"
+          "${PROJECT_BINARY_DIR}/bin" "${CMAKE_CURRENT_BINARY_DIR}/dpba_master_test")
+set_tests_properties(dpba_master_end_to_end PROPERTIES TIMEOUT 600)
