@@ -1,2 +1,4 @@
 add_executable(dpba_bench_residual residual_throughput.cc)
 target_link_libraries(dpba_bench_residual PRIVATE dpba_common)
+add_executable(dpba_bench_pba pba_lm_iteration.cc)
+target_link_libraries(dpba_bench_pba PRIVATE dpba_common dpba_synth_lib)

@@ -14,6 +14,8 @@ add_library(dpba_common STATIC
   map_io.cc
   map_stats.cc
   memory.cc
+  pba.cc
+  photometric_problem.cc
   photometric_residual.cc
   pgo.cc
   trajectory.cc

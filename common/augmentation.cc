@@ -85,18 +85,20 @@ std::vector<std::pair<int64_t, int64_t>> CandidatePairIndices(
   for (const LoopEdge& loop : map.loops) {
     const int64_t a = FrameIndexOrThrow(map, loop.a, "a loop edge");
     const int64_t b = FrameIndexOrThrow(map, loop.b, "a loop edge");
-    std::vector<int64_t> side_a = index.neighbours[a];
-    side_a.push_back(a);
-    std::vector<int64_t> side_b = index.neighbours[b];
-    side_b.push_back(b);
-    for (int64_t i : side_a) {
-      for (int64_t j : side_b) {
-        const std::vector<int64_t>& joined = index.neighbours[i];
-        if (i != j && !std::binary_search(joined.begin(), joined.end(), j)) {
-          pairs.emplace_back(std::min(i, j), std::max(i, j));
+    // Keyframe a with b and b's neighbours, and b with a and a's.
+    const auto add_pairs = [&](int64_t keyframe, int64_t partner) {
+      std::vector<int64_t> candidates = index.neighbours[partner];
+      candidates.push_back(partner);
+      const std::vector<int64_t>& joined = index.neighbours[keyframe];
+      for (int64_t j : candidates) {
+        if (j != keyframe &&
+            !std::binary_search(joined.begin(), joined.end(), j)) {
+          pairs.emplace_back(std::min(keyframe, j), std::max(keyframe, j));
         }
       }
-    }
+    };
+    add_pairs(a, b);
+    add_pairs(b, a);
   }
   std::sort(pairs.begin(), pairs.end());
   pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());

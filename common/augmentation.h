@@ -5,12 +5,14 @@
 // - The observation graph is that of the map as given (before any
 //   observation is added): frames i and j are joined when a point hosted in
 //   one is observed in the other.
-// - Each loop edge (a, b), with or without a measurement, yields the
-//   candidate pairs ({a} ∪ N(a)) × ({b} ∪ N(b)), where N(x) are x's direct
-//   neighbours in the observation graph. Only new edges are candidates
-//   ("a set of new candidate edges"): pairs already joined in the graph and
-//   pairs {i, i} are skipped. Pairs are unordered and deduplicated over all
-//   loops.
+// - "For each keyframe we consider the set of all keyframes connected via
+//   loop-closure edges, and their direct neighbors in the observation
+//   graph": each loop edge (a, b), with or without a measurement, yields the
+//   candidate pairs {a} x ({b} ∪ N(b)) and {b} x ({a} ∪ N(a)), where N(x)
+//   are x's direct neighbours in the observation graph. Only new edges are
+//   candidates ("a set of new candidate edges"): pairs already joined in the
+//   graph and pairs {i, i} are skipped. Pairs are unordered and
+//   deduplicated over all loops.
 // - For a candidate pair {i, j}, every point hosted in i is reprojected into
 //   j and every point hosted in j into i:
 //     point_target = target_from_world * world_from_host * point_host,

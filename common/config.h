@@ -5,8 +5,12 @@
 
 #include <string>
 
+#include "common/augmentation.h"
 #include "common/evaluation.h"
 #include "common/logging.h"
+#include "common/pba.h"
+#include "common/pgo.h"
+#include "common/photometric_residual.h"
 
 namespace dpba {
 
@@ -15,13 +19,22 @@ struct RunConfig {
   std::string output;  // output directory (relative to the config file)
   LoggingOptions logging;
   AteOptions evaluation;
+  PgoOptions pgo;
+  AugmentationOptions augmentation;
+  PhotometricOptions photometric;
+  PbaOptions pba;
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
-    v("map", &map, "input map directory (MAP_FORMAT.md)");
+    v("map", &map, "input map directory (map format version 1)");
     v("output", &output, "output directory, created if missing");
     v("logging", &logging, "log output");
     v("evaluation", &evaluation, "trajectory evaluation against ground truth");
+    v("pgo", &pgo, "Sim(3) pose-graph optimisation (sec. 3.1)");
+    v("augmentation", &augmentation,
+      "new observations across loop edges (sec. 3.2)");
+    v("photometric", &photometric, "the photometric residual (eq. 2-3)");
+    v("pba", &pba, "central Levenberg-Marquardt (sec. 3.4)");
   }
   bool Check(std::string* why) const;
 };

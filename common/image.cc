@@ -48,31 +48,29 @@ Image::Image(const cv::Mat& grey_or_colour) {
 
   width_ = intensity.cols;
   height_ = intensity.rows;
-  pixels_.resize(static_cast<size_t>(width_) * height_);
+  intensity_.resize(static_cast<size_t>(width_) * height_);
   for (int y = 0; y < height_; ++y) {
     const float* row = intensity.ptr<float>(y);
-    for (int x = 0; x < width_; ++x) {
-      pixels_[static_cast<size_t>(y) * width_ + x][0] = row[x];
-    }
-  }
-  // Central differences inside; one-sided differences on the border rows and
-  // columns (zero along a dimension of size 1).
-  for (int y = 0; y < height_; ++y) {
-    const int y0 = std::max(y - 1, 0);
-    const int y1 = std::min(y + 1, height_ - 1);
-    for (int x = 0; x < width_; ++x) {
-      const int x0 = std::max(x - 1, 0);
-      const int x1 = std::min(x + 1, width_ - 1);
-      Eigen::Vector3f& p = pixels_[static_cast<size_t>(y) * width_ + x];
-      p[1] = x1 > x0 ? (Intensity(x1, y) - Intensity(x0, y)) / (x1 - x0) : 0.f;
-      p[2] = y1 > y0 ? (Intensity(x, y1) - Intensity(x, y0)) / (y1 - y0) : 0.f;
-    }
+    std::copy(row, row + width_, &intensity_[static_cast<size_t>(y) * width_]);
   }
 }
 
 float Image::Intensity(int x, int y) const {
   assert(x >= 0 && x < width_ && y >= 0 && y < height_);
-  return pixels_[static_cast<size_t>(y) * width_ + x][0];
+  return intensity_[static_cast<size_t>(y) * width_ + x];
+}
+
+Eigen::Vector3f Image::PixelWithGradient(int x, int y) const {
+  // Central differences inside; one-sided differences on the border rows and
+  // columns (zero along a dimension of size 1).
+  const int x0 = std::max(x - 1, 0);
+  const int x1 = std::min(x + 1, width_ - 1);
+  const int y0 = std::max(y - 1, 0);
+  const int y1 = std::min(y + 1, height_ - 1);
+  return Eigen::Vector3f(
+      Intensity(x, y),
+      x1 > x0 ? (Intensity(x1, y) - Intensity(x0, y)) / (x1 - x0) : 0.f,
+      y1 > y0 ? (Intensity(x, y1) - Intensity(x, y0)) / (y1 - y0) : 0.f);
 }
 
 bool Image::InBounds(double u, double v, double margin) const {
@@ -82,18 +80,37 @@ bool Image::InBounds(double u, double v, double margin) const {
 
 Eigen::Vector3f Image::Interpolate(double u, double v) const {
   assert(InBounds(u, v, 0.0));
-  const int x = static_cast<int>(u);
-  const int y = static_cast<int>(v);
+  if (width_ < 4 || height_ < 4) {
+    const int x = static_cast<int>(u);
+    const int y = static_cast<int>(v);
+    const float du = static_cast<float>(u - x);
+    const float dv = static_cast<float>(v - y);
+    // At u = width-2 (v = height-2) the far column (row) has weight 0.
+    const int x1 = std::min(x + 1, width_ - 1);
+    const int y1 = std::min(y + 1, height_ - 1);
+    return (1.f - dv) * ((1.f - du) * PixelWithGradient(x, y) +
+                         du * PixelWithGradient(x1, y)) +
+           dv * ((1.f - du) * PixelWithGradient(x, y1) +
+                 du * PixelWithGradient(x1, y1));
+  }
+  // At u = width-2 the cell [width-3, width-2] with du = 1 gives the same
+  // value as [width-2, width-1] with du = 0, and keeps all four corners off
+  // the border, where the central differences below apply (likewise v).
+  const int x = std::min(static_cast<int>(u), width_ - 3);
+  const int y = std::min(static_cast<int>(v), height_ - 3);
   const float du = static_cast<float>(u - x);
   const float dv = static_cast<float>(v - y);
-  const Eigen::Vector3f* p = &pixels_[static_cast<size_t>(y) * width_ + x];
-  // At u = width-2 (v = height-2) the far column (row) has weight 0.
-  return (1.f - dv) * ((1.f - du) * p[0] + du * p[1]) +
-         dv * ((1.f - du) * p[width_] + du * p[width_ + 1]);
+  const int w = width_;
+  const float* p = &intensity_[static_cast<size_t>(y) * w + x];
+  const auto corner = [w](const float* q) {
+    return Eigen::Vector3f(q[0], (q[1] - q[-1]) / 2.f, (q[w] - q[-w]) / 2.f);
+  };
+  return (1.f - dv) * ((1.f - du) * corner(p) + du * corner(p + 1)) +
+         dv * ((1.f - du) * corner(p + w) + du * corner(p + w + 1));
 }
 
 size_t Image::NumBytes() const {
-  return pixels_.size() * sizeof(Eigen::Vector3f);
+  return intensity_.size() * sizeof(float);
 }
 
 Image LoadImage(const std::string& path) {

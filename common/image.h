@@ -1,6 +1,9 @@
-// Grayscale float image with precomputed gradients and bilinear
-// interpolation of intensity and gradient together (the idea of DSO's
-// getInterpolatedElement33). Intensities are grey levels in 0..255.
+// Grayscale float image with bilinear interpolation of intensity and
+// gradient together (the idea of DSO's getInterpolatedElement33).
+// Intensities are grey levels in 0..255. Only intensities are stored (4
+// bytes per pixel, a third of storing the gradients too: the images are a
+// large part of a problem's memory); Interpolate computes the central
+// differences of its 4x4 neighbourhood on the fly.
 #pragma once
 
 #include <string>
@@ -18,8 +21,7 @@ class Image {
  public:
   Image() = default;
   // From an 8-bit (CV_8U: 0..255) or 16-bit (CV_16U: scaled by 255/65535)
-  // single-channel image; colour (CV_8UC3, BGR) is converted to grey. Also
-  // computes the central-difference gradients.
+  // single-channel image; colour (CV_8UC3, BGR) is converted to grey.
   explicit Image(const cv::Mat& grey_or_colour);
 
   int width() const { return width_; }
@@ -33,8 +35,10 @@ class Image {
   // Interpolate is defined (1 <= u <= width-2, likewise v, shrunk by margin).
   bool InBounds(double u, double v, double margin) const;
 
-  // Bilinear interpolation of (I, dI/du, dI/dv) at (u, v). Requires
-  // InBounds(u, v, 0).
+  // Bilinear interpolation of (I, dI/du, dI/dv) at (u, v), the gradient
+  // being the bilinear interpolation of the pixels' central differences
+  // (one-sided on the border rows and columns, zero along a dimension of
+  // size 1). Requires InBounds(u, v, 0).
   Eigen::Vector3f Interpolate(double u, double v) const;
 
   // Bytes held by the pixel data (for memory reports).
@@ -43,8 +47,10 @@ class Image {
  private:
   int width_ = 0;
   int height_ = 0;
-  // Row-major (I, dx, dy) per pixel.
-  std::vector<Eigen::Vector3f> pixels_;
+  // (I, dI/dx, dI/dy) of pixel (x, y), with the border rule of Interpolate.
+  Eigen::Vector3f PixelWithGradient(int x, int y) const;
+
+  std::vector<float> intensity_;  // row-major
 };
 
 // Reads an image file with OpenCV (8/16-bit grey or colour). Throws

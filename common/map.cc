@@ -48,4 +48,13 @@ std::vector<TimedPose> FrameTrajectory(const Map& map) {
   return trajectory;
 }
 
+bool PointInWorld(const Map& map, const Point& point, Vec3* point_world) {
+  Vec3 bearing_host;
+  if (!map.camera.Unproject(point.uv_host, &bearing_host)) return false;
+  const Frame& host = map.frames[map.FrameIndex(point.host)];
+  *point_world =
+      host.cam_from_world.Inverse() * (bearing_host / point.inv_dist_host);
+  return true;
+}
+
 }  // namespace dpba

@@ -73,4 +73,9 @@ struct Map {
 // Camera-to-world poses of all frames, sorted by timestamp (for TUM output).
 std::vector<TimedPose> FrameTrajectory(const Map& map);
 
+// A landmark's position in world coordinates: the host's world_from_cam
+// applied to bearing / inv_dist. Needs RebuildIndex() to be current; false
+// when the host pixel cannot be unprojected.
+bool PointInWorld(const Map& map, const Point& point, Vec3* point_world);
+
 }  // namespace dpba

@@ -21,6 +21,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "common/error.h"
+#include "common/file_util.h"
 
 namespace dpba {
 namespace options_internal {
@@ -149,10 +150,7 @@ class SaveVisitor {
       } else if constexpr (std::is_same_v<F, std::vector<double>>) {
         *out_ << YAML::Flow << *field;
       } else if constexpr (std::is_floating_point_v<F>) {
-        std::ostringstream text;
-        text.precision(17);
-        text << *field;
-        *out_ << text.str();
+        *out_ << FormatDouble(*field);
       } else {
         *out_ << *field;
       }

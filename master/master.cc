@@ -14,7 +14,7 @@
 #include "common/file_util.h"
 #include "common/map_io.h"
 #include "common/memory.h"
-#include "common/trajectory.h"
+#include "master/pipeline.h"
 #include "master/run_report.h"
 
 namespace dpba {
@@ -95,21 +95,19 @@ int Run(const std::vector<std::string>& args, proto::Communicator& comm,
   report.map_directory = config.map;
   report.alignment = config.evaluation.alignment;
 
-  StageReport init{"init", std::nullopt, 0.0};
   const auto load_start = std::chrono::steady_clock::now();
   Map map = ReadMap(config.map);
   report.map_stats = ComputeMapStats(map);
-  const std::vector<TimedPose> trajectory = FrameTrajectory(map);
-  WriteTum(config.output + "/trajectory_init.tum", trajectory);
-  if (!map.groundtruth.empty()) {
-    init.ate = ComputeAte(map.groundtruth, trajectory, config.evaluation);
-  }
-  init.time_s = SecondsSince(load_start);
   spdlog::info("loaded {} keyframes, {} points, {} observations in {:.2f} s",
                report.map_stats.num_frames, report.map_stats.num_points,
-               report.map_stats.num_observations, init.time_s);
-  if (init.ate) spdlog::info("init ATE rmse {:.6f} m", init.ate->rmse);
-  report.stages.push_back(init);
+               report.map_stats.num_observations, SecondsSince(load_start));
+  if (comm.size() > 1) {
+    spdlog::warn(
+        "the distributed solver is not available yet: rank 0 runs the "
+        "central pipeline and the {} worker(s) only report",
+        comm.size() - 1);
+  }
+  RunCentralPipeline(config, &map, &report);
 
   *workers_released = true;
   std::vector<proto::WorkerReport> worker_reports = FinishWorkers(comm);

@@ -35,9 +35,12 @@ std::string RunReportToJson(const RunReport& report) {
                  {"graph_components", s.num_graph_components},
                  {"largest_component_frames", s.largest_component_frames}};
   json ate = json::object();
-  json time = json::object();
+  json stages = json::object();
   for (const StageReport& stage : report.stages) {
-    time[stage.name] = stage.time_s;
+    json entry = {{"ran", stage.ran}, {"time_s", stage.time_s}};
+    if (!stage.ran) entry["skipped_reason"] = stage.skipped_reason;
+    for (const auto& [name, value] : stage.figures) entry[name] = value;
+    stages[stage.name] = entry;
     if (!stage.ate) continue;
     const AteResult& a = *stage.ate;
     ate[stage.name] = {{"alignment", ToString(report.alignment)},
@@ -49,9 +52,9 @@ std::string RunReportToJson(const RunReport& report) {
                        {"min", a.min},
                        {"max", a.max}};
   }
-  time["total"] = report.total_time_s;
   root["ate"] = ate;
-  root["time_s"] = time;
+  root["stages"] = stages;
+  root["total_time_s"] = report.total_time_s;
   json ranks = json::array();
   for (const proto::WorkerReport& rank : report.ranks) {
     ranks.push_back({{"rank", rank.rank},
@@ -78,10 +81,16 @@ std::string RunReportToTable(const RunReport& report) {
          " component(s), largest " +
          std::to_string(s.largest_component_frames) + " keyframes\n";
   out += "\n  stage    ATE rmse [m]  ATE median [m]  ATE max [m]  time [s]\n";
+  const StageReport* first_with_ate = nullptr;
   for (const StageReport& stage : report.stages) {
-    char line[160];
-    if (stage.ate) {
-      std::snprintf(line, sizeof(line), "  %-7s  %12.6f  %14.6f  %11.6f  %8.2f\n",
+    char line[200];
+    if (!stage.ran) {
+      std::snprintf(line, sizeof(line), "  %-7s  skipped: %s\n",
+                    stage.name.c_str(), stage.skipped_reason.c_str());
+    } else if (stage.ate) {
+      if (!first_with_ate) first_with_ate = &stage;
+      std::snprintf(line, sizeof(line),
+                    "  %-7s  %12.6f  %14.6f  %11.6f  %8.2f\n",
                     stage.name.c_str(), stage.ate->rmse, stage.ate->median,
                     stage.ate->max, stage.time_s);
     } else {
@@ -90,12 +99,19 @@ std::string RunReportToTable(const RunReport& report) {
     }
     out += line;
   }
-  if (report.stages.empty() || !report.stages.front().ate) {
-    out += "  (no ground truth: ATE not evaluated)\n";
-  } else {
+  if (first_with_ate) {
     out += "  ATE after " + ToString(report.alignment) + " alignment over " +
-           std::to_string(report.stages.front().ate->num_pairs) +
-           " keyframes\n";
+           std::to_string(first_with_ate->ate->num_pairs) + " keyframes\n";
+  } else {
+    out += "  (no ground truth: ATE not evaluated)\n";
+  }
+  for (const StageReport& stage : report.stages) {
+    if (stage.figures.empty()) continue;
+    out += "  " + stage.name + ":";
+    for (const auto& [name, value] : stage.figures) {
+      out += " " + name + " " + Format("%.6g", value);
+    }
+    out += "\n";
   }
   out += "\n  rank  role    peak RSS      sent        received\n";
   for (const proto::WorkerReport& rank : report.ranks) {

@@ -14,9 +14,13 @@
 namespace dpba {
 
 struct StageReport {
-  std::string name;             // init, pgo, pba, dpba
-  std::optional<AteResult> ate;  // when the map has ground truth
-  double time_s = 0.0;          // wall time of the stage
+  std::string name;              // init, pgo, augment, pba, dpba
+  bool ran = true;
+  std::string skipped_reason;    // when !ran
+  std::optional<AteResult> ate;  // of the poses after the stage
+  double time_s = 0.0;           // wall time of the stage
+  // Stage-specific figures (costs, counts, iterations), in this order.
+  std::vector<std::pair<std::string, double>> figures;
 };
 
 struct RunReport {

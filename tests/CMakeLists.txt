@@ -35,3 +35,7 @@ add_test(NAME dpba_master_end_to_end
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/master/dpba_master_test.sh"
           "${PROJECT_BINARY_DIR}/bin" "${CMAKE_CURRENT_BINARY_DIR}/dpba_master_test")
 set_tests_properties(dpba_master_end_to_end PROPERTIES TIMEOUT 600)
+dpba_add_test(photometric_problem_test common/photometric_problem_test.cc)
+target_link_libraries(photometric_problem_test PRIVATE dpba_synth_lib)
+dpba_add_test(pba_test common/pba_test.cc)
+target_link_libraries(pba_test PRIVATE dpba_synth_lib)

@@ -139,14 +139,13 @@ std::set<FramePair> BruteForceCandidatePairs(const Map& map) {
   }
   std::set<FramePair> pairs;
   for (const LoopEdge& loop : map.loops) {
-    std::set<FrameId> side_a = neighbours[loop.a];
-    side_a.insert(loop.a);
-    std::set<FrameId> side_b = neighbours[loop.b];
-    side_b.insert(loop.b);
-    for (FrameId i : side_a) {
-      for (FrameId j : side_b) {
-        if (i != j && !neighbours[i].count(j)) {
-          pairs.emplace(std::min(i, j), std::max(i, j));
+    for (const auto& [keyframe, partner] :
+         {std::pair(loop.a, loop.b), std::pair(loop.b, loop.a)}) {
+      std::set<FrameId> side = neighbours[partner];
+      side.insert(partner);
+      for (FrameId j : side) {
+        if (j != keyframe && !neighbours[keyframe].count(j)) {
+          pairs.emplace(std::min(keyframe, j), std::max(keyframe, j));
         }
       }
     }
@@ -252,11 +251,16 @@ TEST(AugmentMap, CandidatePairsFollowLoopsAndTheirNeighbours) {
   EXPECT_EQ(pairs.size(), expected.size());
   EXPECT_TRUE(std::is_sorted(pairs.begin(), pairs.end()));
   // Loop (3, 15): frame 3 neighbours 1..5 and 15, frame 15 neighbours
-  // 13..17 and 3. Loop (8, 20): 6..10 x 18..22.
-  EXPECT_TRUE(expected.count({1, 17}));
-  EXPECT_FALSE(expected.count({3, 5}));   // already joined: not a new edge
-  EXPECT_FALSE(expected.count({3, 15}));  // the loop itself is observed
-  EXPECT_TRUE(expected.count({10, 18}));
+  // 13..17 and 3; candidates are 3 x {13..17} and 15 x {1..5}, less pairs
+  // already joined. Loop (8, 20): 8 x {18..22} and 20 x {6..10}.
+  EXPECT_TRUE(expected.count({3, 17}));
+  EXPECT_TRUE(expected.count({1, 15}));
+  EXPECT_TRUE(expected.count({8, 18}));
+  EXPECT_TRUE(expected.count({10, 20}));
+  EXPECT_FALSE(expected.count({1, 17}));   // neighbours of both ends
+  EXPECT_FALSE(expected.count({10, 18}));
+  EXPECT_FALSE(expected.count({3, 5}));    // already joined: not a new edge
+  EXPECT_FALSE(expected.count({3, 15}));   // the loop itself is observed
   EXPECT_FALSE(expected.count({0, 20}));
   EXPECT_FALSE(expected.count({6, 17}));
 }

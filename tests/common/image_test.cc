@@ -189,7 +189,7 @@ TEST(Image, RejectsUnsupportedTypes) {
 
 TEST(Image, NumBytesCountsPixelData) {
   const Image image(RandomImage8U(20, 10, 7));
-  EXPECT_EQ(image.NumBytes(), 20u * 10u * 3u * sizeof(float));
+  EXPECT_EQ(image.NumBytes(), 20u * 10u * sizeof(float));  // intensities only
 }
 
 TEST(LoadImage, ReadsEightAndSixteenBitPng) {

@@ -1,0 +1,281 @@
+// Time and memory of the central pba problem (eq. 1) per LM iteration and
+// observation: builds the problem of a generated (or read) map, runs a fixed
+// number of single-threaded LM iterations with the analytic Jacobians, then
+// the same on a subset of the map with analytic and autodiff Jacobians for
+// their ratio. Writes one JSON object to stdout.
+//
+// Usage: dpba_bench_pba [--preset tiny|small|euroc] [--seed S] [--map DIR]
+//                       [--iterations N] [--autodiff_observations M]
+//                       [--linear_solver sparse_schur|iterative_schur]
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <spdlog/spdlog.h>
+
+#include "common/image.h"
+#include "common/map.h"
+#include "common/map_io.h"
+#include "common/memory.h"
+#include "common/pba.h"
+#include "common/photometric_problem.h"
+#include "common/photometric_residual.h"
+#include "tools/synth/scene_generator.h"
+
+namespace dpba {
+namespace {
+
+struct BenchOptions {
+  std::string preset = "small";
+  int64_t seed = 1;
+  std::string map_directory;  // read instead of generating when set
+  int iterations = 5;
+  int64_t autodiff_observations = 300000;
+  LinearSolver linear_solver = LinearSolver::kSparseSchur;
+};
+
+// Ceres' Jacobian values of one photometric block: 8 rows over the tangent
+// sizes 8 + 8 + 1.
+constexpr int64_t kJacobianBytesPerObservation =
+    kPatternSize * (2 * kFrameTangentSize + 1) * sizeof(double);
+// Ceres' ResidualBlock (its fields and the 3 parameter-block pointers) and
+// the cost function's parameter_block_sizes allocation, approximately.
+constexpr int64_t kCeresResidualBlockBytes = 48 + 3 * 8 + 32;
+
+// Lets the next VmHWM reading start from the current RSS (Linux >= 4.0).
+void ResetPeakRss() { std::ofstream("/proc/self/clear_refs") << "5"; }
+
+// Frames [0, num_frames) with the points hosted there and their
+// observations inside the range.
+PhotometricProblemData Prefix(const PhotometricProblemData& all,
+                              int64_t num_frames) {
+  PhotometricProblemData prefix;
+  prefix.camera = all.camera;
+  prefix.frames.assign(all.frames.begin(), all.frames.begin() + num_frames);
+  std::vector<int64_t> local_point(all.inv_dist.size(), -1);
+  for (const PhotometricObservation& obs : all.observations) {
+    if (obs.host >= num_frames || obs.target >= num_frames) continue;
+    if (local_point[obs.point] < 0) {
+      local_point[obs.point] = static_cast<int64_t>(prefix.inv_dist.size());
+      prefix.point_hosts.push_back(obs.host);
+      prefix.patches.push_back(all.patches[obs.point]);
+      prefix.inv_dist.push_back(all.inv_dist[obs.point]);
+    }
+    PhotometricObservation local = obs;
+    local.point = local_point[obs.point];
+    prefix.observations.push_back(local);
+  }
+  return prefix;
+}
+
+struct LmFigures {
+  int64_t observations = 0;
+  int iterations = 0;
+  double build_seconds = 0.0;
+  double preprocess_seconds = 0.0;  // Ceres' time outside the minimiser
+  double us_per_observation_iteration = 0.0;
+  double evaluation_us = 0.0;  // per observation and iteration
+  double linear_solver_us = 0.0;
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+};
+
+LmFigures RunLm(PhotometricProblemData data,
+                const std::vector<const Image*>& images,
+                PhotometricJacobians jacobians, const BenchOptions& options) {
+  PhotometricOptions photometric;
+  photometric.jacobians = jacobians;
+  LmFigures figures;
+  figures.observations = static_cast<int64_t>(data.observations.size());
+  const auto start = std::chrono::steady_clock::now();
+  PhotometricProblem problem(std::move(data), images, photometric,
+                             PbaOptions().min_inv_dist);
+  figures.build_seconds = std::chrono::duration<double>(
+                              std::chrono::steady_clock::now() - start)
+                              .count();
+  PhotometricSolveOptions solve;
+  solve.max_iterations = options.iterations;
+  solve.function_tolerance = 0.0;
+  solve.gradient_tolerance = 0.0;
+  solve.parameter_tolerance = 0.0;
+  solve.linear_solver = options.linear_solver;
+  solve.count_invalid_pixels = false;
+  const PhotometricSolveSummary summary = problem.Solve(solve);
+  if (!summary.IsSolutionUsable() || summary.num_iterations == 0) {
+    std::cerr << "LM failed: " << summary.message << "\n";
+    std::exit(1);
+  }
+  figures.iterations = summary.num_iterations;
+  const double minimizer_seconds = summary.iterations.back().time_seconds;
+  figures.preprocess_seconds = summary.total_seconds - minimizer_seconds;
+  const double per = 1e6 / (static_cast<double>(figures.observations) *
+                            figures.iterations);
+  figures.us_per_observation_iteration = minimizer_seconds * per;
+  figures.evaluation_us = summary.evaluation_seconds * per;
+  figures.linear_solver_us = summary.linear_solver_seconds * per;
+  figures.initial_cost = summary.initial_photometric_cost;
+  figures.final_cost = summary.final_photometric_cost;
+  return figures;
+}
+
+void PrintLm(const char* name, const LmFigures& f, bool last) {
+  std::printf(
+      "  \"%s\": {\"observations\": %lld, \"iterations\": %d, "
+      "\"build_seconds\": %.2f, \"preprocess_seconds\": %.2f, "
+      "\"us_per_observation_iteration\": %.3f, \"evaluation_us\": %.3f, "
+      "\"linear_solver_us\": %.3f, \"initial_cost\": %.6e, "
+      "\"final_cost\": %.6e}%s\n",
+      name, static_cast<long long>(f.observations), f.iterations,
+      f.build_seconds, f.preprocess_seconds, f.us_per_observation_iteration,
+      f.evaluation_us, f.linear_solver_us, f.initial_cost, f.final_cost,
+      last ? "" : ",");
+}
+
+bool ParseArgs(int argc, char** argv, BenchOptions* options) {
+  for (int a = 1; a + 1 < argc; a += 2) {
+    const std::string key = argv[a];
+    const std::string value = argv[a + 1];
+    char* end = nullptr;
+    const long long number = std::strtoll(value.c_str(), &end, 10);
+    const bool is_number = *end == '\0' && number >= 1;
+    if (key == "--preset") {
+      options->preset = value;
+    } else if (key == "--map") {
+      options->map_directory = value;
+    } else if (key == "--linear_solver") {
+      if (!FromString(value, &options->linear_solver)) return false;
+    } else if (!is_number) {
+      return false;
+    } else if (key == "--seed") {
+      options->seed = number;
+    } else if (key == "--iterations") {
+      options->iterations = static_cast<int>(number);
+    } else if (key == "--autodiff_observations") {
+      options->autodiff_observations = number;
+    } else {
+      return false;
+    }
+  }
+  return argc % 2 == 1;
+}
+
+int Main(int argc, char** argv) {
+  BenchOptions options;
+  if (!ParseArgs(argc, argv, &options)) {
+    std::cerr << "usage: dpba_bench_pba [--preset tiny|small|euroc] [--seed S] "
+                 "[--map DIR] [--iterations N] [--autodiff_observations M] "
+                 "[--linear_solver sparse_schur|iterative_schur]\n";
+    return 2;
+  }
+  spdlog::set_level(spdlog::level::warn);
+  const auto start = std::chrono::steady_clock::now();
+  Map map;
+  std::vector<Image> images;
+  std::string source;
+  if (!options.map_directory.empty()) {
+    MapReadOptions read_options;
+    read_options.check_images = false;
+    map = ReadMap(options.map_directory, read_options);
+    for (const Frame& frame : map.frames) {
+      images.push_back(LoadImage(
+          (std::filesystem::path(map.directory) / frame.image).string()));
+    }
+    source = options.map_directory;
+  } else {
+    synth::SceneGeneratorOptions generator =
+        synth::PresetOptions(options.preset);
+    generator.seed = options.seed;
+    synth::SyntheticMap synthetic = synth::GenerateSyntheticMap(generator);
+    for (const cv::Mat& mat : synthetic.images) images.emplace_back(mat);
+    map = std::move(synthetic.map);
+    source = "preset " + options.preset + " seed " +
+             std::to_string(options.seed);
+  }
+  map.RebuildIndex();
+  const double setup_seconds = std::chrono::duration<double>(
+                                   std::chrono::steady_clock::now() - start)
+                                   .count();
+  int64_t image_bytes = 0;
+  std::vector<const Image*> image_pointers;
+  for (const Image& image : images) {
+    image_bytes += static_cast<int64_t>(image.NumBytes());
+    image_pointers.push_back(&image);
+  }
+
+  // Memory of the central problem from here on: map, images and problem.
+  ResetPeakRss();
+  const int64_t base_rss = CurrentRssBytes();
+  PhotometricProblemData data = MakeCentralProblemData(map, images);
+  const auto num_observations = static_cast<int64_t>(data.observations.size());
+  const int64_t data_bytes =
+      static_cast<int64_t>(data.patches.size() *
+                               (sizeof(HostPatch) + sizeof(double) +
+                                sizeof(int64_t)) +
+                           data.observations.size() *
+                               sizeof(PhotometricObservation) +
+                           data.frames.size() * sizeof(FrameParameters));
+  const LmFigures full = RunLm(std::move(data), image_pointers,
+                               PhotometricJacobians::kAnalytic, options);
+  const int64_t peak_rss = PeakRssBytes();
+  data = MakeCentralProblemData(map, images);
+
+  // A prefix of the map's frames with about autodiff_observations.
+  int64_t num_frames = static_cast<int64_t>(data.frames.size());
+  while (num_frames > 2 &&
+         static_cast<int64_t>(Prefix(data, num_frames).observations.size()) >
+             options.autodiff_observations) {
+    num_frames = std::max<int64_t>(2, num_frames * 3 / 4);
+  }
+  const PhotometricProblemData subset = Prefix(data, num_frames);
+  const std::vector<const Image*> subset_images(
+      image_pointers.begin(), image_pointers.begin() + num_frames);
+  const LmFigures subset_analytic =
+      RunLm(subset, subset_images, PhotometricJacobians::kAnalytic, options);
+  const LmFigures subset_autodiff =
+      RunLm(subset, subset_images, PhotometricJacobians::kAutodiff, options);
+
+  const double n = static_cast<double>(num_observations);
+  const int64_t block_bytes =
+      sizeof(PhotometricCostFunction) + kCeresResidualBlockBytes;
+  std::printf("{\n  \"source\": \"%s\",\n", source.c_str());
+  std::printf("  \"camera\": \"%s %dx%d\",\n",
+              ToString(map.camera.model()).c_str(), map.camera.width(),
+              map.camera.height());
+  std::printf("  \"frames\": %zu,\n  \"points\": %zu,\n  \"observations\": "
+              "%lld,\n",
+              map.frames.size(), map.points.size(),
+              static_cast<long long>(num_observations));
+  std::printf("  \"setup_seconds\": %.1f,\n  \"threads\": 1,\n"
+              "  \"linear_solver\": \"%s\",\n",
+              setup_seconds, ToString(options.linear_solver).c_str());
+  PrintLm("analytic", full, false);
+  PrintLm("subset_analytic", subset_analytic, false);
+  PrintLm("subset_autodiff", subset_autodiff, false);
+  std::printf("  \"autodiff_over_analytic\": %.2f,\n",
+              subset_autodiff.us_per_observation_iteration /
+                  subset_analytic.us_per_observation_iteration);
+  std::printf(
+      "  \"memory\": {\"peak_rss_bytes\": %lld, \"base_rss_bytes\": %lld, "
+      "\"peak_rss_per_observation\": %.0f, "
+      "\"problem_peak_per_observation\": %.0f,\n"
+      "    \"estimate_per_observation\": {\"images\": %.0f, "
+      "\"problem_data\": %.0f, \"residual_blocks\": %.0f, "
+      "\"jacobian\": %.0f}}\n}\n",
+      static_cast<long long>(peak_rss), static_cast<long long>(base_rss),
+      peak_rss / n, (peak_rss - base_rss) / n, image_bytes / n,
+      data_bytes / n, block_bytes * 1.0, kJacobianBytesPerObservation * 1.0);
+  return 0;
+}
+
+}  // namespace
+}  // namespace dpba
+
+int main(int argc, char** argv) { return dpba::Main(argc, argv); }

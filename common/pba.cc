@@ -1,0 +1,144 @@
+#include "common/pba.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <utility>
+
+#include <spdlog/spdlog.h>
+
+#include "common/frame_manifold.h"
+
+namespace dpba {
+
+bool PbaOptions::Check(std::string* why) const {
+  if (max_iterations < 1) {
+    *why = "max_iterations must be >= 1";
+  } else if (!(function_tolerance >= 0.0 && gradient_tolerance >= 0.0 &&
+               parameter_tolerance >= 0.0)) {
+    *why = "function_tolerance, gradient_tolerance and parameter_tolerance "
+           "must be >= 0";
+  } else if (num_threads < 1) {
+    *why = "num_threads must be >= 1";
+  } else if (!(initial_trust_region_radius > 0.0)) {
+    *why = "initial_trust_region_radius must be > 0";
+  } else if (!(min_inv_dist > 0.0)) {
+    *why = "min_inv_dist must be > 0";
+  } else {
+    return true;
+  }
+  return false;
+}
+
+PhotometricProblemData MakeCentralProblemData(
+    const Map& map, const std::vector<Image>& images) {
+  if (images.size() != map.frames.size()) {
+    throw std::invalid_argument("MakeCentralProblemData: need one image per "
+                                "frame");
+  }
+  PhotometricProblemData data;
+  data.camera = map.camera;
+  data.frames.reserve(map.frames.size());
+  for (const Frame& frame : map.frames) {
+    data.frames.push_back(ToFrameParameters(frame));
+  }
+  const size_t num_points = map.points.size();
+  data.point_hosts.resize(num_points);
+  data.patches.resize(num_points);
+  data.inv_dist.resize(num_points);
+  for (size_t q = 0; q < num_points; ++q) {
+    const Point& point = map.points[q];
+    const int64_t host = map.FrameIndex(point.host);
+    if (host < 0) {
+      throw std::invalid_argument("MakeCentralProblemData: point " +
+                                  std::to_string(point.id) +
+                                  " has an unknown host frame");
+    }
+    data.point_hosts[q] = host;
+    data.patches[q] = MakeHostPatch(map.camera, images[host], point.uv_host);
+    data.inv_dist[q] = point.inv_dist_host;
+  }
+  data.observations.resize(map.observations.size());
+  for (size_t n = 0; n < map.observations.size(); ++n) {
+    const Observation& observation = map.observations[n];
+    const int64_t point = map.PointIndex(observation.point);
+    const int64_t target = map.FrameIndex(observation.target);
+    if (point < 0 || target < 0) {
+      throw std::invalid_argument(
+          "MakeCentralProblemData: observation " + std::to_string(n) +
+          " names an unknown point or frame");
+    }
+    PhotometricObservation& obs = data.observations[n];
+    obs.host = data.point_hosts[point];
+    obs.point = point;
+    obs.target = target;
+    obs.weight = 1.0;
+  }
+  // Map order: grouped by host frame, then by point.
+  std::stable_sort(data.observations.begin(), data.observations.end(),
+                   [](const PhotometricObservation& x,
+                      const PhotometricObservation& y) {
+                     return x.host != y.host ? x.host < y.host
+                                             : x.point < y.point;
+                   });
+  return data;
+}
+
+PbaResult RunPba(const PbaOptions& options,
+                 const PhotometricOptions& photometric_options,
+                 const std::vector<Image>& images, Map* map,
+                 const PbaIterationCallback& on_iteration) {
+  std::string why;
+  if (!options.Check(&why)) throw std::invalid_argument("PbaOptions: " + why);
+  map->RebuildIndex();
+  PhotometricProblemData data = MakeCentralProblemData(*map, images);
+  std::vector<const Image*> image_pointers(images.size());
+  for (size_t i = 0; i < images.size(); ++i) image_pointers[i] = &images[i];
+
+  PbaResult result;
+  result.num_frames = static_cast<int64_t>(data.frames.size());
+  result.num_points = static_cast<int64_t>(data.inv_dist.size());
+  result.num_observations = static_cast<int64_t>(data.observations.size());
+  PhotometricProblem problem(std::move(data), std::move(image_pointers),
+                             photometric_options, options.min_inv_dist);
+
+  PhotometricSolveOptions solve_options;
+  solve_options.max_iterations = options.max_iterations;
+  solve_options.initial_trust_region_radius =
+      options.initial_trust_region_radius;
+  solve_options.function_tolerance = options.function_tolerance;
+  solve_options.gradient_tolerance = options.gradient_tolerance;
+  solve_options.parameter_tolerance = options.parameter_tolerance;
+  solve_options.num_threads = options.num_threads;
+  solve_options.linear_solver = options.linear_solver;
+
+  spdlog::info("pba: {} frames, {} points, {} observations", result.num_frames,
+               result.num_points, result.num_observations);
+  result.summary = problem.Solve(
+      solve_options, [&on_iteration](const PhotometricIterationRecord& record,
+                                     const PhotometricProblem& current) {
+        spdlog::info("pba iteration {}: cost {:.6e} step {:.3e} {} radius "
+                     "{:.3e} time {:.2f} s",
+                     record.iteration, record.cost, record.step_norm,
+                     record.iteration == 0
+                         ? "initial"
+                         : (record.successful ? "accepted" : "rejected"),
+                     record.trust_region_radius, record.time_seconds);
+        if (on_iteration) on_iteration(record, current);
+      });
+  const PhotometricSolveSummary& summary = result.summary;
+  spdlog::info("pba: cost {:.6e} -> {:.6e} in {} iterations ({} successful), "
+               "{:.2f} s: {}",
+               summary.initial_photometric_cost, summary.final_photometric_cost,
+               summary.num_iterations, summary.num_successful_iterations,
+               summary.total_seconds, summary.message);
+
+  for (size_t i = 0; i < map->frames.size(); ++i) {
+    SetFrameState(problem.frames()[i], &map->frames[i]);
+  }
+  for (size_t q = 0; q < map->points.size(); ++q) {
+    map->points[q].inv_dist_host = problem.inv_dist()[q];
+  }
+  return result;
+}
+
+}  // namespace dpba

@@ -1,0 +1,244 @@
+#include "common/pba.h"
+
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/evaluation.h"
+#include "common/geometry.h"
+#include "common/image.h"
+#include "common/map.h"
+#include "tools/synth/scene_generator.h"
+
+namespace dpba {
+namespace {
+
+// Costs may not rise between iterations beyond summation rounding.
+constexpr double kMonotoneRelTol = 1e-12;
+// The record's cost and an independent evaluation at the callback's state.
+constexpr double kStateCostRelTol = 1e-7;
+// From a GT-perturbed init, pba must bring these below this fraction of
+// the perturbed values.
+constexpr double kGtInitErrorRatio = 0.5;
+// From the odometry init, the rotation RPE must fall below this fraction, the
+// translation RPE (already near the scene's floor of ~3 mm) must not grow,
+// and the cost must fall below kOdometryCostRatio of the initial one.
+constexpr double kOdometryRotationRpeRatio = 0.8;
+constexpr double kOdometryTranslationRpeRatio = 1.0;
+constexpr double kOdometryCostRatio = 0.5;
+// Final costs after the same iterations with exact and CG Schur steps.
+constexpr double kSolverPathRelTol = 0.02;
+
+struct Scene {
+  synth::SyntheticMap synthetic;
+  std::vector<Image> images;
+};
+
+Scene MakeTinyScene(int64_t seed) {
+  synth::SceneGeneratorOptions options = synth::PresetOptions("tiny");
+  options.seed = seed;
+  Scene scene;
+  scene.synthetic = synth::GenerateSyntheticMap(options);
+  for (const cv::Mat& mat : scene.synthetic.images) {
+    scene.images.emplace_back(mat);
+  }
+  scene.synthetic.map.RebuildIndex();
+  return scene;
+}
+
+// Ground truth with independent per-frame noise of `rotation_rad`,
+// `translation` (m, per axis) and relative depth noise `inv_dist_rel`.
+void SetPerturbedGroundTruth(const synth::SyntheticMap& synthetic,
+                             double rotation_rad, double translation,
+                             double inv_dist_rel, unsigned seed, Map* map) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (size_t i = 0; i < map->frames.size(); ++i) {
+    const SE3& truth = synthetic.cam_from_world_true[i];
+    const Vec3 omega(normal(rng), normal(rng), normal(rng));
+    const Vec3 dt(normal(rng), normal(rng), normal(rng));
+    map->frames[i].cam_from_world =
+        i == 0 ? truth
+               : SE3(ExpSO3(rotation_rad * omega) * truth.rotation,
+                     truth.translation + translation * dt);
+    map->frames[i].a = synthetic.a_true[i];
+    map->frames[i].b = synthetic.b_true[i];
+  }
+  for (size_t q = 0; q < map->points.size(); ++q) {
+    map->points[q].inv_dist_host =
+        synthetic.inv_dist_true[q] * std::exp(inv_dist_rel * normal(rng));
+  }
+}
+
+// Relative pose error between consecutive keyframes (map order): RMS of the
+// rotation angle (rad) and of the translation (in the ground truth's units,
+// the estimate scaled by `scale`) of T_{k+1} T_k⁻¹.
+struct Rpe {
+  double rotation = 0.0;
+  double translation = 0.0;
+};
+
+Rpe ComputeRpe(const Map& map, const std::vector<SE3>& cam_from_world_true,
+               double scale) {
+  Rpe rpe;
+  const size_t n = map.frames.size() - 1;
+  for (size_t k = 0; k < n; ++k) {
+    const SE3 rel = map.frames[k + 1].cam_from_world *
+                    map.frames[k].cam_from_world.Inverse();
+    const SE3 rel_true =
+        cam_from_world_true[k + 1] * cam_from_world_true[k].Inverse();
+    rpe.rotation += LogSO3(rel.rotation * rel_true.rotation.conjugate())
+                        .squaredNorm();
+    rpe.translation +=
+        (scale * rel.translation - rel_true.translation).squaredNorm();
+  }
+  rpe.rotation = std::sqrt(rpe.rotation / n);
+  rpe.translation = std::sqrt(rpe.translation / n);
+  return rpe;
+}
+
+double Ate(const Map& map, double* scale) {
+  const AteResult ate =
+      ComputeAte(map.groundtruth, FrameTrajectory(map), AteOptions());
+  *scale = ate.groundtruth_from_estimate.scale;
+  return ate.rmse;
+}
+
+void ExpectNonIncreasingCosts(const PhotometricSolveSummary& summary) {
+  ASSERT_FALSE(summary.iterations.empty());
+  for (size_t k = 1; k < summary.iterations.size(); ++k) {
+    EXPECT_LE(summary.iterations[k].cost,
+              summary.iterations[k - 1].cost * (1.0 + kMonotoneRelTol))
+        << "iteration " << k;
+  }
+}
+
+TEST(Pba, ConvergesFromPerturbedGroundTruth) {
+  Scene scene = MakeTinyScene(11);
+  Map& map = scene.synthetic.map;
+  // The cost's minimum on this scene lies ~7 mm (ATE) from ground truth
+  // (rendering at 160x120), so the noise must be well above that while
+  // staying inside the basin: 1 cm per axis, 0.1 deg, 5% depth (~0.4 px).
+  SetPerturbedGroundTruth(scene.synthetic, 1.7e-3, 1e-2, 0.05, 1, &map);
+  double scale = 1.0;
+  const double ate_before = Ate(map, &scale);
+  const Rpe rpe_before = ComputeRpe(map, scene.synthetic.cam_from_world_true,
+                                    scale);
+
+  const PbaResult result =
+      RunPba(PbaOptions(), PhotometricOptions(), scene.images, &map);
+  const PhotometricSolveSummary& summary = result.summary;
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+  EXPECT_EQ(result.num_observations,
+            static_cast<int64_t>(map.observations.size()));
+  ExpectNonIncreasingCosts(summary);
+  EXPECT_LT(summary.final_photometric_cost, summary.initial_photometric_cost);
+  EXPECT_EQ(summary.initial_penalty_cost, 0.0);
+
+  const double ate_after = Ate(map, &scale);
+  const Rpe rpe_after =
+      ComputeRpe(map, scene.synthetic.cam_from_world_true, scale);
+  EXPECT_LT(ate_after, kGtInitErrorRatio * ate_before)
+      << ate_before << " -> " << ate_after;
+  EXPECT_LT(rpe_after.rotation, kGtInitErrorRatio * rpe_before.rotation)
+      << rpe_before.rotation << " -> " << rpe_after.rotation;
+  EXPECT_LT(rpe_after.translation, kGtInitErrorRatio * rpe_before.translation)
+      << rpe_before.translation << " -> " << rpe_after.translation;
+}
+
+TEST(Pba, LowersCostAndRpeFromOdometryInit) {
+  Scene scene = MakeTinyScene(12);
+  Map& map = scene.synthetic.map;
+  double scale = 1.0;
+  Ate(map, &scale);
+  const Rpe rpe_before =
+      ComputeRpe(map, scene.synthetic.cam_from_world_true, scale);
+  const PbaResult result =
+      RunPba(PbaOptions(), PhotometricOptions(), scene.images, &map);
+  const PhotometricSolveSummary& summary = result.summary;
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+  ExpectNonIncreasingCosts(summary);
+  EXPECT_LT(summary.final_photometric_cost,
+            kOdometryCostRatio * summary.initial_photometric_cost);
+  Ate(map, &scale);
+  const Rpe rpe_after =
+      ComputeRpe(map, scene.synthetic.cam_from_world_true, scale);
+  EXPECT_LT(rpe_after.translation,
+            kOdometryTranslationRpeRatio * rpe_before.translation)
+      << rpe_before.translation << " -> " << rpe_after.translation;
+  EXPECT_LT(rpe_after.rotation,
+            kOdometryRotationRpeRatio * rpe_before.rotation)
+      << rpe_before.rotation << " -> " << rpe_after.rotation;
+}
+
+TEST(Pba, CallbackSeesEveryIterationAtItsState) {
+  Scene scene = MakeTinyScene(13);
+  Map& map = scene.synthetic.map;
+  PbaOptions options;
+  options.max_iterations = 4;
+  std::vector<PhotometricIterationRecord> seen;
+  const PbaResult result = RunPba(
+      options, PhotometricOptions(), scene.images, &map,
+      [&seen](const PhotometricIterationRecord& record,
+              const PhotometricProblem& problem) {
+        seen.push_back(record);
+        const double cost = problem.EvaluateCost().Total();
+        EXPECT_NEAR(cost, record.cost, kStateCostRelTol * record.cost)
+            << "iteration " << record.iteration;
+      });
+  const PhotometricSolveSummary& summary = result.summary;
+  ASSERT_EQ(seen.size(), summary.iterations.size());
+  EXPECT_EQ(summary.num_iterations, options.max_iterations);
+  for (size_t k = 0; k < seen.size(); ++k) {
+    EXPECT_EQ(seen[k].iteration, static_cast<int>(k));
+    if (k > 0) EXPECT_GE(seen[k].time_seconds, seen[k - 1].time_seconds);
+  }
+  EXPECT_GT(summary.evaluation_seconds, 0.0);
+  EXPECT_GT(summary.linear_solver_seconds, 0.0);
+}
+
+TEST(Pba, IterativeSchurLowersCostLikeSparseSchur) {
+  Scene scene = MakeTinyScene(14);
+  PbaOptions options;
+  options.max_iterations = 5;
+  double final_cost[2];
+  int k = 0;
+  for (LinearSolver solver :
+       {LinearSolver::kSparseSchur, LinearSolver::kIterativeSchur}) {
+    Map map = scene.synthetic.map;
+    options.linear_solver = solver;
+    const PbaResult result =
+        RunPba(options, PhotometricOptions(), scene.images, &map);
+    ASSERT_TRUE(result.summary.IsSolutionUsable()) << result.summary.message;
+    ExpectNonIncreasingCosts(result.summary);
+    final_cost[k++] = result.summary.final_photometric_cost;
+    EXPECT_LT(result.summary.final_photometric_cost,
+              kOdometryCostRatio * result.summary.initial_photometric_cost);
+  }
+  // Inexact (CG) steps take a slightly different path.
+  EXPECT_NEAR(final_cost[1], final_cost[0], kSolverPathRelTol * final_cost[0]);
+}
+
+TEST(PbaOptions, CheckRejectsOutOfRangeValues) {
+  std::string why;
+  EXPECT_TRUE(PbaOptions().Check(&why));
+  PbaOptions options;
+  options.max_iterations = 0;
+  EXPECT_FALSE(options.Check(&why));
+  options = PbaOptions();
+  options.min_inv_dist = 0.0;
+  EXPECT_FALSE(options.Check(&why));
+  options = PbaOptions();
+  options.initial_trust_region_radius = -1.0;
+  EXPECT_FALSE(options.Check(&why));
+  LinearSolver solver = LinearSolver::kSparseSchur;
+  EXPECT_TRUE(FromString("iterative_schur", &solver));
+  EXPECT_EQ(ToString(solver), "iterative_schur");
+  EXPECT_FALSE(FromString("dense_qr", &solver));
+}
+
+}  // namespace
+}  // namespace dpba
