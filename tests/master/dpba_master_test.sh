@@ -38,7 +38,8 @@ for np in 1 3; do
   code=$?
   check "np=$np exits 0 (got $code; $(tail -n 3 "$work/np$np.err" | tr '\n' ' '))" test "$code" -eq 0
   out="$work/out_np$np"
-  for file in config.yaml trajectory_init.tum metrics.json; do
+  for file in config.yaml trajectory_init.tum trajectory_pgo.tum trajectory_pba.tum \
+      convergence.csv points.ply metrics.json map/map.yaml; do
     check "np=$np writes $file" test -s "$out/$file"
   done
   check "np=$np metrics list every rank and an init ATE" python3 - "$out/metrics.json" "$np" <<'PY'
@@ -48,9 +49,13 @@ np = int(sys.argv[2])
 assert [r["rank"] for r in metrics["ranks"]] == list(range(np)), metrics["ranks"]
 assert all(r["peak_rss_bytes"] > 0 for r in metrics["ranks"])
 assert metrics["map"]["frames"] > 0 and metrics["map"]["observations"] > 0
-ate = metrics["ate"]["init"]
-assert ate["pairs"] == metrics["map"]["frames"], ate
-assert 0.0 < ate["rmse"] < 10.0, ate
+for stage in ("init", "pgo", "pba"):
+    ate = metrics["ate"][stage]
+    assert ate["pairs"] == metrics["map"]["frames"], (stage, ate)
+    assert 0.0 < ate["rmse"] < 10.0, (stage, ate)
+pba = metrics["stages"]["pba"]
+assert pba["ran"] and pba["final_cost"] < pba["initial_cost"], pba
+assert metrics["stages"]["augment"]["observations_added"] > 0
 PY
   check "np=$np prints the result table" contains "$work/np$np.out" "ATE rmse"
   check "np=$np trajectory has one pose per keyframe" \

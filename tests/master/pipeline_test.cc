@@ -1,0 +1,164 @@
+#include "master/pipeline.h"
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "common/augmentation.h"
+#include "common/map_io.h"
+#include "common/pgo.h"
+#include "common/trajectory.h"
+#include "tools/synth/scene_generator.h"
+
+namespace dpba {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The tiny scene with drift used by these tests.
+constexpr int64_t kSeed = 3;
+
+synth::SyntheticMap TinyDriftScene() {
+  synth::SceneGeneratorOptions options = synth::PresetOptions("tiny");
+  options.seed = kSeed;
+  return synth::GenerateSyntheticMap(options);
+}
+
+class PipelineTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::path(::testing::TempDir()) / "pipeline_test");
+    fs::remove_all(*dir_);
+    synth::WriteSyntheticMap(TinyDriftScene(), (*dir_ / "map").string());
+    config_ = new RunConfig;
+    config_->map = (*dir_ / "map").string();
+    config_->output = (*dir_ / "out").string();
+    fs::create_directories(config_->output);
+    Map map = ReadMap(config_->map);
+    report_ = new RunReport;
+    RunCentralPipeline(*config_, &map, report_);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete report_;
+    delete config_;
+    delete dir_;
+  }
+
+  static const StageReport& Stage(const std::string& name) {
+    for (const StageReport& stage : report_->stages) {
+      if (stage.name == name) return stage;
+    }
+    ADD_FAILURE() << "no stage " << name;
+    return report_->stages.front();
+  }
+
+  static double Figure(const StageReport& stage, const std::string& name) {
+    for (const auto& [key, value] : stage.figures) {
+      if (key == name) return value;
+    }
+    ADD_FAILURE() << "stage " << stage.name << " has no figure " << name;
+    return 0.0;
+  }
+
+  static fs::path* dir_;
+  static RunConfig* config_;
+  static RunReport* report_;
+};
+
+fs::path* PipelineTest::dir_ = nullptr;
+RunConfig* PipelineTest::config_ = nullptr;
+RunReport* PipelineTest::report_ = nullptr;
+
+TEST_F(PipelineTest, RunsEveryStageInOrder) {
+  std::vector<std::string> names;
+  for (const StageReport& stage : report_->stages) names.push_back(stage.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"init", "pgo", "augment", "pba"}));
+  for (const StageReport& stage : report_->stages) {
+    EXPECT_TRUE(stage.ran) << stage.name << ": " << stage.skipped_reason;
+  }
+}
+
+TEST_F(PipelineTest, PgoReducesInitAteAndPbaReducesPgoAte) {
+  const StageReport& init = Stage("init");
+  const StageReport& pgo = Stage("pgo");
+  const StageReport& pba = Stage("pba");
+  ASSERT_TRUE(init.ate && pgo.ate && pba.ate);
+  EXPECT_LT(pgo.ate->rmse, init.ate->rmse);
+  EXPECT_LT(pba.ate->rmse, pgo.ate->rmse);
+  EXPECT_LT(Figure(pba, "final_cost"), Figure(pba, "initial_cost"));
+}
+
+TEST_F(PipelineTest, AugmentationAddsObservations) {
+  const StageReport& augment = Stage("augment");
+  EXPECT_GT(Figure(augment, "observations_added"), 0.0);
+  EXPECT_GT(Figure(augment, "candidate_pairs"), 0.0);
+}
+
+TEST_F(PipelineTest, WritesTrajectoriesPointsConvergenceAndRefinedMap) {
+  const fs::path out = config_->output;
+  const Map input = ReadMap(config_->map);
+  for (const char* stage : {"init", "pgo", "pba"}) {
+    const std::vector<TimedPose> trajectory =
+        ReadTum((out / (std::string("trajectory_") + stage + ".tum")).string());
+    EXPECT_EQ(trajectory.size(), input.frames.size()) << stage;
+  }
+  EXPECT_GT(fs::file_size(out / "points.ply"), input.points.size() * 15);
+
+  std::ifstream convergence(out / "convergence.csv");
+  std::string line;
+  int rows = -1;  // the header
+  while (std::getline(convergence, line)) ++rows;
+  EXPECT_EQ(rows, Figure(Stage("pba"), "iterations") + 1);
+
+  const Map refined = ReadMap((out / "map").string());
+  EXPECT_EQ(refined.frames.size(), input.frames.size());
+  EXPECT_EQ(refined.points.size(), input.points.size());
+  EXPECT_EQ(refined.observations.size(),
+            input.observations.size() +
+                Figure(Stage("augment"), "observations_added"));
+  EXPECT_EQ(refined.groundtruth.size(), input.groundtruth.size());
+}
+
+// Augmentation on the tiny scene after PGO, checked against the rules of
+// sec. 3.2 with the poses it ran on.
+TEST(PipelineAugmentation, AddsOnlyAcrossLoopCandidatesWithinMarginAndScale) {
+  synth::SyntheticMap synthetic = TinyDriftScene();
+  Map& map = synthetic.map;
+  map.RebuildIndex();
+  ASSERT_TRUE(RunPoseGraphOptimization(PgoOptions{}, &map).ran);
+  const std::vector<std::pair<FrameId, FrameId>> candidates =
+      AugmentationCandidatePairs(map);
+  const std::set<std::pair<FrameId, FrameId>> candidate_set(
+      candidates.begin(), candidates.end());
+  const size_t before = map.observations.size();
+  const AugmentationOptions options;
+  const AugmentationResult result = AugmentMap(options, &map);
+  ASSERT_GT(result.num_added, 0);
+  ASSERT_EQ(map.observations.size(), before + result.num_added);
+  for (size_t k = before; k < map.observations.size(); ++k) {
+    const Observation& observation = map.observations[k];
+    const Point& point = map.points[map.PointIndex(observation.point)];
+    EXPECT_TRUE(candidate_set.count({std::min(point.host, observation.target),
+                                     std::max(point.host, observation.target)}));
+    const Frame& host = map.frames[map.FrameIndex(point.host)];
+    const Frame& target = map.frames[map.FrameIndex(observation.target)];
+    Vec3 bearing_host;
+    ASSERT_TRUE(map.camera.Unproject(point.uv_host, &bearing_host));
+    const Vec3 point_host = bearing_host / point.inv_dist_host;
+    const Vec3 point_target = target.cam_from_world *
+                              (host.cam_from_world.Inverse() * point_host);
+    Vec2 uv_target;
+    ASSERT_TRUE(map.camera.Project(point_target, &uv_target));
+    EXPECT_TRUE(map.camera.IsInImage(uv_target, options.margin_px));
+    const double relative_scale = point_host.norm() / point_target.norm();
+    EXPECT_GT(relative_scale, options.min_relative_scale);
+    EXPECT_LT(relative_scale, options.max_relative_scale);
+  }
+}
+
+}  // namespace
+}  // namespace dpba
