@@ -2,7 +2,9 @@
 add_library(dpba_common STATIC
   augmentation.cc
   camera.cc
+  clustering.cc
   config.cc
+  decomposition.cc
   error.cc
   evaluation.cc
   file_util.cc
@@ -23,3 +25,12 @@ add_library(dpba_common STATIC
 target_include_directories(dpba_common PUBLIC "${PROJECT_SOURCE_DIR}")
 target_link_libraries(dpba_common PUBLIC
   Eigen3::Eigen Ceres::ceres ${OpenCV_LIBS} spdlog::spdlog yaml-cpp)
+
+# Clustering (suppl. A): LEMON's network simplex (Debian's liblemon-dev ships
+# a config file, no imported target) and METIS.
+find_package(lemon CONFIG REQUIRED)
+find_path(METIS_INCLUDE_DIR metis.h REQUIRED)
+find_library(METIS_LIBRARY metis REQUIRED)
+target_include_directories(dpba_common PRIVATE ${LEMON_INCLUDE_DIRS}
+  ${METIS_INCLUDE_DIR})
+target_link_libraries(dpba_common PRIVATE ${LEMON_LIBRARIES} ${METIS_LIBRARY})

@@ -1,0 +1,286 @@
+#include "common/decomposition.h"
+
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/clustering.h"
+#include "common/image.h"
+#include "common/map.h"
+#include "common/pba.h"
+#include "common/photometric_problem.h"
+#include "common/photometric_residual.h"
+#include "tools/synth/scene_generator.h"
+
+namespace dpba {
+namespace {
+
+// The copies' weights 1/n sum to 1 up to the rounding of n additions.
+constexpr double kWeightSumTol = 4e-16;
+// Σ_l (weighted local cost) against eq. (1): the same terms summed in a
+// different grouping.
+constexpr double kCostSumRelTol = 1e-12;
+
+// The paper's Fig. 4 by hand (frames 0-3 are the figure's 1-4, frame 4 an
+// extra frame without points in F^2): F^1 = {0, 1}, F^2 = {2, 3, 4}.
+//   q0 in 0 -> {1}      q1 in 1 -> {2}      q2 in 2 -> {3, 1}
+//   q3 in 3 -> {2}      q4 in 1 -> {0}      q5 in 0, never observed
+ProblemStructure Figure4Structure() {
+  ProblemStructure structure;
+  structure.num_frames = 5;
+  structure.point_hosts = {0, 1, 2, 3, 1, 0};
+  structure.observations = {{0, 0, 1, 1.0}, {1, 1, 2, 1.0}, {1, 4, 0, 1.0},
+                            {2, 2, 3, 1.0}, {2, 2, 1, 1.0}, {3, 3, 2, 1.0}};
+  return structure;
+}
+
+TEST(Decompose, Figure4ScopesCopiesAndMultiplicities) {
+  const Decomposition d =
+      Decompose(Figure4Structure(), {0, 0, 1, 1, 1}, 2);
+  ASSERT_EQ(d.clusters.size(), 2u);
+  const ClusterScope& c1 = d.clusters[0];
+  const ClusterScope& c2 = d.clusters[1];
+
+  // Eq. (4): C^1 = F^1 ∪ {1, 2, 0}, C^2 = F^2 ∪ {3, 1, 2}.
+  EXPECT_EQ(c1.frames, (std::vector<int64_t>{0, 1, 2}));
+  EXPECT_EQ(c2.frames, (std::vector<int64_t>{1, 2, 3, 4}));
+  EXPECT_EQ(d.copies_of_frame, (std::vector<int>{1, 2, 2, 1, 1}));
+  EXPECT_EQ(c1.frame_is_shared, (std::vector<bool>{false, true, true}));
+  EXPECT_EQ(c2.frame_is_shared, (std::vector<bool>{true, true, false, false}));
+  EXPECT_EQ(c1.frame_in_partition, (std::vector<bool>{true, true, false}));
+  EXPECT_EQ(c2.frame_in_partition,
+            (std::vector<bool>{false, true, true, true}));
+
+  // Eq. (5): cluster 1 has P_0 = {q0}, P_1 = {q1, q4} and, in the pure
+  // target frame 2, P_2^1 = {q2} (Q_q2 ∩ C^1 = {1}); q3's host is not in
+  // C^1. Cluster 2 has P_1^2 = {q1} (q4's only target 0 is not in C^2),
+  // P_2 = {q2}, P_3 = {q3}. q5 has no observation: in no cluster.
+  EXPECT_EQ(c1.points, (std::vector<int64_t>{0, 1, 2, 4}));
+  EXPECT_EQ(c2.points, (std::vector<int64_t>{1, 2, 3}));
+  EXPECT_EQ(c1.point_is_owned, (std::vector<bool>{true, true, false, true}));
+  EXPECT_EQ(c2.point_is_owned, (std::vector<bool>{false, true, true}));
+  EXPECT_EQ(d.owner_of_point, (std::vector<int>{0, 0, 1, 1, 0, 0}));
+
+  // Residuals and eq. (6): (1,q1,2) and (2,q2,1) are in both clusters.
+  EXPECT_EQ(c1.observations, (std::vector<int64_t>{0, 1, 2, 4}));
+  EXPECT_EQ(c2.observations, (std::vector<int64_t>{1, 3, 4, 5}));
+  EXPECT_EQ(d.copies_of_observation, (std::vector<int>{1, 2, 1, 1, 2, 1}));
+  EXPECT_EQ(c1.weights, (std::vector<double>{1.0, 0.5, 1.0, 0.5}));
+  EXPECT_EQ(c2.weights, (std::vector<double>{0.5, 1.0, 0.5, 1.0}));
+
+  // Images: targets only; frame 4 is in no residual.
+  EXPECT_EQ(c1.frame_needs_image, (std::vector<bool>{true, true, true}));
+  EXPECT_EQ(c2.frame_needs_image,
+            (std::vector<bool>{true, true, true, false}));
+  // κ = 2 |residuals| / |C^l|.
+  EXPECT_DOUBLE_EQ(c1.kappa, 8.0 / 3.0);
+  EXPECT_DOUBLE_EQ(c2.kappa, 2.0);
+}
+
+TEST(Decompose, RejectsInconsistentInput) {
+  const ProblemStructure structure = Figure4Structure();
+  EXPECT_THROW(Decompose(structure, {0, 0, 1, 1}, 2), std::invalid_argument);
+  EXPECT_THROW(Decompose(structure, {0, 0, 1, 1, 2}, 2),
+               std::invalid_argument);
+  ProblemStructure wrong_host = structure;
+  wrong_host.observations[0].host = 1;
+  EXPECT_THROW(Decompose(wrong_host, {0, 0, 1, 1, 1}, 2),
+               std::invalid_argument);
+}
+
+class DecomposeTinyScene : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    synth::SceneGeneratorOptions options = synth::PresetOptions("tiny");
+    options.seed = 3;
+    synthetic_ = new synth::SyntheticMap(synth::GenerateSyntheticMap(options));
+    synthetic_->map.RebuildIndex();
+    images_ = new std::vector<Image>();
+    for (const cv::Mat& mat : synthetic_->images) images_->emplace_back(mat);
+    central_ = new PhotometricProblemData(
+        MakeCentralProblemData(synthetic_->map, *images_));
+  }
+  static void TearDownTestSuite() {
+    delete central_;
+    delete images_;
+    delete synthetic_;
+  }
+
+  static ClusteringResult Cluster(ClusteringStrategy strategy,
+                                  int num_clusters) {
+    ClusteringOptions options;
+    options.strategy = strategy;
+    options.num_clusters = num_clusters;
+    return ClusterFrames(synthetic_->map, options, 1);
+  }
+
+  static synth::SyntheticMap* synthetic_;
+  static std::vector<Image>* images_;
+  static PhotometricProblemData* central_;
+};
+
+synth::SyntheticMap* DecomposeTinyScene::synthetic_ = nullptr;
+std::vector<Image>* DecomposeTinyScene::images_ = nullptr;
+PhotometricProblemData* DecomposeTinyScene::central_ = nullptr;
+
+TEST_F(DecomposeTinyScene, MapStructureMatchesTheCentralProblem) {
+  const ProblemStructure structure = MakeProblemStructure(synthetic_->map);
+  EXPECT_EQ(structure.num_frames,
+            static_cast<int64_t>(central_->frames.size()));
+  EXPECT_EQ(structure.point_hosts, central_->point_hosts);
+  ASSERT_EQ(structure.observations.size(), central_->observations.size());
+  for (size_t n = 0; n < structure.observations.size(); ++n) {
+    EXPECT_EQ(structure.observations[n].host, central_->observations[n].host);
+    EXPECT_EQ(structure.observations[n].point, central_->observations[n].point);
+    EXPECT_EQ(structure.observations[n].target,
+              central_->observations[n].target);
+  }
+}
+
+TEST_F(DecomposeTinyScene, EveryResidualsCopiesWeighOne) {
+  for (ClusteringStrategy strategy :
+       {ClusteringStrategy::kKMeans, ClusteringStrategy::kMetis}) {
+    for (int num_clusters : {2, 3, 5, 8}) {
+      SCOPED_TRACE(ToString(strategy) + " L = " + std::to_string(num_clusters));
+      const ClusteringResult clustering = Cluster(strategy, num_clusters);
+      const Decomposition d =
+          Decompose(*central_, clustering.cluster_of_frame, num_clusters);
+      const size_t num_observations = central_->observations.size();
+      std::vector<double> weight_sum(num_observations, 0.0);
+      std::vector<int> copies(num_observations, 0);
+      bool some_shared = false;
+      for (const ClusterScope& scope : d.clusters) {
+        ASSERT_EQ(scope.weights.size(), scope.observations.size());
+        for (size_t k = 0; k < scope.observations.size(); ++k) {
+          weight_sum[scope.observations[k]] += scope.weights[k];
+          ++copies[scope.observations[k]];
+        }
+        for (bool shared : scope.frame_is_shared) some_shared |= shared;
+      }
+      EXPECT_TRUE(some_shared);
+      for (size_t n = 0; n < num_observations; ++n) {
+        ASSERT_GE(copies[n], 1) << "observation " << n;
+        EXPECT_EQ(copies[n], d.copies_of_observation[n]);
+        EXPECT_NEAR(weight_sum[n], 1.0, kWeightSumTol) << "observation " << n;
+      }
+      // Every point is owned by exactly the cluster of its host, and that
+      // cluster holds it (all its targets are in the host's scope, eq. 4).
+      std::vector<int> owners(central_->inv_dist.size(), 0);
+      for (const ClusterScope& scope : d.clusters) {
+        for (size_t k = 0; k < scope.points.size(); ++k) {
+          if (!scope.point_is_owned[k]) continue;
+          ++owners[scope.points[k]];
+          EXPECT_EQ(d.owner_of_point[scope.points[k]], scope.cluster);
+        }
+      }
+      for (int count : owners) EXPECT_EQ(count, 1);
+    }
+  }
+}
+
+TEST_F(DecomposeTinyScene, WeightedLocalCostsSumToTheCentralCost) {
+  const PhotometricOptions options;
+  std::vector<const Image*> all_images;
+  for (const Image& image : *images_) all_images.push_back(&image);
+  const double central_cost =
+      EvaluatePhotometricCost(central_->camera, all_images, central_->frames,
+                              central_->patches, central_->inv_dist,
+                              central_->observations, options)
+          .cost;
+  ASSERT_GT(central_cost, 0.0);
+  for (ClusteringStrategy strategy :
+       {ClusteringStrategy::kKMeans, ClusteringStrategy::kMetis}) {
+    for (int num_clusters : {1, 3, 6}) {
+      SCOPED_TRACE(ToString(strategy) + " L = " + std::to_string(num_clusters));
+      const ClusteringResult clustering = Cluster(strategy, num_clusters);
+      const Decomposition d =
+          Decompose(*central_, clustering.cluster_of_frame, num_clusters);
+      double sum = 0.0;
+      for (int l = 0; l < num_clusters; ++l) {
+        const ClusterProblem cluster = MakeClusterProblem(*central_, d, l);
+        const std::vector<const Image*> local_images =
+            ClusterImages(cluster.scope, *images_);
+        for (size_t k = 0; k < local_images.size(); ++k) {
+          EXPECT_EQ(local_images[k] != nullptr,
+                    cluster.scope.frame_needs_image[k]);
+        }
+        const PhotometricProblemData& data = cluster.data;
+        sum += EvaluatePhotometricCost(data.camera, local_images, data.frames,
+                                       data.patches, data.inv_dist,
+                                       data.observations, options)
+                   .cost;
+        // A worker builds its problem from exactly this data and these images.
+        PhotometricProblem problem(data, local_images, options, 1e-6);
+        EXPECT_EQ(problem.num_residual_blocks(),
+                  static_cast<int64_t>(data.observations.size() +
+                                       data.penalties.size()));
+      }
+      EXPECT_NEAR(sum, central_cost, kCostSumRelTol * central_cost);
+    }
+  }
+}
+
+TEST_F(DecomposeTinyScene, OneClusterIsTheWholeProblem) {
+  const int64_t num_frames = static_cast<int64_t>(central_->frames.size());
+  const Decomposition d =
+      Decompose(*central_, std::vector<int>(num_frames, 0), 1);
+  const ClusterProblem cluster = MakeClusterProblem(*central_, d, 0);
+  const PhotometricProblemData& data = cluster.data;
+  ASSERT_EQ(cluster.scope.frames.size(), static_cast<size_t>(num_frames));
+  for (int64_t i = 0; i < num_frames; ++i) {
+    EXPECT_EQ(cluster.scope.frames[i], i);
+    EXPECT_FALSE(cluster.scope.frame_is_shared[i]);
+    EXPECT_TRUE(cluster.scope.frame_in_partition[i]);
+  }
+  EXPECT_EQ(data.frames, central_->frames);
+  EXPECT_EQ(data.point_hosts, central_->point_hosts);
+  EXPECT_EQ(data.inv_dist, central_->inv_dist);
+  ASSERT_EQ(data.patches.size(), central_->patches.size());
+  for (size_t q = 0; q < data.patches.size(); ++q) {
+    EXPECT_EQ(std::memcmp(&data.patches[q], &central_->patches[q],
+                          sizeof(HostPatch)),
+              0);
+  }
+  ASSERT_EQ(data.observations.size(), central_->observations.size());
+  for (size_t n = 0; n < data.observations.size(); ++n) {
+    EXPECT_EQ(data.observations[n].host, central_->observations[n].host);
+    EXPECT_EQ(data.observations[n].point, central_->observations[n].point);
+    EXPECT_EQ(data.observations[n].target, central_->observations[n].target);
+    EXPECT_EQ(data.observations[n].weight, 1.0);
+  }
+  EXPECT_TRUE(data.penalties.empty());
+  EXPECT_TRUE(data.constant_frames.empty());
+  EXPECT_DOUBLE_EQ(cluster.scope.kappa,
+                   2.0 * static_cast<double>(central_->observations.size()) /
+                       static_cast<double>(num_frames));
+}
+
+TEST_F(DecomposeTinyScene, PenaltiesExactlyOnSharedFrames) {
+  const int num_clusters = 4;
+  const ClusteringResult clustering =
+      Cluster(ClusteringStrategy::kKMeans, num_clusters);
+  const Decomposition d =
+      Decompose(*central_, clustering.cluster_of_frame, num_clusters);
+  for (int l = 0; l < num_clusters; ++l) {
+    const ClusterProblem cluster = MakeClusterProblem(*central_, d, l);
+    std::vector<bool> has_penalty(cluster.scope.frames.size(), false);
+    for (const FramePenalty& penalty : cluster.data.penalties) {
+      has_penalty[penalty.frame] = true;
+      EXPECT_EQ(penalty.global,
+                central_->frames[cluster.scope.frames[penalty.frame]]);
+      EXPECT_EQ(penalty.rho.rotation, 0.0);
+    }
+    EXPECT_EQ(has_penalty, cluster.scope.frame_is_shared);
+    // Local observations reference local frames and points consistently.
+    for (const PhotometricObservation& obs : cluster.data.observations) {
+      EXPECT_EQ(cluster.data.point_hosts[obs.point], obs.host);
+      EXPECT_TRUE(cluster.scope.frame_needs_image[obs.target]);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace dpba
