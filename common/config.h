@@ -6,6 +6,7 @@
 #include <string>
 
 #include "common/augmentation.h"
+#include "common/clustering.h"
 #include "common/evaluation.h"
 #include "common/logging.h"
 #include "common/pba.h"
@@ -23,6 +24,7 @@ struct RunConfig {
   AugmentationOptions augmentation;
   PhotometricOptions photometric;
   PbaOptions pba;
+  ClusteringOptions clustering;
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
@@ -35,6 +37,8 @@ struct RunConfig {
       "new observations across loop edges (sec. 3.2)");
     v("photometric", &photometric, "the photometric residual (eq. 2-3)");
     v("pba", &pba, "central Levenberg-Marquardt (sec. 3.4)");
+    v("clustering", &clustering,
+      "partition of the host frames for the workers (sec. 3.3, suppl. A)");
   }
   bool Check(std::string* why) const;
 };

@@ -101,13 +101,14 @@ int Run(const std::vector<std::string>& args, proto::Communicator& comm,
   spdlog::info("loaded {} keyframes, {} points, {} observations in {:.2f} s",
                report.map_stats.num_frames, report.map_stats.num_points,
                report.map_stats.num_observations, SecondsSince(load_start));
-  if (comm.size() > 1) {
+  const int num_workers = comm.size() - 1;
+  if (num_workers > 0) {
     spdlog::warn(
-        "the distributed solver is not available yet: rank 0 runs the "
-        "central pipeline and the {} worker(s) only report",
-        comm.size() - 1);
+        "the distributed solver is not available yet: rank 0 clusters the "
+        "map for {} worker(s), then runs the central pba",
+        num_workers);
   }
-  RunCentralPipeline(config, &map, &report);
+  RunPipeline(config, num_workers, &map, &report);
 
   *workers_released = true;
   std::vector<proto::WorkerReport> worker_reports = FinishWorkers(comm);

@@ -1,10 +1,14 @@
 #include "master/pipeline.h"
 
+#include <algorithm>
 #include <chrono>
 
 #include <spdlog/spdlog.h>
 
 #include "common/augmentation.h"
+#include "common/clustering.h"
+#include "common/decomposition.h"
+#include "common/file_util.h"
 #include "common/image.h"
 #include "common/map_io.h"
 #include "common/pba.h"
@@ -80,6 +84,58 @@ StageReport RunAugmentationStage(const RunConfig& config, Map* map) {
   return stage;
 }
 
+// Partitions the host frames for num_workers workers and reports the sizes
+// of the cluster problems (suppl. A, Table 6); writes clusters.csv. Returns
+// the owner cluster of each point, for the colours of points.ply.
+std::vector<int> RunClusteringStage(const RunConfig& config, int num_workers,
+                                    const Map& map, StageReport* stage) {
+  const ClusteringResult clustering =
+      ClusterFrames(map, config.clustering, num_workers);
+  const Decomposition decomposition =
+      Decompose(MakeProblemStructure(map), clustering.cluster_of_frame,
+                clustering.num_clusters);
+  stage->time_s = clustering.seconds;
+
+  std::string csv = "frame,cluster\n";
+  for (size_t i = 0; i < map.frames.size(); ++i) {
+    csv += std::to_string(map.frames[i].id) + "," +
+           std::to_string(clustering.cluster_of_frame[i]) + "\n";
+  }
+  WriteFileAtomic(config.output + "/clusters.csv", csv);
+
+  const int num_clusters = clustering.num_clusters;
+  double frames = 0.0, points = 0.0, observations = 0.0;
+  for (const ClusterScope& scope : decomposition.clusters) {
+    frames += static_cast<double>(scope.frames.size());
+    points += static_cast<double>(scope.points.size());
+    observations += static_cast<double>(scope.observations.size());
+  }
+  const auto fraction = [&](double total, size_t whole) {
+    return whole == 0 ? 0.0 : total / num_clusters / static_cast<double>(whole);
+  };
+  const auto [min_size, max_size] = std::minmax_element(
+      clustering.cluster_sizes.begin(), clustering.cluster_sizes.end());
+  const double copies_per_camera =
+      frames / static_cast<double>(map.frames.size());
+  stage->figures = {
+      {"clusters", num_clusters},
+      {"min_host_frames", *min_size},
+      {"max_host_frames", *max_size},
+      {"balanced", clustering.balanced ? 1.0 : 0.0},
+      {"fusions", static_cast<double>(clustering.fusions.size())},
+      {"cameras_per_cluster", fraction(frames, map.frames.size())},
+      {"landmarks_per_cluster", fraction(points, map.points.size())},
+      {"observations_per_cluster",
+       fraction(observations, map.observations.size())},
+      {"copies_per_camera", copies_per_camera}};
+  spdlog::info(
+      "cluster ({}): {} clusters of {}..{} host frames, {:.2f} copies per "
+      "camera, {} fusion(s)",
+      ToString(clustering.strategy), num_clusters, *min_size, *max_size,
+      copies_per_camera, clustering.fusions.size());
+  return decomposition.owner_of_point;
+}
+
 std::vector<Image> LoadImages(const Map& map) {
   std::vector<Image> images;
   images.reserve(map.frames.size());
@@ -145,17 +201,24 @@ StageReport RunPbaStage(const RunConfig& config, Map* map,
 
 }  // namespace
 
-void RunCentralPipeline(const RunConfig& config, Map* map, RunReport* report) {
+void RunPipeline(const RunConfig& config, int num_workers, Map* map,
+                 RunReport* report) {
   StageReport init{"init"};
   FinishStage(config, *map, &init);
   report->stages.push_back(init);
 
   report->stages.push_back(RunPgoStage(config, map));
   report->stages.push_back(RunAugmentationStage(config, map));
+  std::vector<int> cluster_of_point;
+  if (num_workers > 0) {
+    StageReport cluster{"cluster"};
+    cluster_of_point = RunClusteringStage(config, num_workers, *map, &cluster);
+    report->stages.push_back(cluster);
+  }
   ConvergenceLog convergence(config.output + "/convergence.csv");
   report->stages.push_back(RunPbaStage(config, map, &convergence));
 
-  WritePointsPly(config.output + "/points.ply", *map, {});
+  WritePointsPly(config.output + "/points.ply", *map, cluster_of_point);
   WriteMap(*map, config.output + "/map");
 }
 

@@ -1,5 +1,6 @@
-// The central pipeline on rank 0 (DESIGN.md "Data flow"): init, pgo
-// (sec. 3.1), augment (sec. 3.2), pba (sec. 3.4), with their outputs.
+// The pipeline on rank 0 (DESIGN.md "Data flow"): init, pgo (sec. 3.1),
+// augment (sec. 3.2), cluster (sec. 3.3, with workers), pba (sec. 3.4), with
+// their outputs.
 #pragma once
 
 #include "common/config.h"
@@ -9,8 +10,10 @@
 namespace dpba {
 
 // Runs the stages on `map` in place, writes trajectory_<stage>.tum,
-// convergence.csv, points.ply and the refined map into config.output, and
-// appends one StageReport per stage to `report`.
-void RunCentralPipeline(const RunConfig& config, Map* map, RunReport* report);
+// convergence.csv, points.ply, clusters.csv (with num_workers > 0) and the
+// refined map into config.output, and appends one StageReport per stage to
+// `report`.
+void RunPipeline(const RunConfig& config, int num_workers, Map* map,
+                 RunReport* report);
 
 }  // namespace dpba

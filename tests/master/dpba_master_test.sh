@@ -58,6 +58,12 @@ assert pba["ran"] and pba["final_cost"] < pba["initial_cost"], pba
 assert metrics["stages"]["augment"]["observations_added"] > 0
 PY
   check "np=$np prints the result table" contains "$work/np$np.out" "ATE rmse"
+  if [ "$np" -gt 1 ]; then
+    check "np=$np writes clusters.csv for its workers" \
+      test "$(tail -n +2 "$out/clusters.csv" | cut -d, -f2 | sort -u | wc -l)" -eq $((np - 1))
+  else
+    check "np=1 does not cluster" test ! -e "$out/clusters.csv"
+  fi
   check "np=$np trajectory has one pose per keyframe" \
     test "$(grep -vc '^#' "$out/trajectory_init.tum")" -eq \
     "$(python3 -c "import json;print(json.load(open('$out/metrics.json'))['map']['frames'])")"
