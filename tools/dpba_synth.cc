@@ -105,10 +105,11 @@ int main(int argc, char** argv) {
         stats.num_boxes, stats.render_seconds, stats.total_seconds);
     spdlog::info(
         "synth: {} selected, {} dropped on depth edges, {} unobserved; of {} "
-        "candidate observations {} outside, {} occluded, {} view change",
+        "candidate observations {} outside, {} occluded, {} view change, {} "
+        "pattern error, {} outliers",
         stats.num_selected, stats.num_depth_edge, stats.num_unobserved,
         stats.num_candidates, stats.num_outside, stats.num_occluded,
-        stats.num_view_change);
+        stats.num_view_change, stats.num_pattern_error, stats.num_outliers);
   } catch (const dpba::InputError& e) {
     std::cerr << "dpba_synth: " << e.what() << "\n";
     return kExitUsage;

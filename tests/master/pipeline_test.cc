@@ -19,7 +19,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // The tiny scene with drift used by these tests.
-constexpr int64_t kSeed = 3;
+constexpr int64_t kSeed = 2;
 
 synth::SyntheticMap TinyDriftScene() {
   synth::SceneGeneratorOptions options = synth::PresetOptions("tiny");

@@ -30,9 +30,12 @@ namespace fs = std::filesystem;
 constexpr std::array<std::array<int, 2>, 8> kPattern = {{
     {0, -2}, {-1, -1}, {1, -1}, {-2, 0}, {0, 0}, {2, 0}, {-1, 1}, {0, 2}}};
 
-// Median |residual| at ground truth, grey levels, with image noise sigma 1
-// (the noise alone gives about 0.95: the median of |N(0, 2)|).
-constexpr double kMaxMedianResidual = 2.5;
+// Median and RMS |residual| at ground truth, grey levels, with image noise
+// sigma 1 (the noise alone gives about 0.95 and 1.45: |N(0, 2)| and the
+// rounding to 8 bit); the rest is the bilinear interpolation and the
+// pattern model, bounded by the observation filters.
+constexpr double kMaxMedianResidual = 1.8;
+constexpr double kMaxRmsResidual = 3.0;
 // A depth error of this factor must raise the median residual above
 // kMinWrongDepthFactor times the ground-truth one: the texture is informative.
 constexpr double kWrongDepthFactor = 1.3;
@@ -196,11 +199,15 @@ TEST_P(GroundTruthResidualTest, ResidualsAreAtNoiseLevel) {
   ASSERT_GT(synthetic.map.observations.size(), 1000u);
 
   const double centre = Median(GroundTruthResiduals(synthetic, 1.0, false));
-  const double all = Median(GroundTruthResiduals(synthetic, 1.0, true));
+  const std::vector<double> pattern = GroundTruthResiduals(synthetic, 1.0, true);
+  const double all = Median(pattern);
+  double sum2 = 0.0;
+  for (double r : pattern) sum2 += r * r;
   const double wrong =
       Median(GroundTruthResiduals(synthetic, kWrongDepthFactor, false));
   EXPECT_LT(centre, kMaxMedianResidual);
   EXPECT_LT(all, kMaxMedianResidual);
+  EXPECT_LT(std::sqrt(sum2 / pattern.size()), kMaxRmsResidual);
   EXPECT_GT(wrong, kMinWrongDepthFactor * centre);
 }
 
@@ -214,9 +221,9 @@ TEST(SceneGenerator, InitAteGrowsWithDrift) {
   off.insert(off.end(), {"drift.rotation_sigma_deg=0", "drift.translation_sigma=0",
                          "drift.scale_sigma=0"});
   std::vector<std::string> strong = fast;
-  strong.insert(strong.end(), {"drift.rotation_sigma_deg=0.12",
+  strong.insert(strong.end(), {"drift.rotation_sigma_deg=0.15",
                                "drift.translation_sigma=0.02",
-                               "drift.scale_sigma=0.012"});
+                               "drift.scale_sigma=0.03"});
   const double ate_off = AlignedAte(GenerateSyntheticMap(TinyOptions(off)));
   const double ate_default = AlignedAte(GenerateSyntheticMap(TinyOptions(fast)));
   const double ate_strong = AlignedAte(GenerateSyntheticMap(TinyOptions(strong)));

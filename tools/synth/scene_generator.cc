@@ -36,6 +36,19 @@ constexpr std::array<std::array<int, 2>, 8> kPattern = {{
 // valid domain.
 constexpr double kRoundTripCosine = 0.99999;
 
+// Bilinear interpolation of an 8-bit image at uv, which is at least one
+// pixel inside the image (ObservationOptions::margin >= 1).
+double Bilinear(const cv::Mat& image, const Vec2& uv) {
+  const int x = static_cast<int>(uv.x());
+  const int y = static_cast<int>(uv.y());
+  const double du = uv.x() - x;
+  const double dv = uv.y() - y;
+  const uint8_t* row0 = image.ptr<uint8_t>(y) + x;
+  const uint8_t* row1 = image.ptr<uint8_t>(y + 1) + x;
+  return (1.0 - dv) * ((1.0 - du) * row0[0] + du * row0[1]) +
+         dv * ((1.0 - du) * row1[0] + du * row1[1]);
+}
+
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since)
       .count();
@@ -145,6 +158,7 @@ class Generator {
   KeyframeResult ProcessKeyframe(int k) const;
   void SelectAndObserve(int k, const cv::Mat& image,
                         KeyframeResult* result) const;
+  void RejectOutliers(int k, std::vector<KeyframeResult>* results) const;
   void AssembleMap(std::vector<KeyframeResult>* results, SyntheticMap* out);
   void MakeLoops(SyntheticMap* out) const;
 
@@ -295,14 +309,22 @@ void Generator::SelectAndObserve(int k, const cv::Mat& image,
       ++result->stats.num_candidates;
       const SE3 cam_from_world = world_from_cam_[j].Inverse();
       const Vec3& center_j = world_from_cam_[j].translation;
-      // The residual model's pattern: each bearing at the centre's distance.
+      // The residual model's pattern: each bearing at the centre's distance,
+      // against the projections of the true surface points.
       bool inside = true;
+      double pattern_error = 0.0;
       for (size_t p = 0; p < kPattern.size() && inside; ++p) {
         const Vec3 model_world =
             host.translation + distance * (host_rotation * bearings[p]);
         Vec2 uv;
+        Vec2 uv_surface;
         inside = camera_.Project(cam_from_world * model_world, &uv, nullptr) &&
-                 camera_.IsInImage(uv, obs.margin);
+                 camera_.IsInImage(uv, obs.margin) &&
+                 camera_.Project(cam_from_world * surface_world[p], &uv_surface,
+                                 nullptr);
+        if (inside) {
+          pattern_error = std::max(pattern_error, (uv_surface - uv).norm());
+        }
       }
       if (inside) {
         const Vec3 point_cam = cam_from_world * point_world;
@@ -314,6 +336,10 @@ void Generator::SelectAndObserve(int k, const cv::Mat& image,
       }
       if (!inside) {
         ++result->stats.num_outside;
+        continue;
+      }
+      if (pattern_error > obs.max_pattern_error_px) {
+        ++result->stats.num_pattern_error;
         continue;
       }
       const Vec3 ray_host = point_world - host.translation;
@@ -344,6 +370,58 @@ void Generator::SelectAndObserve(int k, const cv::Mat& image,
     }
     result->points.push_back(std::move(point));
   }
+}
+
+// Rejects the observations of keyframe k's points whose photometric
+// residual at ground truth is an outlier, as an odometry's outlier
+// rejection would; needs the images of all keyframes.
+void Generator::RejectOutliers(int k,
+                               std::vector<KeyframeResult>* results) const {
+  KeyframeResult& result = (*results)[k];
+  const cv::Mat& host_image = result.image;
+  const SE3& host = world_from_cam_[k];
+  const double max_sum2 = kPattern.size() *
+                          options_.observations.max_residual_rms *
+                          options_.observations.max_residual_rms;
+  std::vector<HostedPoint> kept;
+  for (HostedPoint& point : result.points) {
+    std::array<Vec3, kPattern.size()> host_points;
+    std::array<double, kPattern.size()> host_values;
+    for (size_t p = 0; p < kPattern.size(); ++p) {
+      const Eigen::Vector2i pixel(point.pixel.x() + kPattern[p][0],
+                                  point.pixel.y() + kPattern[p][1]);
+      Vec3 bearing;
+      camera_.Unproject(pixel.cast<double>(), &bearing);
+      host_points[p] = host * (bearing / point.inv_dist_true);
+      host_values[p] =
+          host_image.at<uint8_t>(pixel.y(), pixel.x()) - b_true_[k];
+    }
+    std::vector<int> targets;
+    for (int j : point.targets) {
+      const SE3 cam_from_world = world_from_cam_[j].Inverse();
+      const double gain = std::exp(a_true_[j] - a_true_[k]);
+      double sum2 = 0.0;
+      for (size_t p = 0; p < kPattern.size(); ++p) {
+        Vec2 uv;
+        camera_.Project(cam_from_world * host_points[p], &uv, nullptr);
+        const double r = Bilinear((*results)[j].image, uv) - b_true_[j] -
+                         gain * host_values[p];
+        sum2 += r * r;
+      }
+      if (sum2 <= max_sum2) {
+        targets.push_back(j);
+      } else {
+        ++result.stats.num_outliers;
+      }
+    }
+    if (targets.empty()) {
+      ++result.stats.num_unobserved;
+      continue;
+    }
+    point.targets = std::move(targets);
+    kept.push_back(std::move(point));
+  }
+  result.points = std::move(kept);
 }
 
 void Generator::AssembleMap(std::vector<KeyframeResult>* results,
@@ -396,6 +474,8 @@ void Generator::AssembleMap(std::vector<KeyframeResult>* results,
     stats.num_outside += result.stats.num_outside;
     stats.num_occluded += result.stats.num_occluded;
     stats.num_view_change += result.stats.num_view_change;
+    stats.num_pattern_error += result.stats.num_pattern_error;
+    stats.num_outliers += result.stats.num_outliers;
     out->images.push_back(std::move(result.image));
     result = KeyframeResult();
   }
@@ -471,6 +551,9 @@ SyntheticMap Generator::Run() {
                    Seconds(render_start));
     }
   }
+
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int k = 0; k < n; ++k) RejectOutliers(k, &results);
 
   SyntheticMap out;
   out.stats.render_seconds = Seconds(render_start);
@@ -554,7 +637,7 @@ bool ObservationOptions::Check(std::string* why) const {
   if (window_size < 2 || window_size > 1000) {
     return Fail(why, "window_size must be in [2, 1000]");
   }
-  if (!(margin >= 0.0)) return Fail(why, "margin must be >= 0");
+  if (!(margin >= 1.0)) return Fail(why, "margin must be >= 1");
   if (!(occlusion_tolerance > 0.0 && occlusion_tolerance < 0.5)) {
     return Fail(why, "occlusion_tolerance must be in (0, 0.5)");
   }
@@ -565,6 +648,10 @@ bool ObservationOptions::Check(std::string* why) const {
   if (!(pattern_depth_tolerance > 0.0)) {
     return Fail(why, "pattern_depth_tolerance must be > 0");
   }
+  if (!(max_pattern_error_px > 0.0)) {
+    return Fail(why, "max_pattern_error_px must be > 0");
+  }
+  if (!(max_residual_rms > 0.0)) return Fail(why, "max_residual_rms must be > 0");
   return true;
 }
 
@@ -659,10 +746,10 @@ SceneGeneratorOptions PresetOptions(const std::string& name) {
     o.imaging.exposure_period = 16.0;
     o.imaging.offset_period = 25.0;
     o.points.num_points = 120;
-    o.drift.rotation_sigma_deg = 0.03;
-    o.drift.scale_sigma = 0.003;
+    o.drift.rotation_sigma_deg = 0.05;
+    o.drift.scale_sigma = 0.01;
     o.loops.max_distance = 0.35;
-    o.loops.min_separation = 2;
+    o.loops.min_separation = 6;
   } else if (name == "small") {
     o.camera.width = 320;
     o.camera.height = 240;
@@ -683,7 +770,7 @@ SceneGeneratorOptions PresetOptions(const std::string& name) {
     o.points.num_points = 400;
     o.drift.rotation_sigma_deg = 0.02;
     o.drift.scale_sigma = 0.002;
-    o.loops.min_separation = 4;
+    o.loops.min_separation = 14;
   } else if (name == "euroc") {
     o.camera.model = CameraModel::kRadTan;
     o.camera.width = 752;
@@ -719,7 +806,7 @@ SceneGeneratorOptions PresetOptions(const std::string& name) {
     o.points.num_points = 1500;
     o.drift.rotation_sigma_deg = 0.01;
     o.drift.scale_sigma = 0.0015;
-    o.loops.min_separation = 10;
+    o.loops.min_separation = 22;
   } else {
     std::string names;
     for (const std::string& preset : PresetNames()) {

@@ -16,7 +16,15 @@
 // * Observations: in the next window_size - 1 keyframes, where all 8 pattern
 //   pixels project inside the image (with a margin), the pattern's surface
 //   points are not occluded, and the scale and viewing-angle change are
-//   moderate. Points without observations are dropped.
+//   moderate. Two filters keep ground truth the optimum of the residual
+//   model up to noise, as an odometry's outlier rejection would: the
+//   pattern model error (the residual places every pattern pixel at the
+//   centre's distance; on slanted surfaces and over long baselines the true
+//   surface points project elsewhere) is at most max_pattern_error_px, and
+//   the RMS of the photometric residual at ground truth over the pattern is
+//   at most max_residual_rms (this drops the bilinear interpolation's
+//   failures on depth edges, corners and seams, which dominate the residual
+//   at ground truth). Points without observations are dropped.
 // * Odometry init (frames.csv, points.csv): the true relative motions are
 //   composed with small perturbations, while a multiplicative scale random
 //   walk sigma_k scales the translation of step k. The first keyframe is at
@@ -27,7 +35,8 @@
 //   reprojection while the global error grows along the path.
 // * Loops (loops.csv): keyframes b of a later lap close to an earlier-lap
 //   keyframe a (centre distance and viewing direction), thinned to one edge
-//   every min_separation keyframes. The Sim(3) measurement a_from_b is the
+//   every min_separation keyframes (the presets: about one edge per 30
+//   keyframes, as LDSO finds on EuRoC, so augmentation adds 10-40%). The Sim(3) measurement a_from_b is the
 //   pose of b in a's frame in a's local odometry scale: rotation R_a_b true,
 //   translation sigma_a * t_a_b_true, scale s = sigma_a / sigma_b, each
 //   perturbed by the loop noise options. With the odometry's local scales,
@@ -44,9 +53,16 @@
 // axis, translation as a fraction of the step, log scale):
 //
 // | preset | camera                     | keyframes | pts/kf | laps | room (m)    | drift rot / trans / scale |
-// | tiny   | pinhole 160x120, f 100      |        40 |    120 |    2 | 6 x 6 x 3   | 0.03 deg / 0.5% / 0.003   |
+// | tiny   | pinhole 160x120, f 100      |        40 |    120 |    2 | 6 x 6 x 3   | 0.05 deg / 0.5% / 0.01    |
 // | small  | pinhole 320x240, f 170      |       140 |    400 |    2 | 8 x 6 x 3   | 0.02 deg / 0.5% / 0.002   |
 // | euroc  | radtan 752x480, EuRoC cam0  |       700 |   1500 |    3 | 14 x 10 x 4 | 0.01 deg / 0.5% / 0.0015  |
+//
+// Maps of `dpba_synth --preset NAME --seed 1` (2 threads):
+//
+// | preset | points  | observations | loops | init ATE | time   | size   |
+// | tiny   |    2383 |         6351 |     4 |  3.3 cm  |  0.5 s | 0.7 MB |
+// | small  |   37877 |       129972 |     5 |  1.8 cm  |  5.3 s | 7.8 MB |
+// | euroc  |  835480 |      3850928 |    21 |  7.6 cm  |  212 s | 180 MB |
 //
 // All presets: inv_dist noise 2%, frames.csv a / b noise 0.005 / 0.3 grey
 // levels, loop measurement noise 0.2 deg / 1 cm / 0.5% (scale). These keep
@@ -188,7 +204,7 @@ struct ImagingOptions {
 
 struct ObservationOptions {
   int window_size = 7;  // host + following keyframes that observe, >= 2
-  double margin = 2.0;  // px, pattern pixels stay this far inside the image
+  double margin = 2.0;  // px, pattern pixels stay this far inside, >= 1
   // Relative distance tolerance of the occlusion test, (0, 0.5).
   double occlusion_tolerance = 0.01;
   double max_scale_change = 1.5;     // target/host distance ratio, >= 1
@@ -196,13 +212,22 @@ struct ObservationOptions {
   // Points whose pattern pixels' distances differ from the centre's by more
   // than this fraction are dropped (depth edges), > 0.
   double pattern_depth_tolerance = 0.1;
+  // Largest reprojection error of the residual model's pattern (every
+  // pattern pixel at the centre's distance) against the true surface points
+  // in a target, px, > 0.
+  double max_pattern_error_px = 1.0;
+  // Largest RMS over the pattern of the photometric residual at ground
+  // truth, grey levels, > 0 (image noise alone gives about sqrt(2)
+  // noise_sigma).
+  double max_residual_rms = 4.0;
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
     v("window_size", &window_size,
       "keyframes in the sliding window: the host and the following "
       "window_size - 1 observe, >= 2");
-    v("margin", &margin, "px, pattern pixels stay this far inside the image");
+    v("margin", &margin,
+      "px, pattern pixels stay this far inside the image, >= 1");
     v("occlusion_tolerance", &occlusion_tolerance,
       "relative distance tolerance of the occlusion test, (0, 0.5)");
     v("max_scale_change", &max_scale_change,
@@ -212,6 +237,13 @@ struct ObservationOptions {
     v("pattern_depth_tolerance", &pattern_depth_tolerance,
       "drop points whose pattern pixels' distances differ from the centre's "
       "by more than this fraction (depth edges), > 0");
+    v("max_pattern_error_px", &max_pattern_error_px,
+      "px, drop observations where a pattern pixel's true surface point "
+      "projects this far from the model's (the pattern at the centre's "
+      "distance), > 0");
+    v("max_residual_rms", &max_residual_rms,
+      "grey levels, drop observations whose photometric residual at ground "
+      "truth has a larger RMS over the pattern (outlier rejection), > 0");
   }
   bool Check(std::string* why) const;
 };
@@ -307,6 +339,8 @@ struct SyntheticStats {
   size_t num_outside = 0;         // rejected: pattern outside the image
   size_t num_occluded = 0;        // rejected: occluded
   size_t num_view_change = 0;     // rejected: scale or viewing angle
+  size_t num_pattern_error = 0;   // rejected: pattern model error
+  size_t num_outliers = 0;        // rejected: residual at ground truth
   size_t num_boxes = 0;           // boxes placed
   double render_seconds = 0.0;    // wall time of the per-keyframe stage
   double total_seconds = 0.0;     // wall time of GenerateSyntheticMap
