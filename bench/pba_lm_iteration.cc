@@ -19,6 +19,7 @@
 #include <utility>
 #include <vector>
 
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 
 #include "common/image.h"
@@ -46,9 +47,9 @@ struct BenchOptions {
 // sizes 8 + 8 + 1.
 constexpr int64_t kJacobianBytesPerObservation =
     kPatternSize * (2 * kFrameTangentSize + 1) * sizeof(double);
-// Ceres' ResidualBlock (its fields and the 3 parameter-block pointers) and
-// the cost function's parameter_block_sizes allocation, approximately.
-constexpr int64_t kCeresResidualBlockBytes = 48 + 3 * 8 + 32;
+
+// Heap bytes in use (glibc).
+int64_t HeapBytesInUse() { return static_cast<int64_t>(mallinfo2().uordblks); }
 
 // Lets the next VmHWM reading start from the current RSS (Linux >= 4.0).
 void ResetPeakRss() { std::ofstream("/proc/self/clear_refs") << "5"; }
@@ -80,7 +81,10 @@ struct LmFigures {
   int64_t observations = 0;
   int iterations = 0;
   double build_seconds = 0.0;
-  double preprocess_seconds = 0.0;  // Ceres' time outside the minimiser
+  // Heap allocated by building the problem: Ceres' parameter and residual
+  // blocks, the cost functions and the targets (the data is moved in).
+  int64_t build_heap_bytes = 0;
+  double preprocess_seconds = 0.0;  // Ceres' preprocessing, once per Solve
   double us_per_observation_iteration = 0.0;
   double evaluation_us = 0.0;  // per observation and iteration
   double linear_solver_us = 0.0;
@@ -96,8 +100,10 @@ LmFigures RunLm(PhotometricProblemData data,
   LmFigures figures;
   figures.observations = static_cast<int64_t>(data.observations.size());
   const auto start = std::chrono::steady_clock::now();
+  const int64_t heap_before = HeapBytesInUse();
   PhotometricProblem problem(std::move(data), images, photometric,
                              PbaOptions().min_inv_dist);
+  figures.build_heap_bytes = HeapBytesInUse() - heap_before;
   figures.build_seconds = std::chrono::duration<double>(
                               std::chrono::steady_clock::now() - start)
                               .count();
@@ -114,8 +120,11 @@ LmFigures RunLm(PhotometricProblemData data,
     std::exit(1);
   }
   figures.iterations = summary.num_iterations;
-  const double minimizer_seconds = summary.iterations.back().time_seconds;
-  figures.preprocess_seconds = summary.total_seconds - minimizer_seconds;
+  // The iteration times count from the start of Ceres' preprocessing, which
+  // runs once per Solve: left out of the per-iteration time.
+  figures.preprocess_seconds = summary.preprocessor_seconds;
+  const double minimizer_seconds =
+      summary.iterations.back().time_seconds - summary.preprocessor_seconds;
   const double per = 1e6 / (static_cast<double>(figures.observations) *
                             figures.iterations);
   figures.us_per_observation_iteration = minimizer_seconds * per;
@@ -243,8 +252,6 @@ int Main(int argc, char** argv) {
       RunLm(subset, subset_images, PhotometricJacobians::kAutodiff, options);
 
   const double n = static_cast<double>(num_observations);
-  const int64_t block_bytes =
-      sizeof(PhotometricCostFunction) + kCeresResidualBlockBytes;
   std::printf("{\n  \"source\": \"%s\",\n", source.c_str());
   std::printf("  \"camera\": \"%s %dx%d\",\n",
               ToString(map.camera.model()).c_str(), map.camera.width(),
@@ -267,11 +274,12 @@ int Main(int argc, char** argv) {
       "\"peak_rss_per_observation\": %.0f, "
       "\"problem_peak_per_observation\": %.0f,\n"
       "    \"estimate_per_observation\": {\"images\": %.0f, "
-      "\"problem_data\": %.0f, \"residual_blocks\": %.0f, "
+      "\"problem_data\": %.0f, \"problem_blocks_heap\": %.0f, "
       "\"jacobian\": %.0f}}\n}\n",
       static_cast<long long>(peak_rss), static_cast<long long>(base_rss),
       peak_rss / n, (peak_rss - base_rss) / n, image_bytes / n,
-      data_bytes / n, block_bytes * 1.0, kJacobianBytesPerObservation * 1.0);
+      data_bytes / n, full.build_heap_bytes / n,
+      kJacobianBytesPerObservation * 1.0);
   return 0;
 }
 

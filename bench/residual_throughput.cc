@@ -171,16 +171,23 @@ Scene MakeScene(const BenchOptions& options) {
   return scene;
 }
 
+std::vector<PhotometricTarget> MakeTargets(const Scene& scene) {
+  std::vector<PhotometricTarget> targets;
+  for (const Image& image : scene.images) {
+    targets.emplace_back(&scene.camera, &image, PhotometricOptions());
+  }
+  return targets;
+}
+
 std::vector<std::unique_ptr<ceres::CostFunction>> MakeCostFunctions(
-    const Scene& scene, PhotometricJacobians jacobians) {
-  PhotometricOptions options;
-  options.jacobians = jacobians;
+    const Scene& scene, const std::vector<PhotometricTarget>& targets,
+    PhotometricJacobians jacobians) {
   std::vector<std::unique_ptr<ceres::CostFunction>> costs;
   costs.reserve(scene.observations.size());
   for (const PhotometricObservation& obs : scene.observations) {
     costs.emplace_back(CreatePhotometricCostFunction(
-        scene.patches[obs.point], &scene.camera, &scene.images[obs.target],
-        obs.weight, options));
+        &scene.patches[obs.point], &targets[obs.target], obs.weight,
+        jacobians));
   }
   return costs;
 }
@@ -221,10 +228,9 @@ struct LmFigures {
   double final_cost = 0.0;
 };
 
-LmFigures RunLm(const Scene& scene, int64_t num_observations,
-                PhotometricJacobians jacobians) {
-  PhotometricOptions options;
-  options.jacobians = jacobians;
+LmFigures RunLm(const Scene& scene,
+                const std::vector<PhotometricTarget>& targets,
+                int64_t num_observations, PhotometricJacobians jacobians) {
   std::vector<FrameParameters> frames = scene.frames;
   std::vector<double> inv_dist = scene.inv_dist;
   ceres::Problem problem;
@@ -235,15 +241,18 @@ LmFigures RunLm(const Scene& scene, int64_t num_observations,
   for (int64_t n = 0; n < num_observations; ++n) {
     const PhotometricObservation& obs = scene.observations[n];
     problem.AddResidualBlock(
-        CreatePhotometricCostFunction(scene.patches[obs.point], &scene.camera,
-                                      &scene.images[obs.target], obs.weight,
-                                      options),
+        CreatePhotometricCostFunction(&scene.patches[obs.point],
+                                      &targets[obs.target], obs.weight,
+                                      jacobians),
         nullptr, frames[obs.host].data(), frames[obs.target].data(),
         &inv_dist[obs.point]);
     problem.SetParameterLowerBound(&inv_dist[obs.point], 0, 1e-6);
   }
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
+  // As PhotometricProblem: no gradient evaluations in the bounds' line
+  // search.
+  solver_options.line_search_interpolation_type = ceres::QUADRATIC;
   solver_options.num_threads = 1;
   solver_options.max_num_iterations = 5;
   solver_options.function_tolerance = 0.0;
@@ -288,10 +297,11 @@ void PrintLm(const char* name, const LmFigures& lm, int64_t num_observations,
 int Run(const BenchOptions& options) {
   const auto setup_start = std::chrono::steady_clock::now();
   const Scene scene = MakeScene(options);
+  const std::vector<PhotometricTarget> targets = MakeTargets(scene);
   const auto analytic =
-      MakeCostFunctions(scene, PhotometricJacobians::kAnalytic);
+      MakeCostFunctions(scene, targets, PhotometricJacobians::kAnalytic);
   const auto autodiff =
-      MakeCostFunctions(scene, PhotometricJacobians::kAutodiff);
+      MakeCostFunctions(scene, targets, PhotometricJacobians::kAutodiff);
   const double setup_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() -
                                     setup_start)
@@ -337,9 +347,9 @@ int Run(const BenchOptions& options) {
   const int64_t lm_observations =
       std::min<int64_t>(options.lm_observations, scene.observations.size());
   const LmFigures lm_analytic =
-      RunLm(scene, lm_observations, PhotometricJacobians::kAnalytic);
+      RunLm(scene, targets, lm_observations, PhotometricJacobians::kAnalytic);
   const LmFigures lm_autodiff =
-      RunLm(scene, lm_observations, PhotometricJacobians::kAutodiff);
+      RunLm(scene, targets, lm_observations, PhotometricJacobians::kAutodiff);
 
   const int64_t total_pixels =
       cost.num_valid + cost.num_out_of_image + cost.num_behind_camera;

@@ -126,9 +126,14 @@ class SolveMonitor final : public ceres::IterationCallback {
     PhotometricIterationRecord record;
     record.iteration = iteration.iteration;
     record.time_seconds = iteration.cumulative_time_in_seconds;
-    record.cost = 2.0 * iteration.cost + fixed_cost_;
     record.step_norm = iteration.step_norm;
     record.successful = iteration.iteration > 0 && iteration.step_is_successful;
+    // Ceres reports the rejected candidate's cost for a rejected step; the
+    // state, and so its cost, is the last accepted one.
+    if (iteration.iteration == 0 || record.successful) {
+      current_cost_ = 2.0 * iteration.cost + fixed_cost_;
+    }
+    record.cost = current_cost_;
     record.trust_region_radius = iteration.trust_region_radius;
     if (record.successful) {
       // The step was computed with the radius before this iteration's update.
@@ -157,6 +162,7 @@ class SolveMonitor final : public ceres::IterationCallback {
   const PhotometricIterationCallback& on_iteration_;
   PhotometricSolveSummary* summary_;
   double previous_radius_ = 0.0;
+  double current_cost_ = 0.0;  // eq. (9) at the current state
 };
 
 }  // namespace
@@ -267,8 +273,15 @@ PhotometricProblem::PhotometricProblem(PhotometricProblemData data,
   for (FrameParameters& frame : data_.frames) NormaliseQuaternion(&frame);
   for (double& d : data_.inv_dist) d = std::max(d, min_inv_dist_);
 
+  targets_.reserve(images_.size());
+  for (const Image* image : images_) {
+    targets_.emplace_back(&data_.camera, image, options_);
+  }
+
+  // The problem owns the cost functions: Ceres' ownership would keep a map
+  // entry per block.
   ceres::Problem::Options problem_options;
-  problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.enable_fast_removal = false;
@@ -293,18 +306,30 @@ PhotometricProblem::PhotometricProblem(PhotometricProblemData data,
       problem_->SetParameterLowerBound(inv_dist, 0, min_inv_dist_);
       point_in_problem_[obs.point] = true;
     }
-    problem_->AddResidualBlock(
-        CreatePhotometricCostFunction(data_.patches[obs.point], &data_.camera,
-                                      images_[obs.target], obs.weight,
-                                      options_),
-        nullptr, data_.frames[obs.host].data(), data_.frames[obs.target].data(),
-        inv_dist);
+    const HostPatch* patch = &data_.patches[obs.point];
+    const PhotometricTarget* target = &targets_[obs.target];
+    ceres::CostFunction* cost_function;
+    if (options_.jacobians == PhotometricJacobians::kAnalytic) {
+      cost_function = &analytic_costs_.emplace_back(patch, target, obs.weight);
+    } else {
+      cost_function = owned_costs_
+                          .emplace_back(CreatePhotometricCostFunction(
+                              patch, target, obs.weight, options_.jacobians))
+                          .get();
+    }
+    problem_->AddResidualBlock(cost_function, nullptr,
+                               data_.frames[obs.host].data(),
+                               data_.frames[obs.target].data(), inv_dist);
   }
   for (const FramePenalty& penalty : data_.penalties) {
     add_frame(penalty.frame);
-    problem_->AddResidualBlock(
-        CreateFramePenaltyCostFunction(&penalty, options_.jacobians), nullptr,
-        data_.frames[penalty.frame].data());
+    ceres::CostFunction* cost_function =
+        owned_costs_
+            .emplace_back(
+                CreateFramePenaltyCostFunction(&penalty, options_.jacobians))
+            .get();
+    problem_->AddResidualBlock(cost_function, nullptr,
+                               data_.frames[penalty.frame].data());
   }
   for (int64_t frame : data_.constant_frames) {
     if (frame_in_problem_[frame]) {
@@ -339,6 +364,12 @@ PhotometricSolveSummary PhotometricProblem::Solve(
       options.initial_trust_region_radius;
   solver_options.num_threads = options.num_threads;
   solver_options.update_state_every_iteration = true;
+  // The lower bounds on d_q make Ceres run a projected Armijo line search
+  // along every LM step. Its default cubic interpolation evaluates the
+  // gradient at the trial point, i.e. every block's Jacobian once more;
+  // quadratic interpolation needs only the cost there. Steps accepted at
+  // full length, the usual case, are the same either way.
+  solver_options.line_search_interpolation_type = ceres::QUADRATIC;
   solver_options.logging_type = ceres::SILENT;
   solver_options.minimizer_progress_to_stdout = false;
 
@@ -380,6 +411,7 @@ PhotometricSolveSummary PhotometricProblem::Solve(
       ceres_summary.residual_evaluation_time_in_seconds +
       ceres_summary.jacobian_evaluation_time_in_seconds;
   summary.linear_solver_seconds = ceres_summary.linear_solver_time_in_seconds;
+  summary.preprocessor_seconds = ceres_summary.preprocessor_time_in_seconds;
   summary.total_seconds = ceres_summary.total_time_in_seconds;
   summary.termination_type = ceres_summary.termination_type;
   summary.message = ceres_summary.message;

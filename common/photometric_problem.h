@@ -19,6 +19,7 @@
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <string>
@@ -133,6 +134,9 @@ struct PhotometricSolveSummary {
   std::vector<PhotometricIterationRecord> iterations;  // from iteration 0
   double evaluation_seconds = 0.0;     // residuals and Jacobians
   double linear_solver_seconds = 0.0;
+  // Ceres' preprocessing (reduced program, orderings, the Jacobian's
+  // structure), once per Solve; part of iterations[0].time_seconds.
+  double preprocessor_seconds = 0.0;
   double total_seconds = 0.0;          // Ceres' total, with preprocessing
   ceres::TerminationType termination_type = ceres::FAILURE;
   std::string message;
@@ -199,9 +203,14 @@ class PhotometricProblem {
   PhotometricOptions options_;
   double min_inv_dist_;
   std::unique_ptr<ceres::Manifold> manifold_;  // shared by all frame blocks
+  std::vector<PhotometricTarget> targets_;     // per frame
+  // The cost functions, not owned by problem_: analytic ones stored in
+  // place (64 bytes each), the others on the heap.
+  std::deque<PhotometricCostFunction> analytic_costs_;
+  std::vector<std::unique_ptr<ceres::CostFunction>> owned_costs_;
   std::vector<bool> frame_in_problem_;
   std::vector<bool> point_in_problem_;
-  std::unique_ptr<ceres::Problem> problem_;
+  std::unique_ptr<ceres::Problem> problem_;  // destroyed first
 };
 
 }  // namespace dpba

@@ -18,9 +18,9 @@ struct PatchCounts {
   int num_behind_camera = 0;
 };
 
-// Residuals f_k of one block (header comment) and, for each non-null
-// pointer, its Jacobian rows in FrameManifold's tangent convention
-// (row-major 8x9 for the frames, 8x1 for d_q).
+// Residuals f_k of one block (header comment) and, with kJacobians, its
+// Jacobian rows in FrameManifold's tangent convention (row-major 8x9 for the
+// frames, 8x1 for d_q; each of J_host, J_target, J_inv_dist may be null).
 //
 // With Y = R_ji f + d t_ji = d X_target and the row
 // w = sqrt(weight) s_k ∇I_j^T ∂Π/∂Y (∂f/∂Y):
@@ -32,12 +32,16 @@ struct PatchCounts {
 //   ∂Y/∂d = t_ji, so ∂f/∂d = w · t_ji;
 //   affine (eq. 2): ∂r/∂a_j = -e (I_i - b_i) = -∂r/∂a_i, ∂r/∂b_j = -1,
 //       ∂r/∂b_i = e, with e = exp(a_j - a_i).
-PatchCounts EvaluatePatch(const HostPatch& patch, const Camera& camera,
-                          const Image& target_image, double sqrt_weight,
-                          double gamma, double inbounds_margin,
-                          const double* host, const double* target,
-                          double inv_dist, double* residuals, double* J_host,
-                          double* J_target, double* J_inv_dist) {
+template <bool kJacobians>
+PatchCounts EvaluatePatch(const HostPatch& patch,
+                          const PhotometricTarget& target_data,
+                          double sqrt_weight, const double* host,
+                          const double* target, double inv_dist,
+                          double* residuals, double* J_host, double* J_target,
+                          double* J_inv_dist) {
+  const Camera& camera = *target_data.camera;
+  const Image& target_image = *target_data.image;
+  const double gamma = target_data.huber_gamma;
   const Eigen::Map<const Quat> rotation_i(host);
   const Eigen::Map<const Quat> rotation_j(target);
   const Eigen::Map<const Vec3> t_i(host + 4);
@@ -48,10 +52,7 @@ PatchCounts EvaluatePatch(const HostPatch& patch, const Camera& camera,
   const double b_i = host[8];
   const double b_j = target[8];
   const double brightness = std::exp(target[7] - host[7]);
-  const bool need_jacobian =
-      J_host != nullptr || J_target != nullptr || J_inv_dist != nullptr;
-  const Vec3 d_t_i = d * t_i;
-  const Vec3 d_t_j = d * t_j;
+  const Vec3 d_t_ji = d * t_ji;
 
   // Three passes: project all pixels, then interpolate all of them (their
   // independent image loads overlap, which matters as the target image is
@@ -69,12 +70,13 @@ PatchCounts EvaluatePatch(const HostPatch& patch, const Camera& camera,
       continue;
     }
     const float* f = patch.bearing_host[k];
-    Y[k] = R_ji * Vec3(f[0], f[1], f[2]) + d * t_ji;
-    if (!camera.Project(Y[k], &uv[k], need_jacobian ? &J_uv_Y[k] : nullptr)) {
+    Y[k] = R_ji * Vec3(f[0], f[1], f[2]) + d_t_ji;
+    if (!camera.Project(Y[k], &uv[k], kJacobians ? &J_uv_Y[k] : nullptr)) {
       ++counts.num_behind_camera;
       continue;
     }
-    if (!target_image.InBounds(uv[k].x(), uv[k].y(), inbounds_margin)) {
+    if (!target_image.InBounds(uv[k].x(), uv[k].y(),
+                               target_data.inbounds_margin)) {
       ++counts.num_out_of_image;
       continue;
     }
@@ -85,9 +87,12 @@ PatchCounts EvaluatePatch(const HostPatch& patch, const Camera& camera,
     if (valid[k]) I[k] = target_image.Interpolate(uv[k].x(), uv[k].y());
   }
 
+  const Vec3 d_t_i = d * t_i;
+  const Vec3 d_t_j = d * t_j;
   for (int k = 0; k < kPatternSize; ++k) {
     if (!valid[k]) {
       residuals[k] = 0.0;
+      if (!kJacobians) continue;
       if (J_host != nullptr) {
         Eigen::Map<RowJacobian>(J_host + k * kFrameAmbientSize).setZero();
       }
@@ -108,7 +113,7 @@ PatchCounts EvaluatePatch(const HostPatch& patch, const Camera& camera,
       s_k = gamma / root;
     }
     residuals[k] = sqrt_weight * f_k;
-    if (!need_jacobian) continue;
+    if (!kJacobians) continue;
 
     const double scale = sqrt_weight * s_k;
     const Eigen::RowVector2d gradient(I[k][1], I[k][2]);
@@ -197,26 +202,31 @@ HostPatch MakeHostPatch(const Camera& camera, const Image& host_image,
   return patch;
 }
 
-PhotometricBlockData::PhotometricBlockData(const HostPatch& patch,
-                                           const Camera* camera,
-                                           const Image* target_image,
-                                           double weight,
-                                           const PhotometricOptions& options,
-                                           PhotometricStats* stats)
-    : patch(patch),
-      camera(camera),
-      target_image(target_image),
+PhotometricTarget::PhotometricTarget(const Camera* camera, const Image* image,
+                                     const PhotometricOptions& options,
+                                     PhotometricStats* stats)
+    : camera(camera),
+      image(image),
       stats(stats),
-      sqrt_weight(std::sqrt(weight)),
       huber_gamma(options.huber_gamma),
       inbounds_margin(options.target_margin_px - 1.0) {
   std::string why;
   if (!options.Check(&why)) {
     throw std::invalid_argument("PhotometricOptions: " + why);
   }
-  if (camera == nullptr || target_image == nullptr) {
+  if (camera == nullptr) {
+    throw std::invalid_argument("photometric residual: null camera");
+  }
+}
+
+PhotometricBlockData::PhotometricBlockData(const HostPatch* patch,
+                                           const PhotometricTarget* target,
+                                           double weight)
+    : patch(patch), target(target), sqrt_weight(std::sqrt(weight)) {
+  if (patch == nullptr || target == nullptr || target->image == nullptr) {
     throw std::invalid_argument(
-        "photometric residual: camera and target image must be non-null");
+        "photometric residual: host patch, target and target image must be "
+        "non-null");
   }
   if (!(std::isfinite(weight) && weight > 0.0)) {
     throw std::invalid_argument(
@@ -242,48 +252,41 @@ void CountInvalid(PhotometricStats* stats, int num_out_of_image,
 
 }  // namespace photometric_internal
 
-PhotometricCostFunction::PhotometricCostFunction(
-    const HostPatch& patch, const Camera* camera, const Image* target_image,
-    double weight, const PhotometricOptions& options, PhotometricStats* stats)
-    : data_(patch, camera, target_image, weight, options, stats) {}
-
 bool PhotometricCostFunction::Evaluate(double const* const* parameters,
                                        double* residuals,
                                        double** jacobians) const {
-  const PatchCounts counts = EvaluatePatch(
-      data_.patch, *data_.camera, *data_.target_image, data_.sqrt_weight,
-      data_.huber_gamma, data_.inbounds_margin, parameters[0], parameters[1],
-      parameters[2][0], residuals,
-      jacobians != nullptr ? jacobians[0] : nullptr,
-      jacobians != nullptr ? jacobians[1] : nullptr,
-      jacobians != nullptr ? jacobians[2] : nullptr);
-  photometric_internal::CountInvalid(data_.stats, counts.num_out_of_image,
+  const PatchCounts counts =
+      jacobians != nullptr
+          ? EvaluatePatch<true>(*data_.patch, *data_.target, data_.sqrt_weight,
+                                parameters[0], parameters[1], parameters[2][0],
+                                residuals, jacobians[0], jacobians[1],
+                                jacobians[2])
+          : EvaluatePatch<false>(*data_.patch, *data_.target,
+                                 data_.sqrt_weight, parameters[0],
+                                 parameters[1], parameters[2][0], residuals,
+                                 nullptr, nullptr, nullptr);
+  photometric_internal::CountInvalid(data_.target->stats,
+                                     counts.num_out_of_image,
                                      counts.num_behind_camera);
   return true;
 }
 
 ceres::CostFunction* PhotometricAutoDiffCost::Create(
-    const HostPatch& patch, const Camera* camera, const Image* target_image,
-    double weight, const PhotometricOptions& options,
-    PhotometricStats* stats) {
+    const HostPatch* patch, const PhotometricTarget* target, double weight) {
   return new ceres::AutoDiffCostFunction<PhotometricAutoDiffCost, kPatternSize,
                                          kFrameAmbientSize, kFrameAmbientSize,
                                          1>(new PhotometricAutoDiffCost(
-      PhotometricBlockData(patch, camera, target_image, weight, options,
-                           stats)));
+      PhotometricBlockData(patch, target, weight)));
 }
 
 ceres::CostFunction* CreatePhotometricCostFunction(
-    const HostPatch& patch, const Camera* camera, const Image* target_image,
-    double weight, const PhotometricOptions& options,
-    PhotometricStats* stats) {
-  switch (options.jacobians) {
+    const HostPatch* patch, const PhotometricTarget* target, double weight,
+    PhotometricJacobians jacobians) {
+  switch (jacobians) {
     case PhotometricJacobians::kAnalytic:
-      return new PhotometricCostFunction(patch, camera, target_image, weight,
-                                         options, stats);
+      return new PhotometricCostFunction(patch, target, weight);
     case PhotometricJacobians::kAutodiff:
-      return PhotometricAutoDiffCost::Create(patch, camera, target_image,
-                                             weight, options, stats);
+      return PhotometricAutoDiffCost::Create(patch, target, weight);
   }
   throw std::invalid_argument("unknown PhotometricJacobians value");
 }
@@ -329,7 +332,11 @@ PhotometricCostSummary EvaluatePhotometricCost(
     }
   }
 
-  const double inbounds_margin = options.target_margin_px - 1.0;
+  std::vector<PhotometricTarget> targets;
+  targets.reserve(images.size());
+  for (const Image* image : images) {
+    targets.emplace_back(&camera, image, options);
+  }
   const size_t num_chunks =
       std::min<size_t>(static_cast<size_t>(num_threads),
                        std::max<size_t>(observations.size(), 1));
@@ -341,9 +348,8 @@ PhotometricCostSummary EvaluatePhotometricCost(
     double residuals[kPatternSize];
     for (size_t n = begin; n < end; ++n) {
       const PhotometricObservation& obs = observations[n];
-      const PatchCounts counts = EvaluatePatch(
-          patches[obs.point], camera, *images[obs.target],
-          std::sqrt(obs.weight), options.huber_gamma, inbounds_margin,
+      const PatchCounts counts = EvaluatePatch<false>(
+          patches[obs.point], targets[obs.target], std::sqrt(obs.weight),
           frames[obs.host].data(), frames[obs.target].data(),
           inv_dist[obs.point], residuals, nullptr, nullptr, nullptr);
       for (double f : residuals) sum.cost += f * f;

@@ -94,7 +94,7 @@ inline double HuberNorm(double r, double gamma) {
 
 // The constants of a point's pattern in its host frame, shared by all of the
 // point's observations: unit bearings f_k and intensities I_i(p_k). Floats
-// keep residual blocks small (a bearing error of 6e-8 rad, ~3e-5 px).
+// keep the patches small (a bearing error of 6e-8 rad, ~3e-5 px).
 struct HostPatch {
   float bearing_host[kPatternSize][3] = {};
   float intensity_host[kPatternSize] = {};
@@ -114,23 +114,37 @@ struct PhotometricStats {
   std::atomic<int64_t> num_behind_camera{0};  // or outside the model domain
 };
 
-// What a residual block needs besides its parameters. camera, target_image
-// and stats (may be null) are shared and must outlive the block.
-struct PhotometricBlockData {
-  PhotometricBlockData(const HostPatch& patch, const Camera* camera,
-                       const Image* target_image, double weight,
-                       const PhotometricOptions& options,
-                       PhotometricStats* stats);
+// What the residual blocks of one target frame j share: the camera, I_j,
+// the options and the counters. camera, image and stats (may be null) are
+// not owned and must outlive the blocks; image may be null for a frame
+// that is never a target.
+struct PhotometricTarget {
+  // Throws std::invalid_argument on failed options or a null camera.
+  PhotometricTarget(const Camera* camera, const Image* image,
+                    const PhotometricOptions& options,
+                    PhotometricStats* stats = nullptr);
 
-  HostPatch patch;
   const Camera* camera;
-  const Image* target_image;
+  const Image* image;
   PhotometricStats* stats;
-  double sqrt_weight;  // sqrt(1/n_iqj), eq. (6)
   double huber_gamma;
   // Image::InBounds margin: target_margin_px - 1, since InBounds already
   // keeps 1 px from the border.
   double inbounds_margin;
+};
+
+// What a residual block needs besides its parameters. The host patch is
+// the point's, shared by all its observations (not copied: blocks stay
+// small); patch and target are not owned and must outlive the block.
+struct PhotometricBlockData {
+  // Throws std::invalid_argument on a null pointer, a target without image
+  // or a weight <= 0.
+  PhotometricBlockData(const HostPatch* patch, const PhotometricTarget* target,
+                       double weight);
+
+  const HostPatch* patch;
+  const PhotometricTarget* target;
+  double sqrt_weight;  // sqrt(1/n_iqj), eq. (6)
 };
 
 // Parameter blocks: host frame (9), target frame (9), [d_q] (1); see
@@ -142,10 +156,9 @@ class PhotometricCostFunction final
     : public ceres::SizedCostFunction<kPatternSize, kFrameAmbientSize,
                                       kFrameAmbientSize, 1> {
  public:
-  PhotometricCostFunction(const HostPatch& patch, const Camera* camera,
-                          const Image* target_image, double weight,
-                          const PhotometricOptions& options,
-                          PhotometricStats* stats = nullptr);
+  PhotometricCostFunction(const HostPatch* patch,
+                          const PhotometricTarget* target, double weight)
+      : data_(patch, target, weight) {}
 
   // Always true; invalid pattern pixels are zero rows.
   bool Evaluate(double const* const* parameters, double* residuals,
@@ -177,11 +190,9 @@ class PhotometricAutoDiffCost {
   explicit PhotometricAutoDiffCost(const PhotometricBlockData& data)
       : data_(data) {}
 
-  static ceres::CostFunction* Create(const HostPatch& patch,
-                                     const Camera* camera,
-                                     const Image* target_image, double weight,
-                                     const PhotometricOptions& options,
-                                     PhotometricStats* stats = nullptr);
+  static ceres::CostFunction* Create(const HostPatch* patch,
+                                     const PhotometricTarget* target,
+                                     double weight);
 
   template <typename T>
   bool operator()(const T* host, const T* target, const T* inv_dist,
@@ -191,12 +202,11 @@ class PhotometricAutoDiffCost {
   PhotometricBlockData data_;
 };
 
-// The cost function of options.jacobians (the caller or Ceres owns it), and
-// the frame manifold it needs.
+// The cost function of `jacobians` (the caller or Ceres owns it), and the
+// frame manifold it needs.
 ceres::CostFunction* CreatePhotometricCostFunction(
-    const HostPatch& patch, const Camera* camera, const Image* target_image,
-    double weight, const PhotometricOptions& options,
-    PhotometricStats* stats = nullptr);
+    const HostPatch* patch, const PhotometricTarget* target, double weight,
+    PhotometricJacobians jacobians);
 ceres::Manifold* CreateFrameManifold(PhotometricJacobians jacobians);
 
 // One observation F_{i,q,j} by index.
@@ -244,40 +254,41 @@ bool PhotometricAutoDiffCost::operator()(const T* host, const T* target,
                      R_ji * Eigen::Map<const Vec3T>(host + 4);
   const T& d = inv_dist[0];
   const T brightness = exp(target[7] - host[7]);
-  const double gamma = data_.huber_gamma;
+  const HostPatch& patch = *data_.patch;
+  const PhotometricTarget& target_data = *data_.target;
+  const double gamma = target_data.huber_gamma;
   int num_out_of_image = 0;
   int num_behind_camera = 0;
   for (int k = 0; k < kPatternSize; ++k) {
     residuals[k] = T(0.0);
-    if (!(data_.patch.valid_mask & (1u << k))) {
+    if (!(patch.valid_mask & (1u << k))) {
       ++num_out_of_image;
       continue;
     }
-    const float* f = data_.patch.bearing_host[k];
+    const float* f = patch.bearing_host[k];
     const Vec3T bearing(T(static_cast<double>(f[0])),
                         T(static_cast<double>(f[1])),
                         T(static_cast<double>(f[2])));
     const Vec3T Y = R_ji * bearing + d * t_ji;
     T uv[2];
-    if (!data_.camera->Project(Y.data(), uv)) {
+    if (!target_data.camera->Project(Y.data(), uv)) {
       ++num_behind_camera;
       continue;
     }
     const double u = ScalarPart(uv[0]);
     const double v = ScalarPart(uv[1]);
-    if (!data_.target_image->InBounds(u, v, data_.inbounds_margin)) {
+    if (!target_data.image->InBounds(u, v, target_data.inbounds_margin)) {
       ++num_out_of_image;
       continue;
     }
-    const Eigen::Vector3f I = data_.target_image->Interpolate(u, v);
+    const Eigen::Vector3f I = target_data.image->Interpolate(u, v);
     // Value: bilinear intensity; derivative: interpolated gradient.
     const T intensity = static_cast<double>(I[0]) +
                         static_cast<double>(I[1]) * (uv[0] - u) +
                         static_cast<double>(I[2]) * (uv[1] - v);
     const T r = (intensity - target[8]) -
                 brightness *
-                    (static_cast<double>(data_.patch.intensity_host[k]) -
-                     host[8]);
+                    (static_cast<double>(patch.intensity_host[k]) - host[8]);
     const double r0 = ScalarPart(r);
     T f_k;
     if (std::abs(r0) <= gamma) {
@@ -288,7 +299,7 @@ bool PhotometricAutoDiffCost::operator()(const T* host, const T* target,
     }
     residuals[k] = data_.sqrt_weight * f_k;
   }
-  photometric_internal::CountInvalid(data_.stats, num_out_of_image,
+  photometric_internal::CountInvalid(target_data.stats, num_out_of_image,
                                      num_behind_camera);
   return true;
 }

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/augmentation.h"
 #include "common/evaluation.h"
 #include "common/geometry.h"
 #include "common/image.h"
@@ -123,6 +124,9 @@ TEST(Pba, ConvergesFromPerturbedGroundTruth) {
   // (rendering at 160x120), so the noise must be well above that while
   // staying inside the basin: 1 cm per axis, 0.1 deg, 5% depth (~0.4 px).
   SetPerturbedGroundTruth(scene.synthetic, 1.7e-3, 1e-2, 0.05, 1, &map);
+  // Without observations across loop edges the scale drifts along the path
+  // (DESIGN.md, measured behaviour), so add them as the pipeline does.
+  ASSERT_GT(AugmentMap(AugmentationOptions(), &map).num_added, 0);
   double scale = 1.0;
   const double ate_before = Ate(map, &scale);
   const Rpe rpe_before = ComputeRpe(map, scene.synthetic.cam_from_world_true,
@@ -194,10 +198,14 @@ TEST(Pba, CallbackSeesEveryIterationAtItsState) {
   EXPECT_EQ(summary.num_iterations, options.max_iterations);
   for (size_t k = 0; k < seen.size(); ++k) {
     EXPECT_EQ(seen[k].iteration, static_cast<int>(k));
-    if (k > 0) EXPECT_GE(seen[k].time_seconds, seen[k - 1].time_seconds);
+    if (k > 0) {
+      EXPECT_GE(seen[k].time_seconds, seen[k - 1].time_seconds);
+    }
   }
   EXPECT_GT(summary.evaluation_seconds, 0.0);
   EXPECT_GT(summary.linear_solver_seconds, 0.0);
+  EXPECT_GT(summary.preprocessor_seconds, 0.0);
+  EXPECT_LE(summary.preprocessor_seconds, summary.iterations[0].time_seconds);
 }
 
 TEST(Pba, IterativeSchurLowersCostLikeSparseSchur) {

@@ -339,6 +339,30 @@ TEST(PhotometricProblem, HonoursInitialTrustRegionRadius) {
   }
 }
 
+TEST(PhotometricProblem, InverseDistancesStayAtTheMinimum) {
+  Subset subset = MakeSubset(0, 10);
+  MakeLocalProblem(&subset, 6);
+  // The median: the nearer half of the points start at the minimum, and LM
+  // keeps pulling them below it.
+  std::vector<double> sorted = subset.data.inv_dist;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2,
+                   sorted.end());
+  const double min_inv_dist = sorted[sorted.size() / 2];
+  PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
+                             min_inv_dist);
+  PhotometricSolveOptions options;
+  options.max_iterations = 5;
+  const PhotometricSolveSummary summary = problem.Solve(options);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+  EXPECT_LT(summary.final_photometric_cost, summary.initial_photometric_cost);
+  int num_at_minimum = 0;
+  for (double d : problem.inv_dist()) {
+    ASSERT_GE(d, min_inv_dist);
+    num_at_minimum += d == min_inv_dist;
+  }
+  EXPECT_GT(num_at_minimum, 10);
+}
+
 TEST(PhotometricProblem, AnalyticAndAutodiffReachTheSameCost) {
   Subset subset = MakeSubset(20, 6);
   MakeLocalProblem(&subset, 5);

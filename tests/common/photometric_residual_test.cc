@@ -7,6 +7,7 @@
 #include <memory>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -179,6 +180,16 @@ const Scene& GetScene(CameraModel model) {
   return *scene;
 }
 
+// One target per scene frame.
+std::vector<PhotometricTarget> MakeTargets(const Scene& scene,
+                                           const PhotometricOptions& options) {
+  std::vector<PhotometricTarget> targets;
+  for (const Image* image : scene.image_ptrs) {
+    targets.emplace_back(&scene.camera, image, options);
+  }
+  return targets;
+}
+
 // The scene's state moved by about a pixel of reprojection, with brightness
 // offsets that put some residuals beyond the Huber threshold.
 void PerturbState(unsigned seed, std::vector<FrameParameters>* frames,
@@ -297,6 +308,27 @@ TEST(FrameManifold, JacobiansSelectTheTangentColumns) {
   EXPECT_EQ(minus, expected_plus.transpose());
 }
 
+TEST(PhotometricBlockData, RejectsMissingDataAndBadWeights) {
+  const Scene& scene = GetScene(CameraModel::kPinhole);
+  const PhotometricOptions options;
+  const PhotometricTarget target(&scene.camera, scene.image_ptrs[0], options);
+  const PhotometricTarget no_image(&scene.camera, nullptr, options);
+  const HostPatch* patch = &scene.patches[0];
+  EXPECT_NO_THROW(PhotometricBlockData(patch, &target, 0.5));
+  EXPECT_THROW(PhotometricBlockData(nullptr, &target, 1.0),
+               std::invalid_argument);
+  EXPECT_THROW(PhotometricBlockData(patch, &no_image, 1.0),
+               std::invalid_argument);
+  EXPECT_THROW(PhotometricBlockData(patch, &target, 0.0),
+               std::invalid_argument);
+  EXPECT_THROW(PhotometricTarget(nullptr, scene.image_ptrs[0], options),
+               std::invalid_argument);
+  PhotometricOptions bad = options;
+  bad.target_margin_px = 0.5;
+  EXPECT_THROW(PhotometricTarget(&scene.camera, scene.image_ptrs[0], bad),
+               std::invalid_argument);
+}
+
 TEST(HostPatch, BearingsReprojectToPatternPixels) {
   for (CameraModel model : kModels) {
     SCOPED_TRACE(ToString(model));
@@ -400,8 +432,8 @@ TEST(PhotometricCostFunction, JacobianMatchesNumericGeometry) {
       const HostPatch& patch = scene.patches[obs.point];
       const Image& image = scene.images[obs.target];
       const double weight = 0.7;
-      const PhotometricCostFunction cost(patch, &scene.camera, &image, weight,
-                                         options);
+      const PhotometricTarget target(&scene.camera, &image, options);
+      const PhotometricCostFunction cost(&patch, &target, weight);
       const BlockEvaluation analytic = EvaluateBlock(
           cost, frames[obs.host], frames[obs.target], inv_dist[obs.point]);
       // Variable v in 0..16 moved by +-step: the pattern's pixels, and the
@@ -478,9 +510,10 @@ TEST(PhotometricCostFunction, JacobianMatchesNumericDifferentiation) {
       const FrameParameters& host = frames[obs.host];
       const FrameParameters& target = frames[obs.target];
       const double d = inv_dist[obs.point];
-      const PhotometricCostFunction cost(patch, &scene.camera,
-                                         scene.image_ptrs[obs.target], 1.0,
-                                         options);
+      const PhotometricTarget target_data(&scene.camera,
+                                          scene.image_ptrs[obs.target],
+                                          options);
+      const PhotometricCostFunction cost(&patch, &target_data, 1.0);
       const BlockEvaluation analytic = EvaluateBlock(cost, host, target, d);
       for (int k = 0; k < kPatternSize; ++k) {
         ++(std::abs(analytic.residuals[k]) > options.huber_gamma
@@ -551,14 +584,14 @@ TEST(PhotometricCostFunction, MatchesAutoDiff) {
     int num_valid_rows = 0;
     for (const PhotometricObservation& obs : scene.observations) {
       const double weight = 0.5;
-      const PhotometricCostFunction analytic_cost(
-          scene.patches[obs.point], &scene.camera, scene.image_ptrs[obs.target],
-          weight, options);
+      const PhotometricTarget target_data(&scene.camera,
+                                          scene.image_ptrs[obs.target],
+                                          options);
+      const PhotometricCostFunction analytic_cost(&scene.patches[obs.point],
+                                                  &target_data, weight);
       const std::unique_ptr<ceres::CostFunction> autodiff_cost(
-          PhotometricAutoDiffCost::Create(scene.patches[obs.point],
-                                          &scene.camera,
-                                          scene.image_ptrs[obs.target], weight,
-                                          options));
+          PhotometricAutoDiffCost::Create(&scene.patches[obs.point],
+                                          &target_data, weight));
       const FrameParameters& host = frames[obs.host];
       const FrameParameters& target = frames[obs.target];
       const double d = inv_dist[obs.point];
@@ -617,13 +650,16 @@ TEST(PhotometricCostFunction, InvalidPixelsAreZeroAndCounted) {
       const FrameParameters& host = scene.frames[obs.host];
       const double d = scene.inv_dist[obs.point];
       const HostPatch& patch = scene.patches[obs.point];
-      const PhotometricCostFunction analytic_cost(
-          patch, &scene.camera, scene.image_ptrs[obs.target], 1.0, options,
+      const PhotometricTarget analytic_target(
+          &scene.camera, scene.image_ptrs[obs.target], options,
           &analytic_stats);
+      const PhotometricTarget autodiff_target(
+          &scene.camera, scene.image_ptrs[obs.target], options,
+          &autodiff_stats);
+      const PhotometricCostFunction analytic_cost(&patch, &analytic_target,
+                                                  1.0);
       const std::unique_ptr<ceres::CostFunction> autodiff_cost(
-          PhotometricAutoDiffCost::Create(patch, &scene.camera,
-                                          scene.image_ptrs[obs.target], 1.0,
-                                          options, &autodiff_stats));
+          PhotometricAutoDiffCost::Create(&patch, &autodiff_target, 1.0));
       const BlockEvaluation analytic =
           EvaluateBlock(analytic_cost, host, target, d);
       const BlockEvaluation autodiff =
@@ -746,6 +782,8 @@ TEST(EvaluatePhotometricCost, MatchesCeresAndReference) {
       std::uniform_real_distribution<double> weight(0.2, 1.0);
       for (PhotometricObservation& obs : observations) obs.weight = weight(rng);
 
+      const std::vector<PhotometricTarget> targets =
+          MakeTargets(scene, options);
       ceres::Problem problem;
       ceres::Manifold* manifold = CreateFrameManifold(jacobians);
       for (FrameParameters& frame : frames) {
@@ -753,9 +791,9 @@ TEST(EvaluatePhotometricCost, MatchesCeresAndReference) {
       }
       for (const PhotometricObservation& obs : observations) {
         problem.AddResidualBlock(
-            CreatePhotometricCostFunction(
-                scene.patches[obs.point], &scene.camera,
-                scene.image_ptrs[obs.target], obs.weight, options),
+            CreatePhotometricCostFunction(&scene.patches[obs.point],
+                                          &targets[obs.target], obs.weight,
+                                          jacobians),
             nullptr, frames[obs.host].data(), frames[obs.target].data(),
             &inv_dist[obs.point]);
       }
@@ -838,6 +876,7 @@ TEST(PhotometricCostFunction, LevenbergMarquardtLowersCostWithBothJacobians) {
                                 scene.patches, inv_dist, scene.observations,
                                 options)
             .cost;
+    const std::vector<PhotometricTarget> targets = MakeTargets(scene, options);
     ceres::Problem problem;
     ceres::Manifold* manifold = CreateFrameManifold(jacobians);
     for (FrameParameters& frame : frames) {
@@ -845,9 +884,8 @@ TEST(PhotometricCostFunction, LevenbergMarquardtLowersCostWithBothJacobians) {
     }
     for (const PhotometricObservation& obs : scene.observations) {
       problem.AddResidualBlock(
-          CreatePhotometricCostFunction(scene.patches[obs.point], &scene.camera,
-                                        scene.image_ptrs[obs.target], 1.0,
-                                        options),
+          CreatePhotometricCostFunction(&scene.patches[obs.point],
+                                        &targets[obs.target], 1.0, jacobians),
           nullptr, frames[obs.host].data(), frames[obs.target].data(),
           &inv_dist[obs.point]);
       problem.SetParameterLowerBound(&inv_dist[obs.point], 0, 1e-6);
