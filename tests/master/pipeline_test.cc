@@ -1,5 +1,7 @@
 #include "master/pipeline.h"
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -30,7 +32,9 @@ synth::SyntheticMap TinyDriftScene() {
 class PipelineTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::path(::testing::TempDir()) / "pipeline_test");
+    // CTest runs each test in its own process, possibly in parallel.
+    dir_ = new fs::path(fs::path(::testing::TempDir()) /
+                        ("pipeline_test_" + std::to_string(getpid())));
     fs::remove_all(*dir_);
     synth::WriteSyntheticMap(TinyDriftScene(), (*dir_ / "map").string());
     config_ = new RunConfig;
