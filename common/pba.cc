@@ -6,6 +6,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/decomposition.h"
 #include "common/frame_manifold.h"
 
 namespace dpba {
@@ -41,45 +42,18 @@ PhotometricProblemData MakeCentralProblemData(
   for (const Frame& frame : map.frames) {
     data.frames.push_back(ToFrameParameters(frame));
   }
+  ProblemStructure structure = MakeProblemStructure(map);
+  data.point_hosts = std::move(structure.point_hosts);
+  data.observations = std::move(structure.observations);
   const size_t num_points = map.points.size();
-  data.point_hosts.resize(num_points);
   data.patches.resize(num_points);
   data.inv_dist.resize(num_points);
   for (size_t q = 0; q < num_points; ++q) {
     const Point& point = map.points[q];
-    const int64_t host = map.FrameIndex(point.host);
-    if (host < 0) {
-      throw std::invalid_argument("MakeCentralProblemData: point " +
-                                  std::to_string(point.id) +
-                                  " has an unknown host frame");
-    }
-    data.point_hosts[q] = host;
-    data.patches[q] = MakeHostPatch(map.camera, images[host], point.uv_host);
+    data.patches[q] = MakeHostPatch(map.camera, images[data.point_hosts[q]],
+                                    point.uv_host);
     data.inv_dist[q] = point.inv_dist_host;
   }
-  data.observations.resize(map.observations.size());
-  for (size_t n = 0; n < map.observations.size(); ++n) {
-    const Observation& observation = map.observations[n];
-    const int64_t point = map.PointIndex(observation.point);
-    const int64_t target = map.FrameIndex(observation.target);
-    if (point < 0 || target < 0) {
-      throw std::invalid_argument(
-          "MakeCentralProblemData: observation " + std::to_string(n) +
-          " names an unknown point or frame");
-    }
-    PhotometricObservation& obs = data.observations[n];
-    obs.host = data.point_hosts[point];
-    obs.point = point;
-    obs.target = target;
-    obs.weight = 1.0;
-  }
-  // Map order: grouped by host frame, then by point.
-  std::stable_sort(data.observations.begin(), data.observations.end(),
-                   [](const PhotometricObservation& x,
-                      const PhotometricObservation& y) {
-                     return x.host != y.host ? x.host < y.host
-                                             : x.point < y.point;
-                   });
   return data;
 }
 
