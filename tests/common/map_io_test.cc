@@ -15,6 +15,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/error.h"
+#include "tests/temp_dir.h"
 
 namespace dpba {
 namespace {
@@ -25,21 +26,10 @@ constexpr double kPoseTolerance = 1e-12;
 constexpr int kWidth = 64;
 constexpr int kHeight = 48;
 
-class TempDir {
+class TempDir : public ScopedTempDir {
  public:
-  TempDir() {
-    std::string pattern =
-        (fs::temp_directory_path() / "dpba_map_io_test_XXXXXX").string();
-    path_ = mkdtemp(pattern.data());
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-  std::string operator/(const std::string& name) const {
-    return (path_ / name).string();
-  }
-
- private:
-  fs::path path_;
+  TempDir() : ScopedTempDir("dpba_map_io_test") {}
+  std::string operator/(const std::string& name) const { return File(name); }
 };
 
 std::string ReadText(const fs::path& path) {

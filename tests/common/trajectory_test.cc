@@ -11,26 +11,16 @@
 #include <gtest/gtest.h>
 
 #include "common/error.h"
+#include "tests/temp_dir.h"
 
 namespace dpba {
 namespace {
 
 namespace fs = std::filesystem;
 
-class TempDir {
+class TempDir : public ScopedTempDir {
  public:
-  TempDir() {
-    std::string pattern =
-        (fs::temp_directory_path() / "dpba_trajectory_test_XXXXXX").string();
-    path_ = mkdtemp(pattern.data());
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string File(const std::string& name) const {
-    return (path_ / name).string();
-  }
-
- private:
-  fs::path path_;
+  TempDir() : ScopedTempDir("dpba_trajectory_test") {}
 };
 
 void WriteText(const std::string& path, const std::string& text) {
