@@ -109,6 +109,23 @@ Eigen::Vector3f Image::Interpolate(double u, double v) const {
          dv * ((1.f - du) * corner(p + w) + du * corner(p + w + 1));
 }
 
+float Image::InterpolateIntensity(double u, double v) const {
+  assert(InBounds(u, v, 0.0));
+  // The cell of Interpolate: x + 1 <= width-1 and y + 1 <= height-1 in both
+  // of its branches.
+  const bool small = width_ < 4 || height_ < 4;
+  const int x = small ? static_cast<int>(u)
+                      : std::min(static_cast<int>(u), width_ - 3);
+  const int y = small ? static_cast<int>(v)
+                      : std::min(static_cast<int>(v), height_ - 3);
+  const float du = static_cast<float>(u - x);
+  const float dv = static_cast<float>(v - y);
+  const int w = width_;
+  const float* p = &intensity_[static_cast<size_t>(y) * w + x];
+  return (1.f - dv) * ((1.f - du) * p[0] + du * p[1]) +
+         dv * ((1.f - du) * p[w] + du * p[w + 1]);
+}
+
 size_t Image::NumBytes() const {
   return intensity_.size() * sizeof(float);
 }

@@ -41,6 +41,11 @@ class Image {
   // size 1). Requires InBounds(u, v, 0).
   Eigen::Vector3f Interpolate(double u, double v) const;
 
+  // Interpolate(u, v)[0] (the same cell and arithmetic, so bit for bit)
+  // without the gradient, for residual-only evaluations. Requires
+  // InBounds(u, v, 0).
+  float InterpolateIntensity(double u, double v) const;
+
   // Bytes held by the pixel data (for memory reports).
   size_t NumBytes() const;
 

@@ -60,6 +60,7 @@ PatchCounts EvaluatePatch(const HostPatch& patch,
   Vec3 Y[kPatternSize];
   Vec2 uv[kPatternSize];
   Mat23 J_uv_Y[kPatternSize];
+  // (I, dI/du, dI/dv) with kJacobians, else only I[k][0] is set.
   Eigen::Vector3f I[kPatternSize];
   bool valid[kPatternSize];
   PatchCounts counts;
@@ -84,7 +85,12 @@ PatchCounts EvaluatePatch(const HostPatch& patch,
     ++counts.num_valid;
   }
   for (int k = 0; k < kPatternSize; ++k) {
-    if (valid[k]) I[k] = target_image.Interpolate(uv[k].x(), uv[k].y());
+    if (!valid[k]) continue;
+    if (kJacobians) {
+      I[k] = target_image.Interpolate(uv[k].x(), uv[k].y());
+    } else {
+      I[k][0] = target_image.InterpolateIntensity(uv[k].x(), uv[k].y());
+    }
   }
 
   const Vec3 d_t_i = d * t_i;
@@ -196,7 +202,7 @@ HostPatch MakeHostPatch(const Camera& camera, const Image& host_image,
     for (int c = 0; c < 3; ++c) {
       patch.bearing_host[k][c] = static_cast<float>(bearing[c]);
     }
-    patch.intensity_host[k] = host_image.Interpolate(uv.x(), uv.y())[0];
+    patch.intensity_host[k] = host_image.InterpolateIntensity(uv.x(), uv.y());
     patch.valid_mask |= static_cast<uint8_t>(1u << k);
   }
   return patch;

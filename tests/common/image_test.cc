@@ -6,6 +6,8 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -114,6 +116,29 @@ TEST(Image, InterpolateIsBilinearBetweenPixels) {
   const float mean = 0.25f * (mat.at<uint8_t>(5, 7) + mat.at<uint8_t>(5, 8) +
                               mat.at<uint8_t>(6, 7) + mat.at<uint8_t>(6, 8));
   EXPECT_NEAR(image.Interpolate(7.5, 5.5)[0], mean, kIntensityTol);
+}
+
+TEST(Image, InterpolateIntensityEqualsInterpolate) {
+  // Sizes below 4 take Interpolate's other branch.
+  for (const auto& [width, height] :
+       {std::pair{23, 17}, std::pair{4, 4}, std::pair{3, 9}, std::pair{9, 3},
+        std::pair{3, 3}}) {
+    SCOPED_TRACE(std::to_string(width) + "x" + std::to_string(height));
+    const Image image(RandomImage8U(width, height, 5));
+    std::mt19937 rng(6);
+    std::uniform_real_distribution<double> u_dist(1.0, width - 2.0);
+    std::uniform_real_distribution<double> v_dist(1.0, height - 2.0);
+    std::vector<std::pair<double, double>> positions = {
+        {1.0, 1.0}, {width - 2.0, height - 2.0}, {1.0, height - 2.0},
+        {width - 2.0, 1.0}};
+    for (int i = 0; i < 300; ++i) {
+      positions.emplace_back(u_dist(rng), v_dist(rng));
+    }
+    for (const auto& [u, v] : positions) {
+      EXPECT_EQ(image.InterpolateIntensity(u, v), image.Interpolate(u, v)[0])
+          << u << " " << v;
+    }
+  }
 }
 
 TEST(Image, GradientOfLinearRampEqualsSlope) {

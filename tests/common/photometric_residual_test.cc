@@ -819,6 +819,35 @@ TEST(EvaluatePhotometricCost, MatchesCeresAndReference) {
   }
 }
 
+TEST(PhotometricCostFunction, ResidualOnlyEqualsJacobianPath) {
+  const PhotometricOptions options;
+  for (CameraModel model : kModels) {
+    SCOPED_TRACE(ToString(model));
+    const Scene& scene = GetScene(model);
+    std::vector<FrameParameters> frames = scene.frames;
+    std::vector<double> inv_dist = scene.inv_dist;
+    PerturbState(37, &frames, &inv_dist);
+    const std::vector<PhotometricTarget> targets = MakeTargets(scene, options);
+    double cost = 0.0;
+    for (const PhotometricObservation& obs : scene.observations) {
+      const PhotometricCostFunction block(&scene.patches[obs.point],
+                                          &targets[obs.target], obs.weight);
+      const FrameParameters& host = frames[obs.host];
+      const FrameParameters& target = frames[obs.target];
+      const double d = inv_dist[obs.point];
+      const Residuals with_jacobians =
+          EvaluateBlock(block, host, target, d).residuals;
+      EXPECT_EQ(EvaluateResiduals(block, host, target, d), with_jacobians);
+      for (double f : with_jacobians) cost += f * f;
+    }
+    EXPECT_EQ(EvaluatePhotometricCost(scene.camera, scene.image_ptrs, frames,
+                                      scene.patches, inv_dist,
+                                      scene.observations, options, 1)
+                  .cost,
+              cost);
+  }
+}
+
 TEST(EvaluatePhotometricCost, WeightsScaleCostLinearly) {
   const PhotometricOptions options;
   const Scene& scene = GetScene(CameraModel::kKannalaBrandt);
