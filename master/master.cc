@@ -1,7 +1,5 @@
 #include "master/master.h"
 
-#include <unistd.h>
-
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -13,7 +11,7 @@
 #include "common/error.h"
 #include "common/file_util.h"
 #include "common/map_io.h"
-#include "common/memory.h"
+#include "common/timer.h"
 #include "master/pipeline.h"
 #include "master/run_report.h"
 
@@ -30,24 +28,6 @@ class UsageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
-
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                       start)
-      .count();
-}
-
-proto::WorkerReport MasterReport(const proto::Communicator& comm) {
-  proto::WorkerReport report;
-  report.rank = 0;
-  char hostname[256] = {};
-  gethostname(hostname, sizeof(hostname) - 1);
-  report.hostname = hostname;
-  report.peak_rss_bytes = PeakRssBytes();
-  report.bytes_sent = comm.bytes_sent();
-  report.bytes_received = comm.bytes_received();
-  return report;
-}
 
 void SendToAllWorkers(proto::Communicator& comm,
                       const proto::ControlMessage& control) {
@@ -112,7 +92,7 @@ int Run(const std::vector<std::string>& args, proto::Communicator& comm,
 
   *workers_released = true;
   std::vector<proto::WorkerReport> worker_reports = FinishWorkers(comm);
-  report.ranks.push_back(MasterReport(comm));
+  report.ranks.push_back(proto::DescribeRank(comm));
   for (proto::WorkerReport& worker : worker_reports) {
     report.ranks.push_back(std::move(worker));
   }

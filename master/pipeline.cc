@@ -13,6 +13,7 @@
 #include "common/map_io.h"
 #include "common/pba.h"
 #include "common/pgo.h"
+#include "common/timer.h"
 #include "common/trajectory.h"
 #include "master/outputs.h"
 
@@ -20,10 +21,6 @@ namespace dpba {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
 
 std::optional<AteResult> StageAte(const Map& map,
                                   const std::vector<TimedPose>& trajectory,

@@ -14,7 +14,9 @@
 namespace dpba {
 
 struct StageReport {
-  std::string name;              // init, pgo, augment, pba, dpba
+  explicit StageReport(std::string stage_name) : name(std::move(stage_name)) {}
+
+  std::string name;              // init, pgo, augment, cluster, pba, dpba
   bool ran = true;
   std::string skipped_reason;    // when !ran
   std::optional<AteResult> ate;  // of the poses after the stage

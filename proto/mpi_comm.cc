@@ -1,8 +1,11 @@
 #include "proto/mpi_comm.h"
 
 #include <mpi.h>
+#include <unistd.h>
 
 #include <algorithm>
+
+#include "common/memory.h"
 
 namespace dpba::proto {
 namespace {
@@ -62,6 +65,18 @@ std::string Communicator::RecvBytes(int source, Tag tag) {
   }
   bytes_received_ += static_cast<int64_t>(length + sizeof(length));
   return bytes;
+}
+
+WorkerReport DescribeRank(const Communicator& comm) {
+  WorkerReport report;
+  report.rank = comm.rank();
+  char hostname[256] = {};
+  gethostname(hostname, sizeof(hostname) - 1);
+  report.hostname = hostname;
+  report.peak_rss_bytes = PeakRssBytes();
+  report.bytes_sent = comm.bytes_sent();
+  report.bytes_received = comm.bytes_received();
+  return report;
 }
 
 }  // namespace dpba::proto

@@ -98,4 +98,8 @@ class Communicator {
   int64_t bytes_received_ = 0;
 };
 
+// This process's report: rank, host name, peak RSS and the bytes `comm`
+// moved so far.
+WorkerReport DescribeRank(const Communicator& comm);
+
 }  // namespace dpba::proto
