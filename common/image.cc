@@ -42,25 +42,36 @@ Image::Image(const cv::Mat& grey_or_colour) {
   } else {
     grey = grey_or_colour;
   }
-  cv::Mat intensity;
-  grey.convertTo(intensity, CV_32F,
-                 grey.depth() == CV_16U ? 255.0 / 65535.0 : 1.0);
-
-  width_ = intensity.cols;
-  height_ = intensity.rows;
-  intensity_.resize(static_cast<size_t>(width_) * height_);
-  for (int y = 0; y < height_; ++y) {
-    const float* row = intensity.ptr<float>(y);
-    std::copy(row, row + width_, &intensity_[static_cast<size_t>(y) * width_]);
+  width_ = grey.cols;
+  height_ = grey.rows;
+  const size_t num_pixels = static_cast<size_t>(width_) * height_;
+  if (grey.depth() == CV_8U) {
+    pixels8_.resize(num_pixels);
+    for (int y = 0; y < height_; ++y) {
+      const uint8_t* row = grey.ptr<uint8_t>(y);
+      std::copy(row, row + width_, &pixels8_[static_cast<size_t>(y) * width_]);
+    }
+  } else {
+    grey_per_unit_ = 255.0f / 65535.0f;
+    pixels16_.resize(num_pixels);
+    for (int y = 0; y < height_; ++y) {
+      const uint16_t* row = grey.ptr<uint16_t>(y);
+      std::copy(row, row + width_, &pixels16_[static_cast<size_t>(y) * width_]);
+    }
   }
 }
 
-float Image::Intensity(int x, int y) const {
+float Image::Raw(int x, int y) const {
   assert(x >= 0 && x < width_ && y >= 0 && y < height_);
-  return intensity_[static_cast<size_t>(y) * width_ + x];
+  const size_t index = static_cast<size_t>(y) * width_ + x;
+  return pixels8_.empty() ? pixels16_[index] : pixels8_[index];
 }
 
-Eigen::Vector3f Image::PixelWithGradient(int x, int y) const {
+float Image::Intensity(int x, int y) const {
+  return grey_per_unit_ * Raw(x, y);
+}
+
+Eigen::Vector3f Image::RawPixelWithGradient(int x, int y) const {
   // Central differences inside; one-sided differences on the border rows and
   // columns (zero along a dimension of size 1).
   const int x0 = std::max(x - 1, 0);
@@ -68,9 +79,8 @@ Eigen::Vector3f Image::PixelWithGradient(int x, int y) const {
   const int y0 = std::max(y - 1, 0);
   const int y1 = std::min(y + 1, height_ - 1);
   return Eigen::Vector3f(
-      Intensity(x, y),
-      x1 > x0 ? (Intensity(x1, y) - Intensity(x0, y)) / (x1 - x0) : 0.f,
-      y1 > y0 ? (Intensity(x, y1) - Intensity(x, y0)) / (y1 - y0) : 0.f);
+      Raw(x, y), x1 > x0 ? (Raw(x1, y) - Raw(x0, y)) / (x1 - x0) : 0.f,
+      y1 > y0 ? (Raw(x, y1) - Raw(x, y0)) / (y1 - y0) : 0.f);
 }
 
 bool Image::InBounds(double u, double v, double margin) const {
@@ -78,8 +88,9 @@ bool Image::InBounds(double u, double v, double margin) const {
          u <= width_ - 2 - margin && v <= height_ - 2 - margin;
 }
 
-Eigen::Vector3f Image::Interpolate(double u, double v) const {
-  assert(InBounds(u, v, 0.0));
+template <typename Pixel>
+Eigen::Vector3f Image::RawInterpolate(const Pixel* pixels, double u,
+                                      double v) const {
   if (width_ < 4 || height_ < 4) {
     const int x = static_cast<int>(u);
     const int y = static_cast<int>(v);
@@ -88,10 +99,10 @@ Eigen::Vector3f Image::Interpolate(double u, double v) const {
     // At u = width-2 (v = height-2) the far column (row) has weight 0.
     const int x1 = std::min(x + 1, width_ - 1);
     const int y1 = std::min(y + 1, height_ - 1);
-    return (1.f - dv) * ((1.f - du) * PixelWithGradient(x, y) +
-                         du * PixelWithGradient(x1, y)) +
-           dv * ((1.f - du) * PixelWithGradient(x, y1) +
-                 du * PixelWithGradient(x1, y1));
+    return (1.f - dv) * ((1.f - du) * RawPixelWithGradient(x, y) +
+                         du * RawPixelWithGradient(x1, y)) +
+           dv * ((1.f - du) * RawPixelWithGradient(x, y1) +
+                 du * RawPixelWithGradient(x1, y1));
   }
   // At u = width-2 the cell [width-3, width-2] with du = 1 gives the same
   // value as [width-2, width-1] with du = 0, and keeps all four corners off
@@ -101,18 +112,20 @@ Eigen::Vector3f Image::Interpolate(double u, double v) const {
   const float du = static_cast<float>(u - x);
   const float dv = static_cast<float>(v - y);
   const int w = width_;
-  const float* p = &intensity_[static_cast<size_t>(y) * w + x];
-  const auto corner = [w](const float* q) {
-    return Eigen::Vector3f(q[0], (q[1] - q[-1]) / 2.f, (q[w] - q[-w]) / 2.f);
+  const Pixel* p = &pixels[static_cast<size_t>(y) * w + x];
+  const auto corner = [w](const Pixel* q) {
+    return Eigen::Vector3f(q[0], (float(q[1]) - float(q[-1])) / 2.f,
+                           (float(q[w]) - float(q[-w])) / 2.f);
   };
   return (1.f - dv) * ((1.f - du) * corner(p) + du * corner(p + 1)) +
          dv * ((1.f - du) * corner(p + w) + du * corner(p + w + 1));
 }
 
-float Image::InterpolateIntensity(double u, double v) const {
-  assert(InBounds(u, v, 0.0));
-  // The cell of Interpolate: x + 1 <= width-1 and y + 1 <= height-1 in both
-  // of its branches.
+template <typename Pixel>
+float Image::RawInterpolateIntensity(const Pixel* pixels, double u,
+                                     double v) const {
+  // The cell of RawInterpolate: x + 1 <= width-1 and y + 1 <= height-1 in
+  // both of its branches.
   const bool small = width_ < 4 || height_ < 4;
   const int x = small ? static_cast<int>(u)
                       : std::min(static_cast<int>(u), width_ - 3);
@@ -121,13 +134,28 @@ float Image::InterpolateIntensity(double u, double v) const {
   const float du = static_cast<float>(u - x);
   const float dv = static_cast<float>(v - y);
   const int w = width_;
-  const float* p = &intensity_[static_cast<size_t>(y) * w + x];
-  return (1.f - dv) * ((1.f - du) * p[0] + du * p[1]) +
-         dv * ((1.f - du) * p[w] + du * p[w + 1]);
+  const Pixel* p = &pixels[static_cast<size_t>(y) * w + x];
+  return (1.f - dv) * ((1.f - du) * float(p[0]) + du * float(p[1])) +
+         dv * ((1.f - du) * float(p[w]) + du * float(p[w + 1]));
+}
+
+Eigen::Vector3f Image::Interpolate(double u, double v) const {
+  assert(InBounds(u, v, 0.0));
+  return grey_per_unit_ *
+         (pixels8_.empty() ? RawInterpolate(pixels16_.data(), u, v)
+                           : RawInterpolate(pixels8_.data(), u, v));
+}
+
+float Image::InterpolateIntensity(double u, double v) const {
+  assert(InBounds(u, v, 0.0));
+  return grey_per_unit_ *
+         (pixels8_.empty() ? RawInterpolateIntensity(pixels16_.data(), u, v)
+                           : RawInterpolateIntensity(pixels8_.data(), u, v));
 }
 
 size_t Image::NumBytes() const {
-  return intensity_.size() * sizeof(float);
+  return pixels8_.size() * sizeof(uint8_t) +
+         pixels16_.size() * sizeof(uint16_t);
 }
 
 Image LoadImage(const std::string& path) {

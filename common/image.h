@@ -1,11 +1,13 @@
-// Grayscale float image with bilinear interpolation of intensity and
-// gradient together (the idea of DSO's getInterpolatedElement33).
-// Intensities are grey levels in 0..255. Only intensities are stored (4
-// bytes per pixel, a third of storing the gradients too: the images are a
-// large part of a problem's memory); Interpolate computes the central
-// differences of its 4x4 neighbourhood on the fly.
+// Grayscale image with bilinear interpolation of intensity and gradient
+// together (the idea of DSO's getInterpolatedElement33). Intensities are
+// grey levels in 0..255. The images are a large part of a problem's memory,
+// so only the source pixels are stored, at their own depth (1 byte per
+// pixel for 8-bit images, 2 for 16-bit ones; a float image with gradients
+// would take 12); Interpolate computes the central differences of its 4x4
+// neighbourhood on the fly and converts to grey levels at the end.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -52,10 +54,22 @@ class Image {
  private:
   int width_ = 0;
   int height_ = 0;
-  // (I, dI/dx, dI/dy) of pixel (x, y), with the border rule of Interpolate.
-  Eigen::Vector3f PixelWithGradient(int x, int y) const;
+  // Source pixel (x, y) in its own units.
+  float Raw(int x, int y) const;
+  // (I, dI/dx, dI/dy) of pixel (x, y) in source units, with the border rule
+  // of Interpolate.
+  Eigen::Vector3f RawPixelWithGradient(int x, int y) const;
+  template <typename Pixel>
+  Eigen::Vector3f RawInterpolate(const Pixel* pixels, double u,
+                                 double v) const;
+  template <typename Pixel>
+  float RawInterpolateIntensity(const Pixel* pixels, double u,
+                                double v) const;
 
-  std::vector<float> intensity_;  // row-major
+  // Row-major pixels of an 8-bit or of a 16-bit source (the other is empty).
+  std::vector<uint8_t> pixels8_;
+  std::vector<uint16_t> pixels16_;
+  float grey_per_unit_ = 1.0f;  // 1 for 8-bit, 255 / 65535 for 16-bit
 };
 
 // Reads an image file with OpenCV (8/16-bit grey or colour). Throws

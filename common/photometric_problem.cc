@@ -364,6 +364,10 @@ PhotometricSolveSummary PhotometricProblem::Solve(
       options.initial_trust_region_radius;
   solver_options.num_threads = options.num_threads;
   solver_options.update_state_every_iteration = true;
+  // LM's damping is Marquardt's diag(JᵀJ), which makes the step invariant
+  // to column scaling: Jacobi scaling would only cost two more passes over
+  // the Jacobian per iteration.
+  solver_options.jacobi_scaling = false;
   // The lower bounds on d_q make Ceres run a projected Armijo line search
   // along every LM step. Its default cubic interpolation evaluates the
   // gradient at the trial point, i.e. every block's Jacobian once more;

@@ -212,9 +212,29 @@ TEST(Image, RejectsUnsupportedTypes) {
                std::invalid_argument);
 }
 
-TEST(Image, NumBytesCountsPixelData) {
-  const Image image(RandomImage8U(20, 10, 7));
-  EXPECT_EQ(image.NumBytes(), 20u * 10u * sizeof(float));  // intensities only
+TEST(Image, NumBytesCountsSourcePixels) {
+  EXPECT_EQ(Image(RandomImage8U(20, 10, 7)).NumBytes(), 20u * 10u);
+  EXPECT_EQ(Image(cv::Mat(10, 20, CV_16UC1, cv::Scalar(1))).NumBytes(),
+            20u * 10u * 2u);
+  // Colour is stored as one grey channel.
+  EXPECT_EQ(Image(cv::Mat(10, 20, CV_8UC3, cv::Scalar(1, 2, 3))).NumBytes(),
+            20u * 10u);
+}
+
+TEST(Image, SixteenBitInterpolationMatchesEightBit) {
+  const cv::Mat mat8 = RandomImage8U(16, 12, 9);
+  cv::Mat mat16;
+  mat8.convertTo(mat16, CV_16U, 257.0);  // 255 -> 65535
+  const Image image8(mat8);
+  const Image image16(mat16);
+  for (double u : {1.0, 3.25, 7.5, 14.0}) {
+    for (double v : {1.0, 2.75, 10.0}) {
+      EXPECT_LT((image16.Interpolate(u, v) - image8.Interpolate(u, v)).norm(),
+                kIntensityTol);
+      EXPECT_EQ(image16.InterpolateIntensity(u, v),
+                image16.Interpolate(u, v)[0]);
+    }
+  }
 }
 
 TEST(LoadImage, ReadsEightAndSixteenBitPng) {
