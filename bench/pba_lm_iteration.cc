@@ -85,9 +85,16 @@ struct LmFigures {
   // blocks, the cost functions and the targets (the data is moved in).
   int64_t build_heap_bytes = 0;
   double preprocess_seconds = 0.0;  // Ceres' preprocessing, once per Solve
+  // Iteration 0's evaluation at the initial point, once per Solve.
+  double initial_evaluation_us = 0.0;  // per observation
+  // Per observation and LM iteration, iterations 1..N.
   double us_per_observation_iteration = 0.0;
-  double evaluation_us = 0.0;  // per observation and iteration
+  double evaluation_us = 0.0;
   double linear_solver_us = 0.0;
+  // Per observation and evaluation, and evaluations per iteration.
+  double residual_evaluation_us = 0.0;
+  double jacobian_evaluation_us = 0.0;
+  double residual_evaluations_per_iteration = 0.0;
   double initial_cost = 0.0;
   double final_cost = 0.0;
 };
@@ -120,15 +127,32 @@ LmFigures RunLm(PhotometricProblemData data,
     std::exit(1);
   }
   figures.iterations = summary.num_iterations;
-  // The iteration times count from the start of Ceres' preprocessing, which
-  // runs once per Solve: left out of the per-iteration time.
+  // The iteration times count from the start of Ceres' preprocessing;
+  // iteration 0 adds the evaluation at the initial point. Both run once
+  // per Solve and are left out of the per-iteration time.
   figures.preprocess_seconds = summary.preprocessor_seconds;
-  const double minimizer_seconds =
-      summary.iterations.back().time_seconds - summary.preprocessor_seconds;
-  const double per = 1e6 / (static_cast<double>(figures.observations) *
-                            figures.iterations);
-  figures.us_per_observation_iteration = minimizer_seconds * per;
-  figures.evaluation_us = summary.evaluation_seconds * per;
+  const double initial_seconds =
+      summary.iterations.front().time_seconds - summary.preprocessor_seconds;
+  const double iterations_seconds =
+      summary.iterations.back().time_seconds -
+      summary.iterations.front().time_seconds;
+  const auto n = static_cast<double>(figures.observations);
+  const double per = 1e6 / (n * figures.iterations);
+  figures.initial_evaluation_us = initial_seconds * 1e6 / n;
+  figures.us_per_observation_iteration = iterations_seconds * per;
+  // The initial point's evaluation is one of each kind.
+  const double residual_seconds =
+      summary.evaluation_seconds - summary.jacobian_evaluation_seconds;
+  figures.residual_evaluation_us =
+      residual_seconds * 1e6 / (n * summary.num_residual_evaluations);
+  figures.jacobian_evaluation_us =
+      summary.jacobian_evaluation_seconds * 1e6 /
+      (n * summary.num_jacobian_evaluations);
+  figures.residual_evaluations_per_iteration =
+      static_cast<double>(summary.num_residual_evaluations - 1) /
+      figures.iterations;
+  figures.evaluation_us =
+      (summary.evaluation_seconds - initial_seconds) * per;
   figures.linear_solver_us = summary.linear_solver_seconds * per;
   figures.initial_cost = summary.initial_photometric_cost;
   figures.final_cost = summary.final_photometric_cost;
@@ -139,12 +163,17 @@ void PrintLm(const char* name, const LmFigures& f, bool last) {
   std::printf(
       "  \"%s\": {\"observations\": %lld, \"iterations\": %d, "
       "\"build_seconds\": %.2f, \"preprocess_seconds\": %.2f, "
+      "\"initial_evaluation_us\": %.3f, "
       "\"us_per_observation_iteration\": %.3f, \"evaluation_us\": %.3f, "
-      "\"linear_solver_us\": %.3f, \"initial_cost\": %.6e, "
-      "\"final_cost\": %.6e}%s\n",
+      "\"linear_solver_us\": %.3f, \"residual_evaluation_us\": %.3f, "
+      "\"jacobian_evaluation_us\": %.3f, "
+      "\"residual_evaluations_per_iteration\": %.2f, "
+      "\"initial_cost\": %.6e, \"final_cost\": %.6e}%s\n",
       name, static_cast<long long>(f.observations), f.iterations,
-      f.build_seconds, f.preprocess_seconds, f.us_per_observation_iteration,
-      f.evaluation_us, f.linear_solver_us, f.initial_cost, f.final_cost,
+      f.build_seconds, f.preprocess_seconds, f.initial_evaluation_us,
+      f.us_per_observation_iteration, f.evaluation_us, f.linear_solver_us,
+      f.residual_evaluation_us, f.jacobian_evaluation_us,
+      f.residual_evaluations_per_iteration, f.initial_cost, f.final_cost,
       last ? "" : ",");
 }
 

@@ -83,11 +83,6 @@ Eigen::Vector3f Image::RawPixelWithGradient(int x, int y) const {
       y1 > y0 ? (Raw(x, y1) - Raw(x, y0)) / (y1 - y0) : 0.f);
 }
 
-bool Image::InBounds(double u, double v, double margin) const {
-  return u >= 1.0 + margin && v >= 1.0 + margin &&
-         u <= width_ - 2 - margin && v <= height_ - 2 - margin;
-}
-
 template <typename Pixel>
 Eigen::Vector3f Image::RawInterpolate(const Pixel* pixels, double u,
                                       double v) const {

@@ -35,7 +35,10 @@ class Image {
 
   // True when (u, v) is at least `margin` pixels inside the area where
   // Interpolate is defined (1 <= u <= width-2, likewise v, shrunk by margin).
-  bool InBounds(double u, double v, double margin) const;
+  bool InBounds(double u, double v, double margin) const {
+    return u >= 1.0 + margin && v >= 1.0 + margin &&
+           u <= width_ - 2 - margin && v <= height_ - 2 - margin;
+  }
 
   // Bilinear interpolation of (I, dI/du, dI/dv) at (u, v), the gradient
   // being the bilinear interpolation of the pixels' central differences

@@ -414,6 +414,10 @@ PhotometricSolveSummary PhotometricProblem::Solve(
   summary.evaluation_seconds =
       ceres_summary.residual_evaluation_time_in_seconds +
       ceres_summary.jacobian_evaluation_time_in_seconds;
+  summary.jacobian_evaluation_seconds =
+      ceres_summary.jacobian_evaluation_time_in_seconds;
+  summary.num_residual_evaluations = ceres_summary.num_residual_evaluations;
+  summary.num_jacobian_evaluations = ceres_summary.num_jacobian_evaluations;
   summary.linear_solver_seconds = ceres_summary.linear_solver_time_in_seconds;
   summary.preprocessor_seconds = ceres_summary.preprocessor_time_in_seconds;
   summary.total_seconds = ceres_summary.total_time_in_seconds;

@@ -132,7 +132,12 @@ struct PhotometricSolveSummary {
   double last_successful_lambda = 0.0;
   double min_successful_lambda = 0.0;
   std::vector<PhotometricIterationRecord> iterations;  // from iteration 0
-  double evaluation_seconds = 0.0;     // residuals and Jacobians
+  // Evaluations of all blocks, from iteration 0: cost-only ones (trial
+  // points) and ones with Jacobians (accepted points).
+  double evaluation_seconds = 0.0;     // both kinds
+  double jacobian_evaluation_seconds = 0.0;  // the ones with Jacobians
+  int num_residual_evaluations = 0;
+  int num_jacobian_evaluations = 0;
   double linear_solver_seconds = 0.0;
   // Ceres' preprocessing (reduced program, orderings, the Jacobian's
   // structure), once per Solve; part of iterations[0].time_seconds.

@@ -186,6 +186,7 @@ StageReport RunPbaStage(const RunConfig& config, Map* map,
       {"successful_iterations", s.num_successful_iterations},
       {"time_per_iteration_s", per_iteration},
       {"evaluation_s", s.evaluation_seconds},
+      {"jacobian_evaluation_s", s.jacobian_evaluation_seconds},
       {"linear_solver_s", s.linear_solver_seconds},
       {"out_of_image_pixels", static_cast<double>(s.num_out_of_image)},
       {"behind_camera_pixels", static_cast<double>(s.num_behind_camera)}};
