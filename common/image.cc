@@ -28,6 +28,14 @@ bool IsSupportedType(const cv::Mat& mat, std::string* why) {
   return true;
 }
 
+// The pixels of a single-channel `grey` (any row stride) into `pixels`,
+// row-major without padding.
+template <typename Pixel>
+void CopyRowMajor(const cv::Mat& grey, std::vector<Pixel>* pixels) {
+  pixels->resize(static_cast<size_t>(grey.cols) * grey.rows);
+  grey.copyTo(cv::Mat(grey.rows, grey.cols, grey.type(), pixels->data()));
+}
+
 }  // namespace
 
 Image::Image(const cv::Mat& grey_or_colour) {
@@ -44,20 +52,11 @@ Image::Image(const cv::Mat& grey_or_colour) {
   }
   width_ = grey.cols;
   height_ = grey.rows;
-  const size_t num_pixels = static_cast<size_t>(width_) * height_;
   if (grey.depth() == CV_8U) {
-    pixels8_.resize(num_pixels);
-    for (int y = 0; y < height_; ++y) {
-      const uint8_t* row = grey.ptr<uint8_t>(y);
-      std::copy(row, row + width_, &pixels8_[static_cast<size_t>(y) * width_]);
-    }
+    CopyRowMajor(grey, &pixels8_);
   } else {
     grey_per_unit_ = 255.0f / 65535.0f;
-    pixels16_.resize(num_pixels);
-    for (int y = 0; y < height_; ++y) {
-      const uint16_t* row = grey.ptr<uint16_t>(y);
-      std::copy(row, row + width_, &pixels16_[static_cast<size_t>(y) * width_]);
-    }
+    CopyRowMajor(grey, &pixels16_);
   }
 }
 
