@@ -320,6 +320,70 @@ TEST(PhotometricProblem, StopsAfterMaxSuccessfulIterations) {
                 1e-7);
 }
 
+TEST(ResidualReplay, RecordsReplaysAndEvaluatesByMode) {
+  ResidualReplay replay(2);
+  double value = 1.0;
+  auto evaluate = [&value](double* residuals) {
+    std::fill(residuals, residuals + kPatternSize, value);
+    return true;
+  };
+  double residuals[kPatternSize];
+  replay.mode = ResidualReplay::Mode::kRecord;
+  ASSERT_TRUE(replay.Evaluate(1, residuals, evaluate));
+  value = 2.0;
+  replay.mode = ResidualReplay::Mode::kReplay;
+  ASSERT_TRUE(replay.Evaluate(1, residuals, evaluate));
+  EXPECT_EQ(residuals[kPatternSize - 1], 1.0);  // slot 1, recorded
+  ASSERT_TRUE(replay.Evaluate(0, residuals, evaluate));
+  EXPECT_EQ(residuals[0], 0.0);  // slot 0, never recorded
+  replay.mode = ResidualReplay::Mode::kOff;
+  ASSERT_TRUE(replay.Evaluate(1, residuals, evaluate));
+  EXPECT_EQ(residuals[0], 2.0);
+  // A failed evaluation is not recorded.
+  replay.mode = ResidualReplay::Mode::kRecord;
+  EXPECT_FALSE(replay.Evaluate(1, residuals, [](double*) { return false; }));
+  replay.mode = ResidualReplay::Mode::kReplay;
+  ASSERT_TRUE(replay.Evaluate(1, residuals, evaluate));
+  EXPECT_EQ(residuals[0], 1.0);
+}
+
+// Ceres evaluates the point its line search accepted a second time; that
+// evaluation is replayed, and its cost is still the trial point's: each
+// accepted step's cost change (from the replayed evaluation) equals the
+// difference of the costs Ceres evaluates afresh with the Jacobians.
+TEST(PhotometricProblem, ReplayedEvaluationsGiveTheTrialPointsCost) {
+  Subset subset = MakeSubset(0, 10);
+  MakeLocalProblem(&subset, 8);
+  for (PhotometricJacobians jacobians :
+       {PhotometricJacobians::kAnalytic, PhotometricJacobians::kAutodiff}) {
+    PhotometricOptions photometric;
+    photometric.jacobians = jacobians;
+    PhotometricProblem problem(subset.data, subset.images, photometric, 1e-6);
+    PhotometricSolveOptions options;
+    options.max_iterations = 8;
+    options.function_tolerance = 0.0;
+    const PhotometricSolveSummary summary = problem.Solve(options);
+    ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+    EXPECT_GT(summary.num_replayed_evaluations, 0) << ToString(jacobians);
+    EXPECT_LT(summary.num_replayed_evaluations,
+              summary.num_residual_evaluations);
+    int num_checked = 0;
+    for (size_t k = 1; k < summary.iterations.size(); ++k) {
+      const PhotometricIterationRecord& record = summary.iterations[k];
+      if (!record.successful) continue;
+      EXPECT_NEAR(record.cost_change,
+                  summary.iterations[k - 1].cost - record.cost,
+                  kCostRelTol * record.cost)
+          << ToString(jacobians) << " iteration " << k;
+      ++num_checked;
+    }
+    EXPECT_GT(num_checked, 2);
+    // A fresh evaluation after Solve is not a replay of the last one.
+    ExpectRelNear(2.0 * problem.EvaluateCeresCost(),
+                  problem.EvaluateCost().Total(), kCostRelTol);
+  }
+}
+
 TEST(PhotometricProblem, HonoursInitialTrustRegionRadius) {
   Subset subset = MakeSubset(0, 10);
   MakeLocalProblem(&subset, 4);
