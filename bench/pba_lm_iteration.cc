@@ -95,8 +95,6 @@ struct LmFigures {
   double residual_evaluation_us = 0.0;
   double jacobian_evaluation_us = 0.0;
   double residual_evaluations_per_iteration = 0.0;
-  // Of those, served from the ResidualReplay (a repeated trial point).
-  double replayed_evaluations_per_iteration = 0.0;
   double initial_cost = 0.0;
   double final_cost = 0.0;
 };
@@ -153,9 +151,6 @@ LmFigures RunLm(PhotometricProblemData data,
   figures.residual_evaluations_per_iteration =
       static_cast<double>(summary.num_residual_evaluations - 1) /
       figures.iterations;
-  figures.replayed_evaluations_per_iteration =
-      static_cast<double>(summary.num_replayed_evaluations) /
-      figures.iterations;
   figures.evaluation_us =
       (summary.evaluation_seconds - initial_seconds) * per;
   figures.linear_solver_us = summary.linear_solver_seconds * per;
@@ -173,14 +168,12 @@ void PrintLm(const char* name, const LmFigures& f, bool last) {
       "\"linear_solver_us\": %.3f, \"residual_evaluation_us\": %.3f, "
       "\"jacobian_evaluation_us\": %.3f, "
       "\"residual_evaluations_per_iteration\": %.2f, "
-      "\"replayed_evaluations_per_iteration\": %.2f, "
       "\"initial_cost\": %.6e, \"final_cost\": %.6e}%s\n",
       name, static_cast<long long>(f.observations), f.iterations,
       f.build_seconds, f.preprocess_seconds, f.initial_evaluation_us,
       f.us_per_observation_iteration, f.evaluation_us, f.linear_solver_us,
       f.residual_evaluation_us, f.jacobian_evaluation_us,
-      f.residual_evaluations_per_iteration,
-      f.replayed_evaluations_per_iteration, f.initial_cost, f.final_cost,
+      f.residual_evaluations_per_iteration, f.initial_cost, f.final_cost,
       last ? "" : ",");
 }
 

@@ -6,7 +6,6 @@
 #include <utility>
 
 #include <ceres/autodiff_cost_function.h>
-#include <ceres/evaluation_callback.h>
 #include <ceres/iteration_callback.h>
 #include <ceres/ordered_groups.h>
 #include <ceres/sized_cost_function.h>
@@ -128,7 +127,6 @@ class SolveMonitor final : public ceres::IterationCallback {
     record.iteration = iteration.iteration;
     record.time_seconds = iteration.cumulative_time_in_seconds;
     record.step_norm = iteration.step_norm;
-    record.cost_change = 2.0 * iteration.cost_change;
     record.successful = iteration.iteration > 0 && iteration.step_is_successful;
     // Ceres reports the rejected candidate's cost for a rejected step; the
     // state, and so its cost, is the last accepted one.
@@ -168,56 +166,6 @@ class SolveMonitor final : public ceres::IterationCallback {
 };
 
 }  // namespace
-
-// Sets the ResidualReplay mode before every evaluation of the problem: a
-// residual-only evaluation at the state of the previous evaluation, itself
-// residual-only, replays it; any other residual-only evaluation records. A
-// Jacobian evaluation forgets the recorded state, so a replay needs two
-// consecutive residual-only evaluations of one state, which Ceres' LM does
-// after a line search accepts the full step (photometric_residual.h).
-// Ceres copies each evaluation point into the user's parameter blocks, the
-// problem's frames and inverse distances, before it calls
-// PrepareForEvaluation.
-class ReplayEvaluationCallback final : public ceres::EvaluationCallback {
- public:
-  ReplayEvaluationCallback(const std::vector<FrameParameters>& frames,
-                           const std::vector<double>& inv_dist,
-                           ResidualReplay* replay)
-      : frames_(frames), inv_dist_(inv_dist), replay_(replay) {}
-
-  void PrepareForEvaluation(bool evaluate_jacobians,
-                            bool /*new_evaluation_point*/) override {
-    if (evaluate_jacobians) {
-      Reset();
-      return;
-    }
-    if (has_recorded_state_ && frames_ == recorded_frames_ &&
-        inv_dist_ == recorded_inv_dist_) {
-      replay_->mode = ResidualReplay::Mode::kReplay;
-      ++num_replayed_;
-      return;
-    }
-    recorded_frames_ = frames_;
-    recorded_inv_dist_ = inv_dist_;
-    has_recorded_state_ = true;
-    replay_->mode = ResidualReplay::Mode::kRecord;
-  }
-
-  void Reset() {
-    replay_->mode = ResidualReplay::Mode::kOff;
-    has_recorded_state_ = false;
-  }
-  int64_t num_replayed() const { return num_replayed_; }
-
- private:
-  const std::vector<FrameParameters>& frames_;
-  const std::vector<double>& inv_dist_;
-  ResidualReplay* replay_;
-  bool has_recorded_state_ = false;
-  std::vector<FrameParameters> recorded_frames_;
-  std::vector<double> recorded_inv_dist_;
-  int64_t num_replayed_ = 0;
-};
 
 std::string ToString(LinearSolver solver) {
   return solver == LinearSolver::kSparseSchur ? "sparse_schur"
@@ -281,10 +229,7 @@ PhotometricProblem::PhotometricProblem(PhotometricProblemData data,
       images_(std::move(images)),
       options_(options),
       min_inv_dist_(min_inv_dist),
-      manifold_(CreateFrameManifold(options.jacobians)),
-      replay_(static_cast<int64_t>(data_.observations.size())),
-      replay_callback_(std::make_unique<ReplayEvaluationCallback>(
-          data_.frames, data_.inv_dist, &replay_)) {
+      manifold_(CreateFrameManifold(options.jacobians)) {
   std::string why;
   if (!options_.Check(&why)) Invalid("PhotometricOptions: " + why);
   if (!(std::isfinite(min_inv_dist_) && min_inv_dist_ > 0.0)) {
@@ -342,7 +287,6 @@ PhotometricProblem::PhotometricProblem(PhotometricProblemData data,
   problem_options.enable_fast_removal = false;
   // The data is validated above.
   problem_options.disable_all_safety_checks = true;
-  problem_options.evaluation_callback = replay_callback_.get();
   problem_ = std::make_unique<ceres::Problem>(problem_options);
 
   frame_in_problem_.assign(data_.frames.size(), false);
@@ -353,9 +297,7 @@ PhotometricProblem::PhotometricProblem(PhotometricProblemData data,
                                 manifold_.get());
     frame_in_problem_[i] = true;
   };
-  for (size_t n = 0; n < data_.observations.size(); ++n) {
-    const PhotometricObservation& obs = data_.observations[n];
-    const auto replay_slot = static_cast<int64_t>(n);
+  for (const PhotometricObservation& obs : data_.observations) {
     add_frame(obs.host);
     add_frame(obs.target);
     double* inv_dist = &data_.inv_dist[obs.point];
@@ -368,15 +310,12 @@ PhotometricProblem::PhotometricProblem(PhotometricProblemData data,
     const PhotometricTarget* target = &targets_[obs.target];
     ceres::CostFunction* cost_function;
     if (options_.jacobians == PhotometricJacobians::kAnalytic) {
-      cost_function = &analytic_costs_.emplace_back(patch, target, obs.weight,
-                                                    &replay_, replay_slot);
+      cost_function = &analytic_costs_.emplace_back(patch, target, obs.weight);
     } else {
-      cost_function =
-          owned_costs_
-              .emplace_back(CreatePhotometricCostFunction(
-                  patch, target, obs.weight, options_.jacobians, &replay_,
-                  replay_slot))
-              .get();
+      cost_function = owned_costs_
+                          .emplace_back(CreatePhotometricCostFunction(
+                              patch, target, obs.weight, options_.jacobians))
+                          .get();
     }
     problem_->AddResidualBlock(cost_function, nullptr,
                                data_.frames[obs.host].data(),
@@ -468,11 +407,7 @@ PhotometricSolveSummary PhotometricProblem::Solve(
                        on_iteration, &summary);
   solver_options.callbacks.push_back(&monitor);
   ceres::Solver::Summary ceres_summary;
-  const int64_t replayed_before = replay_callback_->num_replayed();
   ceres::Solve(solver_options, problem_.get(), &ceres_summary);
-  replay_callback_->Reset();
-  summary.num_replayed_evaluations = static_cast<int>(
-      replay_callback_->num_replayed() - replayed_before);
 
   summary.num_iterations = std::max<int>(
       0, static_cast<int>(ceres_summary.iterations.size()) - 1);

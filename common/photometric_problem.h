@@ -105,9 +105,6 @@ struct PhotometricIterationRecord {
   double time_seconds = 0.0;  // wall time since the minimiser started
   double cost = 0.0;          // eq. (9) at the current state (2 × Ceres')
   double step_norm = 0.0;     // |Δx| of this iteration's step (tangent)
-  // Decrease of eq. (9) at this iteration's trial point (2 × Ceres'
-  // cost_change; for an accepted step, the previous cost minus this one).
-  double cost_change = 0.0;
   bool successful = false;    // step accepted (iteration 0: false)
   double trust_region_radius = 0.0;  // after this iteration's update
 };
@@ -141,10 +138,6 @@ struct PhotometricSolveSummary {
   double jacobian_evaluation_seconds = 0.0;  // the ones with Jacobians
   int num_residual_evaluations = 0;
   int num_jacobian_evaluations = 0;
-  // Residual-only evaluations of the photometric blocks served from
-  // ResidualReplay (Ceres evaluating a line search's accepted point again);
-  // part of num_residual_evaluations.
-  int num_replayed_evaluations = 0;
   double linear_solver_seconds = 0.0;
   // Ceres' preprocessing (reduced program, orderings, the Jacobian's
   // structure), once per Solve; part of iterations[0].time_seconds.
@@ -162,7 +155,6 @@ struct PhotometricSolveSummary {
 };
 
 class PhotometricProblem;
-class ReplayEvaluationCallback;
 // Called after every iteration, the problem at its current state.
 using PhotometricIterationCallback = std::function<void(
     const PhotometricIterationRecord& record, const PhotometricProblem& problem)>;
@@ -223,9 +215,6 @@ class PhotometricProblem {
   std::vector<std::unique_ptr<ceres::CostFunction>> owned_costs_;
   std::vector<bool> frame_in_problem_;
   std::vector<bool> point_in_problem_;
-  // One slot per observation; the callback sets its mode for Ceres.
-  ResidualReplay replay_;
-  std::unique_ptr<ReplayEvaluationCallback> replay_callback_;
   std::unique_ptr<ceres::Problem> problem_;  // destroyed first
 };
 

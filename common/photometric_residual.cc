@@ -1,7 +1,6 @@
 #include "common/photometric_residual.h"
 
 #include <algorithm>
-#include <memory>
 #include <stdexcept>
 #include <thread>
 
@@ -12,34 +11,6 @@ namespace {
 
 using Mat23 = Eigen::Matrix<double, 2, 3>;
 using RowJacobian = Eigen::Matrix<double, 1, kFrameAmbientSize>;
-
-// A photometric cost function (owned) whose residual-only evaluations obey
-// a ResidualReplay.
-class ReplayingCostFunction final
-    : public ceres::SizedCostFunction<kPatternSize, kFrameAmbientSize,
-                                      kFrameAmbientSize, 1> {
- public:
-  ReplayingCostFunction(ceres::CostFunction* cost, ResidualReplay* replay,
-                        int64_t replay_slot)
-      : cost_(cost), replay_(replay), replay_slot_(replay_slot) {}
-
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override {
-    if (jacobians != nullptr) {
-      return cost_->Evaluate(parameters, residuals, jacobians);
-    }
-    return replay_->Evaluate(replay_slot_, residuals,
-                             [&](double* block_residuals) {
-                               return cost_->Evaluate(
-                                   parameters, block_residuals, nullptr);
-                             });
-  }
-
- private:
-  std::unique_ptr<ceres::CostFunction> cost_;
-  ResidualReplay* replay_;
-  int64_t replay_slot_;
-};
 
 struct PatchCounts {
   int num_valid = 0;
@@ -290,52 +261,38 @@ void CountInvalid(PhotometricStats* stats, int num_out_of_image,
 bool PhotometricCostFunction::Evaluate(double const* const* parameters,
                                        double* residuals,
                                        double** jacobians) const {
-  auto evaluate = [&](double* block_residuals) -> bool {
-    const PatchCounts counts =
-        jacobians != nullptr
-            ? EvaluatePatch<true>(*data_.patch, *data_.target,
-                                  data_.sqrt_weight, parameters[0],
-                                  parameters[1], parameters[2][0],
-                                  block_residuals, jacobians[0], jacobians[1],
-                                  jacobians[2])
-            : EvaluatePatch<false>(*data_.patch, *data_.target,
-                                   data_.sqrt_weight, parameters[0],
-                                   parameters[1], parameters[2][0],
-                                   block_residuals, nullptr, nullptr, nullptr);
-    photometric_internal::CountInvalid(data_.target->stats,
-                                       counts.num_out_of_image,
-                                       counts.num_behind_camera);
-    return true;
-  };
-  if (jacobians == nullptr && replay_ != nullptr) {
-    return replay_->Evaluate(replay_slot_, residuals, evaluate);
-  }
-  return evaluate(residuals);
+  const PatchCounts counts =
+      jacobians != nullptr
+          ? EvaluatePatch<true>(*data_.patch, *data_.target, data_.sqrt_weight,
+                                parameters[0], parameters[1], parameters[2][0],
+                                residuals, jacobians[0], jacobians[1],
+                                jacobians[2])
+          : EvaluatePatch<false>(*data_.patch, *data_.target,
+                                 data_.sqrt_weight, parameters[0],
+                                 parameters[1], parameters[2][0], residuals,
+                                 nullptr, nullptr, nullptr);
+  photometric_internal::CountInvalid(data_.target->stats,
+                                     counts.num_out_of_image,
+                                     counts.num_behind_camera);
+  return true;
 }
 
 ceres::CostFunction* PhotometricAutoDiffCost::Create(
-    const HostPatch* patch, const PhotometricTarget* target, double weight,
-    ResidualReplay* replay, int64_t replay_slot) {
-  auto* autodiff =
-      new ceres::AutoDiffCostFunction<PhotometricAutoDiffCost, kPatternSize,
-                                      kFrameAmbientSize, kFrameAmbientSize, 1>(
-          new PhotometricAutoDiffCost(
-              PhotometricBlockData(patch, target, weight)));
-  if (replay == nullptr) return autodiff;
-  return new ReplayingCostFunction(autodiff, replay, replay_slot);
+    const HostPatch* patch, const PhotometricTarget* target, double weight) {
+  return new ceres::AutoDiffCostFunction<PhotometricAutoDiffCost, kPatternSize,
+                                         kFrameAmbientSize, kFrameAmbientSize,
+                                         1>(new PhotometricAutoDiffCost(
+      PhotometricBlockData(patch, target, weight)));
 }
 
 ceres::CostFunction* CreatePhotometricCostFunction(
     const HostPatch* patch, const PhotometricTarget* target, double weight,
-    PhotometricJacobians jacobians, ResidualReplay* replay,
-    int64_t replay_slot) {
+    PhotometricJacobians jacobians) {
   switch (jacobians) {
     case PhotometricJacobians::kAnalytic:
-      return new PhotometricCostFunction(patch, target, weight, replay,
-                                         replay_slot);
+      return new PhotometricCostFunction(patch, target, weight);
     case PhotometricJacobians::kAutodiff:
-      return PhotometricAutoDiffCost::Create(patch, target, weight, replay,
-                                             replay_slot);
+      return PhotometricAutoDiffCost::Create(patch, target, weight);
   }
   throw std::invalid_argument("unknown PhotometricJacobians value");
 }

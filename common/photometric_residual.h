@@ -40,7 +40,6 @@
 // paths, so the two agree.
 #pragma once
 
-#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -148,44 +147,6 @@ struct PhotometricBlockData {
   double sqrt_weight;  // sqrt(1/n_iqj), eq. (6)
 };
 
-// The residuals of each block's last residual-only evaluation, for Ceres'
-// repeated evaluations of one state. Ceres' LM with bounds (d_q > 0) runs
-// a projected line search along every step, whose first trial point is the
-// step's candidate, and then evaluates that candidate once more. The owner
-// sets `mode` before every evaluation (PhotometricProblem does it in a
-// ceres::EvaluationCallback, which Ceres provides for such caching); cost
-// functions given a ResidualReplay obey it in their residual-only
-// evaluations. Block `slot` owns residuals[kPatternSize * slot, + 8).
-struct ResidualReplay {
-  enum class Mode {
-    kOff,     // evaluate
-    kRecord,  // evaluate and store
-    kReplay,  // return the stored residuals
-  };
-  Mode mode = Mode::kOff;
-  std::vector<double> residuals;
-
-  explicit ResidualReplay(int64_t num_blocks = 0)
-      : residuals(static_cast<size_t>(num_blocks) * kPatternSize, 0.0) {}
-  // The residual-only evaluation of block `slot` under `mode`; `evaluate`
-  // computes the residuals into its argument and returns false on failure
-  // (nothing is recorded then).
-  template <class EvaluateResiduals>
-  bool Evaluate(int64_t slot, double* block_residuals,
-                const EvaluateResiduals& evaluate) {
-    double* stored = residuals.data() + kPatternSize * slot;
-    if (mode == Mode::kReplay) {
-      std::copy(stored, stored + kPatternSize, block_residuals);
-      return true;
-    }
-    if (!evaluate(block_residuals)) return false;
-    if (mode == Mode::kRecord) {
-      std::copy(block_residuals, block_residuals + kPatternSize, stored);
-    }
-    return true;
-  }
-};
-
 // Parameter blocks: host frame (9), target frame (9), [d_q] (1); see
 // frame_manifold.h. Jacobians are in FrameManifold's tangent convention:
 // the frame Jacobians are row-major 8x9 with ∂f/∂(δω, δt, δa, δb) in the
@@ -195,15 +156,9 @@ class PhotometricCostFunction final
     : public ceres::SizedCostFunction<kPatternSize, kFrameAmbientSize,
                                       kFrameAmbientSize, 1> {
  public:
-  // replay (not owned, may be null) serves this block's residual-only
-  // evaluations from its slot.
   PhotometricCostFunction(const HostPatch* patch,
-                          const PhotometricTarget* target, double weight,
-                          ResidualReplay* replay = nullptr,
-                          int64_t replay_slot = 0)
-      : data_(patch, target, weight),
-        replay_(replay),
-        replay_slot_(replay_slot) {}
+                          const PhotometricTarget* target, double weight)
+      : data_(patch, target, weight) {}
 
   // Always true; invalid pattern pixels are zero rows.
   bool Evaluate(double const* const* parameters, double* residuals,
@@ -211,8 +166,6 @@ class PhotometricCostFunction final
 
  private:
   PhotometricBlockData data_;
-  ResidualReplay* replay_;
-  int64_t replay_slot_;
 };
 
 namespace photometric_internal {
@@ -237,12 +190,9 @@ class PhotometricAutoDiffCost {
   explicit PhotometricAutoDiffCost(const PhotometricBlockData& data)
       : data_(data) {}
 
-  // With a replay (not owned), residual-only evaluations obey it.
   static ceres::CostFunction* Create(const HostPatch* patch,
                                      const PhotometricTarget* target,
-                                     double weight,
-                                     ResidualReplay* replay = nullptr,
-                                     int64_t replay_slot = 0);
+                                     double weight);
 
   template <typename T>
   bool operator()(const T* host, const T* target, const T* inv_dist,
@@ -256,8 +206,7 @@ class PhotometricAutoDiffCost {
 // frame manifold it needs.
 ceres::CostFunction* CreatePhotometricCostFunction(
     const HostPatch* patch, const PhotometricTarget* target, double weight,
-    PhotometricJacobians jacobians, ResidualReplay* replay = nullptr,
-    int64_t replay_slot = 0);
+    PhotometricJacobians jacobians);
 ceres::Manifold* CreateFrameManifold(PhotometricJacobians jacobians);
 
 // One observation F_{i,q,j} by index.
