@@ -29,6 +29,7 @@
 #include "common/pba.h"
 #include "common/photometric_problem.h"
 #include "common/photometric_residual.h"
+#include "common/timer.h"
 #include "tools/synth/scene_generator.h"
 
 namespace dpba {
@@ -89,6 +90,7 @@ struct LmFigures {
   double initial_evaluation_us = 0.0;  // per observation
   // Per observation and LM iteration, iterations 1..N.
   double us_per_observation_iteration = 0.0;
+  double cpu_us_per_observation_iteration = 0.0;  // the same in CPU time
   double evaluation_us = 0.0;
   double linear_solver_us = 0.0;
   // Per observation and evaluation, and evaluations per iteration.
@@ -121,7 +123,15 @@ LmFigures RunLm(PhotometricProblemData data,
   solve.parameter_tolerance = 0.0;
   solve.linear_solver = options.linear_solver;
   solve.count_invalid_pixels = false;
-  const PhotometricSolveSummary summary = problem.Solve(solve);
+  // CPU time at iteration 0 and at the last iteration.
+  double cpu_seconds_first = 0.0;
+  double cpu_seconds_last = 0.0;
+  const PhotometricSolveSummary summary = problem.Solve(
+      solve, [&](const PhotometricIterationRecord& record,
+                 const PhotometricProblem&) {
+        cpu_seconds_last = ProcessCpuSeconds();
+        if (record.iteration == 0) cpu_seconds_first = cpu_seconds_last;
+      });
   if (!summary.IsSolutionUsable() || summary.num_iterations == 0) {
     std::cerr << "LM failed: " << summary.message << "\n";
     std::exit(1);
@@ -140,6 +150,8 @@ LmFigures RunLm(PhotometricProblemData data,
   const double per = 1e6 / (n * figures.iterations);
   figures.initial_evaluation_us = initial_seconds * 1e6 / n;
   figures.us_per_observation_iteration = iterations_seconds * per;
+  figures.cpu_us_per_observation_iteration =
+      (cpu_seconds_last - cpu_seconds_first) * per;
   // The initial point's evaluation is one of each kind.
   const double residual_seconds =
       summary.evaluation_seconds - summary.jacobian_evaluation_seconds;
@@ -164,14 +176,16 @@ void PrintLm(const char* name, const LmFigures& f, bool last) {
       "  \"%s\": {\"observations\": %lld, \"iterations\": %d, "
       "\"build_seconds\": %.2f, \"preprocess_seconds\": %.2f, "
       "\"initial_evaluation_us\": %.3f, "
-      "\"us_per_observation_iteration\": %.3f, \"evaluation_us\": %.3f, "
+      "\"us_per_observation_iteration\": %.3f, "
+      "\"cpu_us_per_observation_iteration\": %.3f, \"evaluation_us\": %.3f, "
       "\"linear_solver_us\": %.3f, \"residual_evaluation_us\": %.3f, "
       "\"jacobian_evaluation_us\": %.3f, "
       "\"residual_evaluations_per_iteration\": %.2f, "
       "\"initial_cost\": %.6e, \"final_cost\": %.6e}%s\n",
       name, static_cast<long long>(f.observations), f.iterations,
       f.build_seconds, f.preprocess_seconds, f.initial_evaluation_us,
-      f.us_per_observation_iteration, f.evaluation_us, f.linear_solver_us,
+      f.us_per_observation_iteration, f.cpu_us_per_observation_iteration,
+      f.evaluation_us, f.linear_solver_us,
       f.residual_evaluation_us, f.jacobian_evaluation_us,
       f.residual_evaluations_per_iteration, f.initial_cost, f.final_cost,
       last ? "" : ",");
