@@ -2,16 +2,20 @@
 // observation: builds the problem of a generated (or read) map, runs a fixed
 // number of single-threaded LM iterations with the analytic Jacobians, then
 // the same on a subset of the map with analytic and autodiff Jacobians for
-// their ratio. Writes one JSON object to stdout.
+// their ratio, and times the analytic cost functions alone over the whole
+// map (the residual's share of an iteration; the rest is Ceres' work).
+// Writes one JSON object to stdout.
 //
 // Usage: dpba_bench_pba [--preset tiny|small|euroc] [--seed S] [--map DIR]
 //                       [--iterations N] [--autodiff_observations M]
 //                       [--linear_solver sparse_schur|iterative_schur]
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -76,6 +80,53 @@ PhotometricProblemData Prefix(const PhotometricProblemData& all,
     prefix.observations.push_back(local);
   }
   return prefix;
+}
+
+// The analytic cost functions alone, called directly over all blocks of
+// `data` in its order: time per observation of one residual-only and of one
+// Jacobian evaluation. With the LM figures this splits an iteration into the
+// residual's own work and Ceres' work around it.
+struct CostFunctionFigures {
+  double residual_us = 0.0;
+  double jacobian_us = 0.0;
+};
+
+CostFunctionFigures TimeCostFunctions(const PhotometricProblemData& data,
+                                      const std::vector<const Image*>& images) {
+  std::vector<PhotometricTarget> targets;
+  targets.reserve(images.size());
+  for (const Image* image : images) {
+    targets.emplace_back(&data.camera, image, PhotometricOptions());
+  }
+  std::deque<PhotometricCostFunction> costs;
+  for (const PhotometricObservation& obs : data.observations) {
+    costs.emplace_back(&data.patches[obs.point], &targets[obs.target],
+                       obs.weight);
+  }
+  double residuals[kPatternSize];
+  double J_host[kPatternSize * kFrameAmbientSize];
+  double J_target[kPatternSize * kFrameAmbientSize];
+  double J_inv_dist[kPatternSize];
+  double* jacobians[3] = {J_host, J_target, J_inv_dist};
+  double checksum = 0.0;
+  auto evaluate_all = [&](double** block_jacobians) {
+    const auto start = std::chrono::steady_clock::now();
+    for (size_t n = 0; n < costs.size(); ++n) {
+      const PhotometricObservation& obs = data.observations[n];
+      const double* parameters[3] = {data.frames[obs.host].data(),
+                                     data.frames[obs.target].data(),
+                                     &data.inv_dist[obs.point]};
+      costs[n].Evaluate(parameters, residuals, block_jacobians);
+      checksum += residuals[0];
+    }
+    return SecondsSince(start) * 1e6 / static_cast<double>(costs.size());
+  };
+  CostFunctionFigures figures;
+  figures.residual_us = evaluate_all(nullptr);
+  figures.jacobian_us = evaluate_all(jacobians);
+  // Keeps the evaluations from being optimised away.
+  if (!std::isfinite(checksum)) std::cerr << "non-finite residuals\n";
+  return figures;
 }
 
 struct LmFigures {
@@ -293,6 +344,13 @@ int Main(int argc, char** argv) {
       RunLm(subset, subset_images, PhotometricJacobians::kAnalytic, options);
   const LmFigures subset_autodiff =
       RunLm(subset, subset_images, PhotometricJacobians::kAutodiff, options);
+  const CostFunctionFigures cost_functions =
+      TimeCostFunctions(data, image_pointers);
+  // The cost functions' share of an LM iteration, at the evaluation counts
+  // of the full run.
+  const double cost_function_us =
+      cost_functions.jacobian_us +
+      full.residual_evaluations_per_iteration * cost_functions.residual_us;
 
   const double n = static_cast<double>(num_observations);
   std::printf("{\n  \"source\": \"%s\",\n", source.c_str());
@@ -309,6 +367,12 @@ int Main(int argc, char** argv) {
   PrintLm("analytic", full, false);
   PrintLm("subset_analytic", subset_analytic, false);
   PrintLm("subset_autodiff", subset_autodiff, false);
+  std::printf(
+      "  \"cost_function_alone\": {\"residual_evaluation_us\": %.3f, "
+      "\"jacobian_evaluation_us\": %.3f, \"us_per_observation_iteration\": "
+      "%.3f, \"rest_of_iteration_us\": %.3f},\n",
+      cost_functions.residual_us, cost_functions.jacobian_us, cost_function_us,
+      full.us_per_observation_iteration - cost_function_us);
   std::printf("  \"autodiff_over_analytic\": %.2f,\n",
               subset_autodiff.us_per_observation_iteration /
                   subset_analytic.us_per_observation_iteration);
