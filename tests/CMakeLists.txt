@@ -27,7 +27,10 @@ dpba_add_test(augmentation_test common/augmentation_test.cc)
 dpba_add_test(pgo_test common/pgo_test.cc)
 dpba_add_test(synth_test tools/synth_test.cc)
 target_link_libraries(synth_test PRIVATE dpba_synth_lib)
-dpba_add_test(photometric_residual_test common/photometric_residual_test.cc)
+dpba_add_test(photometric_residual_test common/photometric_residual_test.cc
+  common/photometric_test_scene.cc)
+dpba_add_test(photometric_cost_test common/photometric_cost_test.cc
+  common/photometric_test_scene.cc)
 
 # End-to-end: mpirun -np 1 and 3 dpba_master on a generated scene, and clean
 # failures on bad input.

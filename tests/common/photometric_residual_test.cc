@@ -3,30 +3,35 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <iomanip>
 #include <memory>
 #include <random>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <ceres/ceres.h>
 #include <gtest/gtest.h>
-#include <yaml-cpp/yaml.h>
 
-#include <opencv2/core.hpp>
-
-#include "common/error.h"
 #include "common/frame_manifold.h"
-#include "common/options.h"
+#include "tests/common/photometric_test_scene.h"
 
 namespace dpba {
 namespace {
 
-using RowMajor8x9 = Eigen::Matrix<double, 8, 9, Eigen::RowMajor>;
+using photometric_test::BlockEvaluation;
+using photometric_test::EvaluateBlock;
+using photometric_test::EvaluateResiduals;
+using photometric_test::GetScene;
+using photometric_test::kModels;
+using photometric_test::MakeTargets;
+using photometric_test::PerturbState;
+using photometric_test::ReferenceProjection;
+using photometric_test::Residuals;
+using photometric_test::RowMajor8x9;
+using photometric_test::RowRelativeError;
+using photometric_test::Scene;
+using photometric_test::Scientific;
 using RowMajor9x8 = Eigen::Matrix<double, 9, 8, Eigen::RowMajor>;
-using Residuals = Eigen::Matrix<double, 8, 1>;
 
 // Manifold arithmetic of the same rotation in two implementations.
 constexpr double kManifoldTol = 1e-14;
@@ -48,217 +53,13 @@ constexpr double kGeometryJacobianRelTol = 1e-6;
 // 4.4e-2, median 2e-3 to 4e-3.
 constexpr double kNumericJacobianRelTol = 8e-2;
 constexpr double kNumericJacobianMedianRelTol = 8e-3;
-// The same cost summed in different orders (Ceres, threads, reference).
+// The same cost summed in different orders.
 constexpr double kCostRelTol = 1e-10;
 // At the ground-truth state of a rendered scene the residuals are only
 // rendering and interpolation errors, in grey levels (RMS over pixels).
 constexpr double kGroundTruthRmsResidual = 0.1;
 // Float bearings reproject to the pattern pixels within this, in px.
 constexpr double kBearingReprojectionTolPx = 2e-4;
-
-constexpr double kSphereRadius = 6.0;  // m, textured sphere around the rig
-constexpr int kNumFrames = 4;
-constexpr int kPointsPerFrame = 30;
-constexpr int kImageBorderPx = 12;  // host pixels are kept this far inside
-
-Camera MakeCamera(CameraModel model) {
-  switch (model) {
-    case CameraModel::kPinhole:
-      return Camera(CameraModel::kPinhole, 752, 480,
-                    {458.654, 457.296, 367.215, 248.375}, {});
-    case CameraModel::kRadTan:  // EuRoC cam0
-      return Camera(CameraModel::kRadTan, 752, 480,
-                    {458.654, 457.296, 367.215, 248.375},
-                    {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05});
-    case CameraModel::kKannalaBrandt:
-      return Camera(CameraModel::kKannalaBrandt, 752, 480,
-                    {380.0, 380.0, 376.0, 240.0},
-                    {0.0045, 0.0034, -0.0026, 0.0004});
-  }
-  return Camera();
-}
-
-const CameraModel kModels[] = {CameraModel::kPinhole, CameraModel::kRadTan,
-                               CameraModel::kKannalaBrandt};
-
-// Smooth texture on the world sphere, grey levels 128 +- 75.
-double Texture(const Vec3& x_world) {
-  return 128.0 + 30.0 * std::sin(3.1 * x_world.x() + 1.3 * x_world.y() + 0.3) +
-         25.0 * std::sin(-1.7 * x_world.y() + 4.2 * x_world.z() + 1.1) +
-         20.0 * std::sin(2.3 * x_world.x() - 3.9 * x_world.z() + 2.0);
-}
-
-// Distance along the unit ray from `origin` (inside the sphere) to it.
-double RayToSphere(const Vec3& origin, const Vec3& direction) {
-  const double b = origin.dot(direction);
-  const double c = origin.squaredNorm() - kSphereRadius * kSphereRadius;
-  return -b + std::sqrt(b * b - c);
-}
-
-// The sphere seen by a frame, I = exp(a) Texture + b (the model of eq. 2),
-// as 16-bit grey to keep the quantisation far below the residual scale.
-Image Render(const Camera& camera, const FrameParameters& frame) {
-  const SE3 world_from_cam = CamFromWorld(frame).Inverse();
-  const double gain = std::exp(frame[7]);
-  cv::Mat mat(camera.height(), camera.width(), CV_16UC1);
-  for (int y = 0; y < camera.height(); ++y) {
-    for (int x = 0; x < camera.width(); ++x) {
-      Vec3 bearing;
-      double value = 128.0;
-      if (camera.Unproject(Vec2(x, y), &bearing)) {
-        const Vec3 direction = world_from_cam.rotation * bearing;
-        const Vec3 origin = world_from_cam.translation;
-        value = gain * Texture(origin + RayToSphere(origin, direction) *
-                                            direction) +
-                frame[8];
-      }
-      mat.at<uint16_t>(y, x) = static_cast<uint16_t>(
-          std::lround(std::clamp(value, 0.0, 255.0) * 65535.0 / 255.0));
-    }
-  }
-  return Image(mat);
-}
-
-struct Scene {
-  Camera camera;
-  std::vector<FrameParameters> frames;  // ground truth
-  std::vector<Image> images;
-  std::vector<const Image*> image_ptrs;
-  std::vector<Vec2> uv_host;
-  std::vector<HostPatch> patches;
-  std::vector<double> inv_dist;  // ground truth
-  std::vector<PhotometricObservation> observations;
-};
-
-// kNumFrames frames near the sphere's centre, each hosting kPointsPerFrame
-// points seen in all other frames.
-std::unique_ptr<Scene> MakeScene(CameraModel model, unsigned seed) {
-  auto scene = std::make_unique<Scene>();
-  scene->camera = MakeCamera(model);
-  const Camera& camera = scene->camera;
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  auto random_vec = [&](double scale) {
-    return Vec3(scale * unit(rng), scale * unit(rng), scale * unit(rng));
-  };
-  for (int i = 0; i < kNumFrames; ++i) {
-    const SE3 world_from_cam(ExpSO3(random_vec(0.15)), random_vec(0.3));
-    scene->frames.push_back(ToFrameParameters(
-        world_from_cam.Inverse(), 0.1 * unit(rng), 5.0 * unit(rng)));
-    scene->images.push_back(Render(camera, scene->frames.back()));
-  }
-  for (const Image& image : scene->images) scene->image_ptrs.push_back(&image);
-  std::uniform_real_distribution<double> u_host(
-      kImageBorderPx, camera.width() - kImageBorderPx);
-  std::uniform_real_distribution<double> v_host(
-      kImageBorderPx, camera.height() - kImageBorderPx);
-  for (int i = 0; i < kNumFrames; ++i) {
-    const SE3 world_from_cam = CamFromWorld(scene->frames[i]).Inverse();
-    for (int n = 0; n < kPointsPerFrame; ++n) {
-      const Vec2 uv(std::round(u_host(rng)), std::round(v_host(rng)));
-      Vec3 bearing;
-      if (!camera.Unproject(uv, &bearing)) continue;
-      const double distance = RayToSphere(world_from_cam.translation,
-                                          world_from_cam.rotation * bearing);
-      const int64_t point = static_cast<int64_t>(scene->patches.size());
-      scene->uv_host.push_back(uv);
-      scene->patches.push_back(MakeHostPatch(camera, scene->images[i], uv));
-      scene->inv_dist.push_back(1.0 / distance);
-      for (int j = 0; j < kNumFrames; ++j) {
-        if (j != i) scene->observations.push_back({i, point, j, 1.0});
-      }
-    }
-  }
-  return scene;
-}
-
-// Rendering dominates the test time; build each model's scene once.
-const Scene& GetScene(CameraModel model) {
-  static std::unique_ptr<Scene> scenes[3];
-  std::unique_ptr<Scene>& scene = scenes[static_cast<int>(model)];
-  if (!scene) scene = MakeScene(model, 17 + static_cast<unsigned>(model));
-  return *scene;
-}
-
-// One target per scene frame.
-std::vector<PhotometricTarget> MakeTargets(const Scene& scene,
-                                           const PhotometricOptions& options) {
-  std::vector<PhotometricTarget> targets;
-  for (const Image* image : scene.image_ptrs) {
-    targets.emplace_back(&scene.camera, image, options);
-  }
-  return targets;
-}
-
-// The scene's state moved by about a pixel of reprojection, with brightness
-// offsets that put some residuals beyond the Huber threshold.
-void PerturbState(unsigned seed, std::vector<FrameParameters>* frames,
-                  std::vector<double>* inv_dist) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  const FrameManifold manifold;
-  for (FrameParameters& frame : *frames) {
-    double delta[8];
-    for (int c = 0; c < 3; ++c) delta[c] = 0.002 * normal(rng);
-    for (int c = 3; c < 6; ++c) delta[c] = 0.005 * normal(rng);
-    delta[6] = 0.02 * normal(rng);
-    delta[7] = 4.0 * normal(rng);
-    FrameParameters moved;
-    manifold.Plus(frame.data(), delta, moved.data());
-    frame = moved;
-  }
-  for (double& d : *inv_dist) d *= 1.0 + 0.03 * normal(rng);
-}
-
-struct BlockEvaluation {
-  Residuals residuals;
-  RowMajor8x9 J_host;
-  RowMajor8x9 J_target;
-  Residuals J_inv_dist;
-};
-
-BlockEvaluation EvaluateBlock(const ceres::CostFunction& cost,
-                              const FrameParameters& host,
-                              const FrameParameters& target, double inv_dist) {
-  BlockEvaluation out;
-  const double* parameters[3] = {host.data(), target.data(), &inv_dist};
-  double* jacobians[3] = {out.J_host.data(), out.J_target.data(),
-                          out.J_inv_dist.data()};
-  EXPECT_TRUE(cost.Evaluate(parameters, out.residuals.data(), jacobians));
-  return out;
-}
-
-Residuals EvaluateResiduals(const ceres::CostFunction& cost,
-                            const FrameParameters& host,
-                            const FrameParameters& target, double inv_dist) {
-  Residuals residuals;
-  const double* parameters[3] = {host.data(), target.data(), &inv_dist};
-  EXPECT_TRUE(cost.Evaluate(parameters, residuals.data(), nullptr));
-  return residuals;
-}
-
-// Pattern pixel k of an observation projected by plain SE(3) algebra,
-// independently of the cost functions: T_j T_i⁻¹ (f_k / d).
-bool ReferenceProjection(const Scene& scene, const FrameParameters& host,
-                         const FrameParameters& target, double inv_dist,
-                         const HostPatch& patch, int k, Vec2* uv) {
-  const Vec3 bearing(patch.bearing_host[k][0], patch.bearing_host[k][1],
-                     patch.bearing_host[k][2]);
-  const Vec3 x_target = CamFromWorld(target) *
-                        (CamFromWorld(host).Inverse() * (bearing / inv_dist));
-  return scene.camera.Project(x_target, uv);
-}
-
-std::string Scientific(double value) {
-  std::ostringstream text;
-  text << std::scientific << std::setprecision(2) << value;
-  return text.str();
-}
-
-double RowRelativeError(const Eigen::RowVectorXd& a,
-                        const Eigen::RowVectorXd& b) {
-  return (a - b).norm() / std::max(b.norm(), 1e-12);
-}
 
 TEST(FrameManifold, PlusMatchesProductManifoldWithHalfAngleTangent) {
   std::mt19937 rng(3);
@@ -694,131 +495,6 @@ TEST(PhotometricCostFunction, InvalidPixelsAreZeroAndCounted) {
   }
 }
 
-TEST(EvaluatePhotometricCost, CountsInvalidPixels) {
-  const PhotometricOptions options;
-  const Scene& scene = GetScene(CameraModel::kPinhole);
-  std::vector<FrameParameters> frames = scene.frames;
-  // Frame 1 looks the other way: its targets' pixels are behind it.
-  const SE3 turned = SE3(ExpSO3(Vec3(0.0, 3.14159, 0.0)), Vec3::Zero()) *
-                     CamFromWorld(frames[1]);
-  frames[1] = ToFrameParameters(turned, frames[1][7], frames[1][8]);
-  // Point 0 sits on the host image border: 3 of its pixels are invalid.
-  std::vector<HostPatch> patches = scene.patches;
-  patches[0] = MakeHostPatch(scene.camera, scene.images[0], Vec2(1.0, 100.0));
-  const PhotometricCostSummary summary = EvaluatePhotometricCost(
-      scene.camera, scene.image_ptrs, frames, patches, scene.inv_dist,
-      scene.observations, options, 2);
-  int64_t expected_valid = 0;
-  int64_t expected_out = 0;
-  int64_t expected_behind = 0;
-  for (const PhotometricObservation& obs : scene.observations) {
-    const HostPatch& patch = patches[obs.point];
-    for (int k = 0; k < kPatternSize; ++k) {
-      Vec2 uv;
-      if (!(patch.valid_mask & (1u << k))) {
-        ++expected_out;
-      } else if (!ReferenceProjection(scene, frames[obs.host],
-                                      frames[obs.target],
-                                      scene.inv_dist[obs.point], patch, k,
-                                      &uv)) {
-        ++expected_behind;
-      } else if (!scene.camera.IsInImage(uv, options.target_margin_px)) {
-        ++expected_out;
-      } else {
-        ++expected_valid;
-      }
-    }
-  }
-  EXPECT_GE(expected_behind, kPatternSize * kPointsPerFrame);
-  EXPECT_GE(expected_out, 3 * (kNumFrames - 1));
-  EXPECT_EQ(summary.num_valid, expected_valid);
-  EXPECT_EQ(summary.num_out_of_image, expected_out);
-  EXPECT_EQ(summary.num_behind_camera, expected_behind);
-}
-
-// Reference eq. (1): each pattern pixel's Huber norm from plain SE(3)
-// algebra and the image (the patch's stored bearings and intensities).
-double ReferenceCost(const Scene& scene,
-                     const std::vector<FrameParameters>& frames,
-                     const std::vector<double>& inv_dist,
-                     const std::vector<PhotometricObservation>& observations,
-                     const PhotometricOptions& options) {
-  double cost = 0.0;
-  for (const PhotometricObservation& obs : observations) {
-    const HostPatch& patch = scene.patches[obs.point];
-    const FrameParameters& host = frames[obs.host];
-    const FrameParameters& target = frames[obs.target];
-    for (int k = 0; k < kPatternSize; ++k) {
-      Vec2 uv;
-      if (!ReferenceProjection(scene, host, target, inv_dist[obs.point], patch,
-                               k, &uv) ||
-          !scene.camera.IsInImage(uv, options.target_margin_px)) {
-        continue;
-      }
-      const Image& image = scene.images[obs.target];
-      const double r =
-          (image.Interpolate(uv.x(), uv.y())[0] - target[8]) -
-          std::exp(target[7] - host[7]) * (patch.intensity_host[k] - host[8]);
-      cost += obs.weight * HuberNorm(r, options.huber_gamma);
-    }
-  }
-  return cost;
-}
-
-TEST(EvaluatePhotometricCost, MatchesCeresAndReference) {
-  for (PhotometricJacobians jacobians :
-       {PhotometricJacobians::kAnalytic, PhotometricJacobians::kAutodiff}) {
-    SCOPED_TRACE(ToString(jacobians));
-    PhotometricOptions options;
-    options.jacobians = jacobians;
-    for (CameraModel model : kModels) {
-      SCOPED_TRACE(ToString(model));
-      const Scene& scene = GetScene(model);
-      std::vector<FrameParameters> frames = scene.frames;
-      std::vector<double> inv_dist = scene.inv_dist;
-      PerturbState(29, &frames, &inv_dist);
-      std::vector<PhotometricObservation> observations = scene.observations;
-      std::mt19937 rng(31);
-      std::uniform_real_distribution<double> weight(0.2, 1.0);
-      for (PhotometricObservation& obs : observations) obs.weight = weight(rng);
-
-      const std::vector<PhotometricTarget> targets =
-          MakeTargets(scene, options);
-      ceres::Problem problem;
-      ceres::Manifold* manifold = CreateFrameManifold(jacobians);
-      for (FrameParameters& frame : frames) {
-        problem.AddParameterBlock(frame.data(), kFrameAmbientSize, manifold);
-      }
-      for (const PhotometricObservation& obs : observations) {
-        problem.AddResidualBlock(
-            CreatePhotometricCostFunction(&scene.patches[obs.point],
-                                          &targets[obs.target], obs.weight,
-                                          jacobians),
-            nullptr, frames[obs.host].data(), frames[obs.target].data(),
-            &inv_dist[obs.point]);
-      }
-      double ceres_cost = 0.0;
-      ASSERT_TRUE(problem.Evaluate(ceres::Problem::EvaluateOptions(),
-                                   &ceres_cost, nullptr, nullptr, nullptr));
-
-      const PhotometricCostSummary one_thread = EvaluatePhotometricCost(
-          scene.camera, scene.image_ptrs, frames, scene.patches, inv_dist,
-          observations, options, 1);
-      const PhotometricCostSummary three_threads = EvaluatePhotometricCost(
-          scene.camera, scene.image_ptrs, frames, scene.patches, inv_dist,
-          observations, options, 3);
-      const double reference =
-          ReferenceCost(scene, frames, inv_dist, observations, options);
-      EXPECT_NEAR(one_thread.cost, 2.0 * ceres_cost,
-                  kCostRelTol * one_thread.cost);
-      EXPECT_NEAR(three_threads.cost, one_thread.cost,
-                  kCostRelTol * one_thread.cost);
-      EXPECT_NEAR(reference, one_thread.cost, kCostRelTol * one_thread.cost);
-      EXPECT_EQ(three_threads.num_valid, one_thread.num_valid);
-    }
-  }
-}
-
 TEST(PhotometricCostFunction, ResidualOnlyEqualsJacobianPath) {
   const PhotometricOptions options;
   for (CameraModel model : kModels) {
@@ -846,47 +522,6 @@ TEST(PhotometricCostFunction, ResidualOnlyEqualsJacobianPath) {
                   .cost,
               cost);
   }
-}
-
-TEST(EvaluatePhotometricCost, WeightsScaleCostLinearly) {
-  const PhotometricOptions options;
-  const Scene& scene = GetScene(CameraModel::kKannalaBrandt);
-  std::vector<FrameParameters> frames = scene.frames;
-  std::vector<double> inv_dist = scene.inv_dist;
-  PerturbState(37, &frames, &inv_dist);
-  auto cost_of = [&](const std::vector<PhotometricObservation>& observations) {
-    return EvaluatePhotometricCost(scene.camera, scene.image_ptrs, frames,
-                                   scene.patches, inv_dist, observations,
-                                   options)
-        .cost;
-  };
-  const double unweighted = cost_of(scene.observations);
-  std::vector<PhotometricObservation> observations = scene.observations;
-  for (PhotometricObservation& obs : observations) obs.weight = 0.25;
-  EXPECT_NEAR(cost_of(observations), 0.25 * unweighted,
-              kCostRelTol * unweighted);
-
-  // Per observation: the weighted sum of the single-observation costs.
-  std::mt19937 rng(41);
-  std::uniform_real_distribution<double> weight(0.1, 1.0);
-  double expected = 0.0;
-  for (PhotometricObservation& obs : observations) {
-    obs.weight = 1.0;
-    const double single = cost_of({obs});
-    obs.weight = weight(rng);
-    expected += obs.weight * single;
-  }
-  EXPECT_NEAR(cost_of(observations), expected, kCostRelTol * expected);
-}
-
-TEST(EvaluatePhotometricCost, RejectsBadIndices) {
-  const Scene& scene = GetScene(CameraModel::kPinhole);
-  std::vector<PhotometricObservation> observations = {{0, 0, kNumFrames, 1.0}};
-  EXPECT_THROW(EvaluatePhotometricCost(scene.camera, scene.image_ptrs,
-                                       scene.frames, scene.patches,
-                                       scene.inv_dist, observations,
-                                       PhotometricOptions()),
-               std::invalid_argument);
 }
 
 TEST(PhotometricCostFunction, LevenbergMarquardtLowersCostWithBothJacobians) {
@@ -938,40 +573,6 @@ TEST(PhotometricCostFunction, LevenbergMarquardtLowersCostWithBothJacobians) {
   EXPECT_NEAR(final_costs[0], final_costs[1], 0.05 * final_costs[0]);
 }
 
-TEST(PhotometricOptions, LoadsFromYamlAndChecks) {
-  PhotometricOptions options;
-  LoadOptions(YAML::Load("{huber_gamma: 7.5, target_margin_px: 3, "
-                         "jacobians: autodiff}"),
-              "test.yaml", "photometric.", &options);
-  EXPECT_EQ(options.huber_gamma, 7.5);
-  EXPECT_EQ(options.target_margin_px, 3.0);
-  EXPECT_EQ(options.jacobians, PhotometricJacobians::kAutodiff);
-  EXPECT_THROW(LoadOptions(YAML::Load("{jacobians: numeric}"), "test.yaml",
-                           "photometric.", &options),
-               InputError);
-
-  std::string why;
-  options = PhotometricOptions();
-  EXPECT_TRUE(options.Check(&why));
-  options.target_margin_px = 0.5;
-  EXPECT_FALSE(options.Check(&why));
-  options = PhotometricOptions();
-  options.huber_gamma = 0.0;
-  EXPECT_FALSE(options.Check(&why));
-  for (PhotometricJacobians value :
-       {PhotometricJacobians::kAnalytic, PhotometricJacobians::kAutodiff}) {
-    PhotometricJacobians parsed;
-    ASSERT_TRUE(FromString(ToString(value), &parsed));
-    EXPECT_EQ(parsed, value);
-  }
-}
-
-TEST(HuberNorm, IsQuadraticThenLinear) {
-  const double gamma = 5.0;
-  EXPECT_DOUBLE_EQ(HuberNorm(3.0, gamma), 9.0);
-  EXPECT_DOUBLE_EQ(HuberNorm(-5.0, gamma), 25.0);
-  EXPECT_DOUBLE_EQ(HuberNorm(-8.0, gamma), 2.0 * 5.0 * 8.0 - 25.0);
-}
 
 }  // namespace
 }  // namespace dpba
