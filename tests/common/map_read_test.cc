@@ -1,0 +1,393 @@
+// ReadMap on a hand-written map and on malformed edits of it: each error
+// names the file, the line and the field.
+#include "common/map_io.h"
+
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "common/error.h"
+#include "tests/common/map_io_test_util.h"
+
+namespace dpba {
+namespace {
+
+namespace fs = std::filesystem;
+using map_io_test::PatternImage;
+using map_io_test::ReadText;
+using map_io_test::TempDir;
+using map_io_test::WriteText;
+
+// A hand-written map (radtan, 64x48) that the malformed cases below edit.
+// Line numbers are 1-based, as in the error messages.
+void WriteBaseMap(const fs::path& dir) {
+  WriteText(dir / "map.yaml",
+            "format: dpba-map\n"                              // 1
+            "version: 1\n"                                    // 2
+            "camera:\n"                                       // 3
+            "  model: radtan\n"                               // 4
+            "  width: 64\n"                                   // 5
+            "  height: 48\n"                                  // 6
+            "  intrinsics: [50.0, 51.0, 31.5, 23.5]\n"        // 7
+            "  distortion: [-0.1, 0.01, 0.001, -0.002]\n"     // 8
+            "frames: frames.csv\n"                            // 9
+            "points: points.csv\n"                            // 10
+            "observations: observations.csv\n"                // 11
+            "loops: loops.csv\n"                              // 12
+            "groundtruth: groundtruth.tum\n");                // 13
+  WriteText(dir / "frames.csv",
+            "id,timestamp,image,tx,ty,tz,qx,qy,qz,qw,a,b\n"
+            "4,10.0,images/4.png,0,0,0,0,0,0,1,0,0\n"
+            "1,10.5,images/1.png,0.1,0,0,0.6,0,0,0.8,0.1,2\n"
+            "9,11.0,images/9.png,0.2,0,0.05,0,0,0,1,0,0\n");
+  WriteText(dir / "points.csv",
+            "id,host,u,v,inv_dist\n"
+            "10,4,20,15,0.5\n"
+            "3,1,40.5,30,0.25\n"
+            "7,9,0,47,1.0\n");
+  WriteText(dir / "observations.csv",
+            "point,target\n"
+            "10,1\n"
+            "10,9\n"
+            "3,4\n"
+            "7,1\n");
+  WriteText(dir / "loops.csv",
+            "a,b,tx,ty,tz,qx,qy,qz,qw,s\n"
+            "4,9,0.2,0,0.05,0,0,0,1,1.02\n"
+            "1,9,,,,,,,,\n");
+  WriteText(dir / "groundtruth.tum",
+            "# timestamp tx ty tz qx qy qz qw\n"
+            "10.0 0 0 0 0 0 0 1\n"
+            "10.5 0.1 0 0 0 0 0 1\n");
+  for (int id : {4, 1, 9}) {
+    fs::create_directories(dir / "images");
+    cv::imwrite((dir / "images" / (std::to_string(id) + ".png")).string(),
+                PatternImage(id));
+  }
+}
+
+// Replaces line `line` of `path` (appends when past the end).
+void ReplaceLine(const fs::path& path, int line, const std::string& text) {
+  std::istringstream stream(ReadText(path));
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(stream, l);) lines.push_back(l);
+  if (line <= static_cast<int>(lines.size())) {
+    lines[line - 1] = text;
+  } else {
+    lines.push_back(text);
+  }
+  std::string joined;
+  for (const std::string& l : lines) joined += l + "\n";
+  WriteText(path, joined);
+}
+
+// Expects ReadMap(dir) to throw an InputError naming `file:line:` and, when
+// `field` is not empty, the field.
+void ExpectReadError(const fs::path& dir, const std::string& file, int line,
+                     const std::string& field) {
+  try {
+    ReadMap(dir.string());
+    ADD_FAILURE() << "no exception";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(file + ":" + std::to_string(line) + ":"),
+              std::string::npos)
+        << what;
+    if (!field.empty()) {
+      EXPECT_NE(what.find("field '" + field + "'"), std::string::npos) << what;
+    }
+  }
+}
+
+TEST(MapIo, ReadsTheBaseMap) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  const Map map = ReadMap(dir.path().string());
+  EXPECT_EQ(map.camera.model(), CameraModel::kRadTan);
+  ASSERT_EQ(map.frames.size(), 3u);
+  EXPECT_EQ(map.frames[1].id, 1);
+  // The file holds world_from_cam: a rotation of 2 asin(0.6) about x.
+  const SE3 world_from_cam = map.frames[1].cam_from_world.Inverse();
+  EXPECT_LT((world_from_cam.translation - Vec3(0.1, 0, 0)).norm(), 1e-15);
+  EXPECT_LT(world_from_cam.rotation.angularDistance(Quat(0.8, 0.6, 0, 0)),
+            1e-15);
+  EXPECT_EQ(map.points.size(), 3u);
+  EXPECT_EQ(map.observations.size(), 4u);
+  ASSERT_EQ(map.loops.size(), 2u);
+  EXPECT_EQ(map.loops[0].a_from_b->scale, 1.02);
+  EXPECT_FALSE(map.loops[1].a_from_b.has_value());
+  EXPECT_EQ(map.groundtruth.size(), 2u);
+}
+
+TEST(MapIo, ToleratesCarriageReturnsBlankLinesAndSpaces) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  WriteText(dir.path() / "observations.csv",
+            "point,target\r\n10, 1\r\n\r\n10,9\r\n  \n3,4\r\n7,1");
+  EXPECT_EQ(ReadMap(dir.path().string()).observations.size(), 4u);
+}
+
+TEST(MapIo, AcceptsLoopsWithOnlyIds) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  WriteText(dir.path() / "loops.csv", "a,b\n4,9\n1,9\n");
+  const Map map = ReadMap(dir.path().string());
+  ASSERT_EQ(map.loops.size(), 2u);
+  EXPECT_FALSE(map.loops[0].a_from_b.has_value());
+}
+
+TEST(MapIo, AcceptsColourAnd16BitImages) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  cv::imwrite(dir / "images/4.png", PatternImage(4, CV_8UC3));
+  cv::imwrite(dir / "images/1.png", PatternImage(1, CV_16UC1));
+  EXPECT_EQ(ReadMap(dir.path().string()).frames.size(), 3u);
+}
+
+TEST(MapIo, SkipsImagesWhenNotChecked) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  fs::remove(dir.path() / "images/9.png");
+  MapReadOptions options;
+  options.check_images = false;
+  EXPECT_EQ(ReadMap(dir.path().string(), options).frames.size(), 3u);
+  ExpectReadError(dir.path(), "frames.csv", 4, "image");
+}
+
+TEST(MapIo, MissingDirectoryThrows) {
+  TempDir dir;
+  try {
+    ReadMap(dir / "nowhere");
+    FAIL() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("nowhere"), std::string::npos);
+  }
+}
+
+TEST(MapIo, MissingMapYamlThrows) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  fs::remove(dir.path() / "map.yaml");
+  try {
+    ReadMap(dir.path().string());
+    FAIL() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("map.yaml"), std::string::npos);
+  }
+}
+
+TEST(MapIo, MissingCsvFileNamesTheKeyThatNamesIt) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  fs::remove(dir.path() / "observations.csv");
+  ExpectReadError(dir.path(), "map.yaml", 11, "observations");
+}
+
+TEST(MapIo, YamlSyntaxErrorThrows) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  ReplaceLine(dir.path() / "map.yaml", 7, "  intrinsics: [50.0, 51.0");
+  EXPECT_THROW(ReadMap(dir.path().string()), InputError);
+}
+
+TEST(MapIo, UnreadableImageThrows) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  WriteText(dir.path() / "images/1.png", "not a png");
+  ExpectReadError(dir.path(), "frames.csv", 3, "image");
+}
+
+TEST(MapIo, ImageOfWrongSizeThrows) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  cv::imwrite(dir / "images/9.png", PatternImage(9, CV_8UC1, 32, 24));
+  ExpectReadError(dir.path(), "frames.csv", 4, "image");
+}
+
+TEST(MapIo, MapWithoutFramesThrows) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  WriteText(dir.path() / "frames.csv",
+            "id,timestamp,image,tx,ty,tz,qx,qy,qz,qw,a,b\n");
+  ExpectReadError(dir.path(), "frames.csv", 1, "");
+}
+
+TEST(MapIo, MapWithoutObservationsThrows) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  WriteText(dir.path() / "observations.csv", "point,target\n\n");
+  ExpectReadError(dir.path(), "observations.csv", 1, "");
+}
+
+TEST(MapIo, EmptyCsvFileThrows) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  WriteText(dir.path() / "points.csv", "");
+  ExpectReadError(dir.path(), "points.csv", 1, "");
+}
+
+struct MalformedCase {
+  std::string name;
+  std::string file;         // the file to edit
+  int line;                 // the line to replace (appended when past the end)
+  std::string replacement;  // its new text
+  int error_line;           // the line the error must name
+  std::string field;        // the field the error must name
+};
+
+class MapIoMalformed : public testing::TestWithParam<MalformedCase> {};
+
+TEST_P(MapIoMalformed, ThrowsNamingFileLineAndField) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  const MalformedCase& c = GetParam();
+  ReplaceLine(dir.path() / c.file, c.line, c.replacement);
+  ExpectReadError(dir.path(), c.file, c.error_line, c.field);
+}
+
+const std::string kF = "frames.csv";
+const std::string kP = "points.csv";
+const std::string kO = "observations.csv";
+const std::string kL = "loops.csv";
+const std::string kY = "map.yaml";
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, MapIoMalformed,
+    testing::Values(
+        // frames.csv
+        MalformedCase{"FramesBadHeader", kF, 1,
+                      "id,time,image,tx,ty,tz,qx,qy,qz,qw,a,b", 1, "timestamp"},
+        MalformedCase{"FramesHeaderMissingColumn", kF, 1,
+                      "id,timestamp,image,tx,ty,tz,qx,qy,qz,qw,a", 1, "b"},
+        MalformedCase{"FramesHeaderExtraColumn", kF, 1,
+                      "id,timestamp,image,tx,ty,tz,qx,qy,qz,qw,a,b,c", 1, "c"},
+        MalformedCase{"FramesMissingColumn", kF, 3,
+                      "1,10.5,images/1.png,0.1,0,0,0.6,0,0,0.8,0.1", 3, "b"},
+        MalformedCase{"FramesExtraColumn", kF, 3,
+                      "1,10.5,images/1.png,0.1,0,0,0.6,0,0,0.8,0.1,2,7", 3,
+                      "column 13"},
+        MalformedCase{"FramesNonNumeric", kF, 3,
+                      "1,10.5,images/1.png,abc,0,0,0.6,0,0,0.8,0.1,2", 3, "tx"},
+        MalformedCase{"FramesEmptyField", kF, 3,
+                      "1,10.5,images/1.png,0.1,0,0,0.6,0,0,0.8,,2", 3, "a"},
+        MalformedCase{"FramesNaN", kF, 3,
+                      "1,10.5,images/1.png,0.1,nan,0,0.6,0,0,0.8,0.1,2", 3,
+                      "ty"},
+        MalformedCase{"FramesInf", kF, 3,
+                      "1,10.5,images/1.png,0.1,0,0,0.6,0,0,0.8,0.1,-inf", 3,
+                      "b"},
+        MalformedCase{"FramesTimestampNotFinite", kF, 3,
+                      "1,inf,images/1.png,0.1,0,0,0.6,0,0,0.8,0.1,2", 3,
+                      "timestamp"},
+        MalformedCase{"FramesDuplicateId", kF, 4,
+                      "4,11.0,images/9.png,0.2,0,0.05,0,0,0,1,0,0", 4, "id"},
+        MalformedCase{"FramesNegativeId", kF, 3,
+                      "-1,10.5,images/1.png,0.1,0,0,0.6,0,0,0.8,0.1,2", 3,
+                      "id"},
+        MalformedCase{"FramesNonIntegerId", kF, 3,
+                      "1.0,10.5,images/1.png,0.1,0,0,0.6,0,0,0.8,0.1,2", 3,
+                      "id"},
+        MalformedCase{"FramesQuaternionFarFromUnit", kF, 3,
+                      "1,10.5,images/1.png,0.1,0,0,0.6,0,0,0.81,0.1,2", 3,
+                      "qx..qw"},
+        MalformedCase{"FramesQuaternionJustOutsideTolerance", kF, 3,
+                      "1,10.5,images/1.png,0.1,0,0,0.6,0,0,0.800002,0.1,2", 3,
+                      "qx..qw"},
+        MalformedCase{"FramesMissingImage", kF, 3,
+                      "1,10.5,images/2.png,0.1,0,0,0.6,0,0,0.8,0.1,2", 3,
+                      "image"},
+        MalformedCase{"FramesAbsoluteImagePath", kF, 3,
+                      "1,10.5,/images/1.png,0.1,0,0,0.6,0,0,0.8,0.1,2", 3,
+                      "image"},
+        MalformedCase{"FramesImageOutsideMap", kF, 3,
+                      "1,10.5,../images/1.png,0.1,0,0,0.6,0,0,0.8,0.1,2", 3,
+                      "image"},
+        // points.csv
+        MalformedCase{"PointsBadHeader", kP, 1, "id,host,u,v,depth", 1,
+                      "inv_dist"},
+        MalformedCase{"PointsMissingColumn", kP, 3, "3,1,40.5,30", 3,
+                      "inv_dist"},
+        MalformedCase{"PointsExtraColumn", kP, 3, "3,1,40.5,30,0.25,1", 3,
+                      "column 6"},
+        MalformedCase{"PointsNonNumeric", kP, 3, "3,1,40.5,3O,0.25", 3, "v"},
+        MalformedCase{"PointsNaN", kP, 3, "3,1,40.5,30,NaN", 3, "inv_dist"},
+        MalformedCase{"PointsDuplicateId", kP, 4, "10,9,0,47,1.0", 4, "id"},
+        MalformedCase{"PointsUnknownHost", kP, 3, "3,5,40.5,30,0.25", 3,
+                      "host"},
+        MalformedCase{"PointsInvDistZero", kP, 3, "3,1,40.5,30,0", 3,
+                      "inv_dist"},
+        MalformedCase{"PointsInvDistNegative", kP, 3, "3,1,40.5,30,-0.25", 3,
+                      "inv_dist"},
+        MalformedCase{"PointsUOutsideImage", kP, 3, "3,1,63.5,30,0.25", 3,
+                      "u"},
+        MalformedCase{"PointsVOutsideImage", kP, 3, "3,1,40.5,-0.5,0.25", 3,
+                      "v"},
+        // observations.csv
+        MalformedCase{"ObservationsBadHeader", kO, 1, "point,frame", 1,
+                      "target"},
+        MalformedCase{"ObservationsMissingColumn", kO, 3, "10", 3, "target"},
+        MalformedCase{"ObservationsExtraColumn", kO, 3, "10,9,1", 3,
+                      "column 3"},
+        MalformedCase{"ObservationsUnknownPoint", kO, 3, "11,9", 3, "point"},
+        MalformedCase{"ObservationsUnknownTarget", kO, 3, "10,2", 3, "target"},
+        MalformedCase{"ObservationsTargetIsHost", kO, 3, "10,4", 3, "target"},
+        MalformedCase{"ObservationsNegativeTarget", kO, 3, "10,-9", 3,
+                      "target"},
+        MalformedCase{"ObservationsDuplicate", kO, 6, "10,9", 6, "target"},
+        // loops.csv
+        MalformedCase{"LoopsBadHeader", kL, 1, "a,b,tx,ty,tz,qx,qy,qz,qw,scale",
+                      1, "s"},
+        MalformedCase{"LoopsUnknownFrameA", kL, 3, "5,9,,,,,,,,", 3, "a"},
+        MalformedCase{"LoopsUnknownFrameB", kL, 3, "1,8,,,,,,,,", 3, "b"},
+        MalformedCase{"LoopsSameFrame", kL, 3, "9,9,,,,,,,,", 3, "b"},
+        MalformedCase{"LoopsScaleZero", kL, 2, "4,9,0.2,0,0.05,0,0,0,1,0", 2,
+                      "s"},
+        MalformedCase{"LoopsScaleNegative", kL, 2,
+                      "4,9,0.2,0,0.05,0,0,0,1,-1", 2, "s"},
+        MalformedCase{"LoopsPartialMeasurement", kL, 3, "1,9,0.1,,,,,,,", 3,
+                      "ty"},
+        MalformedCase{"LoopsMissingColumn", kL, 2, "4,9,0.2,0,0.05,0,0,0,1", 2,
+                      "s"},
+        MalformedCase{"LoopsQuaternionFarFromUnit", kL, 2,
+                      "4,9,0.2,0,0.05,0,0,0,1.1,1", 2, "qx..qw"},
+        // groundtruth.tum
+        MalformedCase{"GroundTruthNonNumeric", "groundtruth.tum", 3,
+                      "10.5 0.1 0 x 0 0 0 1", 3, "tz"},
+        // map.yaml
+        MalformedCase{"YamlUnknownKey", kY, 14, "extra: 1", 14, "extra"},
+        MalformedCase{"YamlUnknownCameraKey", kY, 5, "  wdth: 64", 5,
+                      "camera.wdth"},
+        MalformedCase{"YamlWrongFormat", kY, 1, "format: colmap", 1, "format"},
+        MalformedCase{"YamlWrongVersion", kY, 2, "version: 2", 2, "version"},
+        MalformedCase{"YamlNonIntegerVersion", kY, 2, "version: one", 2,
+                      "version"},
+        MalformedCase{"YamlMissingKey", kY, 10, "", 1, "points"},
+        MalformedCase{"YamlMissingCameraKey", kY, 6, "", 4, "camera.height"},
+        MalformedCase{"YamlFileNotFound", kY, 10, "points: nothere.csv", 10,
+                      "points"},
+        MalformedCase{"YamlUnknownCameraModel", kY, 4, "  model: fisheye", 4,
+                      "camera.model"},
+        MalformedCase{"YamlWrongDistortionCount", kY, 8, "  distortion: [0.1]",
+                      8, "camera.distortion"},
+        MalformedCase{"YamlPinholeWithDistortion", kY, 4, "  model: pinhole",
+                      8, "camera.distortion"},
+        MalformedCase{"YamlWrongIntrinsicsCount", kY, 7,
+                      "  intrinsics: [50.0, 51.0, 31.5]", 7,
+                      "camera.intrinsics"},
+        MalformedCase{"YamlNonPositiveFocalLength", kY, 7,
+                      "  intrinsics: [50.0, 0, 31.5, 23.5]", 7,
+                      "camera.intrinsics"},
+        MalformedCase{"YamlNonNumericIntrinsic", kY, 7,
+                      "  intrinsics: [50.0, x, 31.5, 23.5]", 7,
+                      "camera.intrinsics[1]"},
+        MalformedCase{"YamlZeroWidth", kY, 5, "  width: 0", 5, "camera.width"}),
+    [](const testing::TestParamInfo<MalformedCase>& info) {
+      return info.param.name;
+    });
+}  // namespace
+}  // namespace dpba
