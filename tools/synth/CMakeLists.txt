@@ -4,6 +4,7 @@ add_library(dpba_synth_lib STATIC
   point_selection.cc
   scene.cc
   scene_generator.cc
+  scene_generator_options.cc
 )
 target_link_libraries(dpba_synth_lib
   PUBLIC dpba_common
