@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <numeric>
 #include <string>
 #include <utility>
 #include <vector>
@@ -26,6 +27,7 @@
 #include <malloc.h>
 #include <spdlog/spdlog.h>
 
+#include "bench/cost_function_pass.h"
 #include "common/image.h"
 #include "common/map.h"
 #include "common/map_io.h"
@@ -99,33 +101,25 @@ CostFunctionFigures TimeCostFunctions(const PhotometricProblemData& data,
     targets.emplace_back(&data.camera, image, PhotometricOptions());
   }
   std::deque<PhotometricCostFunction> costs;
+  std::vector<const ceres::CostFunction*> blocks;
   for (const PhotometricObservation& obs : data.observations) {
-    costs.emplace_back(&data.patches[obs.point], &targets[obs.target],
-                       obs.weight);
+    blocks.push_back(&costs.emplace_back(&data.patches[obs.point],
+                                         &targets[obs.target], obs.weight));
   }
-  double residuals[kPatternSize];
-  double J_host[kPatternSize * kFrameAmbientSize];
-  double J_target[kPatternSize * kFrameAmbientSize];
-  double J_inv_dist[kPatternSize];
-  double* jacobians[3] = {J_host, J_target, J_inv_dist};
+  std::vector<size_t> map_order(blocks.size());
+  std::iota(map_order.begin(), map_order.end(), size_t{0});
   double checksum = 0.0;
-  auto evaluate_all = [&](double** block_jacobians) {
-    const auto start = std::chrono::steady_clock::now();
-    for (size_t n = 0; n < costs.size(); ++n) {
-      const PhotometricObservation& obs = data.observations[n];
-      const double* parameters[3] = {data.frames[obs.host].data(),
-                                     data.frames[obs.target].data(),
-                                     &data.inv_dist[obs.point]};
-      costs[n].Evaluate(parameters, residuals, block_jacobians);
-      checksum += residuals[0];
-    }
-    return SecondsSince(start) * 1e6 / static_cast<double>(costs.size());
+  auto pass_us = [&](bool with_jacobians) {
+    return TimeEvaluatePass(blocks, data.observations, data.frames,
+                            data.inv_dist, map_order, with_jacobians,
+                            &checksum) *
+           1e6 / static_cast<double>(blocks.size());
   };
   CostFunctionFigures figures;
-  figures.residual_us = evaluate_all(nullptr);
-  figures.jacobian_us = evaluate_all(jacobians);
+  figures.residual_us = pass_us(false);
+  figures.jacobian_us = pass_us(true);
   // Keeps the evaluations from being optimised away.
-  if (!std::isfinite(checksum)) std::cerr << "non-finite residuals\n";
+  if (!std::isfinite(checksum)) std::cerr << "non-finite evaluations\n";
   return figures;
 }
 

@@ -20,6 +20,7 @@
 #include <ceres/ceres.h>
 #include <opencv2/core.hpp>
 
+#include "bench/cost_function_pass.h"
 #include "common/frame_manifold.h"
 #include "common/memory.h"
 #include "common/photometric_residual.h"
@@ -192,30 +193,12 @@ std::vector<std::unique_ptr<ceres::CostFunction>> MakeCostFunctions(
   return costs;
 }
 
-// Seconds for one pass of Evaluate over all blocks, in the given order.
-double TimePass(const Scene& scene,
-                const std::vector<std::unique_ptr<ceres::CostFunction>>& costs,
-                const std::vector<size_t>& order, bool with_jacobians,
-                double* checksum) {
-  double residuals[kPatternSize];
-  double J_host[kPatternSize * kFrameAmbientSize];
-  double J_target[kPatternSize * kFrameAmbientSize];
-  double J_inv_dist[kPatternSize];
-  double* jacobians[3] = {J_host, J_target, J_inv_dist};
-  double sum = 0.0;
-  const auto start = std::chrono::steady_clock::now();
-  for (size_t n : order) {
-    const PhotometricObservation& obs = scene.observations[n];
-    const double* parameters[3] = {scene.frames[obs.host].data(),
-                                   scene.frames[obs.target].data(),
-                                   &scene.inv_dist[obs.point]};
-    costs[n]->Evaluate(parameters, residuals,
-                       with_jacobians ? jacobians : nullptr);
-    sum += residuals[0] + (with_jacobians ? J_host[0] + J_inv_dist[7] : 0.0);
-  }
-  const auto end = std::chrono::steady_clock::now();
-  *checksum += sum;
-  return std::chrono::duration<double>(end - start).count();
+std::vector<const ceres::CostFunction*> BlockPointers(
+    const std::vector<std::unique_ptr<ceres::CostFunction>>& costs) {
+  std::vector<const ceres::CostFunction*> pointers;
+  pointers.reserve(costs.size());
+  for (const auto& cost : costs) pointers.push_back(cost.get());
+  return pointers;
 }
 
 struct LmFigures {
@@ -302,6 +285,10 @@ int Run(const BenchOptions& options) {
       MakeCostFunctions(scene, targets, PhotometricJacobians::kAnalytic);
   const auto autodiff =
       MakeCostFunctions(scene, targets, PhotometricJacobians::kAutodiff);
+  const std::vector<const ceres::CostFunction*> analytic_blocks =
+      BlockPointers(analytic);
+  const std::vector<const ceres::CostFunction*> autodiff_blocks =
+      BlockPointers(autodiff);
   const double setup_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() -
                                     setup_start)
@@ -333,10 +320,12 @@ int Run(const BenchOptions& options) {
     for (int variant = 0; variant < 8; ++variant) {
       const std::vector<size_t>& order = variant < 4 ? map_order : shuffled;
       const bool with_jacobians = (variant & 2) != 0;
-      const auto& costs = (variant & 1) != 0 ? autodiff : analytic;
+      const auto& costs =
+          (variant & 1) != 0 ? autodiff_blocks : analytic_blocks;
       best[variant] = std::min(
           best[variant],
-          TimePass(scene, costs, order, with_jacobians, &checksum));
+          TimeEvaluatePass(costs, scene.observations, scene.frames,
+                           scene.inv_dist, order, with_jacobians, &checksum));
     }
   }
   double ns[8];
