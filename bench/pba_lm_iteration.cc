@@ -9,6 +9,7 @@
 // Usage: dpba_bench_pba [--preset tiny|small|euroc] [--seed S] [--map DIR]
 //                       [--iterations N] [--autodiff_observations M]
 //                       [--linear_solver sparse_schur|iterative_schur]
+//                       [--sparse_library eigen|suite_sparse]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -48,6 +49,7 @@ struct BenchOptions {
   int iterations = 5;
   int64_t autodiff_observations = 300000;
   LinearSolver linear_solver = LinearSolver::kSparseSchur;
+  SparseLibrary sparse_library = SparseLibrary::kEigen;
 };
 
 // Ceres' Jacobian values of one photometric block: 8 rows over the tangent
@@ -167,6 +169,7 @@ LmFigures RunLm(PhotometricProblemData data,
   solve.gradient_tolerance = 0.0;
   solve.parameter_tolerance = 0.0;
   solve.linear_solver = options.linear_solver;
+  solve.sparse_library = options.sparse_library;
   solve.count_invalid_pixels = false;
   // CPU time at iteration 0 and at the last iteration.
   double cpu_seconds_first = 0.0;
@@ -249,6 +252,8 @@ bool ParseArgs(int argc, char** argv, BenchOptions* options) {
       options->map_directory = value;
     } else if (key == "--linear_solver") {
       if (!FromString(value, &options->linear_solver)) return false;
+    } else if (key == "--sparse_library") {
+      if (!FromString(value, &options->sparse_library)) return false;
     } else if (!is_number) {
       return false;
     } else if (key == "--seed") {
@@ -269,7 +274,8 @@ int Main(int argc, char** argv) {
   if (!ParseArgs(argc, argv, &options)) {
     std::cerr << "usage: dpba_bench_pba [--preset tiny|small|euroc] [--seed S] "
                  "[--map DIR] [--iterations N] [--autodiff_observations M] "
-                 "[--linear_solver sparse_schur|iterative_schur]\n";
+                 "[--linear_solver sparse_schur|iterative_schur] "
+                 "[--sparse_library eigen|suite_sparse]\n";
     return 2;
   }
   spdlog::set_level(spdlog::level::warn);
@@ -356,8 +362,9 @@ int Main(int argc, char** argv) {
               map.frames.size(), map.points.size(),
               static_cast<long long>(num_observations));
   std::printf("  \"setup_seconds\": %.1f,\n  \"threads\": 1,\n"
-              "  \"linear_solver\": \"%s\",\n",
-              setup_seconds, ToString(options.linear_solver).c_str());
+              "  \"linear_solver\": \"%s\",\n  \"sparse_library\": \"%s\",\n",
+              setup_seconds, ToString(options.linear_solver).c_str(),
+              ToString(options.sparse_library).c_str());
   PrintLm("analytic", full, false);
   PrintLm("subset_analytic", subset_analytic, false);
   PrintLm("subset_autodiff", subset_autodiff, false);

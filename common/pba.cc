@@ -84,6 +84,7 @@ PbaResult RunPba(const PbaOptions& options,
   solve_options.parameter_tolerance = options.parameter_tolerance;
   solve_options.num_threads = options.num_threads;
   solve_options.linear_solver = options.linear_solver;
+  solve_options.sparse_library = options.sparse_library;
 
   spdlog::info("pba: {} frames, {} points, {} observations", result.num_frames,
                result.num_points, result.num_observations);

@@ -26,6 +26,7 @@ struct PbaOptions {
   double parameter_tolerance = 1e-8;    // relative step size, >= 0
   int num_threads = 1;                  // Jacobian evaluation threads, >= 1
   LinearSolver linear_solver = LinearSolver::kSparseSchur;
+  SparseLibrary sparse_library = SparseLibrary::kEigen;  // for sparse_schur
   double initial_trust_region_radius = 1e4;  // 1/λ, > 0 (Ceres' default)
   double min_inv_dist = 1e-6;  // 1/m, lower bound of d_q, > 0
 
@@ -40,6 +41,8 @@ struct PbaOptions {
       "relative step size that stops LM, >= 0");
     v("num_threads", &num_threads, "threads for the Jacobian evaluation, >= 1");
     v("linear_solver", &linear_solver, "sparse_schur | iterative_schur");
+    v("sparse_library", &sparse_library,
+      "eigen | suite_sparse: factors sparse_schur's reduced camera system");
     v("initial_trust_region_radius", &initial_trust_region_radius,
       "initial LM trust-region radius 1/lambda, > 0");
     v("min_inv_dist", &min_inv_dist,

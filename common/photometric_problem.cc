@@ -183,6 +183,21 @@ bool FromString(const std::string& name, LinearSolver* solver) {
   return true;
 }
 
+std::string ToString(SparseLibrary library) {
+  return library == SparseLibrary::kEigen ? "eigen" : "suite_sparse";
+}
+
+bool FromString(const std::string& name, SparseLibrary* library) {
+  if (name == "eigen") {
+    *library = SparseLibrary::kEigen;
+  } else if (name == "suite_sparse") {
+    *library = SparseLibrary::kSuiteSparse;
+  } else {
+    return false;
+  }
+  return true;
+}
+
 double FramePenaltyCost(const FramePenalty& penalty,
                         const FrameParameters& local) {
   double residuals[kPenaltyResiduals];
@@ -355,7 +370,9 @@ PhotometricSolveSummary PhotometricProblem::Solve(
           ? ceres::SPARSE_SCHUR
           : ceres::ITERATIVE_SCHUR;
   solver_options.preconditioner_type = ceres::SCHUR_JACOBI;
-  solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  solver_options.sparse_linear_algebra_library_type =
+      options.sparse_library == SparseLibrary::kEigen ? ceres::EIGEN_SPARSE
+                                                      : ceres::SUITE_SPARSE;
   solver_options.max_num_iterations = options.max_iterations;
   solver_options.function_tolerance = options.function_tolerance;
   solver_options.gradient_tolerance = options.gradient_tolerance;

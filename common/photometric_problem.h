@@ -40,6 +40,17 @@ enum class LinearSolver { kSparseSchur, kIterativeSchur };
 std::string ToString(LinearSolver solver);
 bool FromString(const std::string& name, LinearSolver* solver);
 
+// The library that factors sparse_schur's reduced camera system. With kEigen
+// Ceres eliminates the points in the order they were added (grouped by host
+// frame), so evaluation and elimination walk the images and frames in
+// order. With kSuiteSparse (CHOLMOD) Ceres first reorders the points
+// together with the frames by constrained AMD, which scatters each host's
+// points over the whole map: the same steps, but slower per LM iteration.
+enum class SparseLibrary { kEigen, kSuiteSparse };
+// "eigen" | "suite_sparse"; FromString is false on unknown.
+std::string ToString(SparseLibrary library);
+bool FromString(const std::string& name, SparseLibrary* library);
+
 // ρ_R, ρ_t, ρ_a, ρ_b of eq. (8), each >= 0.
 struct PenaltyWeights {
   double rotation = 0.0;
@@ -94,6 +105,7 @@ struct PhotometricSolveOptions {
   double parameter_tolerance = 1e-8;  // >= 0
   int num_threads = 1;                // >= 1
   LinearSolver linear_solver = LinearSolver::kSparseSchur;
+  SparseLibrary sparse_library = SparseLibrary::kEigen;  // for kSparseSchur
   // Evaluate the final state once more for the invalid-pixel counts.
   bool count_invalid_pixels = true;
 

@@ -230,6 +230,35 @@ TEST(Pba, IterativeSchurLowersCostLikeSparseSchur) {
   EXPECT_NEAR(final_cost[1], final_cost[0], kSolverPathRelTol * final_cost[0]);
 }
 
+TEST(Pba, SparseLibrariesTakeTheSameSteps) {
+  Scene scene = MakeTinyScene(15);
+  PbaOptions options;
+  options.max_iterations = 5;
+  Map refined[2];
+  double final_cost[2];
+  int k = 0;
+  for (SparseLibrary library :
+       {SparseLibrary::kEigen, SparseLibrary::kSuiteSparse}) {
+    refined[k] = scene.synthetic.map;
+    options.sparse_library = library;
+    const PbaResult result =
+        RunPba(options, PhotometricOptions(), scene.images, &refined[k]);
+    ASSERT_TRUE(result.summary.IsSolutionUsable()) << result.summary.message;
+    EXPECT_LT(result.summary.final_photometric_cost,
+              kOdometryCostRatio * result.summary.initial_photometric_cost);
+    final_cost[k++] = result.summary.final_photometric_cost;
+  }
+  // Both factor the same reduced camera system exactly; only the rounding
+  // of the two orderings differs.
+  EXPECT_NEAR(final_cost[1], final_cost[0], 1e-9 * final_cost[0]);
+  for (size_t i = 0; i < refined[0].frames.size(); ++i) {
+    EXPECT_LT((refined[1].frames[i].cam_from_world.translation -
+               refined[0].frames[i].cam_from_world.translation)
+                  .norm(),
+              1e-9);
+  }
+}
+
 TEST(PbaOptions, CheckRejectsOutOfRangeValues) {
   std::string why;
   EXPECT_TRUE(PbaOptions().Check(&why));
@@ -246,6 +275,10 @@ TEST(PbaOptions, CheckRejectsOutOfRangeValues) {
   EXPECT_TRUE(FromString("iterative_schur", &solver));
   EXPECT_EQ(ToString(solver), "iterative_schur");
   EXPECT_FALSE(FromString("dense_qr", &solver));
+  SparseLibrary library = SparseLibrary::kEigen;
+  EXPECT_TRUE(FromString("suite_sparse", &library));
+  EXPECT_EQ(ToString(library), "suite_sparse");
+  EXPECT_FALSE(FromString("cx_sparse", &library));
 }
 
 }  // namespace
