@@ -1,9 +1,11 @@
 // Time and memory of the central pba problem (eq. 1) per LM iteration and
 // observation: builds the problem of a generated (or read) map, runs a fixed
 // number of single-threaded LM iterations with the analytic Jacobians, then
-// the same on a subset of the map with analytic and autodiff Jacobians for
-// their ratio, and times the analytic cost functions alone over the whole
-// map (the residual's share of an iteration; the rest is Ceres' work).
+// the same problem with a trivial reference residual (Ceres' own share of an
+// iteration, measured in the same run as the figure to compare it with),
+// then a subset of the map with analytic and autodiff Jacobians for their
+// ratio, and times the analytic cost functions alone over the whole map
+// (the residual's share of an iteration).
 // Writes one JSON object to stdout.
 //
 // Usage: dpba_bench_pba [--preset tiny|small|euroc] [--seed S] [--map DIR]
@@ -11,6 +13,7 @@
 //                       [--linear_solver sparse_schur|iterative_schur]
 //                       [--sparse_library eigen|suite_sparse]
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -20,12 +23,15 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <numeric>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <malloc.h>
+#include <ceres/sized_cost_function.h>
 #include <spdlog/spdlog.h>
 
 #include "bench/cost_function_pass.h"
@@ -148,9 +154,60 @@ struct LmFigures {
   double final_cost = 0.0;
 };
 
+// The reference for Ceres' own share of an LM iteration: a residual that
+// costs next to nothing, over the blocks of a photometric one. It is linear
+// in t, a, b of both frames and in d_q, with coefficients from a small
+// table, and its rotation columns are zero. Its LM model is exact (rho = 1),
+// so from a small trust region every step is accepted and each iteration
+// does the evaluations and the Schur solve of a photometric one.
+class ReferenceCostFunction final
+    : public ceres::SizedCostFunction<kPatternSize, kFrameAmbientSize,
+                                      kFrameAmbientSize, 1> {
+ public:
+  // Per residual: constant, host (t, a, b), target (t, a, b), d_q.
+  static constexpr int kPerResidual = 12;
+  using Coefficients = std::array<double, kPatternSize * kPerResidual>;
+
+  explicit ReferenceCostFunction(const Coefficients* coefficients)
+      : coefficients_(coefficients) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    constexpr int kTranslation = 4;  // ambient index of t, then a, b
+    for (int k = 0; k < kPatternSize; ++k) {
+      const double* c = coefficients_->data() + k * kPerResidual;
+      double r = c[0] + c[11] * parameters[2][0];
+      for (int m = 0; m < 5; ++m) {
+        r += c[1 + m] * parameters[0][kTranslation + m] +
+             c[6 + m] * parameters[1][kTranslation + m];
+      }
+      residuals[k] = r;
+      if (jacobians == nullptr) continue;
+      for (int frame = 0; frame < 2; ++frame) {
+        if (jacobians[frame] == nullptr) continue;
+        // Tangent columns (δω, δt, δa, δb) and the zero ninth column.
+        double* row = jacobians[frame] + k * kFrameAmbientSize;
+        std::fill(row, row + kFrameAmbientSize, 0.0);
+        std::copy(c + 1 + 5 * frame, c + 6 + 5 * frame, row + 3);
+      }
+      if (jacobians[2] != nullptr) jacobians[2][k] = c[11];
+    }
+    return true;
+  }
+
+ private:
+  const Coefficients* coefficients_;
+};
+
+// 1/λ of the reference solve: small enough that its 5-10 steps stay far
+// from the optimum of the linear problem.
+constexpr double kReferenceTrustRegionRadius = 1e-6;
+
+// make_cost: the reference residual in place of the photometric one.
 LmFigures RunLm(PhotometricProblemData data,
                 const std::vector<const Image*>& images,
-                PhotometricJacobians jacobians, const BenchOptions& options) {
+                PhotometricJacobians jacobians, const BenchOptions& options,
+                const PhotometricCostFactory& make_cost = {}) {
   PhotometricOptions photometric;
   photometric.jacobians = jacobians;
   LmFigures figures;
@@ -158,7 +215,7 @@ LmFigures RunLm(PhotometricProblemData data,
   const auto start = std::chrono::steady_clock::now();
   const int64_t heap_before = HeapBytesInUse();
   PhotometricProblem problem(std::move(data), images, photometric,
-                             PbaOptions().min_inv_dist);
+                             PbaOptions().min_inv_dist, make_cost);
   figures.build_heap_bytes = HeapBytesInUse() - heap_before;
   figures.build_seconds = std::chrono::duration<double>(
                               std::chrono::steady_clock::now() - start)
@@ -171,6 +228,7 @@ LmFigures RunLm(PhotometricProblemData data,
   solve.linear_solver = options.linear_solver;
   solve.sparse_library = options.sparse_library;
   solve.count_invalid_pixels = false;
+  if (make_cost) solve.initial_trust_region_radius = kReferenceTrustRegionRadius;
   // CPU time at iteration 0 and at the last iteration.
   double cpu_seconds_first = 0.0;
   double cpu_seconds_last = 0.0;
@@ -328,6 +386,22 @@ int Main(int argc, char** argv) {
   const LmFigures full = RunLm(std::move(data), image_pointers,
                                PhotometricJacobians::kAnalytic, options);
   const int64_t peak_rss = PeakRssBytes();
+  std::vector<ReferenceCostFunction::Coefficients> reference_table(256);
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> coefficient(-1.0, 1.0);
+  for (auto& coefficients : reference_table) {
+    for (double& c : coefficients) c = coefficient(rng);
+  }
+  const LmFigures reference = RunLm(
+      MakeCentralProblemData(map, images), image_pointers,
+      PhotometricJacobians::kAnalytic, options,
+      [&reference_table](const PhotometricObservation& observation) {
+        const auto entry = static_cast<size_t>(observation.point * 31 +
+                                               observation.target) %
+                           reference_table.size();
+        return std::make_unique<ReferenceCostFunction>(
+            &reference_table[entry]);
+      });
   data = MakeCentralProblemData(map, images);
 
   // A prefix of the map's frames with about autodiff_observations.
@@ -366,6 +440,10 @@ int Main(int argc, char** argv) {
               setup_seconds, ToString(options.linear_solver).c_str(),
               ToString(options.sparse_library).c_str());
   PrintLm("analytic", full, false);
+  PrintLm("ceres_reference", reference, false);
+  std::printf("  \"analytic_over_reference\": %.3f,\n",
+              full.us_per_observation_iteration /
+                  reference.us_per_observation_iteration);
   PrintLm("subset_analytic", subset_analytic, false);
   PrintLm("subset_autodiff", subset_autodiff, false);
   std::printf(

@@ -27,6 +27,9 @@ for key in ("us_per_observation_iteration", "cpu_us_per_observation_iteration",
             "evaluation_us", "linear_solver_us", "residual_evaluation_us",
             "jacobian_evaluation_us", "initial_evaluation_us", "preprocess_seconds"):
     row(key, [r["analytic"][key] for r in results])
+for key in ("us_per_observation_iteration", "evaluation_us", "linear_solver_us"):
+    row("ceres_reference." + key, [r["ceres_reference"][key] for r in results])
+row("analytic_over_reference", [r["analytic_over_reference"] for r in results])
 for key in ("us_per_observation_iteration", "rest_of_iteration_us"):
     row("cost_function_alone." + key, [r["cost_function_alone"][key] for r in results])
 row("autodiff_over_analytic", [r["autodiff_over_analytic"] for r in results])

@@ -239,7 +239,8 @@ bool PhotometricSolveOptions::Check(std::string* why) const {
 PhotometricProblem::PhotometricProblem(PhotometricProblemData data,
                                        std::vector<const Image*> images,
                                        const PhotometricOptions& options,
-                                       double min_inv_dist)
+                                       double min_inv_dist,
+                                       const PhotometricCostFactory& make_cost)
     : data_(std::move(data)),
       images_(std::move(images)),
       options_(options),
@@ -249,6 +250,9 @@ PhotometricProblem::PhotometricProblem(PhotometricProblemData data,
   if (!options_.Check(&why)) Invalid("PhotometricOptions: " + why);
   if (!(std::isfinite(min_inv_dist_) && min_inv_dist_ > 0.0)) {
     Invalid("min_inv_dist must be > 0");
+  }
+  if (make_cost && options_.jacobians != PhotometricJacobians::kAnalytic) {
+    Invalid("a replacement cost function needs the analytic frame manifold");
   }
   const auto num_frames = static_cast<int64_t>(data_.frames.size());
   const auto num_points = static_cast<int64_t>(data_.inv_dist.size());
@@ -324,7 +328,9 @@ PhotometricProblem::PhotometricProblem(PhotometricProblemData data,
     const HostPatch* patch = &data_.patches[obs.point];
     const PhotometricTarget* target = &targets_[obs.target];
     ceres::CostFunction* cost_function;
-    if (options_.jacobians == PhotometricJacobians::kAnalytic) {
+    if (make_cost) {
+      cost_function = owned_costs_.emplace_back(make_cost(obs)).get();
+    } else if (options_.jacobians == PhotometricJacobians::kAnalytic) {
       cost_function = &analytic_costs_.emplace_back(patch, target, obs.weight);
     } else {
       cost_function = owned_costs_

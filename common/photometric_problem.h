@@ -171,16 +171,26 @@ class PhotometricProblem;
 using PhotometricIterationCallback = std::function<void(
     const PhotometricIterationRecord& record, const PhotometricProblem& problem)>;
 
+// Makes the cost function of one observation in place of the photometric
+// one: 8 residuals over the same blocks (host frame, target frame, d_q),
+// Jacobians in FrameManifold's convention. For benchmarks that time Ceres'
+// own share of an LM iteration with a trivial residual.
+using PhotometricCostFactory =
+    std::function<std::unique_ptr<ceres::CostFunction>(
+        const PhotometricObservation& observation)>;
+
 class PhotometricProblem {
  public:
   // images[j] is frame j's image (not owned, must outlive the problem); it
   // may be null for a frame that is never a target. Inverse distances
   // below min_inv_dist (> 0, the lower bound keeping d_q positive) are
-  // raised to it. Throws std::invalid_argument on inconsistent data or
-  // options.
+  // raised to it. make_cost, when set, replaces every photometric block's
+  // cost function (options.jacobians must then be kAnalytic). Throws
+  // std::invalid_argument on inconsistent data or options.
   PhotometricProblem(PhotometricProblemData data,
                      std::vector<const Image*> images,
-                     const PhotometricOptions& options, double min_inv_dist);
+                     const PhotometricOptions& options, double min_inv_dist,
+                     const PhotometricCostFactory& make_cost = {});
   ~PhotometricProblem();
   PhotometricProblem(const PhotometricProblem&) = delete;
   PhotometricProblem& operator=(const PhotometricProblem&) = delete;

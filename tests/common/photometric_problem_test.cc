@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <ceres/manifold.h>
+#include <ceres/sized_cost_function.h>
 #include <gtest/gtest.h>
 
 #include "common/frame_manifold.h"
@@ -412,6 +413,52 @@ TEST(PhotometricProblem, SetStateRewritesVariablesAndConstantFramesStay) {
   problem.SetState(truth, negative);
   for (double d : problem.inv_dist()) EXPECT_EQ(d, 1e-6);
   EXPECT_THROW(problem.SetState(truth, {}), std::invalid_argument);
+}
+
+// Residuals all 1 and zero Jacobians, over a photometric block's blocks.
+class UnitResidualCost final
+    : public ceres::SizedCostFunction<kPatternSize, kFrameAmbientSize,
+                                      kFrameAmbientSize, 1> {
+ public:
+  bool Evaluate(double const* const*, double* residuals,
+                double** jacobians) const override {
+    std::fill(residuals, residuals + kPatternSize, 1.0);
+    if (jacobians == nullptr) return true;
+    const std::vector<int32_t>& sizes = parameter_block_sizes();
+    for (size_t block = 0; block < sizes.size(); ++block) {
+      if (jacobians[block] == nullptr) continue;
+      std::fill(jacobians[block], jacobians[block] + kPatternSize * sizes[block],
+                0.0);
+    }
+    return true;
+  }
+};
+
+TEST(PhotometricProblem, ReplacementCostFunctionsServeEveryObservation) {
+  Subset subset = MakeSubset(2, 6);
+  subset.data.penalties.clear();
+  std::vector<PhotometricObservation> seen;
+  const PhotometricCostFactory make_cost =
+      [&seen](const PhotometricObservation& observation) {
+        seen.push_back(observation);
+        return std::make_unique<UnitResidualCost>();
+      };
+  PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
+                             1e-6, make_cost);
+  const size_t num_observations = subset.data.observations.size();
+  ASSERT_EQ(seen.size(), num_observations);
+  for (size_t n = 0; n < num_observations; ++n) {
+    EXPECT_EQ(seen[n].point, subset.data.observations[n].point);
+    EXPECT_EQ(seen[n].target, subset.data.observations[n].target);
+  }
+  // Ceres' cost is ½ Σ f², 8 unit residuals per block.
+  EXPECT_DOUBLE_EQ(problem.EvaluateCeresCost(), 4.0 * num_observations);
+
+  PhotometricOptions autodiff;
+  autodiff.jacobians = PhotometricJacobians::kAutodiff;
+  EXPECT_THROW(PhotometricProblem(subset.data, subset.images, autodiff, 1e-6,
+                                  make_cost),
+               std::invalid_argument);
 }
 
 TEST(PhotometricProblem, RejectsInconsistentData) {
