@@ -386,6 +386,7 @@ int Main(int argc, char** argv) {
   const LmFigures full = RunLm(std::move(data), image_pointers,
                                PhotometricJacobians::kAnalytic, options);
   const int64_t peak_rss = PeakRssBytes();
+  data = MakeCentralProblemData(map, images);
   std::vector<ReferenceCostFunction::Coefficients> reference_table(256);
   std::mt19937 rng(1);
   std::uniform_real_distribution<double> coefficient(-1.0, 1.0);
@@ -393,8 +394,7 @@ int Main(int argc, char** argv) {
     for (double& c : coefficients) c = coefficient(rng);
   }
   const LmFigures reference = RunLm(
-      MakeCentralProblemData(map, images), image_pointers,
-      PhotometricJacobians::kAnalytic, options,
+      data, image_pointers, PhotometricJacobians::kAnalytic, options,
       [&reference_table](const PhotometricObservation& observation) {
         const auto entry = static_cast<size_t>(observation.point * 31 +
                                                observation.target) %
@@ -402,7 +402,6 @@ int Main(int argc, char** argv) {
         return std::make_unique<ReferenceCostFunction>(
             &reference_table[entry]);
       });
-  data = MakeCentralProblemData(map, images);
 
   // A prefix of the map's frames with about autodiff_observations.
   int64_t num_frames = static_cast<int64_t>(data.frames.size());
