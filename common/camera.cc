@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "common/enum_names.h"
+
 namespace dpba {
 namespace {
 
@@ -102,14 +104,10 @@ std::string ToString(CameraModel model) {
 }
 
 bool FromString(const std::string& name, CameraModel* model) {
-  for (CameraModel m : {CameraModel::kPinhole, CameraModel::kRadTan,
-                        CameraModel::kKannalaBrandt}) {
-    if (name == ToString(m)) {
-      *model = m;
-      return true;
-    }
-  }
-  return false;
+  return EnumFromName(name,
+                      {CameraModel::kPinhole, CameraModel::kRadTan,
+                       CameraModel::kKannalaBrandt},
+                      model);
 }
 
 int NumDistortionCoeffs(CameraModel model) {

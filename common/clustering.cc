@@ -20,6 +20,8 @@
 #pragma GCC diagnostic pop
 #include <metis.h>
 
+#include "common/enum_names.h"
+
 namespace dpba {
 namespace {
 
@@ -315,14 +317,9 @@ std::string ToString(ClusteringStrategy strategy) {
 }
 
 bool FromString(const std::string& name, ClusteringStrategy* strategy) {
-  if (name == "kmeans") {
-    *strategy = ClusteringStrategy::kKMeans;
-  } else if (name == "metis") {
-    *strategy = ClusteringStrategy::kMetis;
-  } else {
-    return false;
-  }
-  return true;
+  return EnumFromName(
+      name, {ClusteringStrategy::kKMeans, ClusteringStrategy::kMetis},
+      strategy);
 }
 
 bool ClusteringOptions::Check(std::string* why) const {

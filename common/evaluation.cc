@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "common/enum_names.h"
+
 namespace dpba {
 namespace {
 
@@ -96,13 +98,7 @@ std::string ToString(Alignment alignment) {
 }
 
 bool FromString(const std::string& name, Alignment* alignment) {
-  for (Alignment a : {Alignment::kSim3, Alignment::kSE3}) {
-    if (name == ToString(a)) {
-      *alignment = a;
-      return true;
-    }
-  }
-  return false;
+  return EnumFromName(name, {Alignment::kSim3, Alignment::kSE3}, alignment);
 }
 
 bool AteOptions::Check(std::string* why) const {

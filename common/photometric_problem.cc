@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "common/enum_names.h"
 #include "common/geometry.h"
 
 namespace dpba {
@@ -173,14 +174,9 @@ std::string ToString(LinearSolver solver) {
 }
 
 bool FromString(const std::string& name, LinearSolver* solver) {
-  if (name == "sparse_schur") {
-    *solver = LinearSolver::kSparseSchur;
-  } else if (name == "iterative_schur") {
-    *solver = LinearSolver::kIterativeSchur;
-  } else {
-    return false;
-  }
-  return true;
+  return EnumFromName(
+      name, {LinearSolver::kSparseSchur, LinearSolver::kIterativeSchur},
+      solver);
 }
 
 std::string ToString(SparseLibrary library) {
@@ -188,14 +184,8 @@ std::string ToString(SparseLibrary library) {
 }
 
 bool FromString(const std::string& name, SparseLibrary* library) {
-  if (name == "eigen") {
-    *library = SparseLibrary::kEigen;
-  } else if (name == "suite_sparse") {
-    *library = SparseLibrary::kSuiteSparse;
-  } else {
-    return false;
-  }
-  return true;
+  return EnumFromName(name, {SparseLibrary::kEigen, SparseLibrary::kSuiteSparse},
+                      library);
 }
 
 double FramePenaltyCost(const FramePenalty& penalty,

@@ -6,6 +6,8 @@
 
 #include <ceres/autodiff_cost_function.h>
 
+#include "common/enum_names.h"
+
 namespace dpba {
 namespace {
 
@@ -164,14 +166,9 @@ std::string ToString(PhotometricJacobians jacobians) {
 }
 
 bool FromString(const std::string& name, PhotometricJacobians* jacobians) {
-  for (PhotometricJacobians candidate :
-       {PhotometricJacobians::kAnalytic, PhotometricJacobians::kAutodiff}) {
-    if (name == ToString(candidate)) {
-      *jacobians = candidate;
-      return true;
-    }
-  }
-  return false;
+  return EnumFromName(
+      name, {PhotometricJacobians::kAnalytic, PhotometricJacobians::kAutodiff},
+      jacobians);
 }
 
 bool PhotometricOptions::Check(std::string* why) const {
