@@ -17,10 +17,10 @@
 #include <string>
 #include <vector>
 
-#include "common/clustering.h"
-#include "common/decomposition.h"
-#include "common/map.h"
-#include "common/map_io.h"
+#include "common/partition/clustering.h"
+#include "common/partition/decomposition.h"
+#include "common/map/map.h"
+#include "common/map/map_io.h"
 
 namespace dpba {
 namespace {
@@ -195,7 +195,7 @@ int Main(int argc, char** argv) {
     MapReadOptions read_options;
     read_options.check_images = false;
     const Map map = ReadMap(options.map_directory, read_options);
-    const ProblemStructure structure = MakeProblemStructure(map);
+    const ProblemStructure structure = MakeProblemStructure(ObservationGraph(map));
     const int num_frames = static_cast<int>(structure.num_frames);
     if (options.format == "markdown") {
       std::cout << "map " << options.map_directory << ": " << num_frames

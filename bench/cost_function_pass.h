@@ -8,9 +8,9 @@
 
 #include <ceres/cost_function.h>
 
-#include "common/frame_manifold.h"
-#include "common/photometric_residual.h"
-#include "common/timer.h"
+#include "common/photometric/frame_manifold.h"
+#include "common/photometric/photometric_residual.h"
+#include "common/util/timer.h"
 
 namespace dpba {
 

@@ -35,14 +35,14 @@
 #include <spdlog/spdlog.h>
 
 #include "bench/cost_function_pass.h"
-#include "common/image.h"
-#include "common/map.h"
-#include "common/map_io.h"
-#include "common/memory.h"
-#include "common/pba.h"
-#include "common/photometric_problem.h"
-#include "common/photometric_residual.h"
-#include "common/timer.h"
+#include "common/geometry/image.h"
+#include "common/map/map.h"
+#include "common/map/map_io.h"
+#include "common/util/memory.h"
+#include "common/stages/pba.h"
+#include "common/photometric/photometric_problem.h"
+#include "common/photometric/photometric_residual.h"
+#include "common/util/timer.h"
 #include "tools/synth/scene_generator.h"
 
 namespace dpba {

@@ -21,9 +21,9 @@
 #include <opencv2/core.hpp>
 
 #include "bench/cost_function_pass.h"
-#include "common/frame_manifold.h"
-#include "common/memory.h"
-#include "common/photometric_residual.h"
+#include "common/photometric/frame_manifold.h"
+#include "common/util/memory.h"
+#include "common/photometric/photometric_residual.h"
 
 namespace dpba {
 namespace {

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "common/logging.h"
+#include "common/util/logging.h"
 #include "master/master.h"
 #include "proto/mpi_comm.h"
 #include "worker/worker.h"

@@ -7,11 +7,11 @@
 
 #include <spdlog/spdlog.h>
 
-#include "common/config.h"
-#include "common/error.h"
-#include "common/file_util.h"
-#include "common/map_io.h"
-#include "common/timer.h"
+#include "master/config.h"
+#include "common/util/error.h"
+#include "common/util/file_util.h"
+#include "common/map/map_io.h"
+#include "common/util/timer.h"
 #include "master/pipeline.h"
 #include "master/run_report.h"
 

@@ -3,7 +3,7 @@
 #include <array>
 #include <cstring>
 
-#include "common/file_util.h"
+#include "common/util/file_util.h"
 
 namespace dpba {
 namespace {

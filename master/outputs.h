@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "common/map.h"
+#include "common/map/map.h"
 
 namespace dpba {
 

@@ -5,16 +5,16 @@
 
 #include <spdlog/spdlog.h>
 
-#include "common/augmentation.h"
-#include "common/clustering.h"
-#include "common/decomposition.h"
-#include "common/file_util.h"
-#include "common/image.h"
-#include "common/map_io.h"
-#include "common/pba.h"
-#include "common/pgo.h"
-#include "common/timer.h"
-#include "common/trajectory.h"
+#include "common/stages/augmentation.h"
+#include "common/partition/clustering.h"
+#include "common/partition/decomposition.h"
+#include "common/util/file_util.h"
+#include "common/geometry/image.h"
+#include "common/map/map_io.h"
+#include "common/stages/pba.h"
+#include "common/stages/pgo.h"
+#include "common/util/timer.h"
+#include "common/map/trajectory.h"
 #include "master/outputs.h"
 
 namespace dpba {
@@ -89,7 +89,7 @@ std::vector<int> RunClusteringStage(const RunConfig& config, int num_workers,
   const ClusteringResult clustering =
       ClusterFrames(map, config.clustering, num_workers);
   const Decomposition decomposition =
-      Decompose(MakeProblemStructure(map), clustering.cluster_of_frame,
+      Decompose(MakeProblemStructure(ObservationGraph(map)), clustering.cluster_of_frame,
                 clustering.num_clusters);
   stage->time_s = clustering.seconds;
 

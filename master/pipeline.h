@@ -3,8 +3,8 @@
 // their outputs.
 #pragma once
 
-#include "common/config.h"
-#include "common/map.h"
+#include "master/config.h"
+#include "common/map/map.h"
 #include "master/run_report.h"
 
 namespace dpba {

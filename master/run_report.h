@@ -7,8 +7,8 @@
 #include <utility>
 #include <vector>
 
-#include "common/evaluation.h"
-#include "common/map_stats.h"
+#include "common/map/evaluation.h"
+#include "common/map/map_stats.h"
 #include "proto/messages.h"
 
 namespace dpba {

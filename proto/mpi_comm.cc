@@ -5,7 +5,7 @@
 
 #include <algorithm>
 
-#include "common/memory.h"
+#include "common/util/memory.h"
 
 namespace dpba::proto {
 namespace {

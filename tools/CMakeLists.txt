@@ -1,5 +1,5 @@
 add_executable(dpba_eval dpba_eval.cc)
-target_link_libraries(dpba_eval PRIVATE dpba_common)
+target_link_libraries(dpba_eval PRIVATE dpba_map)
 
 add_subdirectory(synth)
 add_executable(dpba_synth dpba_synth.cc)

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "common/evaluation.h"
-#include "common/trajectory.h"
+#include "common/map/evaluation.h"
+#include "common/map/trajectory.h"
 
 namespace {
 

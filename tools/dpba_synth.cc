@@ -13,10 +13,10 @@
 
 #include <spdlog/spdlog.h>
 
-#include "common/error.h"
-#include "common/file_util.h"
-#include "common/logging.h"
-#include "common/options.h"
+#include "common/util/error.h"
+#include "common/util/file_util.h"
+#include "common/util/logging.h"
+#include "common/util/options.h"
 #include "tools/synth/scene_generator.h"
 
 namespace {

@@ -1,4 +1,4 @@
-#include "common/augmentation.h"
+#include "common/stages/augmentation.h"
 
 #include <algorithm>
 #include <cmath>

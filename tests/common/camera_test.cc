@@ -1,4 +1,4 @@
-#include "common/camera.h"
+#include "common/geometry/camera.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,13 +1,14 @@
-#include "common/clustering.h"
+#include "common/partition/clustering.h"
 
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
 
-#include "common/map.h"
+#include "common/map/map.h"
 
 namespace dpba {
 namespace {
@@ -70,6 +71,25 @@ Map MakeTwoChainMap(int first_length, int second_length) {
   return map;
 }
 
+// Frames 0..num_frames-1, each hosting one point; an edge {i, j} is an
+// observation of frame i's point in frame j.
+Map MakeGraphMap(int num_frames, const std::vector<std::pair<int, int>>& edges) {
+  Map map;
+  for (int i = 0; i < num_frames; ++i) {
+    Frame frame;
+    frame.id = i;
+    map.frames.push_back(frame);
+    Point point;
+    point.id = i;
+    point.host = i;
+    point.inv_dist_host = 1.0;
+    map.points.push_back(point);
+  }
+  for (const auto& [i, j] : edges) map.observations.push_back({i, j});
+  map.RebuildIndex();
+  return map;
+}
+
 void ExpectValidPartition(const ClusteringResult& result, int num_frames) {
   ASSERT_EQ(static_cast<int>(result.cluster_of_frame.size()), num_frames);
   std::vector<int> sizes(result.num_clusters, 0);
@@ -125,37 +145,9 @@ TEST(BalanceBounds, FeasibleIntegerBounds) {
   }
 }
 
-TEST(ObservationGraph, EdgesCountResidualsBothWays) {
-  Map map = MakeLoopMap(40, 2, 3);
-  // 20 frames per lap: point 0 is seen by frames 1 and 2, point 20 by 21,
-  // 22 and (loop) 0, point 21 by 22, 23 and 1; and now point 0 by 20 too.
-  map.observations.push_back({1000, 120});
-  const ObservationGraph graph = BuildObservationGraph(map);
-  ASSERT_EQ(graph.num_frames(), 40);
-  const auto residuals = [&graph](int i, int j) -> int64_t {
-    for (const ObservationGraphEdge& edge : graph.adjacency[i]) {
-      if (edge.neighbor == j) return edge.num_residuals;
-    }
-    return 0;
-  };
-  EXPECT_EQ(residuals(0, 1), 1);
-  EXPECT_EQ(residuals(0, 2), 1);
-  EXPECT_EQ(residuals(0, 3), 0);
-  EXPECT_EQ(residuals(0, 20), 2);
-  EXPECT_EQ(residuals(20, 0), 2);
-  EXPECT_EQ(residuals(1, 21), 1);
-  EXPECT_EQ(residuals(21, 1), 1);
-  for (const ObservationGraphEdge& edge : graph.adjacency[0]) {
-    EXPECT_NEAR(edge.distance,
-                (graph.camera_centers[0] - graph.camera_centers[edge.neighbor])
-                    .norm(),
-                1e-12);
-  }
-}
-
 TEST(ClusterFrames, KMeansHoldsBalanceBoundsAndIsConnected) {
   const Map map = MakeLoopMap(120, 2, 5);
-  const ObservationGraph graph = BuildObservationGraph(map);
+  const ObservationGraph graph(map);
   for (int num_clusters : {2, 3, 5, 7, 10, 30}) {
     SCOPED_TRACE("L = " + std::to_string(num_clusters));
     ClusteringOptions options;
@@ -267,7 +259,7 @@ TEST(ClusterFrames, KMeansBeatsItsOwnInitialisationOnTheObjective) {
 
 TEST(ClusterFrames, MetisGivesAValidConnectedPartition) {
   const Map map = MakeLoopMap(120, 2, 5);
-  const ObservationGraph graph = BuildObservationGraph(map);
+  const ObservationGraph graph(map);
   for (int num_clusters : {1, 3, 5, 10}) {
     SCOPED_TRACE("L = " + std::to_string(num_clusters));
     ClusteringOptions options;
@@ -288,13 +280,8 @@ TEST(FuseDisconnectedComponents, SmallestComponentJoinsItsNeighbour) {
   // A path 0-1-2-3-4-5 with clusters {0, 1, 4} and {2, 3, 5}: both have a
   // stray single frame; the tie goes to cluster 0, whose frame 4 joins
   // cluster 1, which is then connected too.
-  ObservationGraph graph;
-  graph.adjacency.resize(6);
-  graph.camera_centers.assign(6, Vec3::Zero());
-  for (int i = 0; i + 1 < 6; ++i) {
-    graph.adjacency[i].push_back({i + 1, 1, 1.0});
-    graph.adjacency[i + 1].push_back({i, 1, 1.0});
-  }
+  const ObservationGraph graph(
+      MakeGraphMap(6, {{0, 1}, {1, 2}, {2, 3}, {3, 4}, {4, 5}}));
   std::vector<int> cluster_of_frame = {0, 0, 1, 1, 0, 1};
   EXPECT_EQ(CountClusterComponents(graph, cluster_of_frame, 2),
             (std::vector<int>{2, 2}));
@@ -311,11 +298,7 @@ TEST(FuseDisconnectedComponents, SmallestComponentJoinsItsNeighbour) {
 
 TEST(FuseDisconnectedComponents, WholeGraphComponentsStay) {
   // Frames 0-1 and 2 (no edges): cluster 0 = {0, 2} cannot be connected.
-  ObservationGraph graph;
-  graph.adjacency.resize(3);
-  graph.camera_centers.assign(3, Vec3::Zero());
-  graph.adjacency[0].push_back({1, 1, 1.0});
-  graph.adjacency[1].push_back({0, 1, 1.0});
+  const ObservationGraph graph(MakeGraphMap(3, {{0, 1}}));
   std::vector<int> cluster_of_frame = {0, 1, 0};
   EXPECT_TRUE(FuseDisconnectedComponents(graph, 2, &cluster_of_frame).empty());
   EXPECT_EQ(cluster_of_frame, (std::vector<int>{0, 1, 0}));

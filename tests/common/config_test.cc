@@ -1,12 +1,12 @@
-#include "common/config.h"
+#include "master/config.h"
 
 #include <filesystem>
 #include <fstream>
 
 #include <gtest/gtest.h>
 
-#include "common/error.h"
-#include "common/options.h"
+#include "common/util/error.h"
+#include "common/util/options.h"
 
 namespace dpba {
 namespace {

@@ -1,4 +1,4 @@
-#include "common/decomposition.h"
+#include "common/partition/decomposition.h"
 
 #include <cmath>
 #include <cstring>
@@ -7,12 +7,12 @@
 
 #include <gtest/gtest.h>
 
-#include "common/clustering.h"
-#include "common/image.h"
-#include "common/map.h"
-#include "common/pba.h"
-#include "common/photometric_problem.h"
-#include "common/photometric_residual.h"
+#include "common/partition/clustering.h"
+#include "common/geometry/image.h"
+#include "common/map/map.h"
+#include "common/stages/pba.h"
+#include "common/photometric/photometric_problem.h"
+#include "common/photometric/photometric_residual.h"
 #include "tools/synth/scene_generator.h"
 
 namespace dpba {
@@ -127,7 +127,7 @@ std::vector<Image>* DecomposeTinyScene::images_ = nullptr;
 PhotometricProblemData* DecomposeTinyScene::central_ = nullptr;
 
 TEST_F(DecomposeTinyScene, MapStructureMatchesTheCentralProblem) {
-  const ProblemStructure structure = MakeProblemStructure(synthetic_->map);
+  const ProblemStructure structure = MakeProblemStructure(ObservationGraph(synthetic_->map));
   EXPECT_EQ(structure.num_frames,
             static_cast<int64_t>(central_->frames.size()));
   EXPECT_EQ(structure.point_hosts, central_->point_hosts);

@@ -1,4 +1,4 @@
-#include "common/evaluation.h"
+#include "common/map/evaluation.h"
 
 #include <cmath>
 #include <filesystem>
@@ -12,7 +12,7 @@
 
 #include <gtest/gtest.h>
 
-#include "common/trajectory.h"
+#include "common/map/trajectory.h"
 
 namespace dpba {
 namespace {

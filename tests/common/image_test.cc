@@ -1,4 +1,4 @@
-#include "common/image.h"
+#include "common/geometry/image.h"
 
 #include <cstdint>
 #include <filesystem>
@@ -15,7 +15,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "common/error.h"
+#include "common/util/error.h"
 
 namespace dpba {
 namespace {

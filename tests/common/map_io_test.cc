@@ -1,5 +1,5 @@
 // WriteMap and ReadMap round trips, atomic replacement, and the Map index.
-#include "common/map_io.h"
+#include "common/map/map_io.h"
 
 #include <filesystem>
 #include <random>
@@ -12,7 +12,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "common/error.h"
+#include "common/util/error.h"
 #include "tests/common/map_io_test_util.h"
 
 namespace dpba {

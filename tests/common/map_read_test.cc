@@ -1,6 +1,6 @@
 // ReadMap on a hand-written map and on malformed edits of it: each error
 // names the file, the line and the field.
-#include "common/map_io.h"
+#include "common/map/map_io.h"
 
 #include <filesystem>
 #include <sstream>
@@ -11,7 +11,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "common/error.h"
+#include "common/util/error.h"
 #include "tests/common/map_io_test_util.h"
 
 namespace dpba {

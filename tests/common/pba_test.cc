@@ -1,4 +1,4 @@
-#include "common/pba.h"
+#include "common/stages/pba.h"
 
 #include <cmath>
 #include <random>
@@ -7,11 +7,11 @@
 
 #include <gtest/gtest.h>
 
-#include "common/augmentation.h"
-#include "common/evaluation.h"
-#include "common/geometry.h"
-#include "common/image.h"
-#include "common/map.h"
+#include "common/stages/augmentation.h"
+#include "common/map/evaluation.h"
+#include "common/geometry/geometry.h"
+#include "common/geometry/image.h"
+#include "common/map/map.h"
 #include "tools/synth/scene_generator.h"
 
 namespace dpba {

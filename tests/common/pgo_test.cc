@@ -1,4 +1,4 @@
-#include "common/pgo.h"
+#include "common/stages/pgo.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "common/evaluation.h"
+#include "common/map/evaluation.h"
 
 namespace dpba {
 namespace {

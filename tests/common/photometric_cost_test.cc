@@ -1,6 +1,6 @@
 // EvaluatePhotometricCost (eq. 1 without Ceres), the photometric options
 // and the Huber norm.
-#include "common/photometric_residual.h"
+#include "common/photometric/photometric_residual.h"
 
 #include <cmath>
 #include <memory>
@@ -13,8 +13,8 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
-#include "common/error.h"
-#include "common/options.h"
+#include "common/util/error.h"
+#include "common/util/options.h"
 #include "tests/common/photometric_test_scene.h"
 
 namespace dpba {

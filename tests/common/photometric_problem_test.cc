@@ -1,4 +1,4 @@
-#include "common/photometric_problem.h"
+#include "common/photometric/photometric_problem.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,11 +10,11 @@
 #include <ceres/sized_cost_function.h>
 #include <gtest/gtest.h>
 
-#include "common/frame_manifold.h"
-#include "common/geometry.h"
-#include "common/image.h"
-#include "common/pba.h"
-#include "common/photometric_residual.h"
+#include "common/photometric/frame_manifold.h"
+#include "common/geometry/geometry.h"
+#include "common/geometry/image.h"
+#include "common/stages/pba.h"
+#include "common/photometric/photometric_residual.h"
 #include "tools/synth/scene_generator.h"
 
 namespace dpba {

@@ -1,4 +1,4 @@
-#include "common/photometric_residual.h"
+#include "common/photometric/photometric_residual.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,7 +12,7 @@
 #include <ceres/ceres.h>
 #include <gtest/gtest.h>
 
-#include "common/frame_manifold.h"
+#include "common/photometric/frame_manifold.h"
 #include "tests/common/photometric_test_scene.h"
 
 namespace dpba {

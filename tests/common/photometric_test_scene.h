@@ -12,11 +12,11 @@
 #include <ceres/cost_function.h>
 #include <Eigen/Core>
 
-#include "common/camera.h"
-#include "common/frame_manifold.h"
-#include "common/geometry.h"
-#include "common/image.h"
-#include "common/photometric_residual.h"
+#include "common/geometry/camera.h"
+#include "common/photometric/frame_manifold.h"
+#include "common/geometry/geometry.h"
+#include "common/geometry/image.h"
+#include "common/photometric/photometric_residual.h"
 
 namespace dpba {
 namespace photometric_test {

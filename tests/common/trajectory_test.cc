@@ -1,4 +1,4 @@
-#include "common/trajectory.h"
+#include "common/map/trajectory.h"
 
 #include <unistd.h>
 
@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "common/error.h"
+#include "common/util/error.h"
 #include "tests/temp_dir.h"
 
 namespace dpba {

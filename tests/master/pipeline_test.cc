@@ -9,10 +9,10 @@
 
 #include <gtest/gtest.h>
 
-#include "common/augmentation.h"
-#include "common/map_io.h"
-#include "common/pgo.h"
-#include "common/trajectory.h"
+#include "common/stages/augmentation.h"
+#include "common/map/map_io.h"
+#include "common/stages/pgo.h"
+#include "common/map/trajectory.h"
 #include "tools/synth/scene_generator.h"
 
 namespace dpba {

@@ -12,8 +12,8 @@
 
 #include <gtest/gtest.h>
 
-#include "common/evaluation.h"
-#include "common/trajectory.h"
+#include "common/map/evaluation.h"
+#include "common/map/trajectory.h"
 
 namespace dpba {
 namespace {

@@ -13,11 +13,11 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
-#include "common/error.h"
-#include "common/geometry.h"
-#include "common/image.h"
-#include "common/map_io.h"
-#include "common/options.h"
+#include "common/util/error.h"
+#include "common/geometry/geometry.h"
+#include "common/geometry/image.h"
+#include "common/map/map_io.h"
+#include "common/util/options.h"
 #include "tools/synth/point_selection.h"
 #include "tools/synth/scene_generator.h"
 

@@ -7,5 +7,5 @@ add_library(dpba_synth_lib STATIC
   scene_generator_options.cc
 )
 target_link_libraries(dpba_synth_lib
-  PUBLIC dpba_common
+  PUBLIC dpba_photometric
   PRIVATE OpenMP::OpenMP_CXX)

@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <random>
 
-#include "common/geometry.h"
+#include "common/geometry/geometry.h"
 
 namespace dpba {
 namespace synth {

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "common/error.h"
+#include "common/util/error.h"
 #include "tools/synth/random.h"
 
 namespace dpba {

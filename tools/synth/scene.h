@@ -23,8 +23,8 @@
 #include <string>
 #include <vector>
 
-#include "common/camera.h"
-#include "common/geometry.h"
+#include "common/geometry/camera.h"
+#include "common/geometry/geometry.h"
 
 namespace dpba {
 namespace synth {

@@ -12,10 +12,10 @@
 
 #include <spdlog/spdlog.h>
 
-#include "common/error.h"
-#include "common/map_io.h"
-#include "common/photometric_residual.h"
-#include "common/timer.h"
+#include "common/util/error.h"
+#include "common/map/map_io.h"
+#include "common/photometric/photometric_residual.h"
+#include "common/util/timer.h"
 #include "tools/synth/random.h"
 
 namespace dpba {

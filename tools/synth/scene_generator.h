@@ -78,9 +78,9 @@
 
 #include <opencv2/core.hpp>
 
-#include "common/camera.h"
-#include "common/geometry.h"
-#include "common/map.h"
+#include "common/geometry/camera.h"
+#include "common/geometry/geometry.h"
+#include "common/map/map.h"
 #include "tools/synth/point_selection.h"
 #include "tools/synth/scene.h"
 

@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-#include "common/error.h"
+#include "common/util/error.h"
 #include "tools/synth/scene_generator.h"
 
 namespace dpba {

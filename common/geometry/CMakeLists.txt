@@ -1,0 +1,4 @@
+# SE(3)/Sim(3), camera models, images with interpolation.
+add_library(dpba_geometry STATIC camera.cc geometry.cc image.cc)
+target_link_libraries(dpba_geometry PUBLIC dpba_util Eigen3::Eigen
+  ${OpenCV_LIBS})

@@ -1,0 +1,169 @@
+#include "common/geometry/image.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "common/util/error.h"
+
+namespace dpba {
+namespace {
+
+bool IsSupportedType(const cv::Mat& mat, std::string* why) {
+  if (mat.depth() != CV_8U && mat.depth() != CV_16U) {
+    *why = "unsupported pixel depth (need 8-bit or 16-bit unsigned)";
+    return false;
+  }
+  if (mat.channels() != 1 && mat.channels() != 3 && mat.channels() != 4) {
+    *why = "unsupported channel count " + std::to_string(mat.channels()) +
+           " (need 1, 3 or 4)";
+    return false;
+  }
+  return true;
+}
+
+// The pixels of a single-channel `grey` (any row stride) into `pixels`,
+// row-major without padding.
+template <typename Pixel>
+void CopyRowMajor(const cv::Mat& grey, std::vector<Pixel>* pixels) {
+  pixels->resize(static_cast<size_t>(grey.cols) * grey.rows);
+  grey.copyTo(cv::Mat(grey.rows, grey.cols, grey.type(), pixels->data()));
+}
+
+}  // namespace
+
+Image::Image(const cv::Mat& grey_or_colour) {
+  if (grey_or_colour.empty()) return;
+  std::string why;
+  if (!IsSupportedType(grey_or_colour, &why)) throw std::invalid_argument(why);
+  cv::Mat grey;
+  if (grey_or_colour.channels() == 3) {
+    cv::cvtColor(grey_or_colour, grey, cv::COLOR_BGR2GRAY);
+  } else if (grey_or_colour.channels() == 4) {
+    cv::cvtColor(grey_or_colour, grey, cv::COLOR_BGRA2GRAY);
+  } else {
+    grey = grey_or_colour;
+  }
+  width_ = grey.cols;
+  height_ = grey.rows;
+  if (grey.depth() == CV_8U) {
+    CopyRowMajor(grey, &pixels8_);
+  } else {
+    grey_per_unit_ = 255.0f / 65535.0f;
+    CopyRowMajor(grey, &pixels16_);
+  }
+}
+
+float Image::Raw(int x, int y) const {
+  assert(x >= 0 && x < width_ && y >= 0 && y < height_);
+  const size_t index = static_cast<size_t>(y) * width_ + x;
+  return pixels8_.empty() ? pixels16_[index] : pixels8_[index];
+}
+
+float Image::Intensity(int x, int y) const {
+  return grey_per_unit_ * Raw(x, y);
+}
+
+Eigen::Vector3f Image::RawPixelWithGradient(int x, int y) const {
+  // Central differences inside; one-sided differences on the border rows and
+  // columns (zero along a dimension of size 1).
+  const int x0 = std::max(x - 1, 0);
+  const int x1 = std::min(x + 1, width_ - 1);
+  const int y0 = std::max(y - 1, 0);
+  const int y1 = std::min(y + 1, height_ - 1);
+  return Eigen::Vector3f(
+      Raw(x, y), x1 > x0 ? (Raw(x1, y) - Raw(x0, y)) / (x1 - x0) : 0.f,
+      y1 > y0 ? (Raw(x, y1) - Raw(x, y0)) / (y1 - y0) : 0.f);
+}
+
+template <typename Pixel>
+Eigen::Vector3f Image::RawInterpolate(const Pixel* pixels, double u,
+                                      double v) const {
+  if (width_ < 4 || height_ < 4) {
+    const int x = static_cast<int>(u);
+    const int y = static_cast<int>(v);
+    const float du = static_cast<float>(u - x);
+    const float dv = static_cast<float>(v - y);
+    // At u = width-2 (v = height-2) the far column (row) has weight 0.
+    const int x1 = std::min(x + 1, width_ - 1);
+    const int y1 = std::min(y + 1, height_ - 1);
+    return (1.f - dv) * ((1.f - du) * RawPixelWithGradient(x, y) +
+                         du * RawPixelWithGradient(x1, y)) +
+           dv * ((1.f - du) * RawPixelWithGradient(x, y1) +
+                 du * RawPixelWithGradient(x1, y1));
+  }
+  // At u = width-2 the cell [width-3, width-2] with du = 1 gives the same
+  // value as [width-2, width-1] with du = 0, and keeps all four corners off
+  // the border, where the central differences below apply (likewise v).
+  const int x = std::min(static_cast<int>(u), width_ - 3);
+  const int y = std::min(static_cast<int>(v), height_ - 3);
+  const float du = static_cast<float>(u - x);
+  const float dv = static_cast<float>(v - y);
+  const int w = width_;
+  const Pixel* p = &pixels[static_cast<size_t>(y) * w + x];
+  const auto corner = [w](const Pixel* q) {
+    return Eigen::Vector3f(q[0], (float(q[1]) - float(q[-1])) / 2.f,
+                           (float(q[w]) - float(q[-w])) / 2.f);
+  };
+  return (1.f - dv) * ((1.f - du) * corner(p) + du * corner(p + 1)) +
+         dv * ((1.f - du) * corner(p + w) + du * corner(p + w + 1));
+}
+
+template <typename Pixel>
+float Image::RawInterpolateIntensity(const Pixel* pixels, double u,
+                                     double v) const {
+  // The cell of RawInterpolate: x + 1 <= width-1 and y + 1 <= height-1 in
+  // both of its branches.
+  const bool small = width_ < 4 || height_ < 4;
+  const int x = small ? static_cast<int>(u)
+                      : std::min(static_cast<int>(u), width_ - 3);
+  const int y = small ? static_cast<int>(v)
+                      : std::min(static_cast<int>(v), height_ - 3);
+  const float du = static_cast<float>(u - x);
+  const float dv = static_cast<float>(v - y);
+  const int w = width_;
+  const Pixel* p = &pixels[static_cast<size_t>(y) * w + x];
+  return (1.f - dv) * ((1.f - du) * float(p[0]) + du * float(p[1])) +
+         dv * ((1.f - du) * float(p[w]) + du * float(p[w + 1]));
+}
+
+Eigen::Vector3f Image::Interpolate(double u, double v) const {
+  assert(InBounds(u, v, 0.0));
+  return grey_per_unit_ *
+         (pixels8_.empty() ? RawInterpolate(pixels16_.data(), u, v)
+                           : RawInterpolate(pixels8_.data(), u, v));
+}
+
+float Image::InterpolateIntensity(double u, double v) const {
+  assert(InBounds(u, v, 0.0));
+  return grey_per_unit_ *
+         (pixels8_.empty() ? RawInterpolateIntensity(pixels16_.data(), u, v)
+                           : RawInterpolateIntensity(pixels8_.data(), u, v));
+}
+
+size_t Image::NumBytes() const {
+  return pixels8_.size() * sizeof(uint8_t) +
+         pixels16_.size() * sizeof(uint16_t);
+}
+
+Image LoadImage(const std::string& path) {
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(path, error)) {
+    ThrowInputError(path, 0, "", "image file does not exist");
+  }
+  const cv::Mat mat = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (mat.empty()) {
+    ThrowInputError(path, 0, "", "cannot read or decode the image");
+  }
+  std::string why;
+  if (!IsSupportedType(mat, &why)) ThrowInputError(path, 0, "", why);
+  return Image(mat);
+}
+
+}  // namespace dpba

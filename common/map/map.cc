@@ -1,0 +1,90 @@
+#include "common/map/map.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace dpba {
+namespace {
+
+// The position of `id` in `items` by `index`, checked against the vector:
+// its size must be the indexed one and the entry found must carry the id.
+template <class Item, class Id>
+int64_t Find(const std::unordered_map<Id, int64_t>& index,
+             int64_t indexed_size, const std::vector<Item>& items, Id id,
+             const char* what) {
+  const auto stale = [&]() {
+    return std::logic_error(std::string("the map's ") + what +
+                            " index is stale: RebuildIndex() after changing " +
+                            "the map's " + what + "s");
+  };
+  if (indexed_size != static_cast<int64_t>(items.size())) throw stale();
+  const auto it = index.find(id);
+  if (it == index.end()) return -1;
+  if (items[it->second].id != id) throw stale();
+  return it->second;
+}
+
+}  // namespace
+
+int64_t Map::FrameIndex(FrameId id) const {
+  return Find(frame_index_, indexed_frames_, frames, id, "frame");
+}
+
+int64_t Map::PointIndex(PointId id) const {
+  return Find(point_index_, indexed_points_, points, id, "point");
+}
+
+const Frame& Map::FrameById(FrameId id) const {
+  const int64_t index = FrameIndex(id);
+  if (index < 0) throw std::out_of_range("unknown frame id " + std::to_string(id));
+  return frames[index];
+}
+
+const Point& Map::PointById(PointId id) const {
+  const int64_t index = PointIndex(id);
+  if (index < 0) throw std::out_of_range("unknown point id " + std::to_string(id));
+  return points[index];
+}
+
+void Map::RebuildIndex() {
+  frame_index_.clear();
+  point_index_.clear();
+  indexed_frames_ = indexed_points_ = -1;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    if (!frame_index_.emplace(frames[i].id, i).second) {
+      throw std::invalid_argument("duplicate frame id " +
+                                  std::to_string(frames[i].id));
+    }
+  }
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (!point_index_.emplace(points[i].id, i).second) {
+      throw std::invalid_argument("duplicate point id " +
+                                  std::to_string(points[i].id));
+    }
+  }
+  indexed_frames_ = static_cast<int64_t>(frames.size());
+  indexed_points_ = static_cast<int64_t>(points.size());
+}
+
+std::vector<TimedPose> FrameTrajectory(const Map& map) {
+  std::vector<TimedPose> trajectory;
+  trajectory.reserve(map.frames.size());
+  for (const Frame& frame : map.frames) {
+    trajectory.push_back({frame.timestamp, frame.cam_from_world.Inverse()});
+  }
+  std::stable_sort(trajectory.begin(), trajectory.end(),
+                   [](const TimedPose& x, const TimedPose& y) {
+                     return x.timestamp < y.timestamp;
+                   });
+  return trajectory;
+}
+
+bool PointInWorld(const Map& map, const Point& point, Vec3* point_world) {
+  Vec3 bearing_host;
+  if (!map.camera.Unproject(point.uv_host, &bearing_host)) return false;
+  *point_world = map.FrameById(point.host).cam_from_world.Inverse() *
+                 (bearing_host / point.inv_dist_host);
+  return true;
+}
+
+}  // namespace dpba

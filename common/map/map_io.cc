@@ -1,0 +1,621 @@
+#include "common/map/map_io.h"
+
+#include <algorithm>
+#include <cstddef>
+#include <filesystem>
+#include <functional>
+#include <stdexcept>
+#include <system_error>
+#include <unordered_map>
+#include <utility>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include "common/util/error.h"
+#include "common/util/file_util.h"
+#include "common/util/options.h"
+#include "common/map/trajectory.h"
+
+namespace dpba {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::vector<std::string> kFrameColumns = {
+    "id", "timestamp", "image", "tx", "ty", "tz",
+    "qx", "qy",        "qz",    "qw", "a",  "b"};
+const std::vector<std::string> kPointColumns = {"id", "host", "u", "v",
+                                                "inv_dist"};
+const std::vector<std::string> kObservationColumns = {"point", "target"};
+const std::vector<std::string> kLoopColumns = {
+    "a", "b", "tx", "ty", "tz", "qx", "qy", "qz", "qw", "s"};
+constexpr size_t kNumLoopIdColumns = 2;  // the measurement may be left out
+constexpr double kMaxQuatNormError = 1e-6;
+
+std::string Join(const std::vector<std::string>& parts, const char* separator) {
+  std::string text;
+  for (const std::string& part : parts) {
+    text += (text.empty() ? "" : separator) + part;
+  }
+  return text;
+}
+
+// cam_from_world <-> world_from_cam. Unlike SE3::Inverse this does not
+// renormalise the rotation, which thus survives a write and a read exactly.
+SE3 InvertKeepingRotation(const SE3& pose) {
+  SE3 inverse;
+  inverse.rotation = pose.rotation.conjugate();
+  inverse.translation = -(inverse.rotation * pose.translation);
+  return inverse;
+}
+
+// Why `image` is not a usable path inside the map directory, or "".
+std::string ImagePathProblem(const std::string& image) {
+  if (image.empty()) return "empty image path";
+  if (image.find_first_of(",\r\n") != std::string::npos ||
+      image.front() == ' ' || image.back() == ' ') {
+    return "image path '" + image +
+           "' has a comma, a line break or surrounding spaces";
+  }
+  const fs::path path(image);
+  if (path.is_absolute()) {
+    return "image path '" + image + "' must be relative to the map directory";
+  }
+  for (const fs::path& part : path) {
+    if (part == "..") {
+      return "image path '" + image + "' must not leave the map directory";
+    }
+  }
+  return "";
+}
+
+// ---------------------------------------------------------------- reading
+
+// A CSV file whose header is `columns`, or their first `num_required` when
+// the others are optional.
+struct CsvFile {
+  int header_line = 1;
+  std::vector<std::string> columns;  // those in the header
+  std::vector<TextRow> rows;         // the data rows
+};
+
+CsvFile ReadCsv(const std::string& path,
+                const std::vector<std::string>& columns, size_t num_required) {
+  CsvFile csv{1, {}, ReadTextRows(path, ',', '\0')};
+  const std::string expected =
+      "expected the header '" + Join(columns, ",") + "'";
+  if (csv.rows.empty()) ThrowInputError(path, 1, "", "empty file; " + expected);
+  const TextRow header = csv.rows.front();
+  csv.rows.erase(csv.rows.begin());
+  csv.header_line = header.line;
+  const std::vector<std::string>& names = header.fields;
+  for (size_t i = 0; i < names.size() && i < columns.size(); ++i) {
+    if (names[i] != columns[i]) {
+      ThrowInputError(path, header.line, columns[i],
+                      "header has '" + names[i] + "'; " + expected);
+    }
+  }
+  if (names.size() > columns.size()) {
+    ThrowInputError(path, header.line, names[columns.size()],
+                    "unknown column; " + expected);
+  }
+  if (names.size() < columns.size() && names.size() != num_required) {
+    ThrowInputError(path, header.line, columns[names.size()],
+                    "column missing from the header; " + expected);
+  }
+  csv.columns = names;
+  return csv;
+}
+
+// Records the line of each id and rejects one seen before.
+class IdRegistry {
+ public:
+  void Add(const RowParser& row, size_t col, int64_t id) {
+    const auto [it, inserted] = first_line_.emplace(id, row.line());
+    if (!inserted) {
+      row.Fail(col, "duplicate id " + std::to_string(id) + " (first on line " +
+                        std::to_string(it->second) + ")");
+    }
+  }
+
+ private:
+  std::unordered_map<int64_t, int> first_line_;
+};
+
+YAML::Node RequiredKey(const YAML::Node& node, const std::string& key,
+                       const std::string& file, const std::string& prefix) {
+  const YAML::Node child = node[key];
+  if (!child) {
+    ThrowInputError(file, YamlLine(node), prefix + key, "missing required key");
+  }
+  return child;
+}
+
+void RejectUnknownKeys(const YAML::Node& node, const std::string& file,
+                       const std::string& prefix,
+                       const std::vector<std::string>& known) {
+  for (const auto& entry : node) {
+    const std::string key = entry.first.Scalar();
+    if (std::find(known.begin(), known.end(), key) == known.end()) {
+      ThrowInputError(
+          file, YamlLine(entry.first), prefix + key,
+          "unknown key (expected one of: " + Join(known, ", ") + ")");
+    }
+  }
+}
+
+void CheckMapping(const YAML::Node& node, const std::string& file,
+                  const std::string& key) {
+  if (!node.IsMap()) {
+    ThrowInputError(file, YamlLine(node), key, "expected a mapping");
+  }
+}
+
+std::vector<double> ReadNumbers(const YAML::Node& node, const std::string& file,
+                                const std::string& key, size_t count) {
+  if (!node.IsSequence()) {
+    ThrowInputError(file, YamlLine(node), key, "expected a list");
+  }
+  if (node.size() != count) {
+    ThrowInputError(file, YamlLine(node), key,
+                    "expected " + std::to_string(count) + " numbers, got " +
+                        std::to_string(node.size()));
+  }
+  std::vector<double> numbers(count);
+  for (size_t i = 0; i < count; ++i) {
+    ReadYamlScalar(node[i], file, key + "[" + std::to_string(i) + "]", &numbers[i]);
+  }
+  return numbers;
+}
+
+Camera ReadCamera(const YAML::Node& node, const std::string& file) {
+  CheckMapping(node, file, "camera");
+  RejectUnknownKeys(node, file, "camera.",
+                    {"model", "width", "height", "intrinsics", "distortion"});
+  const YAML::Node model_node = RequiredKey(node, "model", file, "camera.");
+  std::string model_name;
+  ReadYamlScalar(model_node, file, "camera.model", &model_name);
+  CameraModel model = CameraModel::kPinhole;
+  if (!FromString(model_name, &model)) {
+    ThrowInputError(file, YamlLine(model_node), "camera.model",
+                    "unknown camera model '" + model_name +
+                        "' (expected pinhole, radtan or kannala_brandt)");
+  }
+  int width = 0;
+  int height = 0;
+  for (const auto& [key, value] : {std::pair("width", &width),
+                                   std::pair("height", &height)}) {
+    const YAML::Node size_node = RequiredKey(node, key, file, "camera.");
+    ReadYamlScalar(size_node, file, std::string("camera.") + key, value);
+    if (*value <= 0) {
+      ThrowInputError(file, YamlLine(size_node), std::string("camera.") + key,
+                      "must be positive");
+    }
+  }
+  const YAML::Node intrinsics_node =
+      RequiredKey(node, "intrinsics", file, "camera.");
+  const std::vector<double> intrinsics =
+      ReadNumbers(intrinsics_node, file, "camera.intrinsics", 4);
+  const std::vector<double> distortion =
+      ReadNumbers(RequiredKey(node, "distortion", file, "camera."), file,
+                  "camera.distortion", NumDistortionCoeffs(model));
+  try {
+    return Camera(model, width, height,
+                  {intrinsics[0], intrinsics[1], intrinsics[2], intrinsics[3]},
+                  distortion);
+  } catch (const std::invalid_argument& e) {  // the sizes are checked above
+    ThrowInputError(file, YamlLine(intrinsics_node), "camera.intrinsics",
+                    e.what());
+  }
+}
+
+// The files named by map.yaml, as paths; optional ones are "" when absent.
+struct MapFiles {
+  std::string frames, points, observations, loops, groundtruth;
+};
+
+YAML::Node LoadYaml(const std::string& file) {
+  if (!fs::is_regular_file(file)) {
+    ThrowInputError(file, 0, "", "file not found");
+  }
+  try {
+    return YAML::LoadFile(file);
+  } catch (const YAML::Exception& e) {
+    ThrowInputError(file, e.mark.line >= 0 ? e.mark.line + 1 : 0, "", e.msg);
+  }
+}
+
+// Reads map.yaml into map->camera and returns the files it names.
+MapFiles ReadMapYaml(const std::string& directory, Map* map) {
+  const std::string file = (fs::path(directory) / "map.yaml").string();
+  const YAML::Node root = LoadYaml(file);
+  CheckMapping(root, file, "map.yaml");
+  std::string format;
+  int version = 0;
+  const YAML::Node format_node = RequiredKey(root, "format", file, "");
+  ReadYamlScalar(format_node, file, "format", &format);
+  if (format != "dpba-map") {
+    ThrowInputError(file, YamlLine(format_node), "format",
+                    "expected 'dpba-map', got '" + format + "'");
+  }
+  const YAML::Node version_node = RequiredKey(root, "version", file, "");
+  ReadYamlScalar(version_node, file, "version", &version);
+  if (version != 1) {
+    ThrowInputError(file, YamlLine(version_node), "version",
+                    "unsupported version " + std::to_string(version) +
+                        " (this reader supports 1)");
+  }
+  RejectUnknownKeys(root, file, "",
+                    {"format", "version", "camera", "frames", "points",
+                     "observations", "loops", "groundtruth"});
+  map->camera = ReadCamera(RequiredKey(root, "camera", file, ""), file);
+
+  const auto path_of = [&](const std::string& key, bool required) {
+    const YAML::Node node =
+        required ? RequiredKey(root, key, file, "") : root[key];
+    if (!node) return std::string();
+    std::string name;
+    ReadYamlScalar(node, file, key, &name);
+    const std::string path = (fs::path(directory) / name).string();
+    if (!fs::is_regular_file(path)) {
+      ThrowInputError(file, YamlLine(node), key,
+                      "file '" + path + "' not found");
+    }
+    return path;
+  };
+  MapFiles files;
+  files.frames = path_of("frames", true);
+  files.points = path_of("points", true);
+  files.observations = path_of("observations", true);
+  files.loops = path_of("loops", false);
+  files.groundtruth = path_of("groundtruth", false);
+  return files;
+}
+
+void CheckImage(const RowParser& row, const std::string& path,
+                const Camera& camera) {
+  if (!fs::is_regular_file(path)) row.Fail(2, "image '" + path + "' not found");
+  const cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (image.empty()) row.Fail(2, "cannot read image '" + path + "'");
+  if (image.depth() != CV_8U && image.depth() != CV_16U) {
+    row.Fail(2, "image '" + path + "' is neither 8-bit nor 16-bit");
+  }
+  if (image.cols != camera.width() || image.rows != camera.height()) {
+    row.Fail(2, "image '" + path + "' is " + std::to_string(image.cols) + "x" +
+                    std::to_string(image.rows) + ", the camera is " +
+                    std::to_string(camera.width()) + "x" +
+                    std::to_string(camera.height()));
+  }
+}
+
+// The id in column `col`, which must name a frame of `map`.
+FrameId ReadFrameId(const RowParser& row, size_t col, const Map& map) {
+  const FrameId id = row.Id(col);
+  if (map.FrameIndex(id) < 0) {
+    row.Fail(col, "unknown frame id " + std::to_string(id));
+  }
+  return id;
+}
+
+void ReadFrames(const std::string& path, const std::string& directory,
+                const MapReadOptions& options, Map* map) {
+  const CsvFile csv = ReadCsv(path, kFrameColumns, kFrameColumns.size());
+  if (csv.rows.empty()) ThrowInputError(path, csv.header_line, "", "no frames");
+  IdRegistry ids;
+  for (const TextRow& text_row : csv.rows) {
+    const RowParser row(path, text_row, csv.columns, csv.columns.size());
+    Frame frame;
+    frame.id = row.Id(0);
+    ids.Add(row, 0, frame.id);
+    frame.timestamp = row.Double(1);
+    frame.image = row.Text(2);
+    const std::string problem = ImagePathProblem(frame.image);
+    if (!problem.empty()) row.Fail(2, problem);
+    frame.cam_from_world =
+        InvertKeepingRotation(ParsePose(row, 3, kMaxQuatNormError));
+    frame.a = row.Double(10);
+    frame.b = row.Double(11);
+    if (options.check_images) {
+      CheckImage(row, (fs::path(directory) / frame.image).string(),
+                 map->camera);
+    }
+    map->frames.push_back(frame);
+  }
+  map->RebuildIndex();
+}
+
+void ReadPoints(const std::string& path, Map* map) {
+  const CsvFile csv = ReadCsv(path, kPointColumns, kPointColumns.size());
+  const double u_max = map->camera.width() - 1;
+  const double v_max = map->camera.height() - 1;
+  IdRegistry ids;
+  for (const TextRow& text_row : csv.rows) {
+    const RowParser row(path, text_row, csv.columns, csv.columns.size());
+    Point point;
+    point.id = row.Id(0);
+    ids.Add(row, 0, point.id);
+    point.host = ReadFrameId(row, 1, *map);
+    point.uv_host = Vec2(row.Double(2), row.Double(3));
+    if (point.uv_host.x() < 0 || point.uv_host.x() > u_max) {
+      row.Fail(2, "outside the image [0, " + FormatDouble(u_max) + "]");
+    }
+    if (point.uv_host.y() < 0 || point.uv_host.y() > v_max) {
+      row.Fail(3, "outside the image [0, " + FormatDouble(v_max) + "]");
+    }
+    point.inv_dist_host = row.Double(4);
+    if (!(point.inv_dist_host > 0)) row.Fail(4, "must be greater than 0");
+    map->points.push_back(point);
+  }
+  map->RebuildIndex();
+}
+
+struct ObservationHash {
+  size_t operator()(const std::pair<PointId, FrameId>& key) const {
+    return std::hash<int64_t>()(key.first) * 0x9e3779b97f4a7c15ULL ^
+           std::hash<int64_t>()(key.second);
+  }
+};
+
+void ReadObservations(const std::string& path, Map* map) {
+  const CsvFile csv =
+      ReadCsv(path, kObservationColumns, kObservationColumns.size());
+  if (csv.rows.empty()) {
+    ThrowInputError(path, csv.header_line, "", "no observations");
+  }
+  std::unordered_map<std::pair<PointId, FrameId>, int, ObservationHash>
+      first_line;
+  for (const TextRow& text_row : csv.rows) {
+    const RowParser row(path, text_row, csv.columns, csv.columns.size());
+    Observation observation;
+    observation.point = row.Id(0);
+    const int64_t point_index = map->PointIndex(observation.point);
+    if (point_index < 0) {
+      row.Fail(0, "unknown point id " + std::to_string(observation.point));
+    }
+    observation.target = ReadFrameId(row, 1, *map);
+    if (observation.target == map->points[point_index].host) {
+      row.Fail(1, "frame " + std::to_string(observation.target) +
+                      " is the host of point " +
+                      std::to_string(observation.point));
+    }
+    const auto [it, inserted] = first_line.emplace(
+        std::make_pair(observation.point, observation.target), row.line());
+    if (!inserted) {
+      row.Fail(1, "duplicate observation (first on line " +
+                      std::to_string(it->second) + ")");
+    }
+    map->observations.push_back(observation);
+  }
+}
+
+void ReadLoops(const std::string& path, Map* map) {
+  const CsvFile csv = ReadCsv(path, kLoopColumns, kNumLoopIdColumns);
+  for (const TextRow& text_row : csv.rows) {
+    const RowParser row(path, text_row, csv.columns, kNumLoopIdColumns);
+    LoopEdge loop;
+    loop.a = ReadFrameId(row, 0, *map);
+    loop.b = ReadFrameId(row, 1, *map);
+    if (loop.a == loop.b) row.Fail(1, "a loop needs two different frames");
+    size_t num_given = 0;
+    for (size_t col = kNumLoopIdColumns; col < row.size(); ++col) {
+      num_given += !row.IsEmpty(col);
+    }
+    if (num_given > 0) {
+      for (size_t col = kNumLoopIdColumns; col < kLoopColumns.size(); ++col) {
+        if (row.IsEmpty(col)) {
+          row.Fail(col, "empty; the measurement columns are either all given "
+                        "or all empty");
+        }
+      }
+      const SE3 pose = ParsePose(row, 2, kMaxQuatNormError);
+      Sim3 a_from_b;
+      a_from_b.rotation = pose.rotation;
+      a_from_b.translation = pose.translation;
+      a_from_b.scale = row.Double(9);
+      if (!(a_from_b.scale > 0)) row.Fail(9, "must be greater than 0");
+      loop.a_from_b = a_from_b;
+    }
+    map->loops.push_back(loop);
+  }
+}
+
+// ---------------------------------------------------------------- writing
+
+std::string FramesCsv(const Map& map) {
+  std::string text = Join(kFrameColumns, ",") + "\n";
+  for (const Frame& frame : map.frames) {
+    text += std::to_string(frame.id) + "," + FormatFixed(frame.timestamp) +
+            "," + frame.image + "," +
+            FormatPose(InvertKeepingRotation(frame.cam_from_world), ',') + "," +
+            FormatDouble(frame.a) + "," + FormatDouble(frame.b) + "\n";
+  }
+  return text;
+}
+
+std::string PointsCsv(const Map& map) {
+  std::string text = Join(kPointColumns, ",") + "\n";
+  for (const Point& point : map.points) {
+    text += std::to_string(point.id) + "," + std::to_string(point.host) + "," +
+            FormatDouble(point.uv_host.x()) + "," +
+            FormatDouble(point.uv_host.y()) + "," +
+            FormatDouble(point.inv_dist_host) + "\n";
+  }
+  return text;
+}
+
+std::string ObservationsCsv(const Map& map) {
+  std::string text = Join(kObservationColumns, ",") + "\n";
+  for (const Observation& observation : map.observations) {
+    text += std::to_string(observation.point) + "," +
+            std::to_string(observation.target) + "\n";
+  }
+  return text;
+}
+
+std::string LoopsCsv(const Map& map) {
+  std::string text = Join(kLoopColumns, ",") + "\n";
+  for (const LoopEdge& loop : map.loops) {
+    text += std::to_string(loop.a) + "," + std::to_string(loop.b);
+    if (loop.a_from_b) {
+      SE3 pose;
+      pose.rotation = loop.a_from_b->rotation;
+      pose.translation = loop.a_from_b->translation;
+      text += "," + FormatPose(pose, ',') + "," +
+              FormatDouble(loop.a_from_b->scale);
+    } else {
+      text += std::string(kLoopColumns.size() - kNumLoopIdColumns, ',');
+    }
+    text += "\n";
+  }
+  return text;
+}
+
+std::string MapYaml(const Map& map) {
+  const Camera& camera = map.camera;
+  std::vector<std::string> intrinsics, distortion;
+  for (double x : camera.intrinsics()) intrinsics.push_back(FormatDouble(x));
+  for (double x : camera.distortion()) distortion.push_back(FormatDouble(x));
+  std::string text = "format: dpba-map\nversion: 1\ncamera:\n";
+  text += "  model: " + ToString(camera.model()) + "\n";
+  text += "  width: " + std::to_string(camera.width()) + "\n";
+  text += "  height: " + std::to_string(camera.height()) + "\n";
+  text += "  intrinsics: [" + Join(intrinsics, ", ") + "]\n";
+  text += "  distortion: [" + Join(distortion, ", ") + "]\n";
+  text += "frames: frames.csv\npoints: points.csv\n";
+  text += "observations: observations.csv\n";
+  if (!map.loops.empty()) text += "loops: loops.csv\n";
+  if (!map.groundtruth.empty()) text += "groundtruth: groundtruth.tum\n";
+  return text;
+}
+
+void WriteImages(const Map& map, const fs::path& directory,
+                 const std::vector<cv::Mat>* images) {
+  for (size_t i = 0; i < map.frames.size(); ++i) {
+    const Frame& frame = map.frames[i];
+    const std::string problem = ImagePathProblem(frame.image);
+    if (!problem.empty()) {
+      throw std::invalid_argument("frame " + std::to_string(frame.id) + ": " +
+                                  problem);
+    }
+    const fs::path destination = directory / frame.image;
+    CreateDirectories(destination.parent_path().string());
+    if (images != nullptr) {
+      std::vector<uchar> png;
+      if ((*images)[i].empty() || !cv::imencode(".png", (*images)[i], png)) {
+        ThrowInputError(destination.string(), 0, "",
+                        "cannot encode the image of frame " +
+                            std::to_string(frame.id) + " as PNG");
+      }
+      WriteFileAtomic(destination.string(),
+                      std::string(png.begin(), png.end()));
+      continue;
+    }
+    if (fs::exists(destination)) continue;  // frames sharing one image
+    const fs::path source = fs::path(map.directory) / frame.image;
+    if (!fs::is_regular_file(source)) {
+      ThrowInputError(source.string(), 0, "",
+                      "image of frame " + std::to_string(frame.id) +
+                          " not found");
+    }
+    std::error_code error;
+    fs::create_hard_link(source, destination, error);
+    if (error) fs::copy_file(source, destination, error);
+    if (error) {
+      ThrowInputError(destination.string(), 0, "",
+                      "cannot copy '" + source.string() + "': " +
+                          error.message());
+    }
+  }
+}
+
+void RenameOrThrow(const fs::path& from, const fs::path& to) {
+  std::error_code error;
+  fs::rename(from, to, error);
+  if (error) {
+    ThrowInputError(to.string(), 0, "",
+                    "cannot rename '" + from.string() + "' to it: " +
+                        error.message());
+  }
+}
+
+}  // namespace
+
+Map ReadMap(const std::string& directory, const MapReadOptions& options) {
+  if (!fs::is_directory(directory)) {
+    ThrowInputError(directory, 0, "", "map directory not found");
+  }
+  Map map;
+  map.directory = directory;
+  const MapFiles files = ReadMapYaml(directory, &map);
+  ReadFrames(files.frames, directory, options, &map);
+  ReadPoints(files.points, &map);
+  ReadObservations(files.observations, &map);
+  if (!files.loops.empty()) ReadLoops(files.loops, &map);
+  if (!files.groundtruth.empty()) map.groundtruth = ReadTum(files.groundtruth);
+  return map;
+}
+
+void WriteMap(const Map& map, const std::string& directory,
+              const std::vector<cv::Mat>* images) {
+  if (images != nullptr && images->size() != map.frames.size()) {
+    throw std::invalid_argument("WriteMap: " + std::to_string(images->size()) +
+                                " images for " +
+                                std::to_string(map.frames.size()) + " frames");
+  }
+  fs::path target = fs::absolute(directory).lexically_normal();
+  if (!target.has_filename()) target = target.parent_path();  // "dir/"
+  const bool replace = fs::exists(target);
+  if (replace &&
+      (!fs::is_directory(target) ||
+       (!fs::is_empty(target) && !fs::exists(target / "map.yaml")))) {
+    ThrowInputError(target.string(), 0, "",
+                    "exists and is not a map directory; not replacing it");
+  }
+  CreateDirectories(target.parent_path().string());
+
+  fs::path temp;
+  std::error_code error;
+  do {
+    temp = FreshSiblingPath(target.string(), "tmp");
+  } while (!fs::create_directory(temp, error) && !error);
+  if (error) {
+    ThrowInputError(temp.string(), 0, "",
+                    "cannot create directory: " + error.message());
+  }
+  try {
+    WriteFileAtomic((temp / "map.yaml").string(), MapYaml(map));
+    WriteFileAtomic((temp / "frames.csv").string(), FramesCsv(map));
+    WriteFileAtomic((temp / "points.csv").string(), PointsCsv(map));
+    WriteFileAtomic((temp / "observations.csv").string(), ObservationsCsv(map));
+    if (!map.loops.empty()) {
+      WriteFileAtomic((temp / "loops.csv").string(), LoopsCsv(map));
+    }
+    if (!map.groundtruth.empty()) {
+      WriteTum((temp / "groundtruth.tum").string(), map.groundtruth);
+    }
+    WriteImages(map, temp, images);
+    if (!replace) {
+      RenameOrThrow(temp, target);
+      return;
+    }
+    const fs::path old = FreshSiblingPath(target.string(), "old");
+    RenameOrThrow(target, old);
+    try {
+      RenameOrThrow(temp, target);
+    } catch (...) {
+      std::error_code ignored;  // the old map is back unless this fails too
+      fs::rename(old, target, ignored);
+      throw;
+    }
+    std::error_code ignored;  // the new map is in place either way
+    fs::remove_all(old, ignored);
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove_all(temp, ignored);
+    throw;
+  }
+}
+
+}  // namespace dpba

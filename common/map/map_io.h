@@ -1,0 +1,33 @@
+// Reader and writer for the map directory format (MAP_FORMAT.md, version 1).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/map/map.h"
+
+namespace cv {
+class Mat;
+}
+
+namespace dpba {
+
+struct MapReadOptions {
+  // Open every image to check that it is readable and has the camera's
+  // size. Costs one decode per frame; the images are not kept.
+  bool check_images = true;
+};
+
+// Reads and validates a map directory. Any violation of the spec throws
+// InputError whose message names the file, the line and the field.
+Map ReadMap(const std::string& directory, const MapReadOptions& options = {});
+
+// Writes `map` to `directory` atomically: all files go to a temporary
+// sibling directory that replaces `directory` only once complete. Frame i's
+// image comes from images[i] when `images` is given (written as PNG at
+// frames[i].image); otherwise it is hard-linked, or copied, from
+// map.directory/frames[i].image.
+void WriteMap(const Map& map, const std::string& directory,
+              const std::vector<cv::Mat>* images = nullptr);
+
+}  // namespace dpba

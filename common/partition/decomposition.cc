@@ -1,0 +1,202 @@
+#include "common/partition/decomposition.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+namespace dpba {
+namespace {
+
+// Local index of `global` in the ascending `globals` (present by
+// construction).
+int64_t LocalIndex(const std::vector<int64_t>& globals, int64_t global) {
+  return std::lower_bound(globals.begin(), globals.end(), global) -
+         globals.begin();
+}
+
+Decomposition DecomposeStructure(
+    int64_t num_frames, const std::vector<int64_t>& point_hosts,
+    const std::vector<PhotometricObservation>& observations,
+    const std::vector<int>& cluster_of_frame, int num_clusters) {
+  const auto fail = [](const std::string& what) {
+    throw std::invalid_argument("Decompose: " + what);
+  };
+  if (num_clusters < 1) fail("need at least one cluster");
+  if (static_cast<int64_t>(cluster_of_frame.size()) != num_frames) {
+    fail("need one cluster per frame");
+  }
+  for (int l : cluster_of_frame) {
+    if (l < 0 || l >= num_clusters) fail("cluster index out of range");
+  }
+  const int64_t num_points = static_cast<int64_t>(point_hosts.size());
+  for (int64_t host : point_hosts) {
+    if (host < 0 || host >= num_frames) fail("point host out of range");
+  }
+  for (const PhotometricObservation& obs : observations) {
+    if (obs.point < 0 || obs.point >= num_points || obs.target < 0 ||
+        obs.target >= num_frames || obs.host != point_hosts[obs.point]) {
+      fail("observation with an invalid point, host or target");
+    }
+  }
+
+  // Scopes C^l (eq. 4): each frame in its own cluster, every target in the
+  // cluster of its point's host.
+  std::vector<std::vector<bool>> in_scope(
+      num_clusters, std::vector<bool>(num_frames, false));
+  for (int64_t i = 0; i < num_frames; ++i) {
+    in_scope[cluster_of_frame[i]][i] = true;
+  }
+  for (const PhotometricObservation& obs : observations) {
+    in_scope[cluster_of_frame[obs.host]][obs.target] = true;
+  }
+  Decomposition decomposition;
+  decomposition.clusters.resize(num_clusters);
+  decomposition.copies_of_frame.assign(num_frames, 0);
+  std::vector<std::vector<int>> scopes_of_frame(num_frames);
+  for (int l = 0; l < num_clusters; ++l) {
+    ClusterScope& scope = decomposition.clusters[l];
+    scope.cluster = l;
+    for (int64_t i = 0; i < num_frames; ++i) {
+      if (!in_scope[l][i]) continue;
+      scope.frames.push_back(i);
+      scopes_of_frame[i].push_back(l);
+      ++decomposition.copies_of_frame[i];
+    }
+  }
+
+  // With j ∈ C^l, Q_q^l ≠ ∅, so q ∈ P_i^l whenever i ∈ C^l (eq. 5): F_{i,q,j}
+  // occurs in cluster l exactly when i and j are both in C^l, and n_iqj
+  // counts those l (eq. 6).
+  decomposition.copies_of_observation.assign(observations.size(), 0);
+  for (size_t n = 0; n < observations.size(); ++n) {
+    const PhotometricObservation& obs = observations[n];
+    for (int l : scopes_of_frame[obs.host]) {
+      if (!in_scope[l][obs.target]) continue;
+      decomposition.clusters[l].observations.push_back(
+          static_cast<int64_t>(n));
+      ++decomposition.copies_of_observation[n];
+    }
+  }
+
+  decomposition.owner_of_point.resize(num_points);
+  for (int64_t q = 0; q < num_points; ++q) {
+    decomposition.owner_of_point[q] = cluster_of_frame[point_hosts[q]];
+  }
+  for (ClusterScope& scope : decomposition.clusters) {
+    const size_t num_local_frames = scope.frames.size();
+    scope.frame_is_shared.resize(num_local_frames);
+    scope.frame_in_partition.resize(num_local_frames);
+    scope.frame_needs_image.assign(num_local_frames, false);
+    for (size_t k = 0; k < num_local_frames; ++k) {
+      const int64_t i = scope.frames[k];
+      scope.frame_is_shared[k] = decomposition.copies_of_frame[i] >= 2;
+      scope.frame_in_partition[k] = cluster_of_frame[i] == scope.cluster;
+    }
+    scope.weights.reserve(scope.observations.size());
+    for (int64_t n : scope.observations) {
+      const PhotometricObservation& obs = observations[n];
+      scope.points.push_back(obs.point);
+      scope.weights.push_back(1.0 / decomposition.copies_of_observation[n]);
+      scope.frame_needs_image[LocalIndex(scope.frames, obs.target)] = true;
+    }
+    std::sort(scope.points.begin(), scope.points.end());
+    scope.points.erase(std::unique(scope.points.begin(), scope.points.end()),
+                       scope.points.end());
+    scope.point_is_owned.resize(scope.points.size());
+    for (size_t k = 0; k < scope.points.size(); ++k) {
+      scope.point_is_owned[k] =
+          decomposition.owner_of_point[scope.points[k]] == scope.cluster;
+    }
+    scope.kappa = num_local_frames == 0
+                      ? 0.0
+                      : 2.0 * static_cast<double>(scope.observations.size()) /
+                            static_cast<double>(num_local_frames);
+  }
+  return decomposition;
+}
+
+}  // namespace
+
+Decomposition Decompose(const ProblemStructure& structure,
+                        const std::vector<int>& cluster_of_frame,
+                        int num_clusters) {
+  return DecomposeStructure(structure.num_frames, structure.point_hosts,
+                            structure.observations, cluster_of_frame,
+                            num_clusters);
+}
+
+Decomposition Decompose(const PhotometricProblemData& problem,
+                        const std::vector<int>& cluster_of_frame,
+                        int num_clusters) {
+  return DecomposeStructure(static_cast<int64_t>(problem.frames.size()),
+                            problem.point_hosts, problem.observations,
+                            cluster_of_frame, num_clusters);
+}
+
+ClusterProblem MakeClusterProblem(const PhotometricProblemData& problem,
+                                  const Decomposition& decomposition,
+                                  int cluster) {
+  if (cluster < 0 ||
+      cluster >= static_cast<int>(decomposition.clusters.size())) {
+    throw std::invalid_argument("MakeClusterProblem: no cluster " +
+                                std::to_string(cluster));
+  }
+  if (problem.frames.size() != decomposition.copies_of_frame.size() ||
+      problem.inv_dist.size() != decomposition.owner_of_point.size() ||
+      problem.patches.size() != problem.inv_dist.size() ||
+      problem.observations.size() !=
+          decomposition.copies_of_observation.size()) {
+    throw std::invalid_argument("MakeClusterProblem: the problem is not the "
+                                "one that was decomposed");
+  }
+  ClusterProblem cluster_problem;
+  cluster_problem.scope = decomposition.clusters[cluster];
+  const ClusterScope& scope = cluster_problem.scope;
+  PhotometricProblemData& data = cluster_problem.data;
+  data.camera = problem.camera;
+  data.frames.reserve(scope.frames.size());
+  for (size_t k = 0; k < scope.frames.size(); ++k) {
+    data.frames.push_back(problem.frames[scope.frames[k]]);
+    if (scope.frame_is_shared[k]) {
+      FramePenalty penalty;
+      penalty.frame = static_cast<int64_t>(k);
+      penalty.global = problem.frames[scope.frames[k]];
+      data.penalties.push_back(penalty);
+    }
+  }
+  data.point_hosts.reserve(scope.points.size());
+  data.patches.reserve(scope.points.size());
+  data.inv_dist.reserve(scope.points.size());
+  for (int64_t q : scope.points) {
+    data.point_hosts.push_back(
+        LocalIndex(scope.frames, problem.point_hosts[q]));
+    data.patches.push_back(problem.patches[q]);
+    data.inv_dist.push_back(problem.inv_dist[q]);
+  }
+  data.observations.reserve(scope.observations.size());
+  for (size_t k = 0; k < scope.observations.size(); ++k) {
+    const PhotometricObservation& obs =
+        problem.observations[scope.observations[k]];
+    data.observations.push_back({LocalIndex(scope.frames, obs.host),
+                                 LocalIndex(scope.points, obs.point),
+                                 LocalIndex(scope.frames, obs.target),
+                                 obs.weight * scope.weights[k]});
+  }
+  return cluster_problem;
+}
+
+std::vector<const Image*> ClusterImages(const ClusterScope& scope,
+                                        const std::vector<Image>& images) {
+  std::vector<const Image*> local_images(scope.frames.size(), nullptr);
+  for (size_t k = 0; k < scope.frames.size(); ++k) {
+    if (!scope.frame_needs_image[k]) continue;
+    if (scope.frames[k] >= static_cast<int64_t>(images.size())) {
+      throw std::invalid_argument("ClusterImages: no image for frame index " +
+                                  std::to_string(scope.frames[k]));
+    }
+    local_images[k] = &images[scope.frames[k]];
+  }
+  return local_images;
+}
+
+}  // namespace dpba

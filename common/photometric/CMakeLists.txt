@@ -1,0 +1,5 @@
+# The photometric residual (eq. 2-3), the frame manifold, the Ceres problem
+# and the whole map as a problem.
+add_library(dpba_photometric STATIC frame_manifold.cc map_problem.cc
+  photometric_problem.cc photometric_residual.cc)
+target_link_libraries(dpba_photometric PUBLIC dpba_map Ceres::ceres)

@@ -1,0 +1,40 @@
+// The whole map as a photometric problem (eq. 1): frames and points in map
+// order, observations grouped by host frame, then point, and the conversions
+// between a map's frames and the problem's frame blocks.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "common/geometry/image.h"
+#include "common/map/map.h"
+#include "common/map/observation_graph.h"
+#include "common/photometric/frame_manifold.h"
+#include "common/photometric/photometric_problem.h"
+
+namespace dpba {
+
+FrameParameters ToFrameParameters(const Frame& frame);
+// Writes pose and brightness of `parameters` into `frame` (id etc. kept).
+void SetFrameState(const FrameParameters& parameters, Frame* frame);
+
+// What the decomposition reads of a problem: which frame hosts each point and
+// the residuals (host, point, target; weights unused).
+struct ProblemStructure {
+  int64_t num_frames = 0;
+  std::vector<int64_t> point_hosts;
+  std::vector<PhotometricObservation> observations;
+};
+
+// The structure of the whole map in the numbering of MakeCentralProblemData
+// (no images needed), with weight 1 per observation.
+ProblemStructure MakeProblemStructure(const ObservationGraph& graph);
+
+// The problem data of the whole map with weight 1 and no penalties. Host
+// patches are built from the host images (images[k] belongs to
+// map.frames[k]). Throws std::invalid_argument on an image count mismatch or
+// an observation naming an unknown point or frame.
+PhotometricProblemData MakeCentralProblemData(const Map& map,
+                                              const std::vector<Image>& images);
+
+}  // namespace dpba

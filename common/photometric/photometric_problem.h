@@ -1,0 +1,243 @@
+// A Ceres problem over a subset of a map: the weighted photometric terms
+// and the consensus penalties of a cluster's local update (eq. 9), or the
+// whole map with weight 1 and no penalties (the central pba, eq. 1).
+//
+// Cost units. Ceres minimises ½ Σ f². The photometric blocks give
+// Σ_k f_k² = w F_{i,q,j} (photometric_residual.h). A penalty block of frame
+// i returns the 14 residuals
+//   f = ( sqrt(ρ_R/2) vec(R_i^l − R_i), sqrt(ρ_t/2) (t_i^l − t_i),
+//         sqrt(ρ_a/2) (a_i^l − a_i),    sqrt(ρ_b/2) (b_i^l − b_i) ),
+// with Σ f² = P_i^l of eq. (8), rotations as matrices under the Frobenius
+// norm. So Ceres' cost is exactly ½ (Σ w F + Σ P), half the cluster's term
+// of eq. (7) / the objective of eq. (9), and every cost reported here is
+// 2 × Ceres' cost (eq. 1 for the central problem).
+//
+// The problem is built once and solved many times: the penalty blocks read
+// their global target Θ_i and weights ρ from storage the problem owns
+// (SetPenalty), and SetState rewrites the local variables in place (the
+// gauge transform between solves).
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <ceres/problem.h>
+#include <ceres/types.h>
+
+#include "common/geometry/camera.h"
+#include "common/photometric/frame_manifold.h"
+#include "common/geometry/image.h"
+#include "common/photometric/photometric_residual.h"
+
+namespace dpba {
+
+enum class LinearSolver { kSparseSchur, kIterativeSchur };
+// "sparse_schur" | "iterative_schur"; FromString is false on unknown.
+std::string ToString(LinearSolver solver);
+bool FromString(const std::string& name, LinearSolver* solver);
+
+// The library that factors sparse_schur's reduced camera system. With kEigen
+// Ceres eliminates the points in the order they were added (grouped by host
+// frame), so evaluation and elimination walk the images and frames in
+// order. With kSuiteSparse (CHOLMOD) Ceres first reorders the points
+// together with the frames by constrained AMD, which scatters each host's
+// points over the whole map: the same steps, but slower per LM iteration.
+enum class SparseLibrary { kEigen, kSuiteSparse };
+// "eigen" | "suite_sparse"; FromString is false on unknown.
+std::string ToString(SparseLibrary library);
+bool FromString(const std::string& name, SparseLibrary* library);
+
+// ρ_R, ρ_t, ρ_a, ρ_b of eq. (8), each >= 0.
+struct PenaltyWeights {
+  double rotation = 0.0;
+  double translation = 0.0;
+  double a = 0.0;
+  double b = 0.0;
+};
+
+// P_i^l of eq. (8) for one local frame.
+struct FramePenalty {
+  int64_t frame = 0;        // local frame index
+  FrameParameters global{};  // Θ_i = (R_i, t_i, a_i, b_i), unit quaternion
+  PenaltyWeights rho;
+};
+
+// P_i^l(Θ_i, θ_i^l) of eq. (8) for the local state `local`.
+double FramePenaltyCost(const FramePenalty& penalty,
+                        const FrameParameters& local);
+
+// The penalty block of `penalty` (read at every evaluation, so it must
+// outlive the block): 14 residuals as in the file comment over one frame
+// block. kAnalytic: Jacobian in FrameManifold's tangent convention;
+// kAutodiff: ambient Jacobian for TrueFrameManifold. The caller owns it.
+ceres::CostFunction* CreateFramePenaltyCostFunction(
+    const FramePenalty* penalty, PhotometricJacobians jacobians);
+constexpr int kPenaltyResiduals = 14;
+
+// Everything a problem needs except the images, as plain data (what a
+// worker receives). Local indices: frames 0..F-1, points 0..P-1.
+struct PhotometricProblemData {
+  Camera camera;
+  std::vector<FrameParameters> frames;  // θ_i^l, initial state
+  // Per point: host frame, host pattern constants (MakeHostPatch) and d_q.
+  std::vector<int64_t> point_hosts;
+  std::vector<HostPatch> patches;
+  std::vector<double> inv_dist;
+  // host must equal point_hosts[point]; weight is 1/n_iqj (eq. 6). Residual
+  // blocks are added in this order: keep them grouped by host frame, then
+  // by point, as a map lists them (a shuffled order is much slower).
+  std::vector<PhotometricObservation> observations;
+  std::vector<FramePenalty> penalties;  // at most one per frame
+  std::vector<int64_t> constant_frames;  // frames held fixed
+};
+
+struct PhotometricSolveOptions {
+  int max_iterations = 10;  // LM iterations, >= 1
+  // Stop after this many successful LM steps (suppl. B: 2); 0: no limit.
+  int max_successful_iterations = 0;
+  double initial_trust_region_radius = 1e4;  // 1/λ, > 0
+  double function_tolerance = 1e-6;   // Ceres' meaning, >= 0
+  double gradient_tolerance = 1e-10;  // >= 0
+  double parameter_tolerance = 1e-8;  // >= 0
+  int num_threads = 1;                // >= 1
+  LinearSolver linear_solver = LinearSolver::kSparseSchur;
+  SparseLibrary sparse_library = SparseLibrary::kEigen;  // for kSparseSchur
+  // Evaluate the final state once more for the invalid-pixel counts.
+  bool count_invalid_pixels = true;
+
+  bool Check(std::string* why) const;
+};
+
+struct PhotometricIterationRecord {
+  int iteration = 0;          // 0: the initial state
+  double time_seconds = 0.0;  // wall time since the minimiser started
+  double cost = 0.0;          // eq. (9) at the current state (2 × Ceres')
+  double step_norm = 0.0;     // |Δx| of this iteration's step (tangent)
+  bool successful = false;    // step accepted (iteration 0: false)
+  double trust_region_radius = 0.0;  // after this iteration's update
+};
+
+struct PhotometricCost {
+  double photometric = 0.0;  // Σ w F (eq. 1, or the first sum of eq. 7)
+  double penalty = 0.0;      // Σ P (eq. 8)
+  int64_t num_valid = 0;     // pattern pixels
+  int64_t num_out_of_image = 0;
+  int64_t num_behind_camera = 0;
+  double Total() const { return photometric + penalty; }
+};
+
+struct PhotometricSolveSummary {
+  double initial_photometric_cost = 0.0;
+  double initial_penalty_cost = 0.0;
+  double final_photometric_cost = 0.0;
+  double final_penalty_cost = 0.0;
+  int num_iterations = 0;  // LM iterations, without iteration 0
+  int num_successful_iterations = 0;
+  // λ = 1/radius that the last successful step, and the successful step
+  // with the smallest λ, were computed with (the radius before that
+  // iteration's update); 0 without a successful step. Suppl. B takes the
+  // next initial λ as min(1e-4, min_successful_lambda).
+  double last_successful_lambda = 0.0;
+  double min_successful_lambda = 0.0;
+  std::vector<PhotometricIterationRecord> iterations;  // from iteration 0
+  // Evaluations of all blocks, from iteration 0: cost-only ones (trial
+  // points) and ones with Jacobians (accepted points).
+  double evaluation_seconds = 0.0;     // both kinds
+  double jacobian_evaluation_seconds = 0.0;  // the ones with Jacobians
+  int num_residual_evaluations = 0;
+  int num_jacobian_evaluations = 0;
+  double linear_solver_seconds = 0.0;
+  // Ceres' preprocessing (reduced program, orderings, the Jacobian's
+  // structure), once per Solve; part of iterations[0].time_seconds.
+  double preprocessor_seconds = 0.0;
+  double total_seconds = 0.0;          // Ceres' total, with preprocessing
+  ceres::TerminationType termination_type = ceres::FAILURE;
+  std::string message;
+  // Invalid pattern pixels at the final state (count_invalid_pixels).
+  int64_t num_out_of_image = 0;
+  int64_t num_behind_camera = 0;
+
+  bool IsSolutionUsable() const {
+    return termination_type != ceres::FAILURE;
+  }
+};
+
+class PhotometricProblem;
+// Called after every iteration, the problem at its current state.
+using PhotometricIterationCallback = std::function<void(
+    const PhotometricIterationRecord& record, const PhotometricProblem& problem)>;
+
+// Makes the cost function of one observation in place of the photometric
+// one: 8 residuals over the same blocks (host frame, target frame, d_q),
+// Jacobians in FrameManifold's convention. For benchmarks that time Ceres'
+// own share of an LM iteration with a trivial residual.
+using PhotometricCostFactory =
+    std::function<std::unique_ptr<ceres::CostFunction>(
+        const PhotometricObservation& observation)>;
+
+class PhotometricProblem {
+ public:
+  // images[j] is frame j's image (not owned, must outlive the problem); it
+  // may be null for a frame that is never a target. Inverse distances
+  // below min_inv_dist (> 0, the lower bound keeping d_q positive) are
+  // raised to it. make_cost, when set, replaces every photometric block's
+  // cost function (options.jacobians must then be kAnalytic). Throws
+  // std::invalid_argument on inconsistent data or options.
+  PhotometricProblem(PhotometricProblemData data,
+                     std::vector<const Image*> images,
+                     const PhotometricOptions& options, double min_inv_dist,
+                     const PhotometricCostFactory& make_cost = {});
+  ~PhotometricProblem();
+  PhotometricProblem(const PhotometricProblem&) = delete;
+  PhotometricProblem& operator=(const PhotometricProblem&) = delete;
+
+  // Runs LM from the current state, which it updates. Throws
+  // std::invalid_argument on failed options.
+  PhotometricSolveSummary Solve(
+      const PhotometricSolveOptions& options,
+      const PhotometricIterationCallback& on_iteration = {});
+
+  // Costs of eq. (9) at the current state, evaluated without Ceres.
+  PhotometricCost EvaluateCost(int num_threads = 1) const;
+  // Ceres' cost ½ Σ f² of all blocks at the current state (Problem::Evaluate).
+  double EvaluateCeresCost(int num_threads = 1);
+
+  const std::vector<FrameParameters>& frames() const { return data_.frames; }
+  const std::vector<double>& inv_dist() const { return data_.inv_dist; }
+  // Overwrites all local variables (sizes must match; throws
+  // std::invalid_argument otherwise). Inverse distances are clamped to
+  // min_inv_dist, quaternions normalised.
+  void SetState(const std::vector<FrameParameters>& frames,
+                const std::vector<double>& inv_dist);
+
+  const std::vector<FramePenalty>& penalties() const { return data_.penalties; }
+  // New target and weights of penalties()[k] (k < penalties().size()).
+  void SetPenalty(size_t k, const FrameParameters& global,
+                  const PenaltyWeights& rho);
+  // The same weights for every penalty.
+  void SetPenaltyWeights(const PenaltyWeights& rho);
+
+  const PhotometricProblemData& data() const { return data_; }
+  int64_t num_residual_blocks() const { return problem_->NumResidualBlocks(); }
+
+ private:
+  PhotometricProblemData data_;
+  std::vector<const Image*> images_;
+  PhotometricOptions options_;
+  double min_inv_dist_;
+  std::unique_ptr<ceres::Manifold> manifold_;  // shared by all frame blocks
+  std::vector<PhotometricTarget> targets_;     // per frame
+  // The cost functions, not owned by problem_: analytic ones stored in
+  // place (64 bytes each), the others on the heap.
+  std::deque<PhotometricCostFunction> analytic_costs_;
+  std::vector<std::unique_ptr<ceres::CostFunction>> owned_costs_;
+  std::vector<bool> frame_in_problem_;
+  std::vector<bool> point_in_problem_;
+  std::unique_ptr<ceres::Problem> problem_;  // destroyed first
+};
+
+}  // namespace dpba

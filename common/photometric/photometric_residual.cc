@@ -1,0 +1,381 @@
+#include "common/photometric/photometric_residual.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <thread>
+
+#include <ceres/autodiff_cost_function.h>
+
+#include "common/util/enum_names.h"
+
+namespace dpba {
+namespace {
+
+using Mat23 = Eigen::Matrix<double, 2, 3>;
+using RowJacobian = Eigen::Matrix<double, 1, kFrameAmbientSize>;
+
+struct PatchCounts {
+  int num_valid = 0;
+  int num_out_of_image = 0;
+  int num_behind_camera = 0;
+};
+
+// Residuals f_k of one block (header comment) and, with kJacobians, its
+// Jacobian rows in FrameManifold's tangent convention (row-major 8x9 for the
+// frames, 8x1 for d_q; each of J_host, J_target, J_inv_dist may be null).
+//
+// With Y = R_ji f + d t_ji = d X_target and the row
+// w = sqrt(weight) s_k ∇I_j^T ∂Π/∂Y (∂f/∂Y):
+//   target T_j ← (Exp(δω) R_j, t_j + δt):  ∂Y/∂δω = -[Y - d t_j]×,
+//       ∂Y/∂δt = d I, so ∂f/∂δω = (Y - d t_j) × w, ∂f/∂δt = d w;
+//   host T_i ← (Exp(δω) R_i, t_i + δt):  ∂Y/∂δω = R_ji [f - d t_i]×,
+//       ∂Y/∂δt = -d R_ji, so with u = R_ji^T w: ∂f/∂δω = u × (f - d t_i),
+//       ∂f/∂δt = -d u;
+//   ∂Y/∂d = t_ji, so ∂f/∂d = w · t_ji;
+//   affine (eq. 2): ∂r/∂a_j = -e (I_i - b_i) = -∂r/∂a_i, ∂r/∂b_j = -1,
+//       ∂r/∂b_i = e, with e = exp(a_j - a_i).
+template <bool kJacobians>
+PatchCounts EvaluatePatch(const HostPatch& patch,
+                          const PhotometricTarget& target_data,
+                          double sqrt_weight, const double* host,
+                          const double* target, double inv_dist,
+                          double* residuals, double* J_host, double* J_target,
+                          double* J_inv_dist) {
+  const Camera& camera = *target_data.camera;
+  const Image& target_image = *target_data.image;
+  const double gamma = target_data.huber_gamma;
+  const Eigen::Map<const Quat> rotation_i(host);
+  const Eigen::Map<const Quat> rotation_j(target);
+  const Eigen::Map<const Vec3> t_i(host + 4);
+  const Eigen::Map<const Vec3> t_j(target + 4);
+  const Mat3 R_ji = (rotation_j * rotation_i.conjugate()).toRotationMatrix();
+  const Vec3 t_ji = t_j - R_ji * t_i;
+  const double d = inv_dist;
+  const double b_i = host[8];
+  const double b_j = target[8];
+  const double brightness = std::exp(target[7] - host[7]);
+  const Vec3 d_t_ji = d * t_ji;
+
+  // Three passes: project all pixels, then interpolate all of them (their
+  // independent image loads overlap, which matters as the target image is
+  // usually not in cache), then the residuals and Jacobians.
+  Vec3 Y[kPatternSize];
+  Vec2 uv[kPatternSize];
+  Mat23 J_uv_Y[kPatternSize];
+  // (I, dI/du, dI/dv) with kJacobians, else only I[k][0] is set.
+  Eigen::Vector3f I[kPatternSize];
+  bool valid[kPatternSize];
+  PatchCounts counts;
+  for (int k = 0; k < kPatternSize; ++k) {
+    valid[k] = false;
+    if (!(patch.valid_mask & (1u << k))) {
+      ++counts.num_out_of_image;
+      continue;
+    }
+    const float* f = patch.bearing_host[k];
+    Y[k] = R_ji * Vec3(f[0], f[1], f[2]) + d_t_ji;
+    if (!camera.Project(Y[k], &uv[k], kJacobians ? &J_uv_Y[k] : nullptr)) {
+      ++counts.num_behind_camera;
+      continue;
+    }
+    if (!target_image.InBounds(uv[k].x(), uv[k].y(),
+                               target_data.inbounds_margin)) {
+      ++counts.num_out_of_image;
+      continue;
+    }
+    valid[k] = true;
+    ++counts.num_valid;
+  }
+  for (int k = 0; k < kPatternSize; ++k) {
+    if (!valid[k]) continue;
+    if (kJacobians) {
+      I[k] = target_image.Interpolate(uv[k].x(), uv[k].y());
+    } else {
+      I[k][0] = target_image.InterpolateIntensity(uv[k].x(), uv[k].y());
+    }
+  }
+
+  const Vec3 d_t_i = d * t_i;
+  const Vec3 d_t_j = d * t_j;
+  for (int k = 0; k < kPatternSize; ++k) {
+    if (!valid[k]) {
+      residuals[k] = 0.0;
+      if (!kJacobians) continue;
+      if (J_host != nullptr) {
+        Eigen::Map<RowJacobian>(J_host + k * kFrameAmbientSize).setZero();
+      }
+      if (J_target != nullptr) {
+        Eigen::Map<RowJacobian>(J_target + k * kFrameAmbientSize).setZero();
+      }
+      if (J_inv_dist != nullptr) J_inv_dist[k] = 0.0;
+      continue;
+    }
+    const double host_term = patch.intensity_host[k] - b_i;
+    const double r = (I[k][0] - b_j) - brightness * host_term;
+    const double abs_r = std::abs(r);
+    double f_k = r;
+    double s_k = 1.0;
+    if (abs_r > gamma) {
+      const double root = std::sqrt(gamma * (2.0 * abs_r - gamma));
+      f_k = std::copysign(root, r);
+      s_k = gamma / root;
+    }
+    residuals[k] = sqrt_weight * f_k;
+    if (!kJacobians) continue;
+
+    const double scale = sqrt_weight * s_k;
+    const Eigen::RowVector2d gradient(I[k][1], I[k][2]);
+    const Vec3 w = scale * (gradient * J_uv_Y[k]).transpose();
+    if (J_host != nullptr) {
+      const float* f = patch.bearing_host[k];
+      const Vec3 u = R_ji.transpose() * w;
+      double* row = J_host + k * kFrameAmbientSize;
+      Eigen::Map<Vec3> J_rotation(row);
+      Eigen::Map<Vec3> J_translation(row + 3);
+      J_rotation = u.cross(Vec3(f[0], f[1], f[2]) - d_t_i);
+      J_translation = -d * u;
+      row[6] = scale * brightness * host_term;
+      row[7] = scale * brightness;
+      row[8] = 0.0;
+    }
+    if (J_target != nullptr) {
+      double* row = J_target + k * kFrameAmbientSize;
+      Eigen::Map<Vec3> J_rotation(row);
+      Eigen::Map<Vec3> J_translation(row + 3);
+      J_rotation = (Y[k] - d_t_j).cross(w);
+      J_translation = d * w;
+      row[6] = -scale * brightness * host_term;
+      row[7] = -scale;
+      row[8] = 0.0;
+    }
+    if (J_inv_dist != nullptr) J_inv_dist[k] = w.dot(t_ji);
+  }
+  return counts;
+}
+
+}  // namespace
+
+std::string ToString(PhotometricJacobians jacobians) {
+  switch (jacobians) {
+    case PhotometricJacobians::kAnalytic:
+      return "analytic";
+    case PhotometricJacobians::kAutodiff:
+      return "autodiff";
+  }
+  return "unknown";
+}
+
+bool FromString(const std::string& name, PhotometricJacobians* jacobians) {
+  return EnumFromName(
+      name, {PhotometricJacobians::kAnalytic, PhotometricJacobians::kAutodiff},
+      jacobians);
+}
+
+bool PhotometricOptions::Check(std::string* why) const {
+  if (!(std::isfinite(huber_gamma) && huber_gamma > 0.0)) {
+    *why = "huber_gamma must be a positive number of grey levels, got " +
+           std::to_string(huber_gamma);
+    return false;
+  }
+  if (!(std::isfinite(target_margin_px) && target_margin_px >= 1.0)) {
+    *why = "target_margin_px must be at least 1 (bilinear interpolation needs "
+           "one pixel), got " +
+           std::to_string(target_margin_px);
+    return false;
+  }
+  return true;
+}
+
+HostPatch MakeHostPatch(const Camera& camera, const Image& host_image,
+                        const Eigen::Vector2d& uv_host) {
+  HostPatch patch;
+  for (int k = 0; k < kPatternSize; ++k) {
+    const Vec2 uv = uv_host + Vec2(kPattern[k][0], kPattern[k][1]);
+    Vec3 bearing;
+    if (!host_image.InBounds(uv.x(), uv.y(), 0.0) ||
+        !camera.Unproject(uv, &bearing)) {
+      continue;
+    }
+    for (int c = 0; c < 3; ++c) {
+      patch.bearing_host[k][c] = static_cast<float>(bearing[c]);
+    }
+    patch.intensity_host[k] = host_image.InterpolateIntensity(uv.x(), uv.y());
+    patch.valid_mask |= static_cast<uint8_t>(1u << k);
+  }
+  return patch;
+}
+
+PhotometricTarget::PhotometricTarget(const Camera* camera, const Image* image,
+                                     const PhotometricOptions& options,
+                                     PhotometricStats* stats)
+    : camera(camera),
+      image(image),
+      stats(stats),
+      huber_gamma(options.huber_gamma),
+      inbounds_margin(options.target_margin_px - 1.0) {
+  std::string why;
+  if (!options.Check(&why)) {
+    throw std::invalid_argument("PhotometricOptions: " + why);
+  }
+  if (camera == nullptr) {
+    throw std::invalid_argument("photometric residual: null camera");
+  }
+}
+
+PhotometricBlockData::PhotometricBlockData(const HostPatch* patch,
+                                           const PhotometricTarget* target,
+                                           double weight)
+    : patch(patch), target(target), sqrt_weight(std::sqrt(weight)) {
+  if (patch == nullptr || target == nullptr || target->image == nullptr) {
+    throw std::invalid_argument(
+        "photometric residual: host patch, target and target image must be "
+        "non-null");
+  }
+  if (!(std::isfinite(weight) && weight > 0.0)) {
+    throw std::invalid_argument(
+        "photometric residual: weight must be positive, got " +
+        std::to_string(weight));
+  }
+}
+
+namespace photometric_internal {
+
+void CountInvalid(PhotometricStats* stats, int num_out_of_image,
+                  int num_behind_camera) {
+  if (stats == nullptr) return;
+  if (num_out_of_image > 0) {
+    stats->num_out_of_image.fetch_add(num_out_of_image,
+                                      std::memory_order_relaxed);
+  }
+  if (num_behind_camera > 0) {
+    stats->num_behind_camera.fetch_add(num_behind_camera,
+                                       std::memory_order_relaxed);
+  }
+}
+
+}  // namespace photometric_internal
+
+bool PhotometricCostFunction::Evaluate(double const* const* parameters,
+                                       double* residuals,
+                                       double** jacobians) const {
+  const PatchCounts counts =
+      jacobians != nullptr
+          ? EvaluatePatch<true>(*data_.patch, *data_.target, data_.sqrt_weight,
+                                parameters[0], parameters[1], parameters[2][0],
+                                residuals, jacobians[0], jacobians[1],
+                                jacobians[2])
+          : EvaluatePatch<false>(*data_.patch, *data_.target,
+                                 data_.sqrt_weight, parameters[0],
+                                 parameters[1], parameters[2][0], residuals,
+                                 nullptr, nullptr, nullptr);
+  photometric_internal::CountInvalid(data_.target->stats,
+                                     counts.num_out_of_image,
+                                     counts.num_behind_camera);
+  return true;
+}
+
+ceres::CostFunction* PhotometricAutoDiffCost::Create(
+    const HostPatch* patch, const PhotometricTarget* target, double weight) {
+  return new ceres::AutoDiffCostFunction<PhotometricAutoDiffCost, kPatternSize,
+                                         kFrameAmbientSize, kFrameAmbientSize,
+                                         1>(new PhotometricAutoDiffCost(
+      PhotometricBlockData(patch, target, weight)));
+}
+
+ceres::CostFunction* CreatePhotometricCostFunction(
+    const HostPatch* patch, const PhotometricTarget* target, double weight,
+    PhotometricJacobians jacobians) {
+  switch (jacobians) {
+    case PhotometricJacobians::kAnalytic:
+      return new PhotometricCostFunction(patch, target, weight);
+    case PhotometricJacobians::kAutodiff:
+      return PhotometricAutoDiffCost::Create(patch, target, weight);
+  }
+  throw std::invalid_argument("unknown PhotometricJacobians value");
+}
+
+ceres::Manifold* CreateFrameManifold(PhotometricJacobians jacobians) {
+  switch (jacobians) {
+    case PhotometricJacobians::kAnalytic:
+      return new FrameManifold;
+    case PhotometricJacobians::kAutodiff:
+      return new TrueFrameManifold;
+  }
+  throw std::invalid_argument("unknown PhotometricJacobians value");
+}
+
+PhotometricCostSummary EvaluatePhotometricCost(
+    const Camera& camera, const std::vector<const Image*>& images,
+    const std::vector<FrameParameters>& frames,
+    const std::vector<HostPatch>& patches, const std::vector<double>& inv_dist,
+    const std::vector<PhotometricObservation>& observations,
+    const PhotometricOptions& options, int num_threads) {
+  std::string why;
+  if (!options.Check(&why)) {
+    throw std::invalid_argument("PhotometricOptions: " + why);
+  }
+  if (images.size() != frames.size() || patches.size() != inv_dist.size() ||
+      num_threads < 1) {
+    throw std::invalid_argument(
+        "EvaluatePhotometricCost: need images.size() == frames.size(), "
+        "patches.size() == inv_dist.size() and num_threads >= 1");
+  }
+  const auto num_frames = static_cast<int64_t>(frames.size());
+  const auto num_points = static_cast<int64_t>(patches.size());
+  for (size_t n = 0; n < observations.size(); ++n) {
+    const PhotometricObservation& obs = observations[n];
+    if (obs.host < 0 || obs.host >= num_frames || obs.target < 0 ||
+        obs.target >= num_frames || obs.point < 0 || obs.point >= num_points ||
+        images[obs.target] == nullptr ||
+        !(std::isfinite(obs.weight) && obs.weight > 0.0)) {
+      throw std::invalid_argument(
+          "EvaluatePhotometricCost: observation " + std::to_string(n) +
+          " has an index out of range, no target image or a non-positive "
+          "weight");
+    }
+  }
+
+  std::vector<PhotometricTarget> targets;
+  targets.reserve(images.size());
+  for (const Image* image : images) {
+    targets.emplace_back(&camera, image, options);
+  }
+  const size_t num_chunks =
+      std::min<size_t>(static_cast<size_t>(num_threads),
+                       std::max<size_t>(observations.size(), 1));
+  std::vector<PhotometricCostSummary> partial(num_chunks);
+  auto evaluate_chunk = [&](size_t chunk) {
+    const size_t begin = observations.size() * chunk / num_chunks;
+    const size_t end = observations.size() * (chunk + 1) / num_chunks;
+    PhotometricCostSummary& sum = partial[chunk];
+    double residuals[kPatternSize];
+    for (size_t n = begin; n < end; ++n) {
+      const PhotometricObservation& obs = observations[n];
+      const PatchCounts counts = EvaluatePatch<false>(
+          patches[obs.point], targets[obs.target], std::sqrt(obs.weight),
+          frames[obs.host].data(), frames[obs.target].data(),
+          inv_dist[obs.point], residuals, nullptr, nullptr, nullptr);
+      for (double f : residuals) sum.cost += f * f;
+      sum.num_valid += counts.num_valid;
+      sum.num_out_of_image += counts.num_out_of_image;
+      sum.num_behind_camera += counts.num_behind_camera;
+    }
+  };
+  std::vector<std::thread> workers;
+  for (size_t chunk = 1; chunk < num_chunks; ++chunk) {
+    workers.emplace_back(evaluate_chunk, chunk);
+  }
+  evaluate_chunk(0);
+  for (std::thread& worker : workers) worker.join();
+
+  PhotometricCostSummary total;
+  for (const PhotometricCostSummary& sum : partial) {
+    total.cost += sum.cost;
+    total.num_valid += sum.num_valid;
+    total.num_out_of_image += sum.num_out_of_image;
+    total.num_behind_camera += sum.num_behind_camera;
+  }
+  return total;
+}
+
+}  // namespace dpba

@@ -1,0 +1,90 @@
+#include "common/stages/pba.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <utility>
+
+#include <spdlog/spdlog.h>
+
+
+namespace dpba {
+
+bool PbaOptions::Check(std::string* why) const {
+  if (max_iterations < 1) {
+    *why = "max_iterations must be >= 1";
+  } else if (!(function_tolerance >= 0.0 && gradient_tolerance >= 0.0 &&
+               parameter_tolerance >= 0.0)) {
+    *why = "function_tolerance, gradient_tolerance and parameter_tolerance "
+           "must be >= 0";
+  } else if (num_threads < 1) {
+    *why = "num_threads must be >= 1";
+  } else if (!(initial_trust_region_radius > 0.0)) {
+    *why = "initial_trust_region_radius must be > 0";
+  } else if (!(min_inv_dist > 0.0)) {
+    *why = "min_inv_dist must be > 0";
+  } else {
+    return true;
+  }
+  return false;
+}
+
+PbaResult RunPba(const PbaOptions& options,
+                 const PhotometricOptions& photometric_options,
+                 const std::vector<Image>& images, Map* map,
+                 const PbaIterationCallback& on_iteration) {
+  std::string why;
+  if (!options.Check(&why)) throw std::invalid_argument("PbaOptions: " + why);
+  map->RebuildIndex();
+  PhotometricProblemData data = MakeCentralProblemData(*map, images);
+  std::vector<const Image*> image_pointers(images.size());
+  for (size_t i = 0; i < images.size(); ++i) image_pointers[i] = &images[i];
+
+  PbaResult result;
+  result.num_frames = static_cast<int64_t>(data.frames.size());
+  result.num_points = static_cast<int64_t>(data.inv_dist.size());
+  result.num_observations = static_cast<int64_t>(data.observations.size());
+  PhotometricProblem problem(std::move(data), std::move(image_pointers),
+                             photometric_options, options.min_inv_dist);
+
+  PhotometricSolveOptions solve_options;
+  solve_options.max_iterations = options.max_iterations;
+  solve_options.initial_trust_region_radius =
+      options.initial_trust_region_radius;
+  solve_options.function_tolerance = options.function_tolerance;
+  solve_options.gradient_tolerance = options.gradient_tolerance;
+  solve_options.parameter_tolerance = options.parameter_tolerance;
+  solve_options.num_threads = options.num_threads;
+  solve_options.linear_solver = options.linear_solver;
+  solve_options.sparse_library = options.sparse_library;
+
+  spdlog::info("pba: {} frames, {} points, {} observations", result.num_frames,
+               result.num_points, result.num_observations);
+  result.summary = problem.Solve(
+      solve_options, [&on_iteration](const PhotometricIterationRecord& record,
+                                     const PhotometricProblem& current) {
+        spdlog::info("pba iteration {}: cost {:.6e} step {:.3e} {} radius "
+                     "{:.3e} time {:.2f} s",
+                     record.iteration, record.cost, record.step_norm,
+                     record.iteration == 0
+                         ? "initial"
+                         : (record.successful ? "accepted" : "rejected"),
+                     record.trust_region_radius, record.time_seconds);
+        if (on_iteration) on_iteration(record, current);
+      });
+  const PhotometricSolveSummary& summary = result.summary;
+  spdlog::info("pba: cost {:.6e} -> {:.6e} in {} iterations ({} successful), "
+               "{:.2f} s: {}",
+               summary.initial_photometric_cost, summary.final_photometric_cost,
+               summary.num_iterations, summary.num_successful_iterations,
+               summary.total_seconds, summary.message);
+
+  for (size_t i = 0; i < map->frames.size(); ++i) {
+    SetFrameState(problem.frames()[i], &map->frames[i]);
+  }
+  for (size_t q = 0; q < map->points.size(); ++q) {
+    map->points[q].inv_dist_host = problem.inv_dist()[q];
+  }
+  return result;
+}
+
+}  // namespace dpba

@@ -1,0 +1,76 @@
+// The central photometric bundle adjustment (pba, paper sec. 3.4 and 5):
+// all frames, points and observations of a map in one Ceres problem with
+// weight 1 and no penalties, solved by LM until convergence ("for our
+// central pba we let LM converge", sec. 5).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "common/geometry/image.h"
+#include "common/map/map.h"
+#include "common/photometric/map_problem.h"
+#include "common/photometric/photometric_problem.h"
+#include "common/photometric/photometric_residual.h"
+
+namespace dpba {
+
+// Config section `pba`. Tolerances are Ceres' defaults, with its meaning:
+// stop when |Δcost| / cost < function_tolerance, when the max-norm of the
+// projected gradient < gradient_tolerance, or when the step is smaller than
+// parameter_tolerance × (|x| + parameter_tolerance).
+struct PbaOptions {
+  int max_iterations = 100;             // LM iterations, >= 1
+  double function_tolerance = 1e-6;     // relative cost change, >= 0
+  double gradient_tolerance = 1e-10;    // max-norm of the gradient, >= 0
+  double parameter_tolerance = 1e-8;    // relative step size, >= 0
+  int num_threads = 1;                  // Jacobian evaluation threads, >= 1
+  LinearSolver linear_solver = LinearSolver::kSparseSchur;
+  SparseLibrary sparse_library = SparseLibrary::kEigen;  // for sparse_schur
+  double initial_trust_region_radius = 1e4;  // 1/λ, > 0 (Ceres' default)
+  double min_inv_dist = 1e-6;  // 1/m, lower bound of d_q, > 0
+
+  template <class Visitor>
+  void VisitFields(Visitor& v) {
+    v("max_iterations", &max_iterations, "LM iterations, >= 1");
+    v("function_tolerance", &function_tolerance,
+      "relative cost change that stops LM, >= 0");
+    v("gradient_tolerance", &gradient_tolerance,
+      "max-norm of the gradient that stops LM, >= 0");
+    v("parameter_tolerance", &parameter_tolerance,
+      "relative step size that stops LM, >= 0");
+    v("num_threads", &num_threads, "threads for the Jacobian evaluation, >= 1");
+    v("linear_solver", &linear_solver, "sparse_schur | iterative_schur");
+    v("sparse_library", &sparse_library,
+      "eigen | suite_sparse: factors sparse_schur's reduced camera system");
+    v("initial_trust_region_radius", &initial_trust_region_radius,
+      "initial LM trust-region radius 1/lambda, > 0");
+    v("min_inv_dist", &min_inv_dist,
+      "1/m, lower bound of the inverse distances, > 0");
+  }
+  bool Check(std::string* why) const;
+};
+
+struct PbaResult {
+  PhotometricSolveSummary summary;  // costs in eq. (1) units
+  int64_t num_frames = 0;
+  int64_t num_points = 0;
+  int64_t num_observations = 0;
+};
+
+// Called after every LM iteration (iteration 0 is the initial state) with
+// the iteration record and the problem at its current state.
+using PbaIterationCallback = PhotometricIterationCallback;
+
+// Builds the central problem of `map` (images[k] belongs to map->frames[k]),
+// solves it, and writes the refined poses, a, b and inverse distances back
+// into `map`. Logs one INFO line per LM iteration. on_iteration may be
+// empty. Throws std::invalid_argument on failed options, an image count
+// mismatch, or an observation that names an unknown point or frame.
+PbaResult RunPba(const PbaOptions& options,
+                 const PhotometricOptions& photometric_options,
+                 const std::vector<Image>& images, Map* map,
+                 const PbaIterationCallback& on_iteration = {});
+
+}  // namespace dpba

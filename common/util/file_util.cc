@@ -1,0 +1,186 @@
+#include "common/util/file_util.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <system_error>
+
+#include "common/util/error.h"
+
+namespace dpba {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Trim(const std::string& text) {
+  const size_t begin = text.find_first_not_of(" \t");
+  if (begin == std::string::npos) return "";
+  const size_t end = text.find_last_not_of(" \t");
+  return text.substr(begin, end - begin + 1);
+}
+
+std::vector<std::string> SplitFields(const std::string& line, char delimiter) {
+  std::vector<std::string> fields;
+  if (delimiter == ' ') {
+    std::istringstream stream(line);
+    for (std::string field; stream >> field;) fields.push_back(field);
+    return fields;
+  }
+  size_t begin = 0;
+  while (true) {
+    const size_t end = line.find(delimiter, begin);
+    fields.push_back(Trim(line.substr(begin, end - begin)));
+    if (end == std::string::npos) return fields;
+    begin = end + 1;
+  }
+}
+
+}  // namespace
+
+void WriteFileAtomic(const std::string& path, const std::string& content) {
+  const fs::path parent = fs::path(path).parent_path();
+  if (!parent.empty()) CreateDirectories(parent.string());
+  std::string temp_path;
+  int fd = -1;
+  do {
+    temp_path = FreshSiblingPath(path, "tmp");
+    fd = open(temp_path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  } while (fd < 0 && errno == EEXIST);
+  if (fd < 0) {
+    ThrowInputError(path, 0, "",
+                    std::string("cannot create a temporary file: ") +
+                        std::strerror(errno));
+  }
+  int error = 0;
+  for (size_t written = 0; written < content.size() && error == 0;) {
+    const ssize_t n =
+        write(fd, content.data() + written, content.size() - written);
+    if (n >= 0) {
+      written += static_cast<size_t>(n);
+    } else if (errno != EINTR) {
+      error = errno;
+    }
+  }
+  if (error == 0 && fsync(fd) != 0) error = errno;
+  if (close(fd) != 0 && error == 0) error = errno;
+  if (error == 0 && std::rename(temp_path.c_str(), path.c_str()) != 0) {
+    error = errno;
+  }
+  if (error != 0) {
+    unlink(temp_path.c_str());
+    ThrowInputError(path, 0, "", std::string("cannot write: ") +
+                                     std::strerror(error));
+  }
+}
+
+void CreateDirectories(const std::string& path) {
+  std::error_code error;
+  fs::create_directories(path, error);
+  if (error) {
+    ThrowInputError(path, 0, "", "cannot create directory: " + error.message());
+  }
+}
+
+std::string FreshSiblingPath(const std::string& path, const std::string& tag) {
+  static std::atomic<unsigned> counter{0};
+  while (true) {
+    std::string candidate = path + "." + tag + "-" + std::to_string(getpid()) +
+                            "-" + std::to_string(counter++);
+    if (!fs::exists(candidate)) return candidate;
+  }
+}
+
+std::vector<TextRow> ReadTextRows(const std::string& path, char delimiter,
+                                  char comment) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) ThrowInputError(path, 0, "", "cannot open file");
+  std::vector<TextRow> rows;
+  std::string line;
+  for (int number = 1; std::getline(file, line); ++number) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::string trimmed = Trim(line);
+    if (trimmed.empty() || (comment != '\0' && trimmed.front() == comment)) {
+      continue;
+    }
+    rows.push_back({number, SplitFields(line, delimiter)});
+  }
+  if (file.bad()) ThrowInputError(path, 0, "", "read error");
+  return rows;
+}
+
+RowParser::RowParser(const std::string& file, const TextRow& row,
+                     const std::vector<std::string>& columns,
+                     size_t num_required)
+    : file_(file), row_(row), columns_(columns) {
+  const size_t n = row.fields.size();
+  if (n > columns.size()) {
+    Fail("column " + std::to_string(columns.size() + 1),
+         "extra field; expected " + std::to_string(columns.size()) +
+             " fields, got " + std::to_string(n));
+  }
+  if (n < columns.size() && n != num_required) {
+    Fail(n, "missing; expected " + std::to_string(columns.size()) +
+                " fields, got " + std::to_string(n));
+  }
+}
+
+double RowParser::Double(size_t col) const {
+  const std::string& text = row_.fields[col];
+  double value = 0.0;
+  const std::from_chars_result result =
+      std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || result.ec != std::errc() ||
+      result.ptr != text.data() + text.size()) {
+    Fail(col, "expected a number, got '" + text + "'");
+  }
+  if (!std::isfinite(value)) Fail(col, "must be finite, got '" + text + "'");
+  return value;
+}
+
+int64_t RowParser::Id(size_t col) const {
+  const std::string& text = row_.fields[col];
+  int64_t value = 0;
+  const std::from_chars_result result =
+      std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || result.ec != std::errc() ||
+      result.ptr != text.data() + text.size() || value < 0) {
+    Fail(col, "expected a non-negative integer, got '" + text + "'");
+  }
+  return value;
+}
+
+void RowParser::Fail(size_t col, const std::string& message) const {
+  Fail(columns_[col], message);
+}
+
+void RowParser::Fail(const std::string& field,
+                     const std::string& message) const {
+  ThrowInputError(file_, row_.line, field, message);
+}
+
+// Without a precision, std::to_chars gives the shortest text that reads back
+// exactly. 400 characters hold even a fixed-format DBL_MAX (309 digits).
+// Adding +0.0 turns -0 into +0 and leaves every other value alone.
+std::string FormatDouble(double value) {
+  char buffer[400];
+  return std::string(
+      buffer, std::to_chars(buffer, buffer + sizeof(buffer), value + 0.0).ptr);
+}
+
+std::string FormatFixed(double value) {
+  char buffer[400];
+  const std::to_chars_result result =
+      std::to_chars(buffer, buffer + sizeof(buffer), value + 0.0,
+                    std::chars_format::fixed);
+  return std::string(buffer, result.ptr);
+}
+
+}  // namespace dpba

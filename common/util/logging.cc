@@ -1,0 +1,48 @@
+#include "common/util/logging.h"
+
+#include <utility>
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+namespace dpba {
+namespace {
+
+bool ParseLevel(const std::string& name, spdlog::level::level_enum* level) {
+  static const std::pair<const char*, spdlog::level::level_enum> kLevels[] = {
+      {"trace", spdlog::level::trace}, {"debug", spdlog::level::debug},
+      {"info", spdlog::level::info},   {"warn", spdlog::level::warn},
+      {"error", spdlog::level::err}};
+  for (const auto& [level_name, value] : kLevels) {
+    if (name == level_name) {
+      *level = value;
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+bool LoggingOptions::Check(std::string* why) const {
+  spdlog::level::level_enum unused;
+  if (!ParseLevel(level, &unused)) {
+    *why = "unknown log level '" + level +
+           "' (expected trace, debug, info, warn or error)";
+    return false;
+  }
+  return true;
+}
+
+void SetupLogging(const std::string& role, int rank,
+                  const LoggingOptions& options) {
+  auto logger = spdlog::stderr_color_mt(role + std::to_string(rank));
+  logger->set_pattern("[%H:%M:%S.%e] [" + role + " " + std::to_string(rank) +
+                      "] [%^%l%$] %v");
+  spdlog::level::level_enum level = spdlog::level::info;
+  ParseLevel(options.level, &level);
+  logger->set_level(level);
+  spdlog::set_default_logger(logger);
+}
+
+}  // namespace dpba

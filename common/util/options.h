@@ -1,0 +1,239 @@
+// Options structs and their YAML form (DESIGN.md "Options").
+//
+// Every component's XxxOptions has in-class defaults, a comment per field,
+//   template <class Visitor> void VisitFields(Visitor& v) {
+//     v("key", &field, "unit, range, meaning"); ...
+//   }
+//   bool Check(std::string* why) const;
+// Fields are bool, int, int64_t, double, std::string, std::vector<double>,
+// an enum with ToString/FromString overloads found by ADL, or a nested
+// options struct (a YAML mapping). LoadOptions rejects unknown keys, wrong
+// types and failed Check() with an InputError naming file, line and key.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <sstream>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "common/util/error.h"
+#include "common/util/file_util.h"
+
+namespace dpba {
+
+// The 1-based line of a YAML node, 0 when unknown.
+inline int YamlLine(const YAML::Node& node) {
+  return node.Mark().line >= 0 ? node.Mark().line + 1 : 0;
+}
+
+// Reads a scalar node into *value (bool, numbers, strings, and enums with
+// FromString found by ADL); throws an InputError naming file, line and key on
+// a wrong type, an unknown enum value or a non-finite number.
+template <class T>
+void ReadYamlScalar(const YAML::Node& node, const std::string& file,
+                const std::string& key, T* value) {
+  if (!node.IsScalar()) {
+    ThrowInputError(file, YamlLine(node), key, "expected a scalar value");
+  }
+  if constexpr (std::is_same_v<T, std::string>) {
+    *value = node.Scalar();
+  } else if constexpr (std::is_enum_v<T>) {
+    if (!FromString(node.Scalar(), value)) {
+      ThrowInputError(file, YamlLine(node), key,
+                      "unknown value '" + node.Scalar() + "'");
+    }
+  } else {
+    try {
+      *value = node.as<T>();
+    } catch (const YAML::Exception&) {
+      const char* type = std::is_same_v<T, bool>            ? "a boolean"
+                         : std::is_floating_point_v<T>       ? "a number"
+                                                             : "an integer";
+      ThrowInputError(file, YamlLine(node), key,
+                      std::string("expected ") + type + ", got '" +
+                          node.Scalar() + "'");
+    }
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!std::isfinite(*value)) {
+        ThrowInputError(file, YamlLine(node), key, "must be finite");
+      }
+    }
+  }
+}
+
+namespace options_internal {
+
+// Detects `VisitFields` by a probe visitor that accepts anything.
+struct ProbeVisitor {
+  template <class F>
+  void operator()(const char*, F*, const char*) {}
+};
+template <class T, class = void>
+struct HasVisitFields : std::false_type {};
+template <class T>
+struct HasVisitFields<T, std::void_t<decltype(std::declval<T&>().VisitFields(
+                             std::declval<ProbeVisitor&>()))>>
+    : std::true_type {};
+
+class LoadVisitor {
+ public:
+  LoadVisitor(const YAML::Node& node, std::string file, std::string prefix)
+      : node_(node), file_(std::move(file)), prefix_(std::move(prefix)) {}
+
+  template <class F>
+  void operator()(const char* name, F* field, const char* /*description*/) {
+    known_.push_back(name);
+    const YAML::Node child = node_[name];
+    if (!child) return;
+    const std::string key = prefix_ + name;
+    if constexpr (HasVisitFields<F>::value) {
+      if (!child.IsMap()) {
+        ThrowInputError(file_, YamlLine(child), key, "expected a mapping");
+      }
+      LoadVisitor nested(child, file_, key + ".");
+      field->VisitFields(nested);
+      nested.RejectUnknownKeys();
+      std::string why;
+      if (!field->Check(&why)) ThrowInputError(file_, YamlLine(child), key, why);
+    } else if constexpr (std::is_same_v<F, std::vector<double>>) {
+      if (!child.IsSequence()) {
+        ThrowInputError(file_, YamlLine(child), key, "expected a list");
+      }
+      field->clear();
+      for (size_t i = 0; i < child.size(); ++i) {
+        double x = 0.0;
+        ReadYamlScalar(child[i], file_, key + "[" + std::to_string(i) + "]", &x);
+        field->push_back(x);
+      }
+    } else {
+      ReadYamlScalar(child, file_, key, field);
+    }
+  }
+
+  void RejectUnknownKeys() const {
+    for (const auto& entry : node_) {
+      const std::string name = entry.first.Scalar();
+      bool found = false;
+      for (const std::string& k : known_) found = found || k == name;
+      if (!found) {
+        std::string expected;
+        for (const std::string& k : known_) {
+          expected += (expected.empty() ? "" : ", ") + k;
+        }
+        ThrowInputError(file_, YamlLine(entry.first), prefix_ + name,
+                        "unknown key (expected one of: " + expected + ")");
+      }
+    }
+  }
+
+ private:
+  const YAML::Node& node_;
+  std::string file_;
+  std::string prefix_;
+  std::vector<std::string> known_;
+};
+
+class SaveVisitor {
+ public:
+  explicit SaveVisitor(YAML::Emitter* out) : out_(out) {}
+
+  template <class F>
+  void operator()(const char* name, F* field, const char* description) {
+    *out_ << YAML::Key << name;
+    if constexpr (HasVisitFields<F>::value) {
+      *out_ << YAML::Value << YAML::BeginMap;
+      field->VisitFields(*this);
+      *out_ << YAML::EndMap;
+    } else {
+      *out_ << YAML::Value;
+      if constexpr (std::is_enum_v<F>) {
+        *out_ << ToString(*field);
+      } else if constexpr (std::is_same_v<F, std::vector<double>>) {
+        *out_ << YAML::Flow << *field;
+      } else if constexpr (std::is_floating_point_v<F>) {
+        *out_ << FormatDouble(*field);
+      } else {
+        *out_ << *field;
+      }
+      *out_ << YAML::Comment(description);
+    }
+  }
+
+ private:
+  YAML::Emitter* out_;
+};
+
+// Sets root[path[i]][path[i+1]]... = value, creating mappings on the way.
+inline void SetPath(YAML::Node node, const std::vector<std::string>& path,
+                    size_t i, const YAML::Node& value) {
+  if (i + 1 == path.size()) {
+    node[path[i]] = value;
+    return;
+  }
+  if (!node[path[i]].IsMap()) node[path[i]] = YAML::Node(YAML::NodeType::Map);
+  SetPath(node[path[i]], path, i + 1, value);
+}
+
+}  // namespace options_internal
+
+// Loads the keys of `node` into `options`, then runs options->Check().
+// `file` and `prefix` ("section.") only shape the error messages.
+template <class Options>
+void LoadOptions(const YAML::Node& node, const std::string& file,
+                 const std::string& prefix, Options* options) {
+  if (!node.IsMap()) {
+    ThrowInputError(file, YamlLine(node), prefix,
+                    "expected a mapping");
+  }
+  options_internal::LoadVisitor visitor(node, file, prefix);
+  options->VisitFields(visitor);
+  visitor.RejectUnknownKeys();
+  std::string why;
+  if (!options->Check(&why)) {
+    ThrowInputError(file, YamlLine(node),
+                    prefix.empty() ? "config" : prefix.substr(0, prefix.size() - 1),
+                    why);
+  }
+}
+
+// Applies "a.b.c=value" overrides (value parsed as YAML) to `options`, then
+// runs Check(). `source` names where they came from (e.g. "command line").
+template <class Options>
+void ApplyOverrides(const std::vector<std::string>& assignments,
+                    const std::string& source, Options* options) {
+  YAML::Node root(YAML::NodeType::Map);
+  for (const std::string& assignment : assignments) {
+    const size_t eq = assignment.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      ThrowInputError(source, 0, assignment, "expected key=value");
+    }
+    YAML::Node value;
+    try {
+      value = YAML::Load(assignment.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+      ThrowInputError(source, 0, assignment.substr(0, eq), e.what());
+    }
+    std::vector<std::string> path;
+    std::stringstream key(assignment.substr(0, eq));
+    for (std::string part; std::getline(key, part, '.');) path.push_back(part);
+    options_internal::SetPath(root, path, 0, value);
+  }
+  LoadOptions(root, source, "", options);
+}
+
+// The options as YAML, every field written out with its description.
+template <class Options>
+std::string OptionsToYaml(Options& options) {
+  YAML::Emitter out;
+  out << YAML::BeginMap;
+  options_internal::SaveVisitor visitor(&out);
+  options.VisitFields(visitor);
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+}  // namespace dpba
