@@ -9,7 +9,7 @@ packages=(
   libopencv-dev
   libopenmpi-dev openmpi-bin
   libcereal-dev libspdlog-dev libyaml-cpp-dev nlohmann-json3-dev
-  libgtest-dev libgmock-dev
+  libgtest-dev libgmock-dev libcli11-dev clang-format
   liblemon-dev libmetis-dev
   python3 python3-matplotlib
 )
