@@ -1,11 +1,22 @@
 #include "master/config.h"
 
+#include <algorithm>
 #include <filesystem>
 
+#include "common/util/enum_names.h"
 #include "common/util/error.h"
 #include "common/util/options.h"
 
 namespace dpba {
+
+std::string ToString(PointsColour colour) {
+  return colour == PointsColour::kIntensity ? "intensity" : "cluster";
+}
+
+bool FromString(const std::string& name, PointsColour* colour) {
+  return EnumFromName(name, {PointsColour::kIntensity, PointsColour::kCluster},
+                      colour);
+}
 
 bool RunConfig::Check(std::string* why) const {
   if (map.empty()) {
@@ -19,7 +30,9 @@ bool RunConfig::Check(std::string* why) const {
   return true;
 }
 
-RunConfig LoadRunConfig(const std::string& path) {
+RunConfig LoadRunConfig(const std::string& path,
+                        const std::vector<std::string>& overrides,
+                        std::vector<std::string>* given_keys) {
   namespace fs = std::filesystem;
   if (!fs::is_regular_file(path)) {
     ThrowInputError(path, 0, "", "config file not found");
@@ -32,10 +45,22 @@ RunConfig LoadRunConfig(const std::string& path) {
   }
   if (!root.IsMap()) ThrowInputError(path, 1, "", "expected a YAML mapping");
   RunConfig config;
-  LoadOptions(root, path, "", &config);
-  const fs::path base = fs::absolute(path).parent_path();
-  config.map = (base / config.map).lexically_normal().string();
-  config.output = (base / config.output).lexically_normal().string();
+  LoadOptions(root, path, "", &config, given_keys);
+  std::vector<std::string> overridden;
+  if (!overrides.empty()) ApplyOverrides(overrides, "--set", &config, &overridden);
+  const auto resolve = [&](const std::string& key, const std::string& value) {
+    const bool from_command_line =
+        std::find(overridden.begin(), overridden.end(), key) != overridden.end();
+    const fs::path base = from_command_line
+                              ? fs::current_path()
+                              : fs::absolute(path).parent_path();
+    return (base / value).lexically_normal().string();
+  };
+  config.map = resolve("map", config.map);
+  config.output = resolve("output", config.output);
+  if (given_keys) {
+    given_keys->insert(given_keys->end(), overridden.begin(), overridden.end());
+  }
   return config;
 }
 

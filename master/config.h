@@ -1,23 +1,31 @@
-// The run's config file (MAP_FORMAT.md "The run's config"): `map:` names the
-// input map, `output:` the output folder, every other key belongs to the
-// options struct of one component.
+// The run's config file (docs/map_format.md "The run's config"): `map:`
+// names the input map, `output:` the output folder, every other key belongs
+// to the options struct of one component (docs/config.md lists them all).
 #pragma once
 
 #include <string>
+#include <vector>
 
-#include "common/stages/augmentation.h"
-#include "common/partition/clustering.h"
 #include "common/map/evaluation.h"
-#include "common/util/logging.h"
+#include "common/partition/clustering.h"
+#include "common/photometric/photometric_residual.h"
+#include "common/stages/augmentation.h"
 #include "common/stages/pba.h"
 #include "common/stages/pgo.h"
-#include "common/photometric/photometric_residual.h"
+#include "common/util/logging.h"
 
 namespace dpba {
+
+// The colour of each landmark in points.ply.
+enum class PointsColour { kIntensity, kCluster };
+// "intensity" | "cluster"; FromString is false on unknown.
+std::string ToString(PointsColour colour);
+bool FromString(const std::string& name, PointsColour* colour);
 
 struct RunConfig {
   std::string map;     // input map directory (relative to the config file)
   std::string output;  // output directory (relative to the config file)
+  PointsColour points_colour = PointsColour::kIntensity;
   LoggingOptions logging;
   AteOptions evaluation;
   PgoOptions pgo;
@@ -30,6 +38,9 @@ struct RunConfig {
   void VisitFields(Visitor& v) {
     v("map", &map, "input map directory (map format version 1)");
     v("output", &output, "output directory, created if missing");
+    v("points_colour", &points_colour,
+      "intensity | cluster: colour of the landmarks in points.ply (grey "
+      "level at the host pixel, or the owning cluster)");
     v("logging", &logging, "log output");
     v("evaluation", &evaluation, "trajectory evaluation against ground truth");
     v("pgo", &pgo, "Sim(3) pose-graph optimisation (sec. 3.1)");
@@ -43,9 +54,14 @@ struct RunConfig {
   bool Check(std::string* why) const;
 };
 
-// Reads a config file; relative `map` and `output` become paths relative to
-// the config file's directory. Throws InputError naming file, line and key.
-RunConfig LoadRunConfig(const std::string& path);
+// Reads a config file, then applies the "key=value" `overrides` (the
+// command line's --set). A relative `map` or `output` is relative to the
+// config file's directory, or to the working directory when it comes from
+// an override. `given_keys`, when not null, receives every key the file and
+// the overrides set. Throws InputError naming file, line and key.
+RunConfig LoadRunConfig(const std::string& path,
+                        const std::vector<std::string>& overrides = {},
+                        std::vector<std::string>* given_keys = nullptr);
 
 // The effective config as YAML, every default written out.
 std::string RunConfigToYaml(RunConfig config);

@@ -1,10 +1,7 @@
 // dpba_master: `mpirun -np N dpba_master config.yaml`. Rank 0 runs the
 // master, every other rank the worker loop.
 #include <iostream>
-#include <string>
-#include <vector>
 
-#include "common/util/logging.h"
 #include "master/master.h"
 #include "proto/mpi_comm.h"
 #include "worker/worker.h"
@@ -14,10 +11,8 @@ int main(int argc, char** argv) {
     dpba::proto::MpiEnvironment environment(&argc, &argv);
     dpba::proto::Communicator comm;
     if (comm.rank() == 0) {
-      return dpba::RunMaster(std::vector<std::string>(argv + 1, argv + argc),
-                             comm);
+      return dpba::RunMaster(argc, argv, comm);
     }
-    dpba::SetupLogging("worker", comm.rank(), dpba::LoggingOptions{});
     return dpba::RunWorker(comm);
   } catch (const std::exception& e) {
     std::cerr << "dpba_master: fatal: " << e.what() << std::endl;

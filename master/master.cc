@@ -1,33 +1,30 @@
 #include "master/master.h"
 
+#include <algorithm>
 #include <chrono>
-#include <cstdio>
-#include <filesystem>
 #include <iostream>
 
 #include <spdlog/spdlog.h>
 
-#include "master/config.h"
+#include "common/map/map_io.h"
+#include "common/util/cli.h"
 #include "common/util/error.h"
 #include "common/util/file_util.h"
-#include "common/map/map_io.h"
+#include "common/util/options.h"
 #include "common/util/timer.h"
+#include "master/config.h"
+#include "master/outputs.h"
 #include "master/pipeline.h"
 #include "master/run_report.h"
 
 namespace dpba {
 namespace {
 
-constexpr char kUsage[] =
-    "usage: mpirun -np N dpba_master CONFIG.yaml\n"
-    "  N = 1 runs the central solver on rank 0; N > 1 adds N-1 workers.\n"
-    "  CONFIG.yaml names the input map (map:) and the output folder (output:);\n"
-    "  see the README for every key.\n";
-
-class UsageError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+constexpr char kDescription[] =
+    "dpba_master: photometric bundle adjustment of a direct SLAM map.\n"
+    "Run it through MPI: mpirun -np N dpba_master CONFIG.yaml. Rank 0 is the\n"
+    "master; N = 1 runs the central solver, N > 1 adds N-1 workers.\n"
+    "Exit codes: 0 success, 1 bad input or a failed run, 2 usage.";
 
 void SendToAllWorkers(proto::Communicator& comm,
                       const proto::ControlMessage& control) {
@@ -52,43 +49,102 @@ std::vector<proto::WorkerReport> FinishWorkers(proto::Communicator& comm) {
   return reports;
 }
 
-int Run(const std::vector<std::string>& args, proto::Communicator& comm,
+// Warns about keys the config sets that this run does not use.
+void WarnAboutUnusedKeys(const RunConfig& config, int num_workers,
+                         const std::vector<std::string>& given_keys) {
+  const auto unused_because = [&](const std::string& key) -> std::string {
+    const auto in = [&](const char* section) {
+      return key.rfind(std::string(section) + ".", 0) == 0;
+    };
+    if (in("clustering") && num_workers == 0) return "the run has no workers";
+    if (key == "points_colour" &&
+        config.points_colour == PointsColour::kCluster && num_workers == 0) {
+      return "the run has no workers, so no clusters (intensity is used)";
+    }
+    if (in("pgo") && key != "pgo.enabled" && !config.pgo.enabled) {
+      return "pgo.enabled is false";
+    }
+    if (in("augmentation") && key != "augmentation.enabled" &&
+        !config.augmentation.enabled) {
+      return "augmentation.enabled is false";
+    }
+    return "";
+  };
+  for (const std::string& key : given_keys) {
+    const std::string reason = unused_because(key);
+    if (!reason.empty()) spdlog::warn("{} has no effect: {}", key, reason);
+  }
+}
+
+// The help text: the options, then every config key with its default.
+std::string HelpText(const CLI::App& app) {
+  RunConfig defaults;
+  return app.help() + "\nConfig keys (file or --set), with their defaults:\n" +
+         OptionsHelp(defaults);
+}
+
+struct CommandLine {
+  std::string config;
+  std::vector<std::string> overrides;
+  bool print_config = false;
+};
+
+int Run(const CommandLine& command_line, proto::Communicator& comm,
         bool* workers_released) {
   const auto start = std::chrono::steady_clock::now();
-  if (args.size() == 1 && (args[0] == "--help" || args[0] == "-h")) {
-    std::cout << kUsage;
+  std::vector<std::string> given_keys;
+  const RunConfig config =
+      LoadRunConfig(command_line.config, command_line.overrides, &given_keys);
+  if (command_line.print_config) {
+    std::cout << RunConfigToYaml(config);
     *workers_released = true;
     FinishWorkers(comm);
-    return 0;
+    return kExitSuccess;
   }
-  if (args.size() != 1) {
-    throw UsageError("expected exactly one argument, the config file");
-  }
-  const RunConfig config = LoadRunConfig(args[0]);
   SetupLogging("master", 0, config.logging);
-  spdlog::info("dpba_master on {} rank(s); config {}", comm.size(), args[0]);
-
-  CreateDirectories(config.output);
-  WriteFileAtomic(config.output + "/config.yaml", RunConfigToYaml(config));
+  proto::ControlMessage configure;
+  configure.command = proto::Command::kConfigure;
+  configure.log_level = config.logging.level;
+  SendToAllWorkers(comm, configure);
+  const int num_workers = comm.size() - 1;
+  spdlog::info("dpba_master on {} rank(s); config {}", comm.size(),
+               command_line.config);
+  WarnAboutUnusedKeys(config, num_workers, given_keys);
 
   RunReport report;
   report.map_directory = config.map;
   report.alignment = config.evaluation.alignment;
-
+  spdlog::info("reading the map {}", config.map);
   const auto load_start = std::chrono::steady_clock::now();
   Map map = ReadMap(config.map);
   report.map_stats = ComputeMapStats(map);
   spdlog::info("loaded {} keyframes, {} points, {} observations in {:.2f} s",
                report.map_stats.num_frames, report.map_stats.num_points,
                report.map_stats.num_observations, SecondsSince(load_start));
-  const int num_workers = comm.size() - 1;
   if (num_workers > 0) {
     spdlog::warn(
         "the distributed solver is not available yet: rank 0 clusters the "
         "map for {} worker(s), then runs the central pba",
         num_workers);
   }
-  RunPipeline(config, num_workers, &map, &report);
+
+  RunOutputs outputs(config.output);
+  WriteFileAtomic(outputs.Path("config.yaml"), RunConfigToYaml(config));
+  const auto finish_report = [&]() {
+    report.total_time_s = SecondsSince(start);
+    WriteFileAtomic(outputs.Path("metrics.json"), RunReportToJson(report));
+    std::cout << RunReportToTable(report) << std::flush;
+  };
+  try {
+    RunPipeline(config, outputs.staging(), num_workers, &map, &report);
+  } catch (const StageFailure& failure) {
+    report.ranks.push_back(proto::DescribeRank(comm));
+    finish_report();
+    const std::string kept = outputs.Abandon();
+    throw std::runtime_error(std::string(failure.what()) +
+                             "; earlier outputs in " + config.output +
+                             " are untouched, this run's are in " + kept);
+  }
 
   *workers_released = true;
   std::vector<proto::WorkerReport> worker_reports = FinishWorkers(comm);
@@ -96,27 +152,47 @@ int Run(const std::vector<std::string>& args, proto::Communicator& comm,
   for (proto::WorkerReport& worker : worker_reports) {
     report.ranks.push_back(std::move(worker));
   }
-  report.total_time_s = SecondsSince(start);
-  WriteFileAtomic(config.output + "/metrics.json", RunReportToJson(report));
-  std::cout << RunReportToTable(report) << std::flush;
+  finish_report();
+  outputs.Commit();
   spdlog::info("outputs in {}", config.output);
-  return 0;
+  return kExitSuccess;
 }
 
 }  // namespace
 
-int RunMaster(const std::vector<std::string>& args,
-              proto::Communicator& comm) {
+int RunMaster(int argc, char** argv, proto::Communicator& comm) {
+  CLI::App app(kDescription, "dpba_master");
+  app.set_help_flag();  // --help is handled below, to list the config keys
+  bool help = false;
+  CommandLine command_line;
+  app.add_flag("-h,--help", help, "print this help, with every config key");
+  app.add_option("config", command_line.config,
+                 "the run's config file (YAML; keys below)");
+  app.add_option("--set", command_line.overrides,
+                 "override a config key: --set pba.max_iterations=20 (repeat "
+                 "for more keys)")
+      ->type_name("KEY=VALUE");
+  app.add_flag("--print-config", command_line.print_config,
+               "print the effective config (every default written out) and "
+               "exit without running");
+
   bool workers_released = false;
-  int exit_code = 1;
   std::string error;
+  int exit_code = kExitFailure;
   try {
-    return Run(args, comm, &workers_released);
-  } catch (const UsageError& e) {
-    error = std::string(e.what()) + "\n" + kUsage;
-    exit_code = 2;
-  } catch (const InputError& e) {
-    error = e.what();
+    const std::optional<int> parsed = ParseCommandLine(&app, argc, argv);
+    if (parsed || help || command_line.config.empty()) {
+      if (help) std::cout << HelpText(app);
+      if (!parsed && !help) {
+        std::cerr << "dpba_master: the config file is required\n"
+                  << "Run with --help for the options.\n";
+      }
+      exit_code = parsed ? *parsed : help ? kExitSuccess : kExitUsage;
+      workers_released = true;
+      FinishWorkers(comm);
+      return exit_code;
+    }
+    return Run(command_line, comm, &workers_released);
   } catch (const std::exception& e) {
     error = e.what();
   }
@@ -125,7 +201,7 @@ int RunMaster(const std::vector<std::string>& args,
     try {
       SendToAllWorkers(comm, proto::ControlMessage{proto::kProtocolVersion,
                                                    proto::Command::kAbort,
-                                                   error});
+                                                   error, ""});
     } catch (const std::exception& e) {
       std::cerr << "dpba_master: could not stop the workers: " << e.what()
                 << std::endl;

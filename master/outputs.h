@@ -1,7 +1,10 @@
 // Output files of a run besides the trajectories and metrics
-// (MAP_FORMAT.md "Outputs of a run").
+// (docs/map_format.md "Outputs of a run"), and the staging that keeps a
+// failed run from touching the outputs of an earlier one.
 #pragma once
 
+#include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -10,11 +13,41 @@
 
 namespace dpba {
 
+// A run's outputs are written into <output>/.running and moved into
+// <output> only when the run succeeds (Commit), file by file, the refined
+// map/ as a whole. A failed run (Abandon) leaves the earlier outputs as they
+// were and its own in <output>/failed_run.
+class RunOutputs {
+ public:
+  // Creates <output> if needed and an empty staging folder in it (a
+  // leftover from a killed run is removed). Throws InputError naming it.
+  explicit RunOutputs(std::string output);
+
+  const std::string& staging() const { return staging_; }
+  // The staged path of an output, e.g. Path("metrics.json").
+  std::string Path(const std::string& name) const;
+
+  void Commit();
+  // Returns the folder the failed run's outputs went to.
+  std::string Abandon();
+
+ private:
+  std::string output_;
+  std::string staging_;
+};
+
+using Rgb = std::array<uint8_t, 3>;
+
+// Grey levels (0..255, clamped) as colours.
+std::vector<Rgb> GreyColours(const std::vector<double>& intensity_of_point);
+// A distinct colour per cluster index (cycled).
+std::vector<Rgb> ClusterColours(const std::vector<int>& cluster_of_point);
+
 // Writes the landmarks in world coordinates as a binary PLY (x, y, z float;
-// red, green, blue uchar), atomically. `cluster_of_point` (empty: one
-// colour) gives each point's colour index.
+// red, green, blue uchar), atomically; points whose host pixel cannot be
+// unprojected are left out. `colour_of_point` has one entry per map point.
 void WritePointsPly(const std::string& path, const Map& map,
-                    const std::vector<int>& cluster_of_point);
+                    const std::vector<Rgb>& colour_of_point);
 
 // convergence.csv: one row per LM or outer iteration. The file is rewritten
 // atomically after every row, so an interrupted run keeps what it had.

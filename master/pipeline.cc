@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
+#include <string>
 
 #include <spdlog/spdlog.h>
 
@@ -29,40 +31,81 @@ std::optional<AteResult> StageAte(const Map& map,
   return ComputeAte(map.groundtruth, trajectory, options);
 }
 
+// Where a run's files go and what it reads.
+struct Context {
+  const RunConfig& config;
+  const std::string& output_dir;
+  std::string Path(const std::string& name) const {
+    return output_dir + "/" + name;
+  }
+};
+
 // Writes trajectory_<name>.tum and evaluates it.
-void FinishStage(const RunConfig& config, const Map& map, StageReport* stage) {
+void FinishStage(const Context& run, const Map& map, StageReport* stage) {
   const std::vector<TimedPose> trajectory = FrameTrajectory(map);
-  WriteTum(config.output + "/trajectory_" + stage->name + ".tum", trajectory);
-  stage->ate = StageAte(map, trajectory, config.evaluation);
+  WriteTum(run.Path("trajectory_" + stage->name + ".tum"), trajectory);
+  stage->ate = StageAte(map, trajectory, run.config.evaluation);
   if (stage->ate) {
     spdlog::info("{} ATE rmse {:.6f} m", stage->name, stage->ate->rmse);
   }
 }
 
-StageReport RunPgoStage(const RunConfig& config, Map* map) {
+// A stage the map has had already, or nullopt.
+std::optional<StageReport> SkipIfApplied(const Map& map,
+                                         const std::string& name) {
+  if (!WasApplied(map, name)) return std::nullopt;
+  StageReport stage{name};
+  stage.ran = false;
+  stage.skipped_reason = "already applied to this map (its " +
+                         std::string(kProvenanceFile) + ")";
+  spdlog::warn("{} skipped: {}", name, stage.skipped_reason);
+  return stage;
+}
+
+// Records `stage` as failed in `report` and ends the run.
+[[noreturn]] void Fail(StageReport stage, const std::string& message,
+                       RunReport* report) {
+  stage.failed = true;
+  stage.message = message;
+  const std::string name = stage.name;
+  report->stages.push_back(std::move(stage));
+  throw StageFailure(name, message);
+}
+
+StageReport RunPgoStage(const Context& run, Map* map, RunReport* report) {
+  if (auto skipped = SkipIfApplied(*map, "pgo")) return *skipped;
   StageReport stage{"pgo"};
   const auto start = Clock::now();
-  const PgoResult result = RunPoseGraphOptimization(config.pgo, map);
+  const PgoResult result = RunPoseGraphOptimization(run.config.pgo, map);
   stage.time_s = SecondsSince(start);
+  stage.termination = result.termination;
+  if (result.failed) {
+    Fail(stage, "Ceres found no usable solution: " + result.solver_message,
+         report);
+  }
   if (!result.ran) {
     stage.ran = false;
     stage.skipped_reason = result.skipped_reason;
     spdlog::info("pgo skipped: {}", result.skipped_reason);
     return stage;
   }
+  stage.message = result.solver_message;
   stage.figures = {{"odometry_edges", result.num_odometry_edges},
                    {"loop_edges", result.num_loop_edges},
                    {"iterations", result.iterations},
-                   {"initial_cost", result.initial_cost},
-                   {"final_cost", result.final_cost}};
-  spdlog::info("pgo: {} odometry and {} loop edges, cost {:.6g} -> {:.6g}",
+                   {"initial_sum_of_squares", result.initial_sum_of_squares},
+                   {"final_sum_of_squares", result.final_sum_of_squares}};
+  spdlog::info("pgo: {} odometry and {} loop edges, sum of squares {:.6g} -> "
+               "{:.6g}",
                result.num_odometry_edges, result.num_loop_edges,
-               result.initial_cost, result.final_cost);
-  FinishStage(config, *map, &stage);
+               result.initial_sum_of_squares, result.final_sum_of_squares);
+  map->applied_stages.push_back("pgo");
+  FinishStage(run, *map, &stage);
   return stage;
 }
 
 StageReport RunAugmentationStage(const RunConfig& config, Map* map) {
+  if (auto skipped = SkipIfApplied(*map, "augment")) return *skipped;
   StageReport stage{"augment"};
   if (!config.augmentation.enabled) {
     stage.ran = false;
@@ -78,16 +121,17 @@ StageReport RunAugmentationStage(const RunConfig& config, Map* map) {
   spdlog::info("augment: {} candidate pairs, {} observations added ({:.1f}%)",
                result.num_candidate_pairs, result.num_added,
                100.0 * result.added_fraction);
+  map->applied_stages.push_back("augment");
   return stage;
 }
 
 // Partitions the host frames for num_workers workers and reports the sizes
 // of the cluster problems (suppl. A, Table 6); writes clusters.csv. Returns
 // the owner cluster of each point, for the colours of points.ply.
-std::vector<int> RunClusteringStage(const RunConfig& config, int num_workers,
+std::vector<int> RunClusteringStage(const Context& run, int num_workers,
                                     const Map& map, StageReport* stage) {
   const ClusteringResult clustering =
-      ClusterFrames(map, config.clustering, num_workers);
+      ClusterFrames(map, run.config.clustering, num_workers);
   const Decomposition decomposition =
       Decompose(MakeProblemStructure(ObservationGraph(map)), clustering.cluster_of_frame,
                 clustering.num_clusters);
@@ -98,7 +142,7 @@ std::vector<int> RunClusteringStage(const RunConfig& config, int num_workers,
     csv += std::to_string(map.frames[i].id) + "," +
            std::to_string(clustering.cluster_of_frame[i]) + "\n";
   }
-  WriteFileAtomic(config.output + "/clusters.csv", csv);
+  WriteFileAtomic(run.Path("clusters.csv"), csv);
 
   const int num_clusters = clustering.num_clusters;
   double frames = 0.0, points = 0.0, observations = 0.0;
@@ -134,12 +178,28 @@ std::vector<int> RunClusteringStage(const RunConfig& config, int num_workers,
 }
 
 std::vector<Image> LoadImages(const Map& map) {
+  spdlog::info("loading {} images from {}", map.frames.size(), map.directory);
+  const auto start = Clock::now();
   std::vector<Image> images;
   images.reserve(map.frames.size());
   for (const Frame& frame : map.frames) {
     images.push_back(LoadImage(map.directory + "/" + frame.image));
   }
+  spdlog::info("loaded {} images in {:.2f} s", images.size(),
+               SecondsSince(start));
   return images;
+}
+
+// The grey level at each point's host pixel, for points.ply.
+std::vector<double> HostIntensities(const Map& map,
+                                    const std::vector<Image>& images) {
+  std::vector<double> intensity(map.points.size());
+  for (size_t q = 0; q < map.points.size(); ++q) {
+    const Point& point = map.points[q];
+    intensity[q] = images[map.FrameIndex(point.host)].InterpolateIntensity(
+        point.uv_host.x(), point.uv_host.y());
+  }
+  return intensity;
 }
 
 // The trajectory of a problem state (frames in map order).
@@ -153,13 +213,13 @@ std::vector<TimedPose> StateTrajectory(const Map& map,
   return FrameTrajectory(state);
 }
 
-StageReport RunPbaStage(const RunConfig& config, Map* map,
-                        ConvergenceLog* convergence) {
+// Returns the grey level at each point's host pixel.
+std::vector<double> RunPbaStage(const Context& run, Map* map,
+                                ConvergenceLog* convergence,
+                                RunReport* report) {
   StageReport stage{"pba"};
   const auto start = Clock::now();
   const std::vector<Image> images = LoadImages(*map);
-  spdlog::info("pba: loaded {} images in {:.2f} s", images.size(),
-               SecondsSince(start));
   const auto on_iteration = [&](const PhotometricIterationRecord& record,
                                 const PhotometricProblem& problem) {
     ConvergenceLog::Row row;
@@ -168,15 +228,20 @@ StageReport RunPbaStage(const RunConfig& config, Map* map,
     row.wall_time_s = record.time_seconds;
     row.global_cost = row.local_cost = record.cost;
     if (const auto ate = StageAte(*map, StateTrajectory(*map, problem),
-                                  config.evaluation)) {
+                                  run.config.evaluation)) {
       row.ate = ate->rmse;
     }
     convergence->Add(row);
   };
-  const PbaResult result =
-      RunPba(config.pba, config.photometric, images, map, on_iteration);
+  const PbaResult result = RunPba(run.config.pba, run.config.photometric,
+                                  images, map, on_iteration);
   stage.time_s = SecondsSince(start);
   const PhotometricSolveSummary& s = result.summary;
+  stage.termination = ceres::TerminationTypeToString(s.termination_type);
+  if (!s.IsSolutionUsable()) {
+    Fail(stage, "Ceres found no usable solution: " + s.message, report);
+  }
+  stage.message = s.message;
   const double per_iteration =
       s.num_iterations > 0 ? s.total_seconds / s.num_iterations : 0.0;
   stage.figures = {
@@ -189,35 +254,60 @@ StageReport RunPbaStage(const RunConfig& config, Map* map,
       {"jacobian_evaluation_s", s.jacobian_evaluation_seconds},
       {"linear_solver_s", s.linear_solver_seconds},
       {"out_of_image_pixels", static_cast<double>(s.num_out_of_image)},
-      {"behind_camera_pixels", static_cast<double>(s.num_behind_camera)}};
-  spdlog::info("pba: {} ({} iterations, cost {:.6g} -> {:.6g})", s.message,
-               s.num_iterations, s.initial_photometric_cost,
-               s.final_photometric_cost);
-  FinishStage(config, *map, &stage);
-  return stage;
+      {"behind_camera_pixels", static_cast<double>(s.num_behind_camera)},
+      {"inv_dist_raised_to_bound",
+       static_cast<double>(result.num_inv_dist_raised)}};
+  map->applied_stages.push_back("pba");
+  FinishStage(run, *map, &stage);
+  report->stages.push_back(std::move(stage));
+  return HostIntensities(*map, images);
+}
+
+// Runs one stage; any error in it ends the run as that stage's failure.
+template <class Body>
+auto RunStage(const std::string& name, RunReport* report, Body body) {
+  try {
+    return body();
+  } catch (const StageFailure&) {
+    throw;
+  } catch (const std::exception& e) {
+    Fail(StageReport{name}, e.what(), report);
+  }
 }
 
 }  // namespace
 
-void RunPipeline(const RunConfig& config, int num_workers, Map* map,
-                 RunReport* report) {
-  StageReport init{"init"};
-  FinishStage(config, *map, &init);
-  report->stages.push_back(init);
-
-  report->stages.push_back(RunPgoStage(config, map));
-  report->stages.push_back(RunAugmentationStage(config, map));
+void RunPipeline(const RunConfig& config, const std::string& output_dir,
+                 int num_workers, Map* map, RunReport* report) {
+  const Context run{config, output_dir};
+  report->stages.push_back(RunStage("init", report, [&] {
+    StageReport init{"init"};
+    FinishStage(run, *map, &init);
+    return init;
+  }));
+  report->stages.push_back(
+      RunStage("pgo", report, [&] { return RunPgoStage(run, map, report); }));
+  report->stages.push_back(RunStage(
+      "augment", report, [&] { return RunAugmentationStage(config, map); }));
   std::vector<int> cluster_of_point;
   if (num_workers > 0) {
-    StageReport cluster{"cluster"};
-    cluster_of_point = RunClusteringStage(config, num_workers, *map, &cluster);
-    report->stages.push_back(cluster);
+    report->stages.push_back(RunStage("cluster", report, [&] {
+      StageReport cluster{"cluster"};
+      cluster_of_point = RunClusteringStage(run, num_workers, *map, &cluster);
+      return cluster;
+    }));
   }
-  ConvergenceLog convergence(config.output + "/convergence.csv");
-  report->stages.push_back(RunPbaStage(config, map, &convergence));
+  const std::vector<double> intensity = RunStage("pba", report, [&] {
+    ConvergenceLog convergence(run.Path("convergence.csv"));
+    return RunPbaStage(run, map, &convergence, report);
+  });
 
-  WritePointsPly(config.output + "/points.ply", *map, cluster_of_point);
-  WriteMap(*map, config.output + "/map");
+  const bool by_cluster = config.points_colour == PointsColour::kCluster &&
+                          !cluster_of_point.empty();
+  WritePointsPly(run.Path("points.ply"), *map,
+                 by_cluster ? ClusterColours(cluster_of_point)
+                            : GreyColours(intensity));
+  WriteMap(*map, run.Path("map"));
 }
 
 }  // namespace dpba

@@ -39,6 +39,9 @@ std::string RunReportToJson(const RunReport& report) {
   for (const StageReport& stage : report.stages) {
     json entry = {{"ran", stage.ran}, {"time_s", stage.time_s}};
     if (!stage.ran) entry["skipped_reason"] = stage.skipped_reason;
+    if (stage.failed) entry["failed"] = true;
+    if (!stage.termination.empty()) entry["termination"] = stage.termination;
+    if (!stage.message.empty()) entry["message"] = stage.message;
     for (const auto& [name, value] : stage.figures) entry[name] = value;
     stages[stage.name] = entry;
     if (!stage.ate) continue;
@@ -84,7 +87,9 @@ std::string RunReportToTable(const RunReport& report) {
   const StageReport* first_with_ate = nullptr;
   for (const StageReport& stage : report.stages) {
     char line[200];
-    if (!stage.ran) {
+    if (stage.failed) {
+      std::snprintf(line, sizeof(line), "  %-7s  FAILED\n", stage.name.c_str());
+    } else if (!stage.ran) {
       std::snprintf(line, sizeof(line), "  %-7s  skipped: %s\n",
                     stage.name.c_str(), stage.skipped_reason.c_str());
     } else if (stage.ate) {
@@ -106,6 +111,11 @@ std::string RunReportToTable(const RunReport& report) {
     out += "  (no ground truth: ATE not evaluated)\n";
   }
   for (const StageReport& stage : report.stages) {
+    if (!stage.termination.empty() || !stage.message.empty()) {
+      out += "  " + stage.name + ": " +
+             (stage.termination.empty() ? "" : stage.termination + ": ") +
+             stage.message + "\n";
+    }
     if (stage.figures.empty()) continue;
     out += "  " + stage.name + ":";
     for (const auto& [name, value] : stage.figures) {

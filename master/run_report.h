@@ -1,5 +1,5 @@
 // What a run measured, written to metrics.json and printed as the result
-// table (MAP_FORMAT.md "Outputs of a run").
+// table (docs/map_format.md "Outputs of a run").
 #pragma once
 
 #include <optional>
@@ -19,6 +19,12 @@ struct StageReport {
   std::string name;              // init, pgo, augment, cluster, pba, dpba
   bool ran = true;
   std::string skipped_reason;    // when !ran
+  bool failed = false;           // the run ended here
+  // Of a solver stage: Ceres' termination type (CONVERGENCE, NO_CONVERGENCE,
+  // USER_SUCCESS, USER_FAILURE, FAILURE) and message; of a failed stage, the
+  // error.
+  std::string termination;
+  std::string message;
   std::optional<AteResult> ate;  // of the poses after the stage
   double time_s = 0.0;           // wall time of the stage
   // Stage-specific figures (costs, counts, iterations), in this order.

@@ -1,5 +1,5 @@
 // Messages between the master (rank 0) and the workers, as
-// cereal-serialisable structs (DESIGN.md "Messages"). Every message carries
+// cereal-serialisable structs (docs/design.md "Messages"). Every message carries
 // the protocol version; a receiver rejects any other version.
 #pragma once
 
@@ -10,7 +10,7 @@
 
 namespace dpba::proto {
 
-constexpr uint32_t kProtocolVersion = 1;
+constexpr uint32_t kProtocolVersion = 2;
 
 // MPI tags, one per message type.
 enum class Tag : int {
@@ -20,18 +20,20 @@ enum class Tag : int {
 
 // What the master tells a worker to do next.
 enum class Command : uint8_t {
-  kFinish = 0,  // report and exit normally
-  kAbort = 1,   // the run failed on the master; exit without output
+  kFinish = 0,     // report and exit normally
+  kAbort = 1,      // the run failed on the master; exit without output
+  kConfigure = 2,  // apply `log_level`, then wait for the next command
 };
 
 struct ControlMessage {
   uint32_t version = kProtocolVersion;
   Command command = Command::kFinish;
-  std::string reason;  // for kAbort: the master's error message
+  std::string reason;     // for kAbort: the master's error message
+  std::string log_level;  // for kConfigure: the run's logging.level
 
   template <class Archive>
   void serialize(Archive& ar) {
-    ar(version, command, reason);
+    ar(version, command, reason, log_level);
   }
 };
 

@@ -1,4 +1,4 @@
-// The worker loop of ranks above 0 (DESIGN.md "Data flow").
+// The worker loop of ranks above 0 (docs/design.md "Data flow").
 #pragma once
 
 #include "proto/mpi_comm.h"

@@ -66,6 +66,11 @@ void Map::RebuildIndex() {
   indexed_points_ = static_cast<int64_t>(points.size());
 }
 
+bool WasApplied(const Map& map, const std::string& stage) {
+  return std::find(map.applied_stages.begin(), map.applied_stages.end(),
+                   stage) != map.applied_stages.end();
+}
+
 std::vector<TimedPose> FrameTrajectory(const Map& map) {
   std::vector<TimedPose> trajectory;
   trajectory.reserve(map.frames.size());

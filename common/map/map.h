@@ -58,6 +58,9 @@ struct Map {
   std::vector<Observation> observations;
   std::vector<LoopEdge> loops;
   std::vector<TimedPose> groundtruth;  // empty when the map has none
+  // The pipeline stages already applied to this map, in order
+  // (provenance.yaml; MapStageNames()). Empty for a map as a front end made it.
+  std::vector<std::string> applied_stages;
 
   // Position of an id in `frames` / `points`, or -1 for an unknown id.
   // The index is made by RebuildIndex(); a lookup in an index that no longer
@@ -79,6 +82,14 @@ struct Map {
   int64_t indexed_frames_ = -1;
   int64_t indexed_points_ = -1;
 };
+
+// The stage names provenance.yaml may list.
+inline const std::vector<std::string>& MapStageNames() {
+  static const std::vector<std::string> names = {"pgo", "augment", "pba",
+                                                 "dpba"};
+  return names;
+}
+bool WasApplied(const Map& map, const std::string& stage);
 
 // Camera-to-world poses of all frames, sorted by timestamp (for TUM output).
 std::vector<TimedPose> FrameTrajectory(const Map& map);

@@ -530,17 +530,38 @@ void WriteImages(const Map& map, const fs::path& directory,
   }
 }
 
-void RenameOrThrow(const fs::path& from, const fs::path& to) {
-  std::error_code error;
-  fs::rename(from, to, error);
-  if (error) {
-    ThrowInputError(to.string(), 0, "",
-                    "cannot rename '" + from.string() + "' to it: " +
-                        error.message());
+}  // namespace
+
+// provenance.yaml (docs/map_format.md): `applied`, a list of stage names.
+std::vector<std::string> ReadProvenance(const std::string& file) {
+  const YAML::Node root = LoadYaml(file);
+  CheckMapping(root, file, "provenance.yaml");
+  RejectUnknownKeys(root, file, "", {"applied"});
+  const YAML::Node applied = RequiredKey(root, "applied", file, "");
+  if (!applied.IsSequence()) {
+    ThrowInputError(file, YamlLine(applied), "applied",
+                    "expected a list of stage names");
   }
+  std::vector<std::string> stages;
+  const std::vector<std::string>& names = MapStageNames();
+  for (size_t k = 0; k < applied.size(); ++k) {
+    const std::string key = "applied[" + std::to_string(k) + "]";
+    std::string stage;
+    ReadYamlScalar(applied[k], file, key, &stage);
+    if (std::find(names.begin(), names.end(), stage) == names.end()) {
+      ThrowInputError(file, YamlLine(applied[k]), key,
+                      "unknown stage '" + stage + "' (expected one of: " +
+                          Join(names, ", ") + ")");
+    }
+    stages.push_back(stage);
+  }
+  return stages;
 }
 
-}  // namespace
+std::string ProvenanceYaml(const Map& map) {
+  return "# stages dpba applied to this map, in order\napplied: [" +
+         Join(map.applied_stages, ", ") + "]\n";
+}
 
 Map ReadMap(const std::string& directory, const MapReadOptions& options) {
   if (!fs::is_directory(directory)) {
@@ -554,6 +575,10 @@ Map ReadMap(const std::string& directory, const MapReadOptions& options) {
   ReadObservations(files.observations, &map);
   if (!files.loops.empty()) ReadLoops(files.loops, &map);
   if (!files.groundtruth.empty()) map.groundtruth = ReadTum(files.groundtruth);
+  const fs::path provenance = fs::path(directory) / kProvenanceFile;
+  if (fs::exists(provenance)) {
+    map.applied_stages = ReadProvenance(provenance.string());
+  }
   return map;
 }
 
@@ -595,22 +620,11 @@ void WriteMap(const Map& map, const std::string& directory,
     if (!map.groundtruth.empty()) {
       WriteTum((temp / "groundtruth.tum").string(), map.groundtruth);
     }
+    if (!map.applied_stages.empty()) {
+      WriteFileAtomic((temp / kProvenanceFile).string(), ProvenanceYaml(map));
+    }
     WriteImages(map, temp, images);
-    if (!replace) {
-      RenameOrThrow(temp, target);
-      return;
-    }
-    const fs::path old = FreshSiblingPath(target.string(), "old");
-    RenameOrThrow(target, old);
-    try {
-      RenameOrThrow(temp, target);
-    } catch (...) {
-      std::error_code ignored;  // the old map is back unless this fails too
-      fs::rename(old, target, ignored);
-      throw;
-    }
-    std::error_code ignored;  // the new map is in place either way
-    fs::remove_all(old, ignored);
+    MoveIntoPlace(temp.string(), target.string());
   } catch (...) {
     std::error_code ignored;
     fs::remove_all(temp, ignored);

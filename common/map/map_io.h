@@ -1,4 +1,4 @@
-// Reader and writer for the map directory format (MAP_FORMAT.md, version 1).
+// Reader and writer for the map directory format (docs/map_format.md).
 #pragma once
 
 #include <string>
@@ -11,6 +11,10 @@ class Mat;
 }
 
 namespace dpba {
+
+// Beside map.yaml: the stages already applied (Map::applied_stages), written
+// when there are any.
+constexpr char kProvenanceFile[] = "provenance.yaml";
 
 struct MapReadOptions {
   // Open every image to check that it is readable and has the camera's

@@ -280,7 +280,9 @@ PhotometricProblem::PhotometricProblem(PhotometricProblemData data,
     if (frame < 0 || frame >= num_frames) Invalid("constant frame out of range");
   }
   for (FrameParameters& frame : data_.frames) NormaliseQuaternion(&frame);
-  for (double& d : data_.inv_dist) d = std::max(d, min_inv_dist_);
+  for (size_t q = 0; q < data_.inv_dist.size(); ++q) {
+    data_.inv_dist[q] = CheckedInvDist(q, data_.inv_dist[q]);
+  }
 
   targets_.reserve(images_.size());
   for (const Image* image : images_) {
@@ -437,27 +439,29 @@ PhotometricSolveSummary PhotometricProblem::Solve(
   summary.termination_type = ceres_summary.termination_type;
   summary.message = ceres_summary.message;
 
+  // The costs of the initial state and of the state kept (the last accepted
+  // one; Ceres' final_cost can be a rejected candidate's), from the records.
   const bool need_final_pass =
       options.count_invalid_pixels || !summary.IsSolutionUsable();
   const PhotometricCost final_cost =
       need_final_pass ? EvaluateCost(options.num_threads) : PhotometricCost();
-  if (summary.IsSolutionUsable()) {
-    double final_penalty = 0.0;
-    for (const FramePenalty& penalty : data_.penalties) {
-      final_penalty += FramePenaltyCost(penalty, data_.frames[penalty.frame]);
-    }
-    summary.initial_penalty_cost = initial_penalty;
-    summary.initial_photometric_cost =
-        2.0 * ceres_summary.initial_cost - initial_penalty;
-    summary.final_penalty_cost = final_penalty;
-    summary.final_photometric_cost =
-        2.0 * ceres_summary.final_cost - final_penalty;
-  } else {
-    summary.initial_penalty_cost = summary.final_penalty_cost =
-        final_cost.penalty;
-    summary.initial_photometric_cost = summary.final_photometric_cost =
-        final_cost.photometric;
+  double final_penalty = 0.0;
+  for (const FramePenalty& penalty : data_.penalties) {
+    final_penalty += FramePenaltyCost(penalty, data_.frames[penalty.frame]);
   }
+  summary.initial_penalty_cost = initial_penalty;
+  summary.final_penalty_cost = final_penalty;
+  if (summary.iterations.empty()) {
+    // Ceres stopped before its first iteration: the state is the start.
+    summary.initial_photometric_cost = final_cost.photometric;
+  } else {
+    summary.initial_photometric_cost =
+        summary.iterations.front().cost - initial_penalty;
+  }
+  summary.final_photometric_cost =
+      summary.IsSolutionUsable() && !summary.iterations.empty()
+          ? summary.iterations.back().cost - final_penalty
+          : final_cost.photometric;
   summary.num_out_of_image = final_cost.num_out_of_image;
   summary.num_behind_camera = final_cost.num_behind_camera;
   return summary;
@@ -492,13 +496,26 @@ void PhotometricProblem::SetState(const std::vector<FrameParameters>& frames,
       inv_dist.size() != data_.inv_dist.size()) {
     Invalid("SetState: size mismatch");
   }
+  // Checked before anything changes: a rejected state leaves the old one.
+  std::vector<double> checked(inv_dist.size());
+  for (size_t q = 0; q < inv_dist.size(); ++q) {
+    checked[q] = CheckedInvDist(q, inv_dist[q]);
+  }
   for (size_t i = 0; i < frames.size(); ++i) {
     data_.frames[i] = frames[i];
     NormaliseQuaternion(&data_.frames[i]);
   }
-  for (size_t q = 0; q < inv_dist.size(); ++q) {
-    data_.inv_dist[q] = std::max(inv_dist[q], min_inv_dist_);
+  std::copy(checked.begin(), checked.end(), data_.inv_dist.begin());
+}
+
+double PhotometricProblem::CheckedInvDist(size_t q, double inv_dist) {
+  if (!(std::isfinite(inv_dist) && inv_dist > 0.0)) {
+    Invalid("point " + std::to_string(q) + ": inverse distance " +
+            std::to_string(inv_dist) + " is not a positive finite number");
   }
+  if (inv_dist >= min_inv_dist_) return inv_dist;
+  ++num_inv_dist_raised_;
+  return min_inv_dist_;
 }
 
 void PhotometricProblem::SetPenalty(size_t k, const FrameParameters& global,

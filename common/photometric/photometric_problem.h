@@ -161,8 +161,12 @@ struct PhotometricSolveSummary {
   int64_t num_out_of_image = 0;
   int64_t num_behind_camera = 0;
 
+  // As Ceres' Solver::Summary: a failed solve, or one a callback stopped
+  // as failed (Ceres then restores the start), is not usable.
   bool IsSolutionUsable() const {
-    return termination_type != ceres::FAILURE;
+    return termination_type == ceres::CONVERGENCE ||
+           termination_type == ceres::NO_CONVERGENCE ||
+           termination_type == ceres::USER_SUCCESS;
   }
 };
 
@@ -182,9 +186,10 @@ using PhotometricCostFactory =
 class PhotometricProblem {
  public:
   // images[j] is frame j's image (not owned, must outlive the problem); it
-  // may be null for a frame that is never a target. Inverse distances
+  // may be null for a frame that is never a target. A non-positive or
+  // non-finite inverse distance is an error naming the point; positive ones
   // below min_inv_dist (> 0, the lower bound keeping d_q positive) are
-  // raised to it. make_cost, when set, replaces every photometric block's
+  // raised to it and counted (num_inv_dist_raised). make_cost, when set, replaces every photometric block's
   // cost function (options.jacobians must then be kAnalytic). Throws
   // std::invalid_argument on inconsistent data or options.
   PhotometricProblem(PhotometricProblemData data,
@@ -209,8 +214,8 @@ class PhotometricProblem {
   const std::vector<FrameParameters>& frames() const { return data_.frames; }
   const std::vector<double>& inv_dist() const { return data_.inv_dist; }
   // Overwrites all local variables (sizes must match; throws
-  // std::invalid_argument otherwise). Inverse distances are clamped to
-  // min_inv_dist, quaternions normalised.
+  // std::invalid_argument otherwise). Inverse distances are checked and
+  // raised as in the constructor, quaternions normalised.
   void SetState(const std::vector<FrameParameters>& frames,
                 const std::vector<double>& inv_dist);
 
@@ -222,6 +227,9 @@ class PhotometricProblem {
   void SetPenaltyWeights(const PenaltyWeights& rho);
 
   const PhotometricProblemData& data() const { return data_; }
+  // Inverse distances raised to min_inv_dist so far (constructor and
+  // SetState).
+  int64_t num_inv_dist_raised() const { return num_inv_dist_raised_; }
   int64_t num_residual_blocks() const { return problem_->NumResidualBlocks(); }
 
  private:
@@ -238,6 +246,11 @@ class PhotometricProblem {
   std::vector<bool> frame_in_problem_;
   std::vector<bool> point_in_problem_;
   std::unique_ptr<ceres::Problem> problem_;  // destroyed first
+  int64_t num_inv_dist_raised_ = 0;
+
+  // inv_dist of local point q, raised to min_inv_dist_ (counted); throws
+  // std::invalid_argument naming q when it is not positive and finite.
+  double CheckedInvDist(size_t q, double inv_dist);
 };
 
 }  // namespace dpba

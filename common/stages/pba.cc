@@ -6,8 +6,48 @@
 
 #include <spdlog/spdlog.h>
 
-
 namespace dpba {
+namespace {
+
+// One progress line per LM iteration: i/max, the relative cost change, the
+// iteration's time, and an upper bound on the time left (every remaining
+// iteration at the mean time so far; LM usually stops earlier).
+class IterationProgress {
+ public:
+  explicit IterationProgress(int max_iterations)
+      : max_iterations_(max_iterations) {}
+
+  void Log(const PhotometricIterationRecord& record) {
+    if (record.iteration == 0) {
+      spdlog::info("pba iteration 0/{}: cost {:.6e}; preprocessing and first "
+                   "evaluation took {:.2f} s",
+                   max_iterations_, record.cost, record.time_seconds);
+      start_time_ = record.time_seconds;
+    } else {
+      const double seconds = record.time_seconds - previous_time_;
+      const double mean = (record.time_seconds - start_time_) / record.iteration;
+      const double change =
+          previous_cost_ > 0.0 ? (record.cost - previous_cost_) / previous_cost_
+                               : 0.0;
+      spdlog::info("pba iteration {}/{}: cost {:.6e} ({:+.3e} relative), {}, "
+                   "radius {:.3e}, {:.2f} s, at most {:.0f} s left",
+                   record.iteration, max_iterations_, record.cost, change,
+                   record.successful ? "accepted" : "rejected",
+                   record.trust_region_radius, seconds,
+                   mean * (max_iterations_ - record.iteration));
+    }
+    previous_time_ = record.time_seconds;
+    previous_cost_ = record.cost;
+  }
+
+ private:
+  const int max_iterations_;
+  double start_time_ = 0.0;
+  double previous_time_ = 0.0;
+  double previous_cost_ = 0.0;
+};
+
+}  // namespace
 
 bool PbaOptions::Check(std::string* why) const {
   if (max_iterations < 1) {
@@ -57,26 +97,31 @@ PbaResult RunPba(const PbaOptions& options,
   solve_options.linear_solver = options.linear_solver;
   solve_options.sparse_library = options.sparse_library;
 
-  spdlog::info("pba: {} frames, {} points, {} observations", result.num_frames,
-               result.num_points, result.num_observations);
+  result.num_inv_dist_raised = problem.num_inv_dist_raised();
+  if (result.num_inv_dist_raised > 0) {
+    spdlog::warn("pba: {} inverse distance(s) below min_inv_dist {} raised "
+                 "to it",
+                 result.num_inv_dist_raised, options.min_inv_dist);
+  }
+  spdlog::info("pba: {} frames, {} points, {} observations; Ceres builds its "
+               "problem structure",
+               result.num_frames, result.num_points, result.num_observations);
+  IterationProgress progress(options.max_iterations);
   result.summary = problem.Solve(
-      solve_options, [&on_iteration](const PhotometricIterationRecord& record,
-                                     const PhotometricProblem& current) {
-        spdlog::info("pba iteration {}: cost {:.6e} step {:.3e} {} radius "
-                     "{:.3e} time {:.2f} s",
-                     record.iteration, record.cost, record.step_norm,
-                     record.iteration == 0
-                         ? "initial"
-                         : (record.successful ? "accepted" : "rejected"),
-                     record.trust_region_radius, record.time_seconds);
+      solve_options, [&](const PhotometricIterationRecord& record,
+                         const PhotometricProblem& current) {
+        progress.Log(record);
         if (on_iteration) on_iteration(record, current);
       });
   const PhotometricSolveSummary& summary = result.summary;
   spdlog::info("pba: cost {:.6e} -> {:.6e} in {} iterations ({} successful), "
-               "{:.2f} s: {}",
+               "{:.2f} s: {} ({})",
                summary.initial_photometric_cost, summary.final_photometric_cost,
                summary.num_iterations, summary.num_successful_iterations,
-               summary.total_seconds, summary.message);
+               summary.total_seconds,
+               ceres::TerminationTypeToString(summary.termination_type),
+               summary.message);
+  if (!summary.IsSolutionUsable()) return result;
 
   for (size_t i = 0; i < map->frames.size(); ++i) {
     SetFrameState(problem.frames()[i], &map->frames[i]);

@@ -57,6 +57,9 @@ struct PbaResult {
   int64_t num_frames = 0;
   int64_t num_points = 0;
   int64_t num_observations = 0;
+  // Inverse distances below min_inv_dist raised to it when the problem was
+  // built.
+  int64_t num_inv_dist_raised = 0;
 };
 
 // Called after every LM iteration (iteration 0 is the initial state) with
@@ -64,10 +67,12 @@ struct PbaResult {
 using PbaIterationCallback = PhotometricIterationCallback;
 
 // Builds the central problem of `map` (images[k] belongs to map->frames[k]),
-// solves it, and writes the refined poses, a, b and inverse distances back
-// into `map`. Logs one INFO line per LM iteration. on_iteration may be
-// empty. Throws std::invalid_argument on failed options, an image count
-// mismatch, or an observation that names an unknown point or frame.
+// solves it, and, when the solution is usable (summary.IsSolutionUsable()),
+// writes the refined poses, a, b and inverse distances back into `map`;
+// otherwise `map` is unchanged. Logs one INFO line per LM iteration with its
+// progress. on_iteration may be empty. Throws std::invalid_argument on
+// failed options, an image count mismatch, an observation that names an
+// unknown point or frame, or an inverse distance that is not positive.
 PbaResult RunPba(const PbaOptions& options,
                  const PhotometricOptions& photometric_options,
                  const std::vector<Image>& images, Map* map,

@@ -266,16 +266,20 @@ PgoResult RunPoseGraphOptimization(const PgoOptions& options, Map* map) {
   result.time_s = std::chrono::duration<double>(
                       std::chrono::steady_clock::now() - start)
                       .count();
-  result.initial_cost = summary.initial_cost;
-  result.final_cost = summary.final_cost;
   result.iterations =
       summary.num_successful_steps + summary.num_unsuccessful_steps;
+  result.termination = ceres::TerminationTypeToString(summary.termination_type);
   result.solver_message = summary.message;
   if (!summary.IsSolutionUsable()) {
-    result.skipped_reason =
-        "solver found no usable solution: " + summary.message;
+    result.failed = true;
     return result;
   }
+  // Σ ||r||², twice Ceres' cost; the final one at the state kept.
+  result.initial_sum_of_squares = 2.0 * summary.initial_cost;
+  double final_cost = 0.0;
+  problem.Evaluate(ceres::Problem::EvaluateOptions(), &final_cost, nullptr,
+                   nullptr, nullptr);
+  result.final_sum_of_squares = 2.0 * final_cost;
 
   // Sec. 3.1: keep (R_i', t_i') as the pose and fold the scale s_i' into
   // the hosted points, X_world = R_i' (s_i' bearing / d) + t_i', so

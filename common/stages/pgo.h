@@ -52,13 +52,18 @@ struct PgoOptions {
 
 struct PgoResult {
   bool ran = false;            // true when the map was corrected
-  std::string skipped_reason;  // why not, when ran is false
+  std::string skipped_reason;  // why not, when ran and failed are false
+  // The solver found no usable solution; the map is unchanged.
+  bool failed = false;
   int num_odometry_edges = 0;
   int num_loop_edges = 0;  // measured loop edges used
-  double initial_cost = 0.0;  // Ceres cost (1/2 sum of squared residuals)
-  double final_cost = 0.0;
+  // Σ ||r||² of the weighted edge residuals (twice Ceres' ½ Σ ||r||²), at
+  // the start and at the state kept.
+  double initial_sum_of_squares = 0.0;
+  double final_sum_of_squares = 0.0;
   int iterations = 0;
   double time_s = 0.0;  // wall time of the solve
+  std::string termination;     // Ceres' termination type, e.g. CONVERGENCE
   std::string solver_message;  // Ceres termination message
   // Corrected scale s_i' per entry of map.frames (same order); the first
   // frame in time keeps 1. Empty when ran is false.
@@ -70,8 +75,9 @@ struct PgoResult {
 // (gauge). Writes back cam_from_world = (R_i', t_i')^-1 and rescales every
 // point hosted in frame i by inv_dist_host /= s_i', so that each point keeps
 // its corrected world position S_i' (bearing / inv_dist_host). The stage is
-// skipped (map unchanged) when disabled, when no loop edge carries a
-// measurement, or when the solver finds no usable solution. Throws
+// skipped (map unchanged) when disabled or when no loop edge carries a
+// measurement; when the solver finds no usable solution the map is unchanged
+// and the result says `failed`. Throws
 // std::invalid_argument on invalid options, loop edges or point hosts naming
 // unknown frames, a self-loop, or a non-positive loop scale (before any
 // change to the map). Rebuilds the map's index.

@@ -98,6 +98,38 @@ std::string FreshSiblingPath(const std::string& path, const std::string& tag) {
   }
 }
 
+namespace {
+
+void RenameOrThrow(const fs::path& from, const fs::path& to) {
+  std::error_code error;
+  fs::rename(from, to, error);
+  if (error) {
+    ThrowInputError(to.string(), 0, "",
+                    "cannot rename '" + from.string() + "' to it: " +
+                        error.message());
+  }
+}
+
+}  // namespace
+
+void MoveIntoPlace(const std::string& from, const std::string& to) {
+  if (!fs::is_directory(to)) {
+    RenameOrThrow(from, to);
+    return;
+  }
+  const fs::path old = FreshSiblingPath(to, "old");
+  RenameOrThrow(to, old);
+  try {
+    RenameOrThrow(from, to);
+  } catch (...) {
+    std::error_code ignored;  // the old one is back unless this fails too
+    fs::rename(old, to, ignored);
+    throw;
+  }
+  std::error_code ignored;  // the new one is in place either way
+  fs::remove_all(old, ignored);
+}
+
 std::vector<TextRow> ReadTextRows(const std::string& path, char delimiter,
                                   char comment) {
   std::ifstream file(path, std::ios::binary);

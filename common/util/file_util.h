@@ -22,6 +22,12 @@ void CreateDirectories(const std::string& path);
 // Create it exclusively (O_EXCL, mkdir) and retry if that finds it taken.
 std::string FreshSiblingPath(const std::string& path, const std::string& tag);
 
+// Moves the file or directory `from` to `to`, replacing what is there: a
+// file by rename(2); a directory by renaming the old one aside, moving the
+// new one in and only then removing the old one (restored if the move
+// fails). Throws InputError naming the paths.
+void MoveIntoPlace(const std::string& from, const std::string& to);
+
 // One line of a delimited text file, split into fields.
 struct TextRow {
   int line = 0;  // 1-based

@@ -36,7 +36,9 @@ bool LoggingOptions::Check(std::string* why) const {
 
 void SetupLogging(const std::string& role, int rank,
                   const LoggingOptions& options) {
-  auto logger = spdlog::stderr_color_mt(role + std::to_string(rank));
+  const std::string name = role + std::to_string(rank);
+  spdlog::drop(name);  // a second call replaces the logger
+  auto logger = spdlog::stderr_color_mt(name);
   logger->set_pattern("[%H:%M:%S.%e] [" + role + " " + std::to_string(rank) +
                       "] [%^%l%$] %v");
   spdlog::level::level_enum level = spdlog::level::info;

@@ -15,7 +15,8 @@ struct LoggingOptions {
   bool Check(std::string* why) const;
 };
 
-// Sets the default logger: "[time] [role rank] [level] message" to stderr.
+// Sets the default logger: "[time] [role rank] [level] message" to stderr;
+// a later call replaces it.
 void SetupLogging(const std::string& role, int rank,
                   const LoggingOptions& options);
 

@@ -11,6 +11,7 @@
 // types and failed Check() with an InputError naming file, line and key.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <sstream>
@@ -81,8 +82,14 @@ struct HasVisitFields<T, std::void_t<decltype(std::declval<T&>().VisitFields(
 
 class LoadVisitor {
  public:
-  LoadVisitor(const YAML::Node& node, std::string file, std::string prefix)
-      : node_(node), file_(std::move(file)), prefix_(std::move(prefix)) {}
+  // `given`, when not null, receives the full key of every leaf field the
+  // node sets.
+  LoadVisitor(const YAML::Node& node, std::string file, std::string prefix,
+              std::vector<std::string>* given)
+      : node_(node),
+        file_(std::move(file)),
+        prefix_(std::move(prefix)),
+        given_(given) {}
 
   template <class F>
   void operator()(const char* name, F* field, const char* /*description*/) {
@@ -94,12 +101,13 @@ class LoadVisitor {
       if (!child.IsMap()) {
         ThrowInputError(file_, YamlLine(child), key, "expected a mapping");
       }
-      LoadVisitor nested(child, file_, key + ".");
+      LoadVisitor nested(child, file_, key + ".", given_);
       field->VisitFields(nested);
       nested.RejectUnknownKeys();
       std::string why;
       if (!field->Check(&why)) ThrowInputError(file_, YamlLine(child), key, why);
     } else if constexpr (std::is_same_v<F, std::vector<double>>) {
+      if (given_) given_->push_back(key);
       if (!child.IsSequence()) {
         ThrowInputError(file_, YamlLine(child), key, "expected a list");
       }
@@ -110,6 +118,7 @@ class LoadVisitor {
         field->push_back(x);
       }
     } else {
+      if (given_) given_->push_back(key);
       ReadYamlScalar(child, file_, key, field);
     }
   }
@@ -134,7 +143,54 @@ class LoadVisitor {
   const YAML::Node& node_;
   std::string file_;
   std::string prefix_;
+  std::vector<std::string>* given_;
   std::vector<std::string> known_;
+};
+
+// A field's value as the effective config writes it.
+template <class F>
+std::string FieldText(const F& field) {
+  if constexpr (std::is_enum_v<F>) {
+    return ToString(field);
+  } else if constexpr (std::is_same_v<F, std::vector<double>>) {
+    std::string text = "[";
+    for (size_t i = 0; i < field.size(); ++i) {
+      text += (i ? ", " : "") + FormatDouble(field[i]);
+    }
+    return text + "]";
+  } else if constexpr (std::is_same_v<F, bool>) {
+    return field ? "true" : "false";
+  } else if constexpr (std::is_floating_point_v<F>) {
+    return FormatDouble(field);
+  } else if constexpr (std::is_same_v<F, std::string>) {
+    return field.empty() ? "(none)" : field;
+  } else {
+    return std::to_string(field);
+  }
+}
+
+// Collects "key  default  description" rows of every leaf field.
+class HelpVisitor {
+ public:
+  struct Row {
+    std::string key, value, description;
+  };
+  explicit HelpVisitor(std::string prefix, std::vector<Row>* rows)
+      : prefix_(std::move(prefix)), rows_(rows) {}
+
+  template <class F>
+  void operator()(const char* name, F* field, const char* description) {
+    if constexpr (HasVisitFields<F>::value) {
+      HelpVisitor nested(prefix_ + name + ".", rows_);
+      field->VisitFields(nested);
+    } else {
+      rows_->push_back({prefix_ + name, FieldText(*field), description});
+    }
+  }
+
+ private:
+  std::string prefix_;
+  std::vector<Row>* rows_;
 };
 
 class SaveVisitor {
@@ -182,14 +238,16 @@ inline void SetPath(YAML::Node node, const std::vector<std::string>& path,
 
 // Loads the keys of `node` into `options`, then runs options->Check().
 // `file` and `prefix` ("section.") only shape the error messages.
+// `given_keys`, when not null, receives the full key of every field set.
 template <class Options>
 void LoadOptions(const YAML::Node& node, const std::string& file,
-                 const std::string& prefix, Options* options) {
+                 const std::string& prefix, Options* options,
+                 std::vector<std::string>* given_keys = nullptr) {
   if (!node.IsMap()) {
     ThrowInputError(file, YamlLine(node), prefix,
                     "expected a mapping");
   }
-  options_internal::LoadVisitor visitor(node, file, prefix);
+  options_internal::LoadVisitor visitor(node, file, prefix, given_keys);
   options->VisitFields(visitor);
   visitor.RejectUnknownKeys();
   std::string why;
@@ -204,7 +262,8 @@ void LoadOptions(const YAML::Node& node, const std::string& file,
 // runs Check(). `source` names where they came from (e.g. "command line").
 template <class Options>
 void ApplyOverrides(const std::vector<std::string>& assignments,
-                    const std::string& source, Options* options) {
+                    const std::string& source, Options* options,
+                    std::vector<std::string>* given_keys = nullptr) {
   YAML::Node root(YAML::NodeType::Map);
   for (const std::string& assignment : assignments) {
     const size_t eq = assignment.find('=');
@@ -222,7 +281,7 @@ void ApplyOverrides(const std::vector<std::string>& assignments,
     for (std::string part; std::getline(key, part, '.');) path.push_back(part);
     options_internal::SetPath(root, path, 0, value);
   }
-  LoadOptions(root, source, "", options);
+  LoadOptions(root, source, "", options, given_keys);
 }
 
 // The options as YAML, every field written out with its description.
@@ -234,6 +293,47 @@ std::string OptionsToYaml(Options& options) {
   options.VisitFields(visitor);
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
+}
+
+// Every leaf key of the options with its default (the value in `options`)
+// and its description, one per line, aligned: the reference that --help
+// prints and docs/config.md holds.
+template <class Options>
+std::string OptionsHelp(Options& options) {
+  std::vector<options_internal::HelpVisitor::Row> rows;
+  options_internal::HelpVisitor visitor("", &rows);
+  options.VisitFields(visitor);
+  size_t key_width = 0, value_width = 0;
+  for (const auto& row : rows) {
+    key_width = std::max(key_width, row.key.size());
+    value_width = std::max(value_width, row.value.size());
+  }
+  std::string text;
+  for (const auto& row : rows) {
+    text += "  " + row.key + std::string(key_width - row.key.size() + 2, ' ') +
+            row.value + std::string(value_width - row.value.size() + 2, ' ') +
+            row.description + "\n";
+  }
+  return text;
+}
+
+// The same as a Markdown table (| key | default | meaning |).
+template <class Options>
+std::string OptionsMarkdownTable(Options& options) {
+  std::vector<options_internal::HelpVisitor::Row> rows;
+  options_internal::HelpVisitor visitor("", &rows);
+  options.VisitFields(visitor);
+  const auto escaped = [](const std::string& cell) {
+    std::string out;
+    for (char c : cell) out += c == '|' ? std::string("\\|") : std::string(1, c);
+    return out;
+  };
+  std::string text = "| key | default | meaning |\n| --- | --- | --- |\n";
+  for (const auto& row : rows) {
+    text += "| `" + row.key + "` | `" + escaped(row.value) + "` | " +
+            escaped(row.description) + " |\n";
+  }
+  return text;
 }
 
 }  // namespace dpba

@@ -188,14 +188,14 @@ TEST(PoseGraphOptimization, ReducesAteOfDriftedTwoLapTrajectory) {
   const PgoResult result = RunPoseGraphOptimization(PgoOptions(), &scene.map);
   const double ate_after = Ate(scene.map, scene.groundtruth);
   std::cout << "ATE before PGO " << ate_before << " m, after " << ate_after
-            << " m; cost " << result.initial_cost << " -> "
-            << result.final_cost << " in " << result.iterations
+            << " m; cost " << result.initial_sum_of_squares << " -> "
+            << result.final_sum_of_squares << " in " << result.iterations
             << " iterations\n";
 
   ASSERT_TRUE(result.ran) << result.skipped_reason;
   EXPECT_EQ(result.num_odometry_edges, 79);
   EXPECT_EQ(result.num_loop_edges, 10);
-  EXPECT_LT(result.final_cost, result.initial_cost);
+  EXPECT_LT(result.final_sum_of_squares, result.initial_sum_of_squares);
   EXPECT_LT(ate_after, kAteReductionFactor * ate_before);
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <memory>
 #include <random>
 #include <vector>
@@ -408,10 +409,28 @@ TEST(PhotometricProblem, SetStateRewritesVariablesAndConstantFramesStay) {
                           PenaltyByHand(subset.data.penalties, truth);
   ExpectRelNear(2.0 * problem.EvaluateCeresCost(), expected, kCostRelTol);
 
-  // Inverse distances stay above the lower bound.
-  std::vector<double> negative(inv_dist_truth.size(), -1.0);
-  problem.SetState(truth, negative);
+  // Positive inverse distances below the bound are raised to it and counted.
+  EXPECT_EQ(problem.num_inv_dist_raised(), 0);
+  std::vector<double> tiny(inv_dist_truth.size(), 1e-9);
+  problem.SetState(truth, tiny);
   for (double d : problem.inv_dist()) EXPECT_EQ(d, 1e-6);
+  EXPECT_EQ(problem.num_inv_dist_raised(),
+            static_cast<int64_t>(inv_dist_truth.size()));
+  // A negative or non-finite one is an error naming the point, and the
+  // state stays as it was.
+  for (double bad : {-1.0, std::nan(""), 0.0}) {
+    std::vector<double> state = inv_dist_truth;
+    state[2] = bad;
+    try {
+      problem.SetState(truth, state);
+      ADD_FAILURE() << "accepted inverse distance " << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("point 2: inverse distance"),
+                std::string::npos)
+          << e.what();
+    }
+    for (double d : problem.inv_dist()) EXPECT_EQ(d, 1e-6);
+  }
   EXPECT_THROW(problem.SetState(truth, {}), std::invalid_argument);
 }
 
@@ -459,6 +478,57 @@ TEST(PhotometricProblem, ReplacementCostFunctionsServeEveryObservation) {
   EXPECT_THROW(PhotometricProblem(subset.data, subset.images, autodiff, 1e-6,
                                   make_cost),
                std::invalid_argument);
+}
+
+// A residual whose evaluation always fails, so that Ceres' solve fails.
+class FailingCost final
+    : public ceres::SizedCostFunction<kPatternSize, kFrameAmbientSize,
+                                      kFrameAmbientSize, 1> {
+ public:
+  bool Evaluate(double const* const*, double*, double**) const override {
+    return false;
+  }
+};
+
+TEST(PhotometricProblem, FailedSolveIsNotUsableAndKeepsTheStart) {
+  Subset subset = MakeSubset(2, 6);
+  subset.data.penalties.clear();
+  const std::vector<FrameParameters> start = subset.data.frames;
+  PhotometricProblem problem(
+      subset.data, subset.images, PhotometricOptions(), 1e-6,
+      [](const PhotometricObservation&) {
+        return std::make_unique<FailingCost>();
+      });
+  PhotometricSolveOptions options;
+  options.max_iterations = 3;
+  const PhotometricSolveSummary summary = problem.Solve(options);
+  EXPECT_EQ(summary.termination_type, ceres::FAILURE);
+  EXPECT_FALSE(summary.IsSolutionUsable());
+  EXPECT_FALSE(summary.message.empty());
+  EXPECT_EQ(summary.num_successful_iterations, 0);
+  EXPECT_EQ(problem.frames(), start);
+
+  PhotometricSolveSummary user_failure;
+  user_failure.termination_type = ceres::USER_FAILURE;
+  EXPECT_FALSE(user_failure.IsSolutionUsable());
+  user_failure.termination_type = ceres::USER_SUCCESS;
+  EXPECT_TRUE(user_failure.IsSolutionUsable());
+}
+
+TEST(PhotometricProblem, FinalCostIsTheCostOfTheStateKept) {
+  Subset subset = MakeSubset(12, 8);
+  MakeLocalProblem(&subset, 6);
+  PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
+                             1e-6);
+  PhotometricSolveOptions options;
+  options.max_iterations = 6;
+  const PhotometricSolveSummary summary = problem.Solve(options);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+  const PhotometricCost kept = problem.EvaluateCost();
+  ExpectRelNear(summary.final_photometric_cost, kept.photometric,
+                kCostRelTol);
+  ExpectRelNear(summary.final_penalty_cost, kept.penalty, kCostRelTol);
+  ExpectRelNear(summary.iterations.back().cost, kept.Total(), kCostRelTol);
 }
 
 TEST(PhotometricProblem, RejectsInconsistentData) {

@@ -20,8 +20,10 @@ check() {  # check NAME CONDITION...
     failures=$((failures + 1))
   fi
 }
-run_master() {  # run_master NP CONFIG LOG -> exit code of mpirun
-  timeout 120 mpirun -np "$1" --oversubscribe "$bin/dpba_master" "$2" >"$3.out" 2>"$3.err"
+run_master() {  # run_master NP CONFIG LOG [ARGS...] -> exit code of mpirun
+  local np=$1 config=$2 log=$3
+  shift 3
+  timeout 120 mpirun -np "$np" --oversubscribe "$bin/dpba_master" "$config" "$@" >"$log.out" 2>"$log.err"
 }
 contains() { grep -q -- "$2" "$1"; }
 
@@ -55,8 +57,14 @@ for stage in ("init", "pgo", "pba"):
     assert 0.0 < ate["rmse"] < 10.0, (stage, ate)
 pba = metrics["stages"]["pba"]
 assert pba["ran"] and pba["final_cost"] < pba["initial_cost"], pba
+assert pba["termination"] in ("CONVERGENCE", "NO_CONVERGENCE"), pba
+assert pba["message"], pba
+assert metrics["stages"]["pgo"]["termination"] == "CONVERGENCE", metrics["stages"]["pgo"]
 assert metrics["stages"]["augment"]["observations_added"] > 0
 PY
+  check "np=$np records the stages applied in the refined map" \
+    grep -qx 'applied: \[pgo, augment, pba\]' "$out/map/provenance.yaml"
+  check "np=$np leaves no staging folder" test ! -e "$out/.running" -a ! -e "$out/failed_run"
   check "np=$np prints the result table" contains "$work/np$np.out" "ATE rmse"
   if [ "$np" -gt 1 ]; then
     check "np=$np writes clusters.csv for its workers" \
@@ -68,6 +76,60 @@ PY
     test "$(grep -vc '^#' "$out/trajectory_init.tum")" -eq \
     "$(python3 -c "import json;print(json.load(open('$out/metrics.json'))['map']['frames'])")"
 done
+
+# The command line: --help lists every config key with its default, an
+# unknown option is a usage error, --print-config prints and runs nothing,
+# --set overrides, and logging.level reaches the workers.
+timeout 60 mpirun -np 2 --oversubscribe "$bin/dpba_master" --help >"$work/help.out" 2>&1
+check "--help exits 0 (got $?)" test $? -eq 0
+for key in pba.max_iterations clustering.num_clusters logging.level points_colour "--set" "--print-config"; do
+  check "--help lists $key" contains "$work/help.out" "$key"
+done
+run_master 1 "$work/config_np1.yaml" "$work/bad_option" --no-such-option
+code=$?
+check "an unknown option exits 2 (got $code)" test "$code" -eq 2
+check "an unknown option is named" contains "$work/bad_option.err" "no-such-option"
+run_master 3 "$work/config_np1.yaml" "$work/print" --print-config --set pba.max_iterations=7
+code=$?
+check "--print-config exits 0 (got $code)" test "$code" -eq 0
+check "--print-config shows the override" grep -q "max_iterations: 7" "$work/print.out"
+printf 'map: map\noutput: out_set\nclustering:\n  seed: 4\n' >"$work/config_set.yaml"
+run_master 1 "$work/config_set.yaml" "$work/set" --set pba.max_iterations=2 --set logging.level=debug
+check "--set run exits 0" test $? -eq 0
+check "--set pba.max_iterations=2 is applied" python3 -c "
+import json, sys
+assert json.load(open('$work/out_set/metrics.json'))['stages']['pba']['iterations'] <= 2"
+check "a key without effect is a warning" contains "$work/set.err" "clustering.seed has no effect"
+run_master 3 "$work/config_np3.yaml" "$work/debug" --set logging.level=debug --set pba.max_iterations=1
+check "logging.level reaches the workers" contains "$work/debug.err" "worker 2] \[debug\] log level debug"
+
+# A refined map records what was applied: pgo and augment are not applied
+# twice on it.
+printf 'map: out_np1/map\noutput: out_again\n' >"$work/config_again.yaml"
+run_master 1 "$work/config_again.yaml" "$work/again" --set pba.max_iterations=2
+check "a run on the refined map exits 0" test $? -eq 0
+check "pgo is not applied twice" python3 -c "
+import json
+stages = json.load(open('$work/out_again/metrics.json'))['stages']
+for name in ('pgo', 'augment'):
+    assert not stages[name]['ran'] and 'already applied' in stages[name]['skipped_reason'], stages[name]
+assert stages['pba']['ran']"
+check "the skip is logged" contains "$work/again.err" "pgo skipped: already applied"
+
+# A stage that fails ends the run nonzero, names the stage, and leaves the
+# earlier outputs in the folder untouched.
+(cd "$work/out_np3" && find . -type f -not -path './failed_run/*' -exec md5sum {} + | sort -k2) >"$work/before.md5"
+run_master 3 "$work/config_np3.yaml" "$work/stage_fails" --set clustering.num_clusters=1000
+code=$?
+check "a failed stage exits 1 (got $code)" test "$code" -eq 1
+check "a failed stage is named with its error" contains "$work/stage_fails.err" "cluster failed: .*1000 clusters"
+(cd "$work/out_np3" && find . -type f -not -path './failed_run/*' -exec md5sum {} + | sort -k2) >"$work/after.md5"
+check "a failed run leaves the earlier outputs untouched" cmp -s "$work/before.md5" "$work/after.md5"
+check "a failed run keeps its own outputs in failed_run/" python3 -c "
+import json
+stages = json.load(open('$work/out_np3/failed_run/metrics.json'))['stages']
+assert stages['cluster']['failed'] and '1000 clusters' in stages['cluster']['message'], stages['cluster']"
+check "the result table marks the failed stage" contains "$work/stage_fails.out" "cluster  FAILED"
 
 # The effective config is itself a valid config.
 cp "$work/out_np1/config.yaml" "$work/effective.yaml"

@@ -43,7 +43,7 @@ class PipelineTest : public ::testing::Test {
     fs::create_directories(config_->output);
     Map map = ReadMap(config_->map);
     report_ = new RunReport;
-    RunPipeline(*config_, /*num_workers=*/0, &map, report_);
+    RunPipeline(*config_, config_->output, /*num_workers=*/0, &map, report_);
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);

@@ -18,6 +18,16 @@ TEST(ControlMessage, RoundTrip) {
   EXPECT_EQ(copy.reason, message.reason);
 }
 
+TEST(ControlMessage, ConfigureCarriesTheLogLevel) {
+  ControlMessage message;
+  message.command = Command::kConfigure;
+  message.log_level = "debug";
+  const ControlMessage copy =
+      Deserialize<ControlMessage>(Serialize(message));
+  EXPECT_EQ(copy.command, Command::kConfigure);
+  EXPECT_EQ(copy.log_level, "debug");
+}
+
 TEST(WorkerReport, RoundTrip) {
   WorkerReport report;
   report.rank = 4;
