@@ -1,9 +1,7 @@
 // Runs the dpba_eval binary and checks its output and exit codes.
 
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -14,6 +12,7 @@
 
 #include "common/map/evaluation.h"
 #include "common/map/trajectory.h"
+#include "tests/run_command.h"
 
 namespace dpba {
 namespace {
@@ -23,24 +22,9 @@ constexpr double kPrintRelTol = 1e-7;  // the tool prints 9 significant digits
 const std::filesystem::path kAteReferenceDir =
     std::filesystem::path(DPBA_SHARED_DATA_DIR) / "ate_reference";
 
-struct RunResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-RunResult RunEval(const std::string& args) {
-  const std::string command =
-      std::string("'") + DPBA_BINARY_DIR + "/bin/dpba_eval' " + args + " 2>&1";
-  RunResult result;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  char buffer[4096];
-  for (size_t n; (n = fread(buffer, 1, sizeof(buffer), pipe)) > 0;) {
-    result.output.append(buffer, n);
-  }
-  const int status = pclose(pipe);
-  if (WIFEXITED(status)) result.exit_code = WEXITSTATUS(status);
-  return result;
+CommandResult RunEval(const std::string& args) {
+  return RunCommand(std::string("'") + DPBA_BINARY_DIR + "/bin/dpba_eval' " +
+                    args);
 }
 
 std::string Quoted(const std::filesystem::path& path) {
@@ -72,8 +56,8 @@ TEST(DpbaEval, PrintsTheLibraryAteOnEvoReferenceData) {
     AteOptions options;
     options.alignment = alignment;
     const AteResult expected = ComputeAte(groundtruth, estimate, options);
-    const RunResult run = RunEval(Quoted(gt_path) + " " + Quoted(est_path) +
-                                  " --align " + ToString(alignment));
+    const CommandResult run = RunEval(Quoted(gt_path) + " " + Quoted(est_path) +
+                                      " --align " + ToString(alignment));
     ASSERT_EQ(run.exit_code, 0) << run.output;
     const std::map<std::string, double> figures = ParseFigures(run.output);
     ASSERT_EQ(figures.size(), 7u) << run.output;
@@ -96,35 +80,82 @@ TEST(DpbaEval, MaxTimeDifferenceChangesThePairs) {
   const std::string files =
       Quoted(kAteReferenceDir / "fr2_desk_groundtruth.txt") + " " +
       Quoted(kAteReferenceDir / "fr2_desk_ORB_kf_mono.txt");
-  const RunResult wide = RunEval(files + " --max-time-difference 0.01");
-  const RunResult narrow = RunEval(files + " --max-time-difference 0.0005");
+  const CommandResult wide = RunEval(files + " --max-time-difference 0.01");
+  const CommandResult narrow = RunEval(files + " --max-time-difference 0.0005");
   ASSERT_EQ(wide.exit_code, 0) << wide.output;
   ASSERT_EQ(narrow.exit_code, 0) << narrow.output;
   EXPECT_LT(ParseFigures(narrow.output).at("pairs"),
             ParseFigures(wide.output).at("pairs"));
 }
 
+TEST(DpbaEval, HelpListsEveryOption) {
+  const CommandResult run = RunEval("--help");
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  for (const char* text :
+       {"GT.tum", "EST.tum", "--align", "--max-time-difference", "0.01"}) {
+    EXPECT_NE(run.output.find(text), std::string::npos) << text;
+  }
+  for (Alignment alignment : {Alignment::kSim3, Alignment::kSE3}) {
+    EXPECT_NE(run.output.find(ToString(alignment)), std::string::npos);
+  }
+}
+
 TEST(DpbaEval, BadCommandLineIsAUsageError) {
   for (const std::string& args :
        {std::string(""), std::string("only_one.tum"),
-        std::string("a.tum b.tum --align sim4"),
+        std::string("a.tum b.tum c.tum"),
         std::string("a.tum b.tum --max-time-difference"),
         std::string("a.tum b.tum --max-time-difference abc"),
-        std::string("a.tum b.tum --max-time-difference -1"),
-        std::string("a.tum b.tum --frobnicate")}) {
-    const RunResult run = RunEval(args);
+        std::string("a.tum b.tum --max-time-difference -1")}) {
+    const CommandResult run = RunEval(args);
     EXPECT_EQ(run.exit_code, 2) << "args: " << args << "\n" << run.output;
-    EXPECT_NE(run.output.find("usage"), std::string::npos) << args;
+    EXPECT_NE(run.output.find("--help"), std::string::npos) << args;
   }
+}
+
+TEST(DpbaEval, UnknownOptionIsAUsageErrorNamingIt) {
+  for (const std::string& args :
+       {std::string("a.tum b.tum --frobnicate"), std::string("--frobnicate")}) {
+    const CommandResult run = RunEval(args);
+    EXPECT_EQ(run.exit_code, 2) << "args: " << args << "\n" << run.output;
+    EXPECT_NE(run.output.find("--frobnicate"), std::string::npos) << run.output;
+  }
+}
+
+TEST(DpbaEval, UnknownAlignmentIsAUsageErrorNamingTheAllowedOnes) {
+  const CommandResult run = RunEval("a.tum b.tum --align sim4");
+  EXPECT_EQ(run.exit_code, 2) << run.output;
+  EXPECT_NE(run.output.find("sim4"), std::string::npos) << run.output;
+  for (Alignment alignment : {Alignment::kSim3, Alignment::kSE3}) {
+    EXPECT_NE(run.output.find(ToString(alignment)), std::string::npos)
+        << run.output;
+  }
+}
+
+TEST(DpbaEval, AcceptsEqualsSignValues) {
+  if (!std::filesystem::is_directory(kAteReferenceDir)) {
+    GTEST_SKIP() << "shared test data not found at " << kAteReferenceDir;
+  }
+  const std::string files =
+      Quoted(kAteReferenceDir / "fr2_desk_groundtruth.txt") + " " +
+      Quoted(kAteReferenceDir / "fr2_desk_ORB_kf_mono.txt");
+  const CommandResult separate =
+      RunEval(files + " --align se3 --max-time-difference 0.02");
+  const CommandResult joined =
+      RunEval(files + " --align=se3 --max-time-difference=0.02");
+  ASSERT_EQ(separate.exit_code, 0) << separate.output;
+  EXPECT_EQ(joined.exit_code, 0) << joined.output;
+  EXPECT_EQ(joined.output, separate.output);
 }
 
 TEST(DpbaEval, UnreadableFileIsAnInputError) {
   const std::filesystem::path missing =
       std::filesystem::temp_directory_path() /
       ("dpba_eval_test_" + std::to_string(getpid()) + "_missing.tum");
-  const RunResult run = RunEval(Quoted(missing) + " " + Quoted(missing));
+  const CommandResult run = RunEval(Quoted(missing) + " " + Quoted(missing));
   EXPECT_EQ(run.exit_code, 1) << run.output;
-  EXPECT_NE(run.output.find(missing.string()), std::string::npos)
+  EXPECT_NE(run.output.find("dpba_eval: error: " + missing.string()),
+            std::string::npos)
       << run.output;
 }
 
@@ -140,7 +171,7 @@ TEST(DpbaEval, TooFewPairsIsAnInputError) {
                             "2 0 1 0 0 0 0 1\n";
   std::ofstream(est_path) << "0.5 0 0 0 0 0 0 1\n1.5 1 0 0 0 0 0 1\n"
                              "2.5 0 1 0 0 0 0 1\n";
-  const RunResult run = RunEval(Quoted(gt_path) + " " + Quoted(est_path));
+  const CommandResult run = RunEval(Quoted(gt_path) + " " + Quoted(est_path));
   EXPECT_EQ(run.exit_code, 1) << run.output;
   EXPECT_NE(run.output.find("0 pose pairs"), std::string::npos) << run.output;
   std::filesystem::remove(gt_path);
