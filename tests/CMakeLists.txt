@@ -28,6 +28,7 @@ dpba_add_test(trajectory_test common/trajectory_test.cc LINK dpba_map)
 dpba_add_test(augmentation_test common/augmentation_test.cc LINK dpba_stages)
 dpba_add_test(pgo_test common/pgo_test.cc LINK dpba_stages)
 dpba_add_test(synth_test tools/synth_test.cc LINK dpba_synth_lib)
+add_dependencies(synth_test dpba_synth)
 dpba_add_test(photometric_residual_test common/photometric_residual_test.cc
   common/photometric_test_scene.cc LINK dpba_photometric)
 dpba_add_test(photometric_cost_test common/photometric_cost_test.cc

@@ -5,91 +5,66 @@
 //   dpba_synth --preset NAME [--seed N] [--set key=value ...] --print-options
 //
 // The effective options are also written to DIR/synth.yaml.
-#include <cstdio>
-#include <exception>
+// Exit codes: 0 success, 1 a failed run (e.g. DIR not writable), 2 bad
+// command line (including an unknown or invalid --set key).
+#include <cstdint>
 #include <iostream>
 #include <string>
 #include <vector>
 
 #include <spdlog/spdlog.h>
 
+#include "common/util/cli.h"
 #include "common/util/error.h"
 #include "common/util/file_util.h"
 #include "common/util/logging.h"
 #include "common/util/options.h"
 #include "tools/synth/scene_generator.h"
 
-namespace {
-
-constexpr int kExitUsage = 2;
-
-void PrintUsage(std::ostream& out) {
-  std::string presets;
-  for (const std::string& name : dpba::synth::PresetNames()) {
-    presets += (presets.empty() ? "" : " | ") + name;
-  }
-  out << "usage: dpba_synth --preset NAME [--seed N] --out DIR "
-         "[--set key=value ...] [--print-options]\n"
-         "  --preset NAME     " << presets << "\n"
-         "  --seed N          random seed (same seed, same bytes), >= 0\n"
-         "  --out DIR         map directory to write (replaced atomically)\n"
-         "  --set key=value   override an option, dotted keys, e.g. "
-         "path.num_keyframes=50\n"
-         "  --print-options   print the effective options as YAML and exit\n";
-}
-
-int UsageError(const std::string& message) {
-  std::cerr << "dpba_synth: " << message << "\n";
-  PrintUsage(std::cerr);
-  return kExitUsage;
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   std::string preset;
+  int64_t seed = dpba::synth::SceneGeneratorOptions().seed;
   std::string out_dir;
   std::vector<std::string> overrides;
   bool print_options = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    const auto value = [&](std::string* target) {
-      if (i + 1 >= argc) return false;
-      *target = argv[++i];
-      return true;
-    };
-    std::string text;
-    if (arg == "--help" || arg == "-h") {
-      PrintUsage(std::cout);
-      return 0;
-    } else if (arg == "--preset") {
-      if (!value(&preset)) return UsageError("--preset needs a name");
-    } else if (arg == "--out") {
-      if (!value(&out_dir)) return UsageError("--out needs a directory");
-    } else if (arg == "--seed") {
-      if (!value(&text)) return UsageError("--seed needs a number");
-      overrides.push_back("seed=" + text);
-    } else if (arg == "--set") {
-      if (!value(&text)) return UsageError("--set needs key=value");
-      overrides.push_back(text);
-    } else if (arg == "--print-options") {
-      print_options = true;
-    } else {
-      return UsageError("unknown argument '" + arg + "'");
+  CLI::App app(
+      "Writes a synthetic map directory with ground truth, rendered from a "
+      "procedural room; the effective options also go to DIR/synth.yaml.",
+      "dpba_synth");
+  app.add_option("--preset", preset, "scene size and camera")
+      ->required()
+      ->check(CLI::IsMember(dpba::synth::PresetNames()));
+  app.add_option("--seed", seed, "random seed (same seed, same bytes), >= 0")
+      ->capture_default_str();
+  app.add_option("--out", out_dir,
+                 "map directory to write (replaced atomically); required "
+                 "unless --print-options");
+  app.add_option("--set", overrides,
+                 "override an option, dotted key, e.g. path.num_keyframes=50 "
+                 "(repeatable)");
+  app.add_flag("--print-options", print_options,
+               "print the effective options as YAML and exit");
+  dpba::synth::SceneGeneratorOptions options;
+  app.callback([&] {
+    if (out_dir.empty() && !print_options) throw CLI::RequiredError("--out");
+    try {
+      options = dpba::synth::PresetOptions(preset);
+      options.seed = seed;
+      dpba::ApplyOverrides(overrides, "command line", &options);
+    } catch (const dpba::InputError& e) {
+      throw CLI::ValidationError(e.what());
     }
+  });
+  if (const auto exit_code = dpba::ParseCommandLine(&app, argc, argv)) {
+    return *exit_code;
   }
-  if (preset.empty()) return UsageError("--preset is required");
-  if (out_dir.empty() && !print_options) return UsageError("--out is required");
 
-  try {
+  return dpba::RunProgram("dpba_synth", [&] {
     dpba::SetupLogging("synth", 0, dpba::LoggingOptions());
-    dpba::synth::SceneGeneratorOptions options =
-        dpba::synth::PresetOptions(preset);
-    dpba::ApplyOverrides(overrides, "command line", &options);
     const std::string yaml = dpba::OptionsToYaml(options);
     if (print_options) {
       std::cout << yaml;
-      return 0;
+      return dpba::kExitSuccess;
     }
     const dpba::synth::SyntheticMap synthetic =
         dpba::synth::GenerateSyntheticMap(options);
@@ -110,12 +85,6 @@ int main(int argc, char** argv) {
         stats.num_selected, stats.num_depth_edge, stats.num_unobserved,
         stats.num_candidates, stats.num_outside, stats.num_occluded,
         stats.num_view_change, stats.num_pattern_error, stats.num_outliers);
-  } catch (const dpba::InputError& e) {
-    std::cerr << "dpba_synth: " << e.what() << "\n";
-    return kExitUsage;
-  } catch (const std::exception& e) {
-    std::cerr << "dpba_synth: error: " << e.what() << "\n";
-    return 1;
-  }
-  return 0;
+    return dpba::kExitSuccess;
+  });
 }

@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -19,6 +20,7 @@
 #include "common/map/map_io.h"
 #include "common/util/options.h"
 #include "tools/synth/point_selection.h"
+#include "tests/run_command.h"
 #include "tools/synth/scene_generator.h"
 
 namespace dpba {
@@ -375,6 +377,82 @@ TEST(PointSelection, SpreadsPointsOverTexturedImage) {
   EXPECT_TRUE(SelectPoints(cv::Mat(120, 160, CV_8UC1, cv::Scalar(90)), cv::Mat(),
                            options, 7)
                   .empty());
+}
+
+// The dpba_synth binary's command line and exit codes.
+CommandResult RunSynth(const std::string& args) {
+  return RunCommand(std::string("'") + DPBA_BINARY_DIR + "/bin/dpba_synth' " +
+                    args);
+}
+
+TEST(DpbaSynth, HelpListsEveryOption) {
+  const CommandResult run = RunSynth("--help");
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  for (const char* text :
+       {"--preset", "--seed", "--out", "--set", "--print-options"}) {
+    EXPECT_NE(run.output.find(text), std::string::npos) << text;
+  }
+  for (const std::string& name : PresetNames()) {
+    EXPECT_NE(run.output.find(name), std::string::npos) << name;
+  }
+}
+
+TEST(DpbaSynth, PrintsTheOptionsWithSeedAndOverrides) {
+  const CommandResult run = RunSynth(
+      "--preset tiny --seed 7 --set path.num_keyframes=12 --print-options");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  SceneGeneratorOptions expected = PresetOptions("tiny");
+  ApplyOverrides({"seed=7", "path.num_keyframes=12"}, "test", &expected);
+  EXPECT_EQ(run.output, OptionsToYaml(expected));
+}
+
+TEST(DpbaSynth, BadCommandLineIsAUsageError) {
+  for (const std::string& args :
+       {std::string(""), std::string("--preset tiny"),
+        std::string("--preset tiny --print-options --seed abc"),
+        std::string("--preset tiny --print-options --seed -1"),
+        std::string("--preset tiny --print-options --set path.num_keyframes"),
+        std::string("--preset tiny --print-options --set path.num_keyframes=1"),
+        std::string("--preset tiny --out")}) {
+    const CommandResult run = RunSynth(args);
+    EXPECT_EQ(run.exit_code, 2) << "args: " << args << "\n" << run.output;
+    EXPECT_NE(run.output.find("--help"), std::string::npos) << args;
+  }
+}
+
+TEST(DpbaSynth, UnknownOptionOrKeyIsAUsageErrorNamingIt) {
+  for (const auto& [args, name] :
+       std::vector<std::pair<std::string, std::string>>{
+           {"--preset tiny --print-options --frobnicate", "--frobnicate"},
+           {"--frobnicate", "--frobnicate"},
+           {"--preset tiny --print-options --set path.no_such_key=1",
+            "path.no_such_key"}}) {
+    const CommandResult run = RunSynth(args);
+    EXPECT_EQ(run.exit_code, 2) << "args: " << args << "\n" << run.output;
+    EXPECT_NE(run.output.find(name), std::string::npos) << run.output;
+  }
+}
+
+TEST(DpbaSynth, UnknownPresetIsAUsageErrorNamingTheAllowedOnes) {
+  const CommandResult run = RunSynth("--preset huge --print-options");
+  EXPECT_EQ(run.exit_code, 2) << run.output;
+  EXPECT_NE(run.output.find("huge"), std::string::npos) << run.output;
+  for (const std::string& name : PresetNames()) {
+    EXPECT_NE(run.output.find(name), std::string::npos) << run.output;
+  }
+}
+
+TEST(DpbaSynth, UnwritableOutputIsAFailedRun) {
+  TempDir dir;
+  const std::string not_a_directory = dir.Sub("file");
+  std::ofstream(not_a_directory) << "x";
+  const CommandResult run =
+      RunSynth("--preset tiny --set path.num_keyframes=2 --out '" +
+               not_a_directory + "/map'");
+  EXPECT_EQ(run.exit_code, 1) << run.output;
+  EXPECT_NE(run.output.find("dpba_synth: error: " + not_a_directory),
+            std::string::npos)
+      << run.output;
 }
 
 }  // namespace
