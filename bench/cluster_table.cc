@@ -7,13 +7,12 @@
 //
 // Usage: dpba_bench_clusters --map DIR [--clusters 3,5,10,15,30]
 //                            [--seed S] [--format markdown|csv]
+// Exit codes: 0 success, 1 an unreadable map, 2 bad command line.
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
-#include <exception>
 #include <iostream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -21,6 +20,7 @@
 #include "common/partition/decomposition.h"
 #include "common/map/map.h"
 #include "common/map/map_io.h"
+#include "common/util/cli.h"
 
 namespace dpba {
 namespace {
@@ -158,72 +158,62 @@ void PrintCsvRow(ClusteringStrategy strategy, const TableColumn& c) {
             << Fixed(c.decomposition_seconds, 4) << "\n";
 }
 
-bool ParseArgs(int argc, char** argv, BenchOptions* options) {
-  for (int a = 1; a + 1 < argc; a += 2) {
-    const std::string key = argv[a];
-    const std::string value = argv[a + 1];
-    if (key == "--map") {
-      options->map_directory = value;
-    } else if (key == "--clusters") {
-      options->cluster_counts.clear();
-      std::stringstream list(value);
-      for (std::string item; std::getline(list, item, ',');) {
-        options->cluster_counts.push_back(std::stoi(item));
-        if (options->cluster_counts.back() < 1) return false;
-      }
-    } else if (key == "--seed") {
-      options->seed = std::stoll(value);
-    } else if (key == "--format") {
-      if (value != "markdown" && value != "csv") return false;
-      options->format = value;
-    } else {
-      return false;
-    }
+int Run(const BenchOptions& options) {
+  MapReadOptions read_options;
+  read_options.check_images = false;
+  const Map map = ReadMap(options.map_directory, read_options);
+  const ProblemStructure structure =
+      MakeProblemStructure(ObservationGraph(map));
+  const int num_frames = static_cast<int>(structure.num_frames);
+  if (options.format == "markdown") {
+    std::cout << "map " << options.map_directory << ": " << num_frames
+              << " frames, " << structure.point_hosts.size() << " landmarks, "
+              << structure.observations.size() << " observations\n";
+  } else {
+    std::cout << "strategy,clusters,cam_fraction,lm_fraction,obs_fraction,"
+                 "copies_per_camera,single_copy_fraction,min_partition,"
+                 "max_partition,balanced,fusions,disconnected_left,"
+                 "cut_residuals,clustering_seconds,decomposition_seconds\n";
   }
-  return argc % 2 == 1 && !options->map_directory.empty() &&
-         !options->cluster_counts.empty();
+  for (ClusteringStrategy strategy :
+       {ClusteringStrategy::kKMeans, ClusteringStrategy::kMetis}) {
+    std::vector<TableColumn> columns;
+    for (int num_clusters : options.cluster_counts) {
+      if (num_clusters > num_frames) continue;
+      columns.push_back(
+          Measure(map, structure, strategy, num_clusters, options.seed));
+      if (options.format == "csv") PrintCsvRow(strategy, columns.back());
+    }
+    if (options.format == "markdown") PrintMarkdown(strategy, columns);
+  }
+  return 0;
 }
 
 int Main(int argc, char** argv) {
   BenchOptions options;
-  try {
-    if (!ParseArgs(argc, argv, &options)) {
-      std::cerr << "usage: dpba_bench_clusters --map DIR [--clusters "
-                   "3,5,10,15,30] [--seed S] [--format markdown|csv]\n";
-      return 2;
-    }
-    MapReadOptions read_options;
-    read_options.check_images = false;
-    const Map map = ReadMap(options.map_directory, read_options);
-    const ProblemStructure structure = MakeProblemStructure(ObservationGraph(map));
-    const int num_frames = static_cast<int>(structure.num_frames);
-    if (options.format == "markdown") {
-      std::cout << "map " << options.map_directory << ": " << num_frames
-                << " frames, " << structure.point_hosts.size()
-                << " landmarks, " << structure.observations.size()
-                << " observations\n";
-    } else {
-      std::cout << "strategy,clusters,cam_fraction,lm_fraction,obs_fraction,"
-                   "copies_per_camera,single_copy_fraction,min_partition,"
-                   "max_partition,balanced,fusions,disconnected_left,"
-                   "cut_residuals,clustering_seconds,decomposition_seconds\n";
-    }
-    for (ClusteringStrategy strategy :
-         {ClusteringStrategy::kKMeans, ClusteringStrategy::kMetis}) {
-      std::vector<TableColumn> columns;
-      for (int num_clusters : options.cluster_counts) {
-        if (num_clusters > num_frames) continue;
-        columns.push_back(
-            Measure(map, structure, strategy, num_clusters, options.seed));
-        if (options.format == "csv") PrintCsvRow(strategy, columns.back());
-      }
-      if (options.format == "markdown") PrintMarkdown(strategy, columns);
-    }
-  } catch (const std::exception& e) {
-    std::cerr << "dpba_bench_clusters: " << e.what() << "\n";
-    return 1;
+  CLI::App app(
+      "The paper's Table 6 for one map: cameras, landmarks and observations "
+      "per cluster as fractions of the map, and copies per camera, for "
+      "k-means and METIS clusterings.",
+      "dpba_bench_clusters");
+  app.add_option("--map", options.map_directory,
+                 "map directory (its images are not read)")
+      ->required();
+  app.add_option("--clusters", options.cluster_counts,
+                 "comma-separated cluster counts L, each >= 1 (those above "
+                 "the number of frames are skipped)")
+      ->capture_default_str()
+      ->delimiter(',')
+      ->check(AtLeast(1));
+  app.add_option("--seed", options.seed, "seed of the clusterings")
+      ->capture_default_str();
+  app.add_option("--format", options.format, "output table format")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"markdown", "csv"}));
+  if (const auto exit_code = ParseCommandLine(&app, argc, argv)) {
+    return *exit_code;
   }
-  return 0;
+  return RunProgram("dpba_bench_clusters", [&] { return Run(options); });
 }
 
 }  // namespace

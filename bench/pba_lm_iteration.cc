@@ -12,13 +12,14 @@
 //                       [--iterations N] [--autodiff_observations M]
 //                       [--linear_solver sparse_schur|iterative_schur]
 //                       [--sparse_library eigen|suite_sparse]
+// Exit codes: 0 success, 1 an unreadable map or a failed LM run, 2 bad
+// command line.
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -26,6 +27,7 @@
 #include <memory>
 #include <numeric>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -38,6 +40,7 @@
 #include "common/geometry/image.h"
 #include "common/map/map.h"
 #include "common/map/map_io.h"
+#include "common/util/cli.h"
 #include "common/util/memory.h"
 #include "common/stages/pba.h"
 #include "common/photometric/photometric_problem.h"
@@ -239,8 +242,7 @@ LmFigures RunLm(PhotometricProblemData data,
         if (record.iteration == 0) cpu_seconds_first = cpu_seconds_last;
       });
   if (!summary.IsSolutionUsable() || summary.num_iterations == 0) {
-    std::cerr << "LM failed: " << summary.message << "\n";
-    std::exit(1);
+    throw std::runtime_error("LM failed: " + summary.message);
   }
   figures.iterations = summary.num_iterations;
   // The iteration times count from the start of Ceres' preprocessing;
@@ -297,45 +299,7 @@ void PrintLm(const char* name, const LmFigures& f, bool last) {
       last ? "" : ",");
 }
 
-bool ParseArgs(int argc, char** argv, BenchOptions* options) {
-  for (int a = 1; a + 1 < argc; a += 2) {
-    const std::string key = argv[a];
-    const std::string value = argv[a + 1];
-    char* end = nullptr;
-    const long long number = std::strtoll(value.c_str(), &end, 10);
-    const bool is_number = *end == '\0' && number >= 1;
-    if (key == "--preset") {
-      options->preset = value;
-    } else if (key == "--map") {
-      options->map_directory = value;
-    } else if (key == "--linear_solver") {
-      if (!FromString(value, &options->linear_solver)) return false;
-    } else if (key == "--sparse_library") {
-      if (!FromString(value, &options->sparse_library)) return false;
-    } else if (!is_number) {
-      return false;
-    } else if (key == "--seed") {
-      options->seed = number;
-    } else if (key == "--iterations") {
-      options->iterations = static_cast<int>(number);
-    } else if (key == "--autodiff_observations") {
-      options->autodiff_observations = number;
-    } else {
-      return false;
-    }
-  }
-  return argc % 2 == 1;
-}
-
-int Main(int argc, char** argv) {
-  BenchOptions options;
-  if (!ParseArgs(argc, argv, &options)) {
-    std::cerr << "usage: dpba_bench_pba [--preset tiny|small|euroc] [--seed S] "
-                 "[--map DIR] [--iterations N] [--autodiff_observations M] "
-                 "[--linear_solver sparse_schur|iterative_schur] "
-                 "[--sparse_library eigen|suite_sparse]\n";
-    return 2;
-  }
+int Run(const BenchOptions& options) {
   spdlog::set_level(spdlog::level::warn);
   const auto start = std::chrono::steady_clock::now();
   Map map;
@@ -466,6 +430,39 @@ int Main(int argc, char** argv) {
       data_bytes / n, full.build_heap_bytes / n,
       kJacobianBytesPerObservation * 1.0);
   return 0;
+}
+
+int Main(int argc, char** argv) {
+  BenchOptions options;
+  CLI::App app(
+      "Time and memory per LM iteration and observation of the central pba "
+      "problem of a generated or read map; writes one JSON object to stdout.",
+      "dpba_bench_pba");
+  app.add_option("--preset", options.preset, "synthetic map to generate")
+      ->capture_default_str()
+      ->check(CLI::IsMember(synth::PresetNames()));
+  app.add_option("--seed", options.seed, "seed of the generated map, >= 1")
+      ->capture_default_str()
+      ->check(AtLeast(1));
+  app.add_option("--map", options.map_directory,
+                 "map directory to read instead of generating one");
+  app.add_option("--iterations", options.iterations,
+                 "LM iterations per solve, >= 1")
+      ->capture_default_str()
+      ->check(AtLeast(1));
+  app.add_option("--autodiff_observations", options.autodiff_observations,
+                 "about this many observations in the analytic vs autodiff "
+                 "subset, >= 1")
+      ->capture_default_str()
+      ->check(AtLeast(1));
+  AddEnumOption(&app, "--linear_solver", &options.linear_solver,
+                "Ceres linear solver");
+  AddEnumOption(&app, "--sparse_library", &options.sparse_library,
+                "sparse linear algebra library");
+  if (const auto exit_code = ParseCommandLine(&app, argc, argv)) {
+    return *exit_code;
+  }
+  return RunProgram("dpba_bench_pba", [&] { return Run(options); });
 }
 
 }  // namespace

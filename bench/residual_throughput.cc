@@ -5,13 +5,12 @@
 //
 // Usage: dpba_bench_residual [--observations N] [--lm_observations M]
 //                            [--repeats R] [--seed S]
+// Exit codes: 0 success, 1 a failed run, 2 bad command line.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
-#include <iostream>
 #include <memory>
 #include <random>
 #include <string>
@@ -22,6 +21,7 @@
 
 #include "bench/cost_function_pass.h"
 #include "common/photometric/frame_manifold.h"
+#include "common/util/cli.h"
 #include "common/util/memory.h"
 #include "common/photometric/photometric_residual.h"
 
@@ -380,38 +380,35 @@ int Run(const BenchOptions& options) {
   return 0;
 }
 
-bool ParseArgs(int argc, char** argv, BenchOptions* options) {
-  for (int a = 1; a < argc; ++a) {
-    const std::string key = argv[a];
-    if (a + 1 == argc) return false;
-    const char* value = argv[++a];
-    char* end = nullptr;
-    const long long number = std::strtoll(value, &end, 10);
-    if (*end != '\0' || number < 1) return false;
-    if (key == "--observations") {
-      options->observations = number;
-    } else if (key == "--lm_observations") {
-      options->lm_observations = number;
-    } else if (key == "--repeats") {
-      options->repeats = static_cast<int>(number);
-    } else if (key == "--seed") {
-      options->seed = static_cast<unsigned>(number);
-    } else {
-      return false;
-    }
+int Main(int argc, char** argv) {
+  BenchOptions options;
+  CLI::App app(
+      "Throughput of the photometric residual blocks, analytic vs autodiff "
+      "Jacobians, and one Ceres LM run with each on a smaller problem; "
+      "writes one JSON object to stdout.",
+      "dpba_bench_residual");
+  app.add_option("--observations", options.observations,
+                 "residual blocks of the generated scene, >= 1")
+      ->capture_default_str()
+      ->check(AtLeast(1));
+  app.add_option("--lm_observations", options.lm_observations,
+                 "residual blocks of the LM problem, >= 1")
+      ->capture_default_str()
+      ->check(AtLeast(1));
+  app.add_option("--repeats", options.repeats,
+                 "timed passes per variant (the best counts), >= 1")
+      ->capture_default_str()
+      ->check(AtLeast(1));
+  app.add_option("--seed", options.seed, "seed of the scene, >= 1")
+      ->capture_default_str()
+      ->check(AtLeast(1));
+  if (const auto exit_code = ParseCommandLine(&app, argc, argv)) {
+    return *exit_code;
   }
-  return true;
+  return RunProgram("dpba_bench_residual", [&] { return Run(options); });
 }
 
 }  // namespace
 }  // namespace dpba
 
-int main(int argc, char** argv) {
-  dpba::BenchOptions options;
-  if (!dpba::ParseArgs(argc, argv, &options)) {
-    std::cerr << "usage: dpba_bench_residual [--observations N] "
-                 "[--lm_observations M] [--repeats R] [--seed S]\n";
-    return 2;
-  }
-  return dpba::Run(options);
-}
+int main(int argc, char** argv) { return dpba::Main(argc, argv); }

@@ -34,6 +34,11 @@ dpba_add_test(photometric_residual_test common/photometric_residual_test.cc
 dpba_add_test(photometric_cost_test common/photometric_cost_test.cc
   common/photometric_test_scene.cc LINK dpba_photometric)
 
+# The benchmark programs' --help and usage errors (no benchmark runs).
+add_test(NAME bench_cli
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_cli_test.sh"
+          "${PROJECT_BINARY_DIR}/bin")
+
 # End-to-end: mpirun -np 1 and 3 dpba_master on a generated scene, and clean
 # failures on bad input.
 add_test(NAME dpba_master_end_to_end
