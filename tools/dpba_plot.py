@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Plot the convergence and the trajectories of a dpba run.
 
 Usage:
