@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The README demo: installs the dependencies, builds, generates the `small`
-# synthetic scene and runs `mpirun -np 6 dpba_master` on it.
+# synthetic scene, runs `mpirun -np 6 dpba_master` on it and plots the
+# convergence and the trajectories.
 # Usage: deploy/run_demo.sh [NUM_RANKS] [OUT_DIR]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -19,3 +20,5 @@ map: map
 output: result
 CONFIG
 mpirun -np "$ranks" --oversubscribe "$root/build/bin/dpba_master" "$out/config.yaml"
+/usr/bin/python3 "$root/tools/dpba_plot.py" "$out/result"
+echo "run_demo: outputs in $out/result; plots: $out/result/convergence.png, $out/result/trajectory.png"

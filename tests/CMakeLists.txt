@@ -51,3 +51,12 @@ dpba_add_test(pipeline_test master/pipeline_test.cc LINK dpba_master_lib dpba_sy
 dpba_add_test(clustering_test common/clustering_test.cc LINK dpba_partition)
 dpba_add_test(observation_graph_test common/observation_graph_test.cc LINK dpba_map)
 dpba_add_test(decomposition_test common/decomposition_test.cc LINK dpba_partition dpba_stages dpba_synth_lib)
+dpba_add_test(config_reference_test master/config_reference_test.cc
+  LINK dpba_master_lib)
+target_compile_definitions(config_reference_test PRIVATE
+  DPBA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# tools/dpba_plot.py on a fabricated run output.
+add_test(NAME dpba_plot
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tools/dpba_plot_test.sh"
+          "${PROJECT_SOURCE_DIR}/tools" "${CMAKE_CURRENT_BINARY_DIR}")

@@ -1,4 +1,4 @@
-// dpba_synth: writes a synthetic map directory (MAP_FORMAT.md) with ground
+// dpba_synth: writes a synthetic map directory (docs/map_format.md) with ground
 // truth, rendered from a procedural room (tools/synth/scene_generator.h).
 //
 //   dpba_synth --preset NAME [--seed N] --out DIR [--set key=value ...]

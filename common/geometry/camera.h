@@ -1,7 +1,7 @@
 // Camera models with fixed intrinsics: pinhole, radtan (OpenCV/EuRoC
 // radial-tangential k1 k2 p1 p2) and kannala_brandt (4-coefficient
 // equidistant fisheye, OpenCV fisheye). Pixel origin at the centre of the
-// top-left pixel, u right, v down (MAP_FORMAT.md).
+// top-left pixel, u right, v down (docs/map_format.md).
 #pragma once
 
 #include <array>

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "common/util/enum_names.h"
+#include "common/util/options.h"
 
 namespace dpba {
 namespace {
@@ -102,12 +103,10 @@ bool FromString(const std::string& name, Alignment* alignment) {
 }
 
 bool AteOptions::Check(std::string* why) const {
-  if (!(std::isfinite(max_time_difference) && max_time_difference > 0.0)) {
-    *why = "max_time_difference must be a positive number of seconds, got " +
-           std::to_string(max_time_difference);
-    return false;
-  }
-  return true;
+  return CheckField(
+      std::isfinite(max_time_difference) && max_time_difference > 0.0,
+      "max_time_difference", "a positive number of seconds",
+      max_time_difference, why);
 }
 
 AteResult ComputeAte(const std::vector<TimedPose>& groundtruth,

@@ -21,6 +21,7 @@
 #include <metis.h>
 
 #include "common/util/enum_names.h"
+#include "common/util/options.h"
 
 namespace dpba {
 namespace {
@@ -327,18 +328,13 @@ bool FromString(const std::string& name, ClusteringStrategy* strategy) {
 }
 
 bool ClusteringOptions::Check(std::string* why) const {
-  if (num_clusters < 0) {
-    *why = "num_clusters must be >= 0";
-  } else if (!(balance_tolerance >= 0.0 && balance_tolerance < 1.0)) {
-    *why = "balance_tolerance must be in [0, 1)";
-  } else if (max_iterations < 1) {
-    *why = "max_iterations must be >= 1";
-  } else if (seed < 0) {
-    *why = "seed must be >= 0";
-  } else {
-    return true;
-  }
-  return false;
+  return CheckField(num_clusters >= 0, "num_clusters", ">= 0", num_clusters,
+                    why) &&
+         CheckField(balance_tolerance >= 0.0 && balance_tolerance < 1.0,
+                    "balance_tolerance", "in [0, 1)", balance_tolerance, why) &&
+         CheckField(max_iterations >= 1, "max_iterations", ">= 1",
+                    max_iterations, why) &&
+         CheckField(seed >= 0, "seed", ">= 0", seed, why);
 }
 
 std::vector<int> CountClusterComponents(

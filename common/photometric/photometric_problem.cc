@@ -15,6 +15,7 @@
 
 #include "common/util/enum_names.h"
 #include "common/geometry/geometry.h"
+#include "common/util/options.h"
 
 namespace dpba {
 namespace {
@@ -208,22 +209,22 @@ ceres::CostFunction* CreateFramePenaltyCostFunction(
 }
 
 bool PhotometricSolveOptions::Check(std::string* why) const {
-  if (max_iterations < 1) {
-    *why = "max_iterations must be >= 1";
-  } else if (max_successful_iterations < 0) {
-    *why = "max_successful_iterations must be >= 0";
-  } else if (!(std::isfinite(initial_trust_region_radius) &&
-               initial_trust_region_radius > 0.0)) {
-    *why = "initial_trust_region_radius must be > 0";
-  } else if (!(function_tolerance >= 0.0 && gradient_tolerance >= 0.0 &&
-               parameter_tolerance >= 0.0)) {
-    *why = "tolerances must be >= 0";
-  } else if (num_threads < 1) {
-    *why = "num_threads must be >= 1";
-  } else {
-    return true;
-  }
-  return false;
+  return CheckField(max_iterations >= 1, "max_iterations", ">= 1",
+                    max_iterations, why) &&
+         CheckField(max_successful_iterations >= 0,
+                    "max_successful_iterations", ">= 0",
+                    max_successful_iterations, why) &&
+         CheckField(std::isfinite(initial_trust_region_radius) &&
+                        initial_trust_region_radius > 0.0,
+                    "initial_trust_region_radius", "> 0",
+                    initial_trust_region_radius, why) &&
+         CheckField(function_tolerance >= 0.0, "function_tolerance", ">= 0",
+                    function_tolerance, why) &&
+         CheckField(gradient_tolerance >= 0.0, "gradient_tolerance", ">= 0",
+                    gradient_tolerance, why) &&
+         CheckField(parameter_tolerance >= 0.0, "parameter_tolerance", ">= 0",
+                    parameter_tolerance, why) &&
+         CheckField(num_threads >= 1, "num_threads", ">= 1", num_threads, why);
 }
 
 PhotometricProblem::PhotometricProblem(PhotometricProblemData data,

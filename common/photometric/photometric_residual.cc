@@ -7,6 +7,7 @@
 #include <ceres/autodiff_cost_function.h>
 
 #include "common/util/enum_names.h"
+#include "common/util/options.h"
 
 namespace dpba {
 namespace {
@@ -172,18 +173,13 @@ bool FromString(const std::string& name, PhotometricJacobians* jacobians) {
 }
 
 bool PhotometricOptions::Check(std::string* why) const {
-  if (!(std::isfinite(huber_gamma) && huber_gamma > 0.0)) {
-    *why = "huber_gamma must be a positive number of grey levels, got " +
-           std::to_string(huber_gamma);
-    return false;
-  }
-  if (!(std::isfinite(target_margin_px) && target_margin_px >= 1.0)) {
-    *why = "target_margin_px must be at least 1 (bilinear interpolation needs "
-           "one pixel), got " +
-           std::to_string(target_margin_px);
-    return false;
-  }
-  return true;
+  return CheckField(std::isfinite(huber_gamma) && huber_gamma > 0.0,
+                    "huber_gamma", "a positive number of grey levels",
+                    huber_gamma, why) &&
+         CheckField(std::isfinite(target_margin_px) && target_margin_px >= 1.0,
+                    "target_margin_px",
+                    "at least 1 (bilinear interpolation needs one pixel)",
+                    target_margin_px, why);
 }
 
 HostPatch MakeHostPatch(const Camera& camera, const Image& host_image,

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "common/map/observation_graph.h"
+#include "common/util/options.h"
 
 namespace dpba {
 namespace {
@@ -50,26 +51,16 @@ std::vector<std::pair<int64_t, int64_t>> CandidatePairIndices(
 }  // namespace
 
 bool AugmentationOptions::Check(std::string* why) const {
-  if (!(std::isfinite(margin_px) && margin_px >= 0.0)) {
-    *why = "margin_px must be a finite number of pixels >= 0, got " +
-           std::to_string(margin_px);
-    return false;
-  }
-  if (!(min_relative_scale > 0.0 && min_relative_scale < 1.0)) {
-    *why = "min_relative_scale must be in (0, 1), got " +
-           std::to_string(min_relative_scale);
-    return false;
-  }
-  if (!(std::isfinite(max_relative_scale) && max_relative_scale > 1.0)) {
-    *why = "max_relative_scale must be a finite number > 1, got " +
-           std::to_string(max_relative_scale);
-    return false;
-  }
-  if (num_threads < 1) {
-    *why = "num_threads must be > 0, got " + std::to_string(num_threads);
-    return false;
-  }
-  return true;
+  return CheckField(std::isfinite(margin_px) && margin_px >= 0.0, "margin_px",
+                    "a finite number of pixels >= 0", margin_px, why) &&
+         CheckField(min_relative_scale > 0.0 && min_relative_scale < 1.0,
+                    "min_relative_scale", "in (0, 1)", min_relative_scale,
+                    why) &&
+         CheckField(std::isfinite(max_relative_scale) &&
+                        max_relative_scale > 1.0,
+                    "max_relative_scale", "a finite number > 1",
+                    max_relative_scale, why) &&
+         CheckField(num_threads >= 1, "num_threads", "> 0", num_threads, why);
 }
 
 std::vector<std::pair<FrameId, FrameId>> AugmentationCandidatePairs(

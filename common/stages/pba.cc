@@ -6,6 +6,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/util/options.h"
+
 namespace dpba {
 namespace {
 
@@ -50,22 +52,20 @@ class IterationProgress {
 }  // namespace
 
 bool PbaOptions::Check(std::string* why) const {
-  if (max_iterations < 1) {
-    *why = "max_iterations must be >= 1";
-  } else if (!(function_tolerance >= 0.0 && gradient_tolerance >= 0.0 &&
-               parameter_tolerance >= 0.0)) {
-    *why = "function_tolerance, gradient_tolerance and parameter_tolerance "
-           "must be >= 0";
-  } else if (num_threads < 1) {
-    *why = "num_threads must be >= 1";
-  } else if (!(initial_trust_region_radius > 0.0)) {
-    *why = "initial_trust_region_radius must be > 0";
-  } else if (!(min_inv_dist > 0.0)) {
-    *why = "min_inv_dist must be > 0";
-  } else {
-    return true;
-  }
-  return false;
+  return CheckField(max_iterations >= 1, "max_iterations", ">= 1",
+                    max_iterations, why) &&
+         CheckField(function_tolerance >= 0.0, "function_tolerance", ">= 0",
+                    function_tolerance, why) &&
+         CheckField(gradient_tolerance >= 0.0, "gradient_tolerance", ">= 0",
+                    gradient_tolerance, why) &&
+         CheckField(parameter_tolerance >= 0.0, "parameter_tolerance", ">= 0",
+                    parameter_tolerance, why) &&
+         CheckField(num_threads >= 1, "num_threads", ">= 1", num_threads, why) &&
+         CheckField(initial_trust_region_radius > 0.0,
+                    "initial_trust_region_radius", "> 0",
+                    initial_trust_region_radius, why) &&
+         CheckField(min_inv_dist > 0.0, "min_inv_dist", "> 0", min_inv_dist,
+                    why);
 }
 
 PbaResult RunPba(const PbaOptions& options,

@@ -10,6 +10,8 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
+#include "common/util/options.h"
+
 namespace dpba {
 namespace {
 
@@ -154,24 +156,18 @@ Sim3 FromBlock(const Sim3Block& block) {
 }
 
 bool Positive(double value, const char* name, std::string* why) {
-  if (std::isfinite(value) && value > 0.0) return true;
-  *why = std::string(name) + " must be positive, got " + std::to_string(value);
-  return false;
+  return CheckField(std::isfinite(value) && value > 0.0, name, "positive",
+                    value, why);
 }
 
 }  // namespace
 
 bool PgoOptions::Check(std::string* why) const {
-  if (max_iterations <= 0) {
-    *why = "max_iterations must be positive, got " +
-           std::to_string(max_iterations);
-    return false;
-  }
-  if (num_threads <= 0) {
-    *why = "num_threads must be positive, got " + std::to_string(num_threads);
-    return false;
-  }
-  return Positive(odometry_rotation_weight, "odometry_rotation_weight", why) &&
+  return CheckField(max_iterations > 0, "max_iterations", "positive",
+                    max_iterations, why) &&
+         CheckField(num_threads > 0, "num_threads", "positive", num_threads,
+                    why) &&
+         Positive(odometry_rotation_weight, "odometry_rotation_weight", why) &&
          Positive(odometry_translation_weight, "odometry_translation_weight",
                   why) &&
          Positive(odometry_scale_weight, "odometry_scale_weight", why) &&

@@ -1,4 +1,4 @@
-// Error types shown to the user (DESIGN.md "Errors, in three tiers").
+// Error types shown to the user (docs/design.md "Errors").
 #pragma once
 
 #include <stdexcept>

@@ -5,6 +5,8 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "common/util/options.h"
+
 namespace dpba {
 namespace {
 
@@ -26,12 +28,8 @@ bool ParseLevel(const std::string& name, spdlog::level::level_enum* level) {
 
 bool LoggingOptions::Check(std::string* why) const {
   spdlog::level::level_enum unused;
-  if (!ParseLevel(level, &unused)) {
-    *why = "unknown log level '" + level +
-           "' (expected trace, debug, info, warn or error)";
-    return false;
-  }
-  return true;
+  return CheckField(ParseLevel(level, &unused), "level",
+                    "one of trace, debug, info, warn, error", level, why);
 }
 
 void SetupLogging(const std::string& role, int rank,

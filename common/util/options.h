@@ -1,4 +1,4 @@
-// Options structs and their YAML form (DESIGN.md "Options").
+// Options structs and their YAML form (docs/design.md "Options").
 //
 // Every component's XxxOptions has in-class defaults, a comment per field,
 //   template <class Visitor> void VisitFields(Visitor& v) {
@@ -293,6 +293,17 @@ std::string OptionsToYaml(Options& options) {
   options.VisitFields(visitor);
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
+}
+
+// For Check(): true when `ok`; otherwise false, with "<key> must be <rule>,
+// got <value>" in *why, so that every rejection names the key and value.
+template <class T>
+bool CheckField(bool ok, const std::string& key, const std::string& rule,
+                const T& value, std::string* why) {
+  if (ok) return true;
+  *why = key + " must be " + rule + ", got " +
+         options_internal::FieldText(value);
+  return false;
 }
 
 // Every leaf key of the options with its default (the value in `options`)

@@ -125,7 +125,7 @@ TEST(Pba, ConvergesFromPerturbedGroundTruth) {
   // staying inside the basin: 1 cm per axis, 0.1 deg, 5% depth (~0.4 px).
   SetPerturbedGroundTruth(scene.synthetic, 1.7e-3, 1e-2, 0.05, 1, &map);
   // Without observations across loop edges the scale drifts along the path
-  // (DESIGN.md, measured behaviour), so add them as the pipeline does.
+  // (docs/design.md "Measured behaviour"), so add them as the pipeline does.
   ASSERT_GT(AugmentMap(AugmentationOptions(), &map).num_added, 0);
   double scale = 1.0;
   const double ate_before = Ate(map, &scale);

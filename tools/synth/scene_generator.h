@@ -1,4 +1,4 @@
-// Synthetic photometric SLAM maps with ground truth (MAP_FORMAT.md).
+// Synthetic photometric SLAM maps with ground truth (docs/map_format.md).
 //
 // A camera flies at least two laps through a procedural room (scene.h); its
 // keyframes are rendered by ray casting with supersampling, and a map is
