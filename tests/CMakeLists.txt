@@ -50,6 +50,7 @@ dpba_add_test(pba_test common/pba_test.cc LINK dpba_stages dpba_synth_lib)
 dpba_add_test(pipeline_test master/pipeline_test.cc LINK dpba_master_lib dpba_synth_lib)
 dpba_add_test(clustering_test common/clustering_test.cc LINK dpba_partition)
 dpba_add_test(observation_graph_test common/observation_graph_test.cc LINK dpba_map)
+dpba_add_test(provenance_test common/provenance_test.cc LINK dpba_map)
 dpba_add_test(decomposition_test common/decomposition_test.cc LINK dpba_partition dpba_stages dpba_synth_lib)
 dpba_add_test(config_reference_test master/config_reference_test.cc
   LINK dpba_master_lib)
