@@ -534,8 +534,9 @@ SyntheticMap Generator::Run() {
     results[k] = ProcessKeyframe(k);
     const int count = ++done;
     if (n >= 100 && count % (n / 10) == 0) {
-      spdlog::info("synth: {}/{} keyframes, {:.1f} s", count, n,
-                   SecondsSince(render_start));
+      const double seconds = SecondsSince(render_start);
+      spdlog::info("synth: {}/{} keyframes, {:.1f} s, about {:.0f} s left",
+                   count, n, seconds, seconds / count * (n - count));
     }
   }
 
