@@ -132,6 +132,40 @@ TEST(MapIo, ToleratesCarriageReturnsBlankLinesAndSpaces) {
   EXPECT_EQ(ReadMap(dir.path().string()).observations.size(), 4u);
 }
 
+TEST(MapIo, ReadsCrlfFilesWithoutAFinalNewline) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  const Map expected = ReadMap(dir.path().string());
+  for (const char* name : {"frames.csv", "points.csv", "observations.csv",
+                           "loops.csv", "groundtruth.tum"}) {
+    const std::string text = ReadText(dir.path() / name);
+    std::string crlf;
+    for (char c : text.substr(0, text.size() - 1)) {
+      if (c == '\n') crlf += '\r';
+      crlf += c;
+    }
+    WriteText(dir.path() / name, crlf);
+  }
+  const Map map = ReadMap(dir.path().string());
+  ASSERT_EQ(map.frames.size(), expected.frames.size());
+  for (size_t i = 0; i < map.frames.size(); ++i) {
+    EXPECT_EQ(map.frames[i].image, expected.frames[i].image);
+    EXPECT_EQ(map.frames[i].b, expected.frames[i].b);
+  }
+  ASSERT_EQ(map.points.size(), expected.points.size());
+  EXPECT_EQ(map.points.back().inv_dist_host,
+            expected.points.back().inv_dist_host);
+  ASSERT_EQ(map.observations.size(), expected.observations.size());
+  EXPECT_EQ(map.observations.back().target,
+            expected.observations.back().target);
+  ASSERT_EQ(map.loops.size(), 2u);
+  EXPECT_EQ(map.loops[0].a_from_b->scale, 1.02);
+  EXPECT_FALSE(map.loops[1].a_from_b.has_value());
+  ASSERT_EQ(map.groundtruth.size(), expected.groundtruth.size());
+  EXPECT_EQ(map.groundtruth.back().world_from_cam.rotation.coeffs(),
+            expected.groundtruth.back().world_from_cam.rotation.coeffs());
+}
+
 TEST(MapIo, AcceptsLoopsWithOnlyIds) {
   TempDir dir;
   WriteBaseMap(dir.path());
@@ -387,6 +421,92 @@ INSTANTIATE_TEST_SUITE_P(
                       "camera.intrinsics[1]"},
         MalformedCase{"YamlZeroWidth", kY, 5, "  width: 0", 5, "camera.width"}),
     [](const testing::TestParamInfo<MalformedCase>& info) {
+      return info.param.name;
+    });
+
+// Whole files with more than one problem, or with blank lines and CRLF line
+// endings: the error is the one on the earliest line, in full.
+struct RewrittenFileCase {
+  std::string name;
+  std::string file;     // the file to rewrite
+  std::string text;     // its new content
+  int error_line;       // the line the error must name
+  std::string field;    // the field the error must name
+  std::string message;  // the rest of the error text
+};
+
+class MapIoFirstError : public testing::TestWithParam<RewrittenFileCase> {};
+
+TEST_P(MapIoFirstError, ReportsTheEarliestLineInFull) {
+  TempDir dir;
+  WriteBaseMap(dir.path());
+  const RewrittenFileCase& c = GetParam();
+  WriteText(dir.path() / c.file, c.text);
+  try {
+    ReadMap(dir.path().string());
+    ADD_FAILURE() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.what(), FormatInputError((dir.path() / c.file).string(),
+                                         c.error_line, c.field, c.message));
+  }
+}
+
+const std::string kFramesHeader = "id,timestamp,image,tx,ty,tz,qx,qy,qz,qw,a,b";
+const std::string kPointsHeader = "id,host,u,v,inv_dist";
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, MapIoFirstError,
+    testing::Values(
+        RewrittenFileCase{"FramesRepeatedIdAfterBlankLines", kF,
+                          kFramesHeader +
+                              "\n4,10.0,images/4.png,0,0,0,0,0,0,1,0,0\n\n"
+                              "1,10.5,images/1.png,0.1,0,0,0.6,0,0,0.8,0.1,2\n"
+                              " \t\n4,11.0,images/9.png,0.2,0,0.05,0,0,0,1,0,0",
+                          6, "id", "duplicate id 4 (first on line 2)"},
+        RewrittenFileCase{"FramesRepeatedIdBeforeMissingImage", kF,
+                          kFramesHeader +
+                              "\n4,10.0,images/4.png,0,0,0,0,0,0,1,0,0\n"
+                              "4,10.5,images/1.png,0.1,0,0,0.6,0,0,0.8,0.1,2\n"
+                              "9,11.0,images/2.png,0.2,0,0.05,0,0,0,1,0,0\n",
+                          3, "id", "duplicate id 4 (first on line 2)"},
+        RewrittenFileCase{
+            "FramesCrlfBadLastField", kF,
+            kFramesHeader +
+                "\r\n4,10.0,images/4.png,0,0,0,0,0,0,1,0,0\r\n"
+                "1,10.5,images/1.png,0.1,0,0,0.6,0,0,0.8,0.1,abc\r\n",
+            3, "b", "expected a number, got 'abc'"},
+        RewrittenFileCase{"PointsRepeatedIdBeforeABadRow", kP,
+                          kPointsHeader +
+                              "\n10,4,20,15,0.5\n10,1,40.5,30,0.25\n"
+                              "7,9,0,47,x\n",
+                          3, "id", "duplicate id 10 (first on line 2)"},
+        RewrittenFileCase{"PointsBadRowBeforeARepeatedId", kP,
+                          kPointsHeader + "\n10,4,20,15,0.5\n3,1,40.5,30,x\n"
+                                          "10,9,0,47,1.0\n",
+                          3, "inv_dist", "expected a number, got 'x'"},
+        RewrittenFileCase{
+            "PointsRepeatedIdWithUnknownHost", kP,
+            kPointsHeader + "\n10,4,20,15,0.5\n10,5,40.5,30,0.25\n", 3, "id",
+            "duplicate id 10 (first on line 2)"},
+        RewrittenFileCase{
+            "PointsRepeatedIdWithExtraField", kP,
+            kPointsHeader + "\n10,4,20,15,0.5\n10,1,40.5,30,0.25,1\n", 3,
+            "column 6", "extra field; expected 5 fields, got 6"},
+        RewrittenFileCase{"ObservationsRepeatAfterBlankLines", kO,
+                          "\npoint,target\n10,1\n\n10,9\n3,4\r\n\r\n10,9\r\n"
+                          "7,1",
+                          8, "target",
+                          "duplicate observation (first on line 5)"},
+        RewrittenFileCase{"ObservationsRepeatOnALastLineWithoutNewline", kO,
+                          "point,target\n10,1\n10,9\n3,4\n7,1\n10,9", 6,
+                          "target", "duplicate observation (first on line 3)"},
+        RewrittenFileCase{"ObservationsRepeatBeforeUnknownPoint", kO,
+                          "point,target\n10,1\n10,9\n10,1\n11,9\n", 4, "target",
+                          "duplicate observation (first on line 2)"},
+        RewrittenFileCase{"ObservationsUnknownPointBeforeRepeat", kO,
+                          "point,target\n10,1\n11,9\n10,1\n", 3, "point",
+                          "unknown point id 11"}),
+    [](const testing::TestParamInfo<RewrittenFileCase>& info) {
       return info.param.name;
     });
 }  // namespace
