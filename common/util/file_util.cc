@@ -3,14 +3,14 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <system_error>
 
 #include "common/util/error.h"
@@ -20,27 +20,44 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string Trim(const std::string& text) {
-  const size_t begin = text.find_first_not_of(" \t");
-  if (begin == std::string::npos) return "";
-  const size_t end = text.find_last_not_of(" \t");
-  return text.substr(begin, end - begin + 1);
+bool IsBlank(char c) { return c == ' ' || c == '\t'; }
+
+// Sets fields[index] to [begin, end), reusing the string already there.
+void SetField(size_t index, const char* begin, const char* end,
+              std::vector<std::string>* fields) {
+  if (index < fields->size()) {
+    (*fields)[index].assign(begin, end);
+  } else {
+    fields->emplace_back(begin, end);
+  }
 }
 
-std::vector<std::string> SplitFields(const std::string& line, char delimiter) {
-  std::vector<std::string> fields;
+// Splits [begin, end) into `fields` as TextRowReader describes.
+void SplitFields(const char* begin, const char* end, char delimiter,
+                 std::vector<std::string>* fields) {
+  size_t count = 0;
   if (delimiter == ' ') {
-    std::istringstream stream(line);
-    for (std::string field; stream >> field;) fields.push_back(field);
-    return fields;
+    const auto is_space = [](char c) {
+      return std::isspace(static_cast<unsigned char>(c)) != 0;
+    };
+    for (const char* field = std::find_if_not(begin, end, is_space);
+         field != end;) {
+      const char* field_end = std::find_if(field, end, is_space);
+      SetField(count++, field, field_end, fields);
+      field = std::find_if_not(field_end, end, is_space);
+    }
+  } else {
+    for (const char* field = begin;;) {
+      const char* field_end = std::find(field, end, delimiter);
+      const char* first = std::find_if_not(field, field_end, IsBlank);
+      const char* last = field_end;
+      while (last != first && IsBlank(last[-1])) --last;
+      SetField(count++, first, last, fields);
+      if (field_end == end) break;
+      field = field_end + 1;
+    }
   }
-  size_t begin = 0;
-  while (true) {
-    const size_t end = line.find(delimiter, begin);
-    fields.push_back(Trim(line.substr(begin, end - begin)));
-    if (end == std::string::npos) return fields;
-    begin = end + 1;
-  }
+  fields->resize(count);
 }
 
 }  // namespace
@@ -98,21 +115,38 @@ std::string FreshSiblingPath(const std::string& path, const std::string& tag) {
   }
 }
 
-std::vector<TextRow> ReadTextRows(const std::string& path, char delimiter,
-                                  char comment) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) ThrowInputError(path, 0, "", "cannot open file");
-  std::vector<TextRow> rows;
-  std::string line;
-  for (int number = 1; std::getline(file, line); ++number) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const std::string trimmed = Trim(line);
-    if (trimmed.empty() || (comment != '\0' && trimmed.front() == comment)) {
+TextRowReader::TextRowReader(const std::string& path, char delimiter,
+                             char comment)
+    : path_(path),
+      file_(path, std::ios::binary),
+      delimiter_(delimiter),
+      comment_(comment) {
+  if (!file_) ThrowInputError(path, 0, "", "cannot open file");
+}
+
+bool TextRowReader::Next(TextRow* row) {
+  while (std::getline(file_, line_)) {
+    ++line_number_;
+    if (!line_.empty() && line_.back() == '\r') line_.pop_back();
+    const size_t first = line_.find_first_not_of(" \t");
+    if (first == std::string::npos ||
+        (comment_ != '\0' && line_[first] == comment_)) {
       continue;
     }
-    rows.push_back({number, SplitFields(line, delimiter)});
+    row->line = line_number_;
+    SplitFields(line_.data(), line_.data() + line_.size(), delimiter_,
+                &row->fields);
+    return true;
   }
-  if (file.bad()) ThrowInputError(path, 0, "", "read error");
+  if (file_.bad()) ThrowInputError(path_, 0, "", "read error");
+  return false;
+}
+
+std::vector<TextRow> ReadTextRows(const std::string& path, char delimiter,
+                                  char comment) {
+  TextRowReader reader(path, delimiter, comment);
+  std::vector<TextRow> rows;
+  for (TextRow row; reader.Next(&row);) rows.push_back(row);
   return rows;
 }
 

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -28,11 +29,30 @@ struct TextRow {
   std::vector<std::string> fields;
 };
 
-// Reads `path` as rows split at each `delimiter`, or at runs of spaces and
-// tabs when `delimiter` is ' '. A trailing '\r' and the spaces and tabs
-// around each field are dropped. Blank lines, and lines that start with
-// `comment` when it is not '\0', are skipped. There is no quoting. Throws
-// InputError when the file cannot be read.
+// Reads `path` one row at a time, split at each `delimiter`, or at runs of
+// whitespace when `delimiter` is ' '. A trailing '\r' and the spaces and
+// tabs around each field are dropped. Blank lines, and lines that start with
+// `comment` when it is not '\0', are skipped. There is no quoting. Only the
+// current line is held.
+class TextRowReader {
+ public:
+  // Throws InputError when `path` cannot be opened.
+  TextRowReader(const std::string& path, char delimiter, char comment);
+
+  // Reads the next row into `row`, reusing the storage of its fields.
+  // Returns false at the end of the file; throws InputError on a read error.
+  bool Next(TextRow* row);
+
+ private:
+  std::string path_;
+  std::ifstream file_;
+  char delimiter_;
+  char comment_;
+  int line_number_ = 0;
+  std::string line_;
+};
+
+// All rows of `path`, as TextRowReader reads them.
 std::vector<TextRow> ReadTextRows(const std::string& path, char delimiter,
                                   char comment);
 
