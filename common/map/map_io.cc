@@ -2,11 +2,14 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
-#include <functional>
+#include <iterator>
+#include <limits>
+#include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <system_error>
-#include <unordered_map>
 #include <utility>
 
 #include <opencv2/core.hpp>
@@ -74,55 +77,152 @@ std::string ImagePathProblem(const std::string& image) {
 // ---------------------------------------------------------------- reading
 
 // A CSV file whose header is `columns`, or their first `num_required` when
-// the others are optional.
-struct CsvFile {
-  int header_line = 1;
-  std::vector<std::string> columns;  // those in the header
-  std::vector<TextRow> rows;         // the data rows
+// the others are optional, read one data row at a time.
+class CsvReader {
+ public:
+  // Opens `path` and checks its header.
+  CsvReader(const std::string& path, const std::vector<std::string>& columns,
+            size_t num_required);
+
+  const std::string& path() const { return path_; }
+  int header_line() const { return header_line_; }
+
+  // Reads the next data row; false at the end of the file.
+  bool Next();
+  // The current data row: a field for each column of the header, or exactly
+  // `num_required`. Valid until Next() is called again.
+  RowParser Row() const {
+    return RowParser(path_, row_, columns_, num_required_);
+  }
+  // The line of data row `index` (0-based), read already.
+  int LineOfRow(size_t index) const;
+
+ private:
+  std::string path_;
+  TextRowReader reader_;
+  size_t num_required_;
+  std::vector<std::string> columns_;  // those in the header
+  int header_line_ = 1;
+  TextRow row_;  // the header until the first data row
+  size_t num_rows_ = 0;
+  // (index, line) of each data row that does not follow the line before it
+  // (blank lines in between); the others are numbered on from there.
+  std::vector<std::pair<size_t, int>> line_jumps_;
 };
 
-CsvFile ReadCsv(const std::string& path,
-                const std::vector<std::string>& columns, size_t num_required) {
-  CsvFile csv{1, {}, ReadTextRows(path, ',', '\0')};
+CsvReader::CsvReader(const std::string& path,
+                     const std::vector<std::string>& columns,
+                     size_t num_required)
+    : path_(path), reader_(path, ',', '\0'), num_required_(num_required) {
   const std::string expected =
       "expected the header '" + Join(columns, ",") + "'";
-  if (csv.rows.empty()) ThrowInputError(path, 1, "", "empty file; " + expected);
-  const TextRow header = csv.rows.front();
-  csv.rows.erase(csv.rows.begin());
-  csv.header_line = header.line;
-  const std::vector<std::string>& names = header.fields;
+  if (!reader_.Next(&row_)) {
+    ThrowInputError(path, 1, "", "empty file; " + expected);
+  }
+  header_line_ = row_.line;
+  const std::vector<std::string>& names = row_.fields;
   for (size_t i = 0; i < names.size() && i < columns.size(); ++i) {
     if (names[i] != columns[i]) {
-      ThrowInputError(path, header.line, columns[i],
+      ThrowInputError(path, header_line_, columns[i],
                       "header has '" + names[i] + "'; " + expected);
     }
   }
   if (names.size() > columns.size()) {
-    ThrowInputError(path, header.line, names[columns.size()],
+    ThrowInputError(path, header_line_, names[columns.size()],
                     "unknown column; " + expected);
   }
   if (names.size() < columns.size() && names.size() != num_required) {
-    ThrowInputError(path, header.line, columns[names.size()],
+    ThrowInputError(path, header_line_, columns[names.size()],
                     "column missing from the header; " + expected);
   }
-  csv.columns = names;
-  return csv;
+  columns_ = names;
 }
 
-// Records the line of each id and rejects one seen before.
-class IdRegistry {
- public:
-  void Add(const RowParser& row, size_t col, int64_t id) {
-    const auto [it, inserted] = first_line_.emplace(id, row.line());
-    if (!inserted) {
-      row.Fail(col, "duplicate id " + std::to_string(id) + " (first on line " +
-                        std::to_string(it->second) + ")");
+bool CsvReader::Next() {
+  const int previous_line = row_.line;
+  if (!reader_.Next(&row_)) return false;
+  if (row_.line != previous_line + 1) {
+    line_jumps_.emplace_back(num_rows_, row_.line);
+  }
+  ++num_rows_;
+  return true;
+}
+
+int CsvReader::LineOfRow(size_t index) const {
+  const auto after = std::upper_bound(
+      line_jumps_.begin(), line_jumps_.end(), index,
+      [](size_t i, const std::pair<size_t, int>& jump) {
+        return i < jump.first;
+      });
+  if (after == line_jumps_.begin()) {
+    return header_line_ + 1 + static_cast<int>(index);
+  }
+  const std::pair<size_t, int>& jump = *std::prev(after);
+  return jump.second + static_cast<int>(index - jump.first);
+}
+
+// Calls read_row(row) on each data row of `csv`, then reject_repeats(). A
+// row's error is let through only after reject_repeats() on what read_row
+// has stored so far (the row's own key when it has stored that already), so
+// that the error reported is the one on the earliest line, as if each row
+// were checked for a repeat as it is read.
+template <typename ReadRow, typename RejectRepeats>
+void ReadRows(CsvReader* csv, const ReadRow& read_row,
+              const RejectRepeats& reject_repeats) {
+  while (csv->Next()) {
+    try {
+      read_row(csv->Row());
+    } catch (const InputError&) {
+      reject_repeats();
+      throw;
     }
   }
+  reject_repeats();
+}
 
- private:
-  std::unordered_map<int64_t, int> first_line_;
-};
+// The first of items[0, n) whose key repeats an earlier item's, as (first
+// item with that key, the repeat); nullopt when all keys differ. Sorting an
+// index per item costs less memory than a hash set of the keys.
+template <typename Index, typename T, typename KeyOf>
+std::optional<std::pair<size_t, size_t>> FirstRepeat(
+    const std::vector<T>& items, const KeyOf& key_of) {
+  std::vector<Index> order(items.size());
+  std::iota(order.begin(), order.end(), Index{0});
+  std::sort(order.begin(), order.end(), [&](Index a, Index b) {
+    const auto key_a = key_of(items[a]);
+    const auto key_b = key_of(items[b]);
+    return key_a < key_b || (key_a == key_b && a < b);
+  });
+  std::optional<std::pair<size_t, size_t>> first_repeat;
+  size_t run_start = 0;  // the first index of the current key in `order`
+  for (size_t k = 1; k < order.size(); ++k) {
+    if (key_of(items[order[k]]) != key_of(items[order[k - 1]])) {
+      run_start = k;
+    } else if (!first_repeat || order[k] < first_repeat->second) {
+      first_repeat = {order[run_start], order[k]};
+    }
+  }
+  return first_repeat;
+}
+
+// Throws for the first of `items`, read from the rows of `csv` in order,
+// whose key repeats an earlier one's: "<what(item)> (first on line N)" for
+// `field`.
+template <typename T, typename KeyOf, typename What>
+void RejectRepeatedKeys(const CsvReader& csv, const std::vector<T>& items,
+                        const KeyOf& key_of, const std::string& field,
+                        const What& what) {
+  const std::optional<std::pair<size_t, size_t>> repeat =
+      items.size() <= std::numeric_limits<uint32_t>::max()
+          ? FirstRepeat<uint32_t>(items, key_of)
+          : FirstRepeat<size_t>(items, key_of);
+  if (repeat) {
+    const auto [first, second] = *repeat;
+    ThrowInputError(csv.path(), csv.LineOfRow(second), field,
+                    what(items[second]) + " (first on line " +
+                        std::to_string(csv.LineOfRow(first)) + ")");
+  }
+}
 
 YAML::Node RequiredKey(const YAML::Node& node, const std::string& key,
                        const std::string& file, const std::string& prefix) {
@@ -299,16 +399,21 @@ FrameId ReadFrameId(const RowParser& row, size_t col, const Map& map) {
   return id;
 }
 
+template <typename T>
+void RejectRepeatedIds(const CsvReader& csv, const std::vector<T>& items) {
+  RejectRepeatedKeys(
+      csv, items, [](const T& item) { return item.id; }, "id",
+      [](const T& item) { return "duplicate id " + std::to_string(item.id); });
+}
+
 void ReadFrames(const std::string& path, const std::string& directory,
                 const MapReadOptions& options, Map* map) {
-  const CsvFile csv = ReadCsv(path, kFrameColumns, kFrameColumns.size());
-  if (csv.rows.empty()) ThrowInputError(path, csv.header_line, "", "no frames");
-  IdRegistry ids;
-  for (const TextRow& text_row : csv.rows) {
-    const RowParser row(path, text_row, csv.columns, csv.columns.size());
-    Frame frame;
-    frame.id = row.Id(0);
-    ids.Add(row, 0, frame.id);
+  CsvReader csv(path, kFrameColumns, kFrameColumns.size());
+  std::vector<Frame>& frames = map->frames;
+  const auto read_frame = [&](const RowParser& row) {
+    const FrameId id = row.Id(0);
+    Frame& frame = frames.emplace_back();  // its id is checked for repeats
+    frame.id = id;
     frame.timestamp = row.Double(1);
     frame.image = row.Text(2);
     const std::string problem = ImagePathProblem(frame.image);
@@ -321,21 +426,21 @@ void ReadFrames(const std::string& path, const std::string& directory,
       CheckImage(row, (fs::path(directory) / frame.image).string(),
                  map->camera);
     }
-    map->frames.push_back(frame);
-  }
+  };
+  ReadRows(&csv, read_frame, [&] { RejectRepeatedIds(csv, frames); });
+  if (frames.empty()) ThrowInputError(path, csv.header_line(), "", "no frames");
   map->RebuildIndex();
 }
 
 void ReadPoints(const std::string& path, Map* map) {
-  const CsvFile csv = ReadCsv(path, kPointColumns, kPointColumns.size());
+  CsvReader csv(path, kPointColumns, kPointColumns.size());
   const double u_max = map->camera.width() - 1;
   const double v_max = map->camera.height() - 1;
-  IdRegistry ids;
-  for (const TextRow& text_row : csv.rows) {
-    const RowParser row(path, text_row, csv.columns, csv.columns.size());
-    Point point;
-    point.id = row.Id(0);
-    ids.Add(row, 0, point.id);
+  std::vector<Point>& points = map->points;
+  const auto read_point = [&](const RowParser& row) {
+    const PointId id = row.Id(0);
+    Point& point = points.emplace_back();  // its id is checked for repeats
+    point.id = id;
     point.host = ReadFrameId(row, 1, *map);
     point.uv_host = Vec2(row.Double(2), row.Double(3));
     if (point.uv_host.x() < 0 || point.uv_host.x() > u_max) {
@@ -346,28 +451,15 @@ void ReadPoints(const std::string& path, Map* map) {
     }
     point.inv_dist_host = row.Double(4);
     if (!(point.inv_dist_host > 0)) row.Fail(4, "must be greater than 0");
-    map->points.push_back(point);
-  }
+  };
+  ReadRows(&csv, read_point, [&] { RejectRepeatedIds(csv, points); });
   map->RebuildIndex();
 }
 
-struct ObservationHash {
-  size_t operator()(const std::pair<PointId, FrameId>& key) const {
-    return std::hash<int64_t>()(key.first) * 0x9e3779b97f4a7c15ULL ^
-           std::hash<int64_t>()(key.second);
-  }
-};
-
 void ReadObservations(const std::string& path, Map* map) {
-  const CsvFile csv =
-      ReadCsv(path, kObservationColumns, kObservationColumns.size());
-  if (csv.rows.empty()) {
-    ThrowInputError(path, csv.header_line, "", "no observations");
-  }
-  std::unordered_map<std::pair<PointId, FrameId>, int, ObservationHash>
-      first_line;
-  for (const TextRow& text_row : csv.rows) {
-    const RowParser row(path, text_row, csv.columns, csv.columns.size());
+  CsvReader csv(path, kObservationColumns, kObservationColumns.size());
+  std::vector<Observation>& observations = map->observations;
+  const auto read_observation = [&](const RowParser& row) {
     Observation observation;
     observation.point = row.Id(0);
     const int64_t point_index = map->PointIndex(observation.point);
@@ -380,20 +472,27 @@ void ReadObservations(const std::string& path, Map* map) {
                       " is the host of point " +
                       std::to_string(observation.point));
     }
-    const auto [it, inserted] = first_line.emplace(
-        std::make_pair(observation.point, observation.target), row.line());
-    if (!inserted) {
-      row.Fail(1, "duplicate observation (first on line " +
-                      std::to_string(it->second) + ")");
-    }
-    map->observations.push_back(observation);
+    observations.push_back(observation);  // checked for repeats, last
+  };
+  const auto reject_repeats = [&] {
+    RejectRepeatedKeys(
+        csv, observations,
+        [](const Observation& observation) {
+          return std::make_pair(observation.point, observation.target);
+        },
+        kObservationColumns[1],
+        [](const Observation&) { return std::string("duplicate observation"); });
+  };
+  ReadRows(&csv, read_observation, reject_repeats);
+  if (observations.empty()) {
+    ThrowInputError(path, csv.header_line(), "", "no observations");
   }
 }
 
 void ReadLoops(const std::string& path, Map* map) {
-  const CsvFile csv = ReadCsv(path, kLoopColumns, kNumLoopIdColumns);
-  for (const TextRow& text_row : csv.rows) {
-    const RowParser row(path, text_row, csv.columns, kNumLoopIdColumns);
+  CsvReader csv(path, kLoopColumns, kNumLoopIdColumns);
+  while (csv.Next()) {
+    const RowParser row = csv.Row();
     LoopEdge loop;
     loop.a = ReadFrameId(row, 0, *map);
     loop.b = ReadFrameId(row, 1, *map);
