@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <iterator>
 #include <limits>
 #include <numeric>
@@ -96,6 +97,10 @@ class CsvReader {
   }
   // The line of data row `index` (0-based), read already.
   int LineOfRow(size_t index) const;
+  // At least the number of data rows (the lines after the header, blank ones
+  // included), to reserve for them: growing by doubling would add the freed
+  // copies to the peak memory. Reads the file once more.
+  size_t MaxNumRows() const;
 
  private:
   std::string path_;
@@ -149,16 +154,32 @@ bool CsvReader::Next() {
 }
 
 int CsvReader::LineOfRow(size_t index) const {
-  const auto after = std::upper_bound(
-      line_jumps_.begin(), line_jumps_.end(), index,
-      [](size_t i, const std::pair<size_t, int>& jump) {
-        return i < jump.first;
-      });
+  const auto after =
+      std::upper_bound(line_jumps_.begin(), line_jumps_.end(), index,
+                       [](size_t i, const std::pair<size_t, int>& jump) {
+                         return i < jump.first;
+                       });
   if (after == line_jumps_.begin()) {
     return header_line_ + 1 + static_cast<int>(index);
   }
   const std::pair<size_t, int>& jump = *std::prev(after);
   return jump.second + static_cast<int>(index - jump.first);
+}
+
+size_t CsvReader::MaxNumRows() const {
+  std::ifstream file(path_, std::ios::binary);
+  std::vector<char> buffer(1 << 16);
+  size_t num_lines = 0;
+  char last = '\n';
+  while (file.read(buffer.data(), buffer.size()) || file.gcount() > 0) {
+    const auto end = buffer.begin() + file.gcount();
+    num_lines += std::count(buffer.begin(), end, '\n');
+    last = end[-1];
+  }
+  num_lines += last != '\n';  // a last line without one
+  const size_t header_lines = header_line_;
+  // No rows if the file has shrunk since its header was read.
+  return num_lines > header_lines ? num_lines - header_lines : 0;
 }
 
 // Calls read_row(row) on each data row of `csv`, then reject_repeats(). A
@@ -180,8 +201,8 @@ void ReadRows(CsvReader* csv, const ReadRow& read_row,
   reject_repeats();
 }
 
-// The first of items[0, n) whose key repeats an earlier item's, as (first
-// item with that key, the repeat); nullopt when all keys differ. Sorting an
+// The first of `items` whose key repeats an earlier item's, as (first item
+// with that key, the repeat); nullopt when all keys differ. Sorting an
 // index per item costs less memory than a hash set of the keys.
 template <typename Index, typename T, typename KeyOf>
 std::optional<std::pair<size_t, size_t>> FirstRepeat(
@@ -410,6 +431,7 @@ void ReadFrames(const std::string& path, const std::string& directory,
                 const MapReadOptions& options, Map* map) {
   CsvReader csv(path, kFrameColumns, kFrameColumns.size());
   std::vector<Frame>& frames = map->frames;
+  frames.reserve(csv.MaxNumRows());
   const auto read_frame = [&](const RowParser& row) {
     const FrameId id = row.Id(0);
     Frame& frame = frames.emplace_back();  // its id is checked for repeats
@@ -437,6 +459,7 @@ void ReadPoints(const std::string& path, Map* map) {
   const double u_max = map->camera.width() - 1;
   const double v_max = map->camera.height() - 1;
   std::vector<Point>& points = map->points;
+  points.reserve(csv.MaxNumRows());
   const auto read_point = [&](const RowParser& row) {
     const PointId id = row.Id(0);
     Point& point = points.emplace_back();  // its id is checked for repeats
@@ -459,6 +482,7 @@ void ReadPoints(const std::string& path, Map* map) {
 void ReadObservations(const std::string& path, Map* map) {
   CsvReader csv(path, kObservationColumns, kObservationColumns.size());
   std::vector<Observation>& observations = map->observations;
+  observations.reserve(csv.MaxNumRows());
   const auto read_observation = [&](const RowParser& row) {
     Observation observation;
     observation.point = row.Id(0);
@@ -481,7 +505,9 @@ void ReadObservations(const std::string& path, Map* map) {
           return std::make_pair(observation.point, observation.target);
         },
         kObservationColumns[1],
-        [](const Observation&) { return std::string("duplicate observation"); });
+        [](const Observation&) {
+          return std::string("duplicate observation");
+        });
   };
   ReadRows(&csv, read_observation, reject_repeats);
   if (observations.empty()) {
