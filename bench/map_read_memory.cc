@@ -1,15 +1,19 @@
 // Peak memory and time of ReadMap on one map, against the loaded map's own
 // size: the capacity of its vectors plus the heap of its strings. The ratio
 // (peak RSS - RSS before reading) / map size is what reading costs beyond
-// the result; the map index (two hash tables) is part of that cost.
+// the result. The map's id index (private hash tables) is not in that size;
+// it is measured apart, as the heap that rebuilding it allocates.
 //
 // Usage: dpba_bench_map_read --map DIR [--check-images]
+#include <malloc.h>
+
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/map/map.h"
@@ -31,6 +35,14 @@ size_t VectorBytes(const std::vector<T>& vector) {
   return vector.capacity() * sizeof(T);
 }
 
+// Bytes allocated with malloc and not freed, its bookkeeping included
+// (glibc). Unlike the RSS, it does not depend on how much freed memory the
+// heap holds.
+size_t HeapBytesInUse() {
+  const struct mallinfo2 info = mallinfo2();
+  return info.uordblks + info.hblkhd;
+}
+
 size_t MapBytes(const Map& map) {
   size_t bytes = sizeof(Map) + StringHeapBytes(map.directory) +
                  VectorBytes(map.frames) + VectorBytes(map.points) +
@@ -40,14 +52,25 @@ size_t MapBytes(const Map& map) {
   return bytes;
 }
 
+// The heap that the id index of `map` takes, rebuilt on its frames and
+// points once the rest of `map` is freed (so as not to raise the peak RSS).
+size_t IndexBytes(Map map) {
+  Map indexed;
+  indexed.frames = std::move(map.frames);
+  indexed.points = std::move(map.points);
+  map = Map();
+  const size_t heap_without_index = HeapBytesInUse();
+  indexed.RebuildIndex();
+  return HeapBytesInUse() - heap_without_index;
+}
+
 int Main(int argc, char** argv) {
   CLI::App app("Peak RSS and time of reading a map, against the map's size",
                "dpba_bench_map_read");
   std::string map_directory;
   MapReadOptions read_options;
   read_options.check_images = false;
-  app.add_option("--map", map_directory, "map directory to read")
-      ->required();
+  app.add_option("--map", map_directory, "map directory to read")->required();
   app.add_flag("--check-images", read_options.check_images,
                "also open every image, as ReadMap does by default");
   if (const std::optional<int> exit_code = ParseCommandLine(&app, argc, argv)) {
@@ -56,10 +79,10 @@ int Main(int argc, char** argv) {
   return RunProgram(app.get_name(), [&] {
     const int64_t rss_before = CurrentRssBytes();
     const auto start = std::chrono::steady_clock::now();
-    const Map map = ReadMap(map_directory, read_options);
-    const double seconds = std::chrono::duration<double>(
-                               std::chrono::steady_clock::now() - start)
-                               .count();
+    Map map = ReadMap(map_directory, read_options);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+            .count();
     const int64_t peak_rss = PeakRssBytes();
     const size_t map_bytes = MapBytes(map);
     std::printf("map: %s\n", map_directory.c_str());
@@ -72,6 +95,12 @@ int Main(int argc, char** argv) {
     std::printf("peak_over_map: %.3f\n",
                 static_cast<double>(peak_rss - rss_before) / map_bytes);
     std::printf("read_seconds: %.3f\n", seconds);
+
+    const size_t index_bytes = IndexBytes(std::move(map));
+    std::printf("index_bytes: %zu\n", index_bytes);
+    std::printf(
+        "peak_over_map_and_index: %.3f\n",
+        static_cast<double>(peak_rss - rss_before) / (map_bytes + index_bytes));
     return kExitSuccess;
   });
 }
