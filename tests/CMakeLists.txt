@@ -1,5 +1,10 @@
 include(GoogleTest)
 
+# tests/support/: what the tests and the benchmarks share, once each.
+add_library(dpba_test_support STATIC
+  support/temp_dir.cc)
+target_include_directories(dpba_test_support PUBLIC "${PROJECT_SOURCE_DIR}")
+
 # dpba_add_test(<name> <sources>... LINK <libraries>...): a GoogleTest
 # binary linked with the project libraries it tests; its tests are registered
 # with CTest one by one.
@@ -16,18 +21,25 @@ endfunction()
 # One line per test binary (add yours once its sources exist):
 dpba_add_test(geometry_test common/geometry_test.cc LINK dpba_geometry)
 dpba_add_test(evaluation_test common/evaluation_test.cc LINK dpba_map)
-dpba_add_test(dpba_eval_test tools/dpba_eval_test.cc LINK dpba_map)
+dpba_add_test(dpba_eval_test tools/dpba_eval_test.cc LINK dpba_map
+  dpba_test_support)
 add_dependencies(dpba_eval_test dpba_eval)
-dpba_add_test(config_test common/config_test.cc LINK dpba_master_lib)
+dpba_add_test(config_test common/config_test.cc LINK dpba_master_lib
+  dpba_test_support)
 dpba_add_test(messages_test proto/messages_test.cc LINK dpba_proto)
 dpba_add_test(camera_test common/camera_test.cc LINK dpba_geometry)
-dpba_add_test(image_test common/image_test.cc LINK dpba_geometry)
-dpba_add_test(map_io_test common/map_io_test.cc LINK dpba_map)
-dpba_add_test(map_read_test common/map_read_test.cc LINK dpba_map)
-dpba_add_test(trajectory_test common/trajectory_test.cc LINK dpba_map)
+dpba_add_test(image_test common/image_test.cc LINK dpba_geometry
+  dpba_test_support)
+dpba_add_test(map_io_test common/map_io_test.cc LINK dpba_map
+  dpba_test_support)
+dpba_add_test(map_read_test common/map_read_test.cc LINK dpba_map
+  dpba_test_support)
+dpba_add_test(trajectory_test common/trajectory_test.cc LINK dpba_map
+  dpba_test_support)
 dpba_add_test(augmentation_test common/augmentation_test.cc LINK dpba_stages)
 dpba_add_test(pgo_test common/pgo_test.cc LINK dpba_stages)
-dpba_add_test(synth_test tools/synth_test.cc LINK dpba_synth_lib)
+dpba_add_test(synth_test tools/synth_test.cc LINK dpba_synth_lib
+  dpba_test_support)
 dpba_add_test(photometric_residual_test common/photometric_residual_test.cc
   common/photometric_test_scene.cc LINK dpba_photometric)
 dpba_add_test(photometric_cost_test common/photometric_cost_test.cc
@@ -41,7 +53,8 @@ add_test(NAME dpba_master_end_to_end
 set_tests_properties(dpba_master_end_to_end PROPERTIES TIMEOUT 600)
 dpba_add_test(photometric_problem_test common/photometric_problem_test.cc LINK dpba_stages dpba_synth_lib)
 dpba_add_test(pba_test common/pba_test.cc LINK dpba_stages dpba_synth_lib)
-dpba_add_test(pipeline_test master/pipeline_test.cc LINK dpba_master_lib dpba_synth_lib)
+dpba_add_test(pipeline_test master/pipeline_test.cc LINK dpba_master_lib
+  dpba_synth_lib dpba_test_support)
 dpba_add_test(clustering_test common/clustering_test.cc LINK dpba_partition)
 dpba_add_test(observation_graph_test common/observation_graph_test.cc LINK dpba_map)
 dpba_add_test(decomposition_test common/decomposition_test.cc LINK dpba_partition dpba_stages dpba_synth_lib)

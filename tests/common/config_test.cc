@@ -1,32 +1,21 @@
 #include "master/config.h"
 
-#include <filesystem>
 #include <fstream>
+#include <string>
 
 #include <gtest/gtest.h>
 
 #include "common/util/error.h"
 #include "common/util/options.h"
+#include "tests/support/temp_dir.h"
 
 namespace dpba {
 namespace {
 
-namespace fs = std::filesystem;
-
 class ConfigTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::path(::testing::TempDir()) /
-           ("config_test_" +
-            std::string(::testing::UnitTest::GetInstance()
-                            ->current_test_info()
-                            ->name()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   std::string Write(const std::string& text) {
-    const std::string path = (dir_ / "config.yaml").string();
+    const std::string path = dir_.File("config.yaml");
     std::ofstream(path) << text;
     return path;
   }
@@ -41,13 +30,13 @@ class ConfigTest : public ::testing::Test {
     return "";
   }
 
-  fs::path dir_;
+  const test_support::ScopedTempDir dir_{"dpba_config_test"};
 };
 
 TEST_F(ConfigTest, LoadsDefaultsAndResolvesPathsAgainstConfigDir) {
   const RunConfig config = LoadRunConfig(Write("map: maps/a\noutput: out\n"));
-  EXPECT_EQ(config.map, (dir_ / "maps/a").string());
-  EXPECT_EQ(config.output, (dir_ / "out").string());
+  EXPECT_EQ(config.map, dir_.File("maps/a"));
+  EXPECT_EQ(config.output, dir_.File("out"));
   EXPECT_EQ(config.logging.level, "info");
   EXPECT_EQ(config.evaluation.alignment, Alignment::kSim3);
   EXPECT_DOUBLE_EQ(config.evaluation.max_time_difference, 0.01);
@@ -130,7 +119,7 @@ TEST_F(ConfigTest, InvalidYamlNamesLine) {
 
 TEST_F(ConfigTest, MissingFileNamesPath) {
   try {
-    LoadRunConfig((dir_ / "absent.yaml").string());
+    LoadRunConfig(dir_.File("absent.yaml"));
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("absent.yaml"), std::string::npos);

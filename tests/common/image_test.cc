@@ -1,7 +1,6 @@
 #include "common/geometry/image.h"
 
 #include <cstdint>
-#include <filesystem>
 #include <fstream>
 #include <random>
 #include <stdexcept>
@@ -16,9 +15,12 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/util/error.h"
+#include "tests/support/temp_dir.h"
 
 namespace dpba {
 namespace {
+
+using test_support::ScopedTempDir;
 
 // Float interpolation of grey levels 0..255.
 constexpr float kIntensityTol = 1e-4f;
@@ -44,18 +46,7 @@ cv::Mat RampImage(int width, int height) {
   return mat;
 }
 
-// A fresh directory for this test's files.
-std::filesystem::path TestDir() {
-  const testing::TestInfo* info =
-      testing::UnitTest::GetInstance()->current_test_info();
-  const std::filesystem::path dir =
-      std::filesystem::path(testing::TempDir()) /
-      (std::string("image_test_") + info->test_suite_name() + "_" +
-       info->name());
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
+constexpr char kTempPrefix[] = "dpba_image_test";
 
 TEST(Image, DefaultAndEmptyMatAreEmpty) {
   EXPECT_TRUE(Image().empty());
@@ -238,9 +229,9 @@ TEST(Image, SixteenBitInterpolationMatchesEightBit) {
 }
 
 TEST(LoadImage, ReadsEightAndSixteenBitPng) {
-  const std::filesystem::path dir = TestDir();
+  const ScopedTempDir dir(kTempPrefix);
   const cv::Mat mat8 = RandomImage8U(12, 9, 8);
-  const std::string path8 = (dir / "grey8.png").string();
+  const std::string path8 = dir.File("grey8.png");
   ASSERT_TRUE(cv::imwrite(path8, mat8));
   const Image image8 = LoadImage(path8);
   ASSERT_EQ(image8.width(), 12);
@@ -248,19 +239,20 @@ TEST(LoadImage, ReadsEightAndSixteenBitPng) {
   EXPECT_EQ(image8.Intensity(4, 7), mat8.at<uint8_t>(7, 4));
 
   cv::Mat mat16(9, 12, CV_16UC1, cv::Scalar(65535));
-  const std::string path16 = (dir / "grey16.png").string();
+  const std::string path16 = dir.File("grey16.png");
   ASSERT_TRUE(cv::imwrite(path16, mat16));
   EXPECT_NEAR(LoadImage(path16).Intensity(3, 3), 255.0f, kIntensityTol);
 
   cv::Mat colour(9, 12, CV_8UC3, cv::Scalar(10, 200, 30));
-  const std::string path_colour = (dir / "colour.png").string();
+  const std::string path_colour = dir.File("colour.png");
   ASSERT_TRUE(cv::imwrite(path_colour, colour));
   EXPECT_EQ(LoadImage(path_colour).Intensity(0, 0),
             Image(colour).Intensity(0, 0));
 }
 
 TEST(LoadImage, MissingFileThrowsInputErrorNamingPath) {
-  const std::string path = (TestDir() / "no_such_image.png").string();
+  const ScopedTempDir dir(kTempPrefix);
+  const std::string path = dir.File("no_such_image.png");
   try {
     LoadImage(path);
     FAIL() << "expected InputError";
@@ -270,7 +262,8 @@ TEST(LoadImage, MissingFileThrowsInputErrorNamingPath) {
 }
 
 TEST(LoadImage, UndecodableFileThrowsInputErrorNamingPath) {
-  const std::string path = (TestDir() / "garbage.png").string();
+  const ScopedTempDir dir(kTempPrefix);
+  const std::string path = dir.File("garbage.png");
   std::ofstream(path) << "this is not an image";
   try {
     LoadImage(path);
@@ -281,7 +274,8 @@ TEST(LoadImage, UndecodableFileThrowsInputErrorNamingPath) {
 }
 
 TEST(LoadImage, UnsupportedDepthThrowsInputError) {
-  const std::string path = (TestDir() / "float.tiff").string();
+  const ScopedTempDir dir(kTempPrefix);
+  const std::string path = dir.File("float.tiff");
   ASSERT_TRUE(cv::imwrite(path, cv::Mat(4, 4, CV_32FC1, cv::Scalar(0.5))));
   try {
     LoadImage(path);

@@ -14,6 +14,7 @@
 
 #include "common/util/error.h"
 #include "tests/common/map_io_test_util.h"
+#include "tests/support/temp_dir.h"
 
 namespace dpba {
 namespace {
@@ -24,8 +25,10 @@ using map_io_test::kHeight;
 using map_io_test::kWidth;
 using map_io_test::PatternImage;
 using map_io_test::ReadText;
-using map_io_test::TempDir;
 using map_io_test::WriteText;
+using test_support::ScopedTempDir;
+
+constexpr char kTempPrefix[] = "dpba_map_io_test";
 
 constexpr double kPoseTolerance = 1e-12;
 
@@ -177,18 +180,18 @@ void ExpectSameFiles(const fs::path& a, const fs::path& b) {
 class MapIoRoundTrip : public testing::TestWithParam<CameraModel> {};
 
 TEST_P(MapIoRoundTrip, ReadsBackWhatItWrote) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   const Map map = MakeMap(GetParam());
   const std::vector<cv::Mat> images = MakeImages(map);
-  WriteMap(map, dir / "a", &images);
+  WriteMap(map, dir.File("a"), &images);
   EXPECT_EQ(Entries(dir.path()), std::set<std::string>{"a"});
 
-  const Map read = ReadMap(dir / "a");
-  EXPECT_EQ(read.directory, dir / "a");
+  const Map read = ReadMap(dir.File("a"));
+  EXPECT_EQ(read.directory, dir.File("a"));
   ExpectSameMap(map, read);
   for (size_t i = 0; i < map.frames.size(); ++i) {
     const cv::Mat image =
-        cv::imread(dir / ("a/" + map.frames[i].image), cv::IMREAD_UNCHANGED);
+        cv::imread(dir.File("a/" + map.frames[i].image), cv::IMREAD_UNCHANGED);
     ASSERT_EQ(image.type(), images[i].type());
     EXPECT_EQ(cv::norm(image, images[i], cv::NORM_INF), 0.0);
   }
@@ -196,9 +199,9 @@ TEST_P(MapIoRoundTrip, ReadsBackWhatItWrote) {
   EXPECT_EQ(read.PointIndex(8), 3);
 
   // Without images, the writer links them from read.directory.
-  WriteMap(read, dir / "b");
+  WriteMap(read, dir.File("b"));
   ExpectSameFiles(dir.path() / "a", dir.path() / "b");
-  ExpectSameMap(map, ReadMap(dir / "b"));
+  ExpectSameMap(map, ReadMap(dir.File("b")));
 }
 
 INSTANTIATE_TEST_SUITE_P(AllModels, MapIoRoundTrip,
@@ -210,94 +213,94 @@ INSTANTIATE_TEST_SUITE_P(AllModels, MapIoRoundTrip,
                          });
 
 TEST(MapIo, WritesOptionalFilesOnlyWhenNonEmpty) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   Map map = MakeMap(CameraModel::kPinhole);
   map.loops.clear();
   map.groundtruth.clear();
   const std::vector<cv::Mat> images = MakeImages(map);
-  WriteMap(map, dir / "map", &images);
+  WriteMap(map, dir.File("map"), &images);
   EXPECT_FALSE(fs::exists(dir.path() / "map/loops.csv"));
   EXPECT_FALSE(fs::exists(dir.path() / "map/groundtruth.tum"));
-  EXPECT_EQ(ReadText(dir / "map/map.yaml").find("loops"), std::string::npos);
-  ExpectSameMap(map, ReadMap(dir / "map"));
+  EXPECT_EQ(ReadText(dir.File("map/map.yaml")).find("loops"), std::string::npos);
+  ExpectSameMap(map, ReadMap(dir.File("map")));
 }
 
 TEST(WriteMap, ReplacesAnExistingMap) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   const Map old_map = MakeMap(CameraModel::kRadTan);
   const std::vector<cv::Mat> images = MakeImages(old_map);
-  WriteMap(old_map, dir / "map", &images);
+  WriteMap(old_map, dir.File("map"), &images);
 
   Map new_map = MakeMap(CameraModel::kPinhole);
   new_map.loops.clear();
   new_map.groundtruth.clear();
   new_map.frames[0].image = "other/7.png";
-  WriteMap(new_map, dir / "map", &images);
+  WriteMap(new_map, dir.File("map"), &images);
 
-  ExpectSameMap(new_map, ReadMap(dir / "map"));
+  ExpectSameMap(new_map, ReadMap(dir.File("map")));
   EXPECT_FALSE(fs::exists(dir.path() / "map/loops.csv"));
   EXPECT_FALSE(fs::exists(dir.path() / "map/images/7.png"));
   EXPECT_EQ(Entries(dir.path()), std::set<std::string>{"map"});
 }
 
 TEST(WriteMap, FailedWriteKeepsTheOldMap) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   const Map old_map = MakeMap(CameraModel::kKannalaBrandt);
   const std::vector<cv::Mat> images = MakeImages(old_map);
-  WriteMap(old_map, dir / "map", &images);
+  WriteMap(old_map, dir.File("map"), &images);
 
   Map new_map = old_map;
   new_map.points.pop_back();
-  new_map.directory = dir / "nowhere";  // no images to link from
+  new_map.directory = dir.File("nowhere");  // no images to link from
   try {
-    WriteMap(new_map, dir / "map");
+    WriteMap(new_map, dir.File("map"));
     FAIL() << "no exception";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("nowhere"), std::string::npos)
         << e.what();
   }
-  ExpectSameMap(old_map, ReadMap(dir / "map"));
+  ExpectSameMap(old_map, ReadMap(dir.File("map")));
   EXPECT_EQ(Entries(dir.path()), std::set<std::string>{"map"});
 }
 
 TEST(WriteMap, FailedWriteLeavesNothingBehind) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   Map map = MakeMap(CameraModel::kPinhole);
-  map.directory = dir / "nowhere";
-  EXPECT_THROW(WriteMap(map, dir / "map"), InputError);
+  map.directory = dir.File("nowhere");
+  EXPECT_THROW(WriteMap(map, dir.File("map")), InputError);
   EXPECT_TRUE(Entries(dir.path()).empty());
 }
 
 TEST(WriteMap, RefusesToReplaceADirectoryThatIsNotAMap) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteText(dir.path() / "data/notes.txt", "keep me");
   const Map map = MakeMap(CameraModel::kPinhole);
   const std::vector<cv::Mat> images = MakeImages(map);
-  EXPECT_THROW(WriteMap(map, dir / "data", &images), InputError);
+  EXPECT_THROW(WriteMap(map, dir.File("data"), &images), InputError);
   EXPECT_EQ(ReadText(dir.path() / "data/notes.txt"), "keep me");
   EXPECT_EQ(Entries(dir.path()), std::set<std::string>{"data"});
 }
 
 TEST(WriteMap, RewritesAMapInPlace) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   const Map map = MakeMap(CameraModel::kRadTan);
   const std::vector<cv::Mat> images = MakeImages(map);
-  WriteMap(map, dir / "map", &images);
-  Map read = ReadMap(dir / "map");
+  WriteMap(map, dir.File("map"), &images);
+  Map read = ReadMap(dir.File("map"));
   read.frames[1].a = 0.5;
-  WriteMap(read, dir / "map");  // links the images from the map itself
-  const Map reread = ReadMap(dir / "map");
+  WriteMap(read, dir.File("map"));  // links the images from the map itself
+  const Map reread = ReadMap(dir.File("map"));
   EXPECT_EQ(reread.frames[1].a, 0.5);
   ExpectSameMap(read, reread);
   EXPECT_EQ(Entries(dir.path()), std::set<std::string>{"map"});
 }
 
 TEST(WriteMap, CreatesMissingParentsAndAcceptsATrailingSlash) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   const Map map = MakeMap(CameraModel::kPinhole);
   const std::vector<cv::Mat> images = MakeImages(map);
-  WriteMap(map, dir / "out/run/map/", &images);
-  ExpectSameMap(map, ReadMap(dir / "out/run/map"));
+  WriteMap(map, dir.File("out/run/map/"), &images);
+  ExpectSameMap(map, ReadMap(dir.File("out/run/map")));
   EXPECT_EQ(Entries(dir.path() / "out/run"), std::set<std::string>{"map"});
 }
 

@@ -9,7 +9,6 @@
 
 #include <opencv2/core.hpp>
 
-#include "tests/temp_dir.h"
 
 namespace dpba {
 namespace map_io_test {
@@ -18,12 +17,6 @@ namespace fs = std::filesystem;
 
 constexpr int kWidth = 64;
 constexpr int kHeight = 48;
-
-class TempDir : public ScopedTempDir {
- public:
-  TempDir() : ScopedTempDir("dpba_map_io_test") {}
-  std::string operator/(const std::string& name) const { return File(name); }
-};
 
 inline std::string ReadText(const fs::path& path) {
   std::ifstream file(path, std::ios::binary);

@@ -13,6 +13,7 @@
 
 #include "common/util/error.h"
 #include "tests/common/map_io_test_util.h"
+#include "tests/support/temp_dir.h"
 
 namespace dpba {
 namespace {
@@ -20,8 +21,10 @@ namespace {
 namespace fs = std::filesystem;
 using map_io_test::PatternImage;
 using map_io_test::ReadText;
-using map_io_test::TempDir;
 using map_io_test::WriteText;
+using test_support::ScopedTempDir;
+
+constexpr char kTempPrefix[] = "dpba_map_read_test";
 
 // A hand-written map (radtan, 64x48) that the malformed cases below edit.
 // Line numbers are 1-based, as in the error messages.
@@ -105,7 +108,7 @@ void ExpectReadError(const fs::path& dir, const std::string& file, int line,
 }
 
 TEST(MapIo, ReadsTheBaseMap) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
   const Map map = ReadMap(dir.path().string());
   EXPECT_EQ(map.camera.model(), CameraModel::kRadTan);
@@ -125,7 +128,7 @@ TEST(MapIo, ReadsTheBaseMap) {
 }
 
 TEST(MapIo, ToleratesCarriageReturnsBlankLinesAndSpaces) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
   WriteText(dir.path() / "observations.csv",
             "point,target\r\n10, 1\r\n\r\n10,9\r\n  \n3,4\r\n7,1");
@@ -133,7 +136,7 @@ TEST(MapIo, ToleratesCarriageReturnsBlankLinesAndSpaces) {
 }
 
 TEST(MapIo, AcceptsLoopsWithOnlyIds) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
   WriteText(dir.path() / "loops.csv", "a,b\n4,9\n1,9\n");
   const Map map = ReadMap(dir.path().string());
@@ -142,15 +145,15 @@ TEST(MapIo, AcceptsLoopsWithOnlyIds) {
 }
 
 TEST(MapIo, AcceptsColourAnd16BitImages) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
-  cv::imwrite(dir / "images/4.png", PatternImage(4, CV_8UC3));
-  cv::imwrite(dir / "images/1.png", PatternImage(1, CV_16UC1));
+  cv::imwrite(dir.File("images/4.png"), PatternImage(4, CV_8UC3));
+  cv::imwrite(dir.File("images/1.png"), PatternImage(1, CV_16UC1));
   EXPECT_EQ(ReadMap(dir.path().string()).frames.size(), 3u);
 }
 
 TEST(MapIo, SkipsImagesWhenNotChecked) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
   fs::remove(dir.path() / "images/9.png");
   MapReadOptions options;
@@ -160,9 +163,9 @@ TEST(MapIo, SkipsImagesWhenNotChecked) {
 }
 
 TEST(MapIo, MissingDirectoryThrows) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   try {
-    ReadMap(dir / "nowhere");
+    ReadMap(dir.File("nowhere"));
     FAIL() << "no exception";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("nowhere"), std::string::npos);
@@ -170,7 +173,7 @@ TEST(MapIo, MissingDirectoryThrows) {
 }
 
 TEST(MapIo, MissingMapYamlThrows) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
   fs::remove(dir.path() / "map.yaml");
   try {
@@ -182,35 +185,35 @@ TEST(MapIo, MissingMapYamlThrows) {
 }
 
 TEST(MapIo, MissingCsvFileNamesTheKeyThatNamesIt) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
   fs::remove(dir.path() / "observations.csv");
   ExpectReadError(dir.path(), "map.yaml", 11, "observations");
 }
 
 TEST(MapIo, YamlSyntaxErrorThrows) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
   ReplaceLine(dir.path() / "map.yaml", 7, "  intrinsics: [50.0, 51.0");
   EXPECT_THROW(ReadMap(dir.path().string()), InputError);
 }
 
 TEST(MapIo, UnreadableImageThrows) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
   WriteText(dir.path() / "images/1.png", "not a png");
   ExpectReadError(dir.path(), "frames.csv", 3, "image");
 }
 
 TEST(MapIo, ImageOfWrongSizeThrows) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
-  cv::imwrite(dir / "images/9.png", PatternImage(9, CV_8UC1, 32, 24));
+  cv::imwrite(dir.File("images/9.png"), PatternImage(9, CV_8UC1, 32, 24));
   ExpectReadError(dir.path(), "frames.csv", 4, "image");
 }
 
 TEST(MapIo, MapWithoutFramesThrows) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
   WriteText(dir.path() / "frames.csv",
             "id,timestamp,image,tx,ty,tz,qx,qy,qz,qw,a,b\n");
@@ -218,14 +221,14 @@ TEST(MapIo, MapWithoutFramesThrows) {
 }
 
 TEST(MapIo, MapWithoutObservationsThrows) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
   WriteText(dir.path() / "observations.csv", "point,target\n\n");
   ExpectReadError(dir.path(), "observations.csv", 1, "");
 }
 
 TEST(MapIo, EmptyCsvFileThrows) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
   WriteText(dir.path() / "points.csv", "");
   ExpectReadError(dir.path(), "points.csv", 1, "");
@@ -243,7 +246,7 @@ struct MalformedCase {
 class MapIoMalformed : public testing::TestWithParam<MalformedCase> {};
 
 TEST_P(MapIoMalformed, ThrowsNamingFileLineAndField) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
   const MalformedCase& c = GetParam();
   ReplaceLine(dir.path() / c.file, c.line, c.replacement);

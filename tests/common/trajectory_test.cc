@@ -11,17 +11,16 @@
 #include <gtest/gtest.h>
 
 #include "common/util/error.h"
-#include "tests/temp_dir.h"
+#include "tests/support/temp_dir.h"
 
 namespace dpba {
 namespace {
 
 namespace fs = std::filesystem;
 
-class TempDir : public ScopedTempDir {
- public:
-  TempDir() : ScopedTempDir("dpba_trajectory_test") {}
-};
+using test_support::ScopedTempDir;
+
+constexpr char kTempPrefix[] = "dpba_trajectory_test";
 
 void WriteText(const std::string& path, const std::string& text) {
   std::ofstream(path, std::ios::binary) << text;
@@ -44,7 +43,7 @@ std::vector<TimedPose> RandomPoses(int count) {
 }
 
 TEST(Tum, RoundTripIsExact) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   const std::vector<TimedPose> poses = RandomPoses(50);
   WriteTum(dir.File("a.tum"), poses);
   const std::vector<TimedPose> read = ReadTum(dir.File("a.tum"));
@@ -65,7 +64,7 @@ TEST(Tum, RoundTripIsExact) {
 }
 
 TEST(Tum, SkipsCommentsBlankLinesAndCarriageReturns) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteText(dir.File("a.tum"),
             "# timestamp tx ty tz qx qy qz qw\n"
             "\n"
@@ -82,7 +81,7 @@ TEST(Tum, SkipsCommentsBlankLinesAndCarriageReturns) {
 }
 
 TEST(Tum, NormalisesQuaternionWithinTolerance) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteText(dir.File("a.tum"), "0 0 0 0 0 0 0 1.0005\n");
   const std::vector<TimedPose> poses = ReadTum(dir.File("a.tum"));
   ASSERT_EQ(poses.size(), 1u);
@@ -91,7 +90,7 @@ TEST(Tum, NormalisesQuaternionWithinTolerance) {
 }
 
 TEST(Tum, MissingFileThrows) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   try {
     ReadTum(dir.File("missing.tum"));
     FAIL() << "no exception";
@@ -109,7 +108,7 @@ struct MalformedTumCase {
 class TumMalformed : public testing::TestWithParam<MalformedTumCase> {};
 
 TEST_P(TumMalformed, ThrowsNamingFileLineAndField) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   const std::string path = dir.File("bad.tum");
   WriteText(path, "# comment\n1 0 0 0 0 0 0 1\n" + GetParam().bad_line +
                       "\n3 0 0 0 0 0 0 1\n");

@@ -1,7 +1,5 @@
 #include "master/pipeline.h"
 
-#include <unistd.h>
-
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -13,6 +11,7 @@
 #include "common/map/map_io.h"
 #include "common/stages/pgo.h"
 #include "common/map/trajectory.h"
+#include "tests/support/temp_dir.h"
 #include "tools/synth/scene_generator.h"
 
 namespace dpba {
@@ -33,20 +32,17 @@ class PipelineTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     // CTest runs each test in its own process, possibly in parallel.
-    dir_ = new fs::path(fs::path(::testing::TempDir()) /
-                        ("pipeline_test_" + std::to_string(getpid())));
-    fs::remove_all(*dir_);
-    synth::WriteSyntheticMap(TinyDriftScene(), (*dir_ / "map").string());
+    dir_ = new test_support::ScopedTempDir("dpba_pipeline_test");
+    synth::WriteSyntheticMap(TinyDriftScene(), dir_->File("map"));
     config_ = new RunConfig;
-    config_->map = (*dir_ / "map").string();
-    config_->output = (*dir_ / "out").string();
+    config_->map = dir_->File("map");
+    config_->output = dir_->File("out");
     fs::create_directories(config_->output);
     Map map = ReadMap(config_->map);
     report_ = new RunReport;
     RunPipeline(*config_, /*num_workers=*/0, &map, report_);
   }
   static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
     delete report_;
     delete config_;
     delete dir_;
@@ -68,12 +64,12 @@ class PipelineTest : public ::testing::Test {
     return 0.0;
   }
 
-  static fs::path* dir_;
+  static test_support::ScopedTempDir* dir_;
   static RunConfig* config_;
   static RunReport* report_;
 };
 
-fs::path* PipelineTest::dir_ = nullptr;
+test_support::ScopedTempDir* PipelineTest::dir_ = nullptr;
 RunConfig* PipelineTest::config_ = nullptr;
 RunReport* PipelineTest::report_ = nullptr;
 

@@ -1,7 +1,6 @@
 // Runs the dpba_eval binary and checks its output and exit codes.
 
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -14,11 +13,13 @@
 
 #include "common/map/evaluation.h"
 #include "common/map/trajectory.h"
+#include "tests/support/temp_dir.h"
 
 namespace dpba {
 namespace {
 
 constexpr double kPrintRelTol = 1e-7;  // the tool prints 9 significant digits
+constexpr char kTempPrefix[] = "dpba_eval_test";
 
 const std::filesystem::path kAteReferenceDir =
     std::filesystem::path(DPBA_SHARED_DATA_DIR) / "ate_reference";
@@ -119,9 +120,8 @@ TEST(DpbaEval, BadCommandLineIsAUsageError) {
 }
 
 TEST(DpbaEval, UnreadableFileIsAnInputError) {
-  const std::filesystem::path missing =
-      std::filesystem::temp_directory_path() /
-      ("dpba_eval_test_" + std::to_string(getpid()) + "_missing.tum");
+  const test_support::ScopedTempDir dir(kTempPrefix);
+  const std::filesystem::path missing = dir.path() / "missing.tum";
   const RunResult run = RunEval(Quoted(missing) + " " + Quoted(missing));
   EXPECT_EQ(run.exit_code, 1) << run.output;
   EXPECT_NE(run.output.find(missing.string()), std::string::npos)
@@ -130,12 +130,9 @@ TEST(DpbaEval, UnreadableFileIsAnInputError) {
 
 TEST(DpbaEval, TooFewPairsIsAnInputError) {
   // Three valid poses each, but their stamps are 1 s apart.
-  const std::string prefix =
-      (std::filesystem::temp_directory_path() /
-       ("dpba_eval_test_" + std::to_string(getpid()) + "_"))
-          .string();
-  const std::filesystem::path gt_path = prefix + "gt.tum";
-  const std::filesystem::path est_path = prefix + "est.tum";
+  const test_support::ScopedTempDir dir(kTempPrefix);
+  const std::filesystem::path gt_path = dir.path() / "gt.tum";
+  const std::filesystem::path est_path = dir.path() / "est.tum";
   std::ofstream(gt_path) << "0 0 0 0 0 0 0 1\n1 1 0 0 0 0 0 1\n"
                             "2 0 1 0 0 0 0 1\n";
   std::ofstream(est_path) << "0.5 0 0 0 0 0 0 1\n1.5 1 0 0 0 0 0 1\n"
@@ -143,8 +140,6 @@ TEST(DpbaEval, TooFewPairsIsAnInputError) {
   const RunResult run = RunEval(Quoted(gt_path) + " " + Quoted(est_path));
   EXPECT_EQ(run.exit_code, 1) << run.output;
   EXPECT_NE(run.output.find("0 pose pairs"), std::string::npos) << run.output;
-  std::filesystem::remove(gt_path);
-  std::filesystem::remove(est_path);
 }
 
 }  // namespace

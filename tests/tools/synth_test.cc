@@ -18,6 +18,7 @@
 #include "common/geometry/image.h"
 #include "common/map/map_io.h"
 #include "common/util/options.h"
+#include "tests/support/temp_dir.h"
 #include "tools/synth/point_selection.h"
 #include "tools/synth/scene_generator.h"
 
@@ -50,22 +51,9 @@ constexpr double kLoopRotationTolRad = 0.02;
 constexpr double kLoopTranslationTol = 0.05;
 constexpr double kLoopScaleRelTol = 0.03;
 
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern =
-        (fs::temp_directory_path() / "dpba_synth_test_XXXXXX").string();
-    path_ = mkdtemp(pattern.data());
-  }
-  ~TempDir() {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  std::string Sub(const std::string& name) const { return path_ + "/" + name; }
+using test_support::ScopedTempDir;
 
- private:
-  std::string path_;
-};
+constexpr char kTempPrefix[] = "dpba_synth_test";
 
 SceneGeneratorOptions TinyOptions(const std::vector<std::string>& overrides = {}) {
   SceneGeneratorOptions options = PresetOptions("tiny");
@@ -165,17 +153,17 @@ double AlignedAte(const SyntheticMap& synthetic) {
 }
 
 TEST(SceneGenerator, SameSeedGivesIdenticalFiles) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   const std::vector<std::string> small = {"path.num_keyframes=12"};
-  WriteSyntheticMap(GenerateSyntheticMap(TinyOptions(small)), dir.Sub("a"));
-  WriteSyntheticMap(GenerateSyntheticMap(TinyOptions(small)), dir.Sub("b"));
+  WriteSyntheticMap(GenerateSyntheticMap(TinyOptions(small)), dir.File("a"));
+  WriteSyntheticMap(GenerateSyntheticMap(TinyOptions(small)), dir.File("b"));
   std::vector<std::string> other = small;
   other.push_back("seed=2");
-  WriteSyntheticMap(GenerateSyntheticMap(TinyOptions(other)), dir.Sub("c"));
+  WriteSyntheticMap(GenerateSyntheticMap(TinyOptions(other)), dir.File("c"));
 
-  const auto a = ReadTree(dir.Sub("a"));
-  const auto b = ReadTree(dir.Sub("b"));
-  const auto c = ReadTree(dir.Sub("c"));
+  const auto a = ReadTree(dir.File("a"));
+  const auto b = ReadTree(dir.File("b"));
+  const auto c = ReadTree(dir.File("c"));
   ASSERT_GE(a.size(), 12u + 5u);
   EXPECT_TRUE(a == b);
   ASSERT_EQ(a.size(), c.size());
@@ -318,11 +306,11 @@ TEST(SceneGenerator, ObservationsStayInWindowAndImage) {
 }
 
 TEST(SceneGenerator, WrittenMapReadsBack) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   const SyntheticMap synthetic =
       GenerateSyntheticMap(TinyOptions({"path.num_keyframes=12"}));
-  WriteSyntheticMap(synthetic, dir.Sub("map"));
-  const Map map = ReadMap(dir.Sub("map"));
+  WriteSyntheticMap(synthetic, dir.File("map"));
+  const Map map = ReadMap(dir.File("map"));
   ASSERT_EQ(map.frames.size(), synthetic.map.frames.size());
   EXPECT_EQ(map.points.size(), synthetic.map.points.size());
   EXPECT_EQ(map.observations.size(), synthetic.map.observations.size());
