@@ -1,5 +1,6 @@
 add_executable(dpba_bench_residual residual_throughput.cc)
-target_link_libraries(dpba_bench_residual PRIVATE dpba_photometric)
+target_link_libraries(dpba_bench_residual PRIVATE dpba_photometric
+  dpba_test_support)
 add_executable(dpba_bench_pba pba_lm_iteration.cc)
 target_link_libraries(dpba_bench_pba PRIVATE dpba_stages dpba_synth_lib)
 add_executable(dpba_bench_clusters cluster_table.cc)

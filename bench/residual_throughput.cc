@@ -24,6 +24,7 @@
 #include "common/photometric/frame_manifold.h"
 #include "common/util/memory.h"
 #include "common/photometric/photometric_residual.h"
+#include "tests/support/cameras.h"
 
 namespace dpba {
 namespace {
@@ -38,13 +39,6 @@ struct BenchOptions {
 constexpr int kNumFrames = 20;
 constexpr int kTargetsPerPoint = 5;
 constexpr double kSphereRadius = 5.0;  // m, textured sphere around the path
-
-// EuRoC cam0.
-Camera MakeEurocCamera() {
-  return Camera(CameraModel::kRadTan, 752, 480,
-                {458.654, 457.296, 367.215, 248.375},
-                {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05});
-}
 
 // A texture with structure from ~8 to ~300 px at the sphere's distance, as
 // real images have; random wave vectors from the seed.
@@ -121,7 +115,7 @@ struct Scene {
 // perturbed by ~1 px of reprojection, as after a good odometry.
 Scene MakeScene(const BenchOptions& options) {
   Scene scene;
-  scene.camera = MakeEurocCamera();
+  scene.camera = test_support::MakeCamera(CameraModel::kRadTan);
   std::mt19937 rng(options.seed);
   std::normal_distribution<double> normal(0.0, 1.0);
   std::uniform_real_distribution<double> u_host(8.0, scene.camera.width() - 8);

@@ -2,8 +2,9 @@ include(GoogleTest)
 
 # tests/support/: what the tests and the benchmarks share, once each.
 add_library(dpba_test_support STATIC
+  support/cameras.cc
   support/temp_dir.cc)
-target_include_directories(dpba_test_support PUBLIC "${PROJECT_SOURCE_DIR}")
+target_link_libraries(dpba_test_support PUBLIC dpba_geometry)
 
 # dpba_add_test(<name> <sources>... LINK <libraries>...): a GoogleTest
 # binary linked with the project libraries it tests; its tests are registered
@@ -27,7 +28,8 @@ add_dependencies(dpba_eval_test dpba_eval)
 dpba_add_test(config_test common/config_test.cc LINK dpba_master_lib
   dpba_test_support)
 dpba_add_test(messages_test proto/messages_test.cc LINK dpba_proto)
-dpba_add_test(camera_test common/camera_test.cc LINK dpba_geometry)
+dpba_add_test(camera_test common/camera_test.cc LINK dpba_geometry
+  dpba_test_support)
 dpba_add_test(image_test common/image_test.cc LINK dpba_geometry
   dpba_test_support)
 dpba_add_test(map_io_test common/map_io_test.cc LINK dpba_map
@@ -41,9 +43,9 @@ dpba_add_test(pgo_test common/pgo_test.cc LINK dpba_stages)
 dpba_add_test(synth_test tools/synth_test.cc LINK dpba_synth_lib
   dpba_test_support)
 dpba_add_test(photometric_residual_test common/photometric_residual_test.cc
-  common/photometric_test_scene.cc LINK dpba_photometric)
+  common/photometric_test_scene.cc LINK dpba_photometric dpba_test_support)
 dpba_add_test(photometric_cost_test common/photometric_cost_test.cc
-  common/photometric_test_scene.cc LINK dpba_photometric)
+  common/photometric_test_scene.cc LINK dpba_photometric dpba_test_support)
 
 # End-to-end: mpirun -np 1 and 3 dpba_master on a generated scene, and clean
 # failures on bad input.

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
-#include <stdexcept>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -13,8 +12,12 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
+#include "tests/support/cameras.h"
+
 namespace dpba {
 namespace {
+
+using test_support::MakeCamera;
 
 // Pixel agreement of two implementations of the same formula.
 constexpr double kProjectionTolPx = 1e-9;
@@ -26,36 +29,6 @@ constexpr double kNumericJacobianRelTol = 1e-6;
 constexpr double kJetJacobianRelTol = 1e-10;
 // Angle between a recovered bearing and the true direction, in radians.
 constexpr double kBearingTolRad = 1e-10;
-
-Camera MakePinhole() {
-  return Camera(CameraModel::kPinhole, 752, 480,
-                {458.654, 457.296, 367.215, 248.375}, {});
-}
-
-// EuRoC cam0.
-Camera MakeRadTan() {
-  return Camera(CameraModel::kRadTan, 752, 480,
-                {458.654, 457.296, 367.215, 248.375},
-                {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05});
-}
-
-Camera MakeKannalaBrandt() {
-  return Camera(CameraModel::kKannalaBrandt, 752, 480,
-                {380.0, 380.0, 376.0, 240.0},
-                {0.0045, 0.0034, -0.0026, 0.0004});
-}
-
-Camera MakeCamera(CameraModel model) {
-  switch (model) {
-    case CameraModel::kPinhole:
-      return MakePinhole();
-    case CameraModel::kRadTan:
-      return MakeRadTan();
-    case CameraModel::kKannalaBrandt:
-      return MakeKannalaBrandt();
-  }
-  throw std::logic_error("unknown model");
-}
 
 // Points in front of the camera whose pixels fall near the image (a 20%
 // border around it), at distances 0.5..20.
@@ -247,7 +220,7 @@ void ExpectMatchesOpenCv(const Camera& camera,
 }
 
 TEST(Camera, RadTanMatchesOpenCvProjectPoints) {
-  const Camera camera = MakeRadTan();
+  const Camera camera = MakeCamera(CameraModel::kRadTan);
   const std::vector<Eigen::Vector3d> points =
       RandomVisiblePoints(camera, 500, 3);
   std::vector<double> dist = camera.distortion();
@@ -259,7 +232,7 @@ TEST(Camera, RadTanMatchesOpenCvProjectPoints) {
 }
 
 TEST(Camera, PinholeMatchesOpenCvProjectPoints) {
-  const Camera camera = MakePinhole();
+  const Camera camera = MakeCamera(CameraModel::kPinhole);
   const std::vector<Eigen::Vector3d> points =
       RandomVisiblePoints(camera, 500, 4);
   std::vector<cv::Point2d> cv_uv;
@@ -269,7 +242,7 @@ TEST(Camera, PinholeMatchesOpenCvProjectPoints) {
 }
 
 TEST(Camera, KannalaBrandtMatchesOpenCvFisheyeProjectPoints) {
-  const Camera camera = MakeKannalaBrandt();
+  const Camera camera = MakeCamera(CameraModel::kKannalaBrandt);
   // OpenCV's fisheye model divides by z, so only points with z > 0.
   std::vector<Eigen::Vector3d> points = RandomVisiblePoints(camera, 500, 5);
   points.erase(
@@ -285,7 +258,8 @@ TEST(Camera, KannalaBrandtMatchesOpenCvFisheyeProjectPoints) {
 }
 
 TEST(Camera, PinholeAndRadTanRejectPointsBehindCamera) {
-  for (const Camera& camera : {MakePinhole(), MakeRadTan()}) {
+  for (const Camera& camera :
+       {MakeCamera(CameraModel::kPinhole), MakeCamera(CameraModel::kRadTan)}) {
     SCOPED_TRACE(ToString(camera.model()));
     Eigen::Vector2d uv;
     Eigen::Matrix<double, 2, 3> J;
@@ -303,7 +277,7 @@ TEST(Camera, PinholeAndRadTanRejectPointsBehindCamera) {
 }
 
 TEST(Camera, KannalaBrandtProjectsBeyondNinetyDegrees) {
-  const Camera camera = MakeKannalaBrandt();
+  const Camera camera = MakeCamera(CameraModel::kKannalaBrandt);
   EXPECT_DOUBLE_EQ(camera.max_theta(), Camera::kMaxFisheyeTheta);
   // 100 degrees off the optical axis, behind the image plane.
   const double theta = 100.0 * M_PI / 180.0;
@@ -351,7 +325,7 @@ TEST(Camera, KannalaBrandtDomainEndsWhereDistortionFolds) {
 }
 
 TEST(Camera, KannalaBrandtAxisSeriesMatchesClosedForm) {
-  const Camera camera = MakeKannalaBrandt();
+  const Camera camera = MakeCamera(CameraModel::kKannalaBrandt);
   const std::vector<double>& k = camera.distortion();
   // Just inside and just outside the series region r^2 < 1e-8 z^2.
   for (double r_over_z : {0.999e-4, 1.001e-4}) {
@@ -378,7 +352,7 @@ TEST(Camera, KannalaBrandtAxisSeriesMatchesClosedForm) {
 }
 
 TEST(Camera, KannalaBrandtUnprojectFailsOutsideDomain) {
-  const Camera camera = MakeKannalaBrandt();
+  const Camera camera = MakeCamera(CameraModel::kKannalaBrandt);
   Eigen::Vector3d bearing;
   // theta_d = 10 rad is beyond theta_d(max_theta).
   EXPECT_FALSE(
@@ -391,7 +365,7 @@ TEST(Camera, RadTanDomainEndsWhereDistortionFolds) {
                       {300.0, 300.0, 320.0, 240.0}, {-0.5, 0.0, 0.0, 0.0});
   const double r_fold = std::sqrt(1.0 / 1.5);
   EXPECT_NEAR(camera.max_radius2(), 1.0 / 1.5, 1e-15);
-  EXPECT_TRUE(std::isinf(MakeRadTan().max_radius2()));
+  EXPECT_TRUE(std::isinf(MakeCamera(CameraModel::kRadTan).max_radius2()));
   Eigen::Vector2d uv;
   EXPECT_TRUE(camera.Project(Eigen::Vector3d(r_fold - 1e-3, 0.0, 1.0), &uv));
   EXPECT_FALSE(camera.Project(Eigen::Vector3d(r_fold + 1e-3, 0.0, 1.0), &uv));

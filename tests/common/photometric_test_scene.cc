@@ -10,6 +10,8 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
+#include "tests/support/cameras.h"
+
 namespace dpba {
 namespace photometric_test {
 namespace {
@@ -60,7 +62,7 @@ Image Render(const Camera& camera, const FrameParameters& frame) {
 // points seen in all other frames.
 std::unique_ptr<Scene> MakeScene(CameraModel model, unsigned seed) {
   auto scene = std::make_unique<Scene>();
-  scene->camera = MakeCamera(model);
+  scene->camera = test_support::MakeCamera(model);
   const Camera& camera = scene->camera;
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
@@ -99,23 +101,6 @@ std::unique_ptr<Scene> MakeScene(CameraModel model, unsigned seed) {
 }
 
 }  // namespace
-
-Camera MakeCamera(CameraModel model) {
-  switch (model) {
-    case CameraModel::kPinhole:
-      return Camera(CameraModel::kPinhole, 752, 480,
-                    {458.654, 457.296, 367.215, 248.375}, {});
-    case CameraModel::kRadTan:  // EuRoC cam0
-      return Camera(CameraModel::kRadTan, 752, 480,
-                    {458.654, 457.296, 367.215, 248.375},
-                    {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05});
-    case CameraModel::kKannalaBrandt:
-      return Camera(CameraModel::kKannalaBrandt, 752, 480,
-                    {380.0, 380.0, 376.0, 240.0},
-                    {0.0045, 0.0034, -0.0026, 0.0004});
-  }
-  return Camera();
-}
 
 const Scene& GetScene(CameraModel model) {
   static std::unique_ptr<Scene> scenes[3];

@@ -27,8 +27,6 @@ using Residuals = Eigen::Matrix<double, 8, 1>;
 constexpr int kNumFrames = 4;
 constexpr int kPointsPerFrame = 30;
 
-// EuRoC-like cameras of each model, 752x480.
-Camera MakeCamera(CameraModel model);
 inline constexpr CameraModel kModels[] = {CameraModel::kPinhole,
                                           CameraModel::kRadTan,
                                           CameraModel::kKannalaBrandt};
