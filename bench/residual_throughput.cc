@@ -18,13 +18,13 @@
 #include <vector>
 
 #include <ceres/ceres.h>
-#include <opencv2/core.hpp>
 
 #include "bench/cost_function_pass.h"
 #include "common/photometric/frame_manifold.h"
 #include "common/util/memory.h"
 #include "common/photometric/photometric_residual.h"
 #include "tests/support/cameras.h"
+#include "tests/support/sphere_scene.h"
 
 namespace dpba {
 namespace {
@@ -72,34 +72,6 @@ class Texture {
   double amplitudes_[kNumWaves];
 };
 
-double RayToSphere(const Vec3& origin, const Vec3& direction) {
-  const double b = origin.dot(direction);
-  const double c = origin.squaredNorm() - kSphereRadius * kSphereRadius;
-  return -b + std::sqrt(b * b - c);
-}
-
-Image Render(const Camera& camera, const Texture& texture,
-             const FrameParameters& frame) {
-  const SE3 world_from_cam = CamFromWorld(frame).Inverse();
-  cv::Mat mat(camera.height(), camera.width(), CV_8UC1);
-  for (int y = 0; y < camera.height(); ++y) {
-    for (int x = 0; x < camera.width(); ++x) {
-      Vec3 bearing;
-      double value = 128.0;
-      if (camera.Unproject(Vec2(x, y), &bearing)) {
-        const Vec3 direction = world_from_cam.rotation * bearing;
-        const Vec3& origin = world_from_cam.translation;
-        const Vec3 x_world =
-            origin + RayToSphere(origin, direction) * direction;
-        value = std::exp(frame[7]) * texture(x_world) + frame[8];
-      }
-      mat.at<uint8_t>(y, x) =
-          static_cast<uint8_t>(std::lround(std::clamp(value, 0.0, 255.0)));
-    }
-  }
-  return Image(mat);
-}
-
 struct Scene {
   Camera camera;
   std::vector<FrameParameters> frames;  // perturbed state
@@ -129,7 +101,9 @@ Scene MakeScene(const BenchOptions& options) {
     scene.frames.push_back(ToFrameParameters(world_from_cam.Inverse(),
                                              0.1 * normal(rng),
                                              3.0 * normal(rng)));
-    scene.images.push_back(Render(scene.camera, texture, scene.frames.back()));
+    scene.images.push_back(test_support::RenderSphere(
+        scene.camera, scene.frames.back(), kSphereRadius, texture,
+        test_support::PixelDepth::k8Bit));
   }
   const int64_t num_points =
       (options.observations + kTargetsPerPoint - 1) / kTargetsPerPoint;
@@ -139,8 +113,9 @@ Scene MakeScene(const BenchOptions& options) {
     Vec3 bearing;
     if (!scene.camera.Unproject(uv, &bearing)) continue;
     const SE3 world_from_cam = CamFromWorld(scene.frames[host]).Inverse();
-    const double distance = RayToSphere(world_from_cam.translation,
-                                        world_from_cam.rotation * bearing);
+    const double distance = test_support::RayToSphere(
+        world_from_cam.translation, world_from_cam.rotation * bearing,
+        kSphereRadius);
     const int64_t point = static_cast<int64_t>(scene.patches.size());
     scene.patches.push_back(
         MakeHostPatch(scene.camera, scene.images[host], uv));

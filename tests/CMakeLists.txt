@@ -3,8 +3,10 @@ include(GoogleTest)
 # tests/support/: what the tests and the benchmarks share, once each.
 add_library(dpba_test_support STATIC
   support/cameras.cc
+  support/photometric_test_scene.cc
+  support/sphere_scene.cc
   support/temp_dir.cc)
-target_link_libraries(dpba_test_support PUBLIC dpba_geometry)
+target_link_libraries(dpba_test_support PUBLIC dpba_photometric GTest::gtest)
 
 # dpba_add_test(<name> <sources>... LINK <libraries>...): a GoogleTest
 # binary linked with the project libraries it tests; its tests are registered
@@ -43,9 +45,9 @@ dpba_add_test(pgo_test common/pgo_test.cc LINK dpba_stages)
 dpba_add_test(synth_test tools/synth_test.cc LINK dpba_synth_lib
   dpba_test_support)
 dpba_add_test(photometric_residual_test common/photometric_residual_test.cc
-  common/photometric_test_scene.cc LINK dpba_photometric dpba_test_support)
+  LINK dpba_photometric dpba_test_support)
 dpba_add_test(photometric_cost_test common/photometric_cost_test.cc
-  common/photometric_test_scene.cc LINK dpba_photometric dpba_test_support)
+  LINK dpba_photometric dpba_test_support)
 
 # End-to-end: mpirun -np 1 and 3 dpba_master on a generated scene, and clean
 # failures on bad input.

@@ -15,19 +15,20 @@
 
 #include "common/util/error.h"
 #include "common/util/options.h"
-#include "tests/common/photometric_test_scene.h"
+#include "tests/support/cameras.h"
+#include "tests/support/photometric_test_scene.h"
 
 namespace dpba {
 namespace {
 
 using photometric_test::GetScene;
-using photometric_test::kModels;
 using photometric_test::kNumFrames;
 using photometric_test::kPointsPerFrame;
 using photometric_test::MakeTargets;
 using photometric_test::PerturbState;
 using photometric_test::ReferenceProjection;
 using photometric_test::Scene;
+using test_support::kCameraModels;
 
 // The same cost summed in different orders (Ceres, threads, reference).
 constexpr double kCostRelTol = 1e-10;
@@ -109,7 +110,7 @@ TEST(EvaluatePhotometricCost, MatchesCeresAndReference) {
     SCOPED_TRACE(ToString(jacobians));
     PhotometricOptions options;
     options.jacobians = jacobians;
-    for (CameraModel model : kModels) {
+    for (CameraModel model : kCameraModels) {
       SCOPED_TRACE(ToString(model));
       const Scene& scene = GetScene(model);
       std::vector<FrameParameters> frames = scene.frames;

@@ -13,7 +13,8 @@
 #include <gtest/gtest.h>
 
 #include "common/photometric/frame_manifold.h"
-#include "tests/common/photometric_test_scene.h"
+#include "tests/support/cameras.h"
+#include "tests/support/photometric_test_scene.h"
 
 namespace dpba {
 namespace {
@@ -22,7 +23,6 @@ using photometric_test::BlockEvaluation;
 using photometric_test::EvaluateBlock;
 using photometric_test::EvaluateResiduals;
 using photometric_test::GetScene;
-using photometric_test::kModels;
 using photometric_test::MakeTargets;
 using photometric_test::PerturbState;
 using photometric_test::ReferenceProjection;
@@ -31,6 +31,7 @@ using photometric_test::RowMajor8x9;
 using photometric_test::RowRelativeError;
 using photometric_test::Scene;
 using photometric_test::Scientific;
+using test_support::kCameraModels;
 using RowMajor9x8 = Eigen::Matrix<double, 9, 8, Eigen::RowMajor>;
 
 // Manifold arithmetic of the same rotation in two implementations.
@@ -131,7 +132,7 @@ TEST(PhotometricBlockData, RejectsMissingDataAndBadWeights) {
 }
 
 TEST(HostPatch, BearingsReprojectToPatternPixels) {
-  for (CameraModel model : kModels) {
+  for (CameraModel model : kCameraModels) {
     SCOPED_TRACE(ToString(model));
     const Scene& scene = GetScene(model);
     for (size_t q = 0; q < scene.patches.size(); q += 7) {
@@ -165,7 +166,7 @@ TEST(HostPatch, PixelsOutsideTheHostImageAreInvalid) {
 
 TEST(PhotometricCostFunction, GroundTruthResidualsAreSmall) {
   const PhotometricOptions options;
-  for (CameraModel model : kModels) {
+  for (CameraModel model : kCameraModels) {
     SCOPED_TRACE(ToString(model));
     const Scene& scene = GetScene(model);
     const PhotometricCostSummary truth = EvaluatePhotometricCost(
@@ -219,7 +220,7 @@ TEST(PhotometricCostFunction, JacobianMatchesNumericGeometry) {
   const double gamma = options.huber_gamma;
   const FrameManifold manifold;
   const double step = 1e-6;
-  for (CameraModel model : kModels) {
+  for (CameraModel model : kCameraModels) {
     SCOPED_TRACE(ToString(model));
     const Scene& scene = GetScene(model);
     std::vector<FrameParameters> frames = scene.frames;
@@ -296,7 +297,7 @@ TEST(PhotometricCostFunction, JacobianMatchesNumericDifferentiation) {
   // Steps: ~0.5 px of reprojection for pose and inverse distance.
   const double steps[8] = {1e-3, 1e-3, 1e-3, 5e-3, 5e-3, 5e-3, 1e-3, 1e-2};
   const double inv_dist_step = 3e-3;
-  for (CameraModel model : kModels) {
+  for (CameraModel model : kCameraModels) {
     SCOPED_TRACE(ToString(model));
     const Scene& scene = GetScene(model);
     std::vector<FrameParameters> frames = scene.frames;
@@ -376,7 +377,7 @@ Eigen::Matrix<double, 8, 8> AutodiffToTangent(const RowMajor8x9& J_ambient,
 
 TEST(PhotometricCostFunction, MatchesAutoDiff) {
   const PhotometricOptions options;
-  for (CameraModel model : kModels) {
+  for (CameraModel model : kCameraModels) {
     SCOPED_TRACE(ToString(model));
     const Scene& scene = GetScene(model);
     std::vector<FrameParameters> frames = scene.frames;
@@ -430,7 +431,7 @@ TEST(PhotometricCostFunction, MatchesAutoDiff) {
 
 TEST(PhotometricCostFunction, InvalidPixelsAreZeroAndCounted) {
   const PhotometricOptions options;
-  for (CameraModel model : kModels) {
+  for (CameraModel model : kCameraModels) {
     SCOPED_TRACE(ToString(model));
     const Scene& scene = GetScene(model);
     std::mt19937 rng(23);
@@ -497,7 +498,7 @@ TEST(PhotometricCostFunction, InvalidPixelsAreZeroAndCounted) {
 
 TEST(PhotometricCostFunction, ResidualOnlyEqualsJacobianPath) {
   const PhotometricOptions options;
-  for (CameraModel model : kModels) {
+  for (CameraModel model : kCameraModels) {
     SCOPED_TRACE(ToString(model));
     const Scene& scene = GetScene(model);
     std::vector<FrameParameters> frames = scene.frames;

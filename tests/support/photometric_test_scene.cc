@@ -1,4 +1,4 @@
-#include "tests/common/photometric_test_scene.h"
+#include "tests/support/photometric_test_scene.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,9 +8,9 @@
 #include <sstream>
 
 #include <gtest/gtest.h>
-#include <opencv2/core.hpp>
 
 #include "tests/support/cameras.h"
+#include "tests/support/sphere_scene.h"
 
 namespace dpba {
 namespace photometric_test {
@@ -26,37 +26,12 @@ double Texture(const Vec3& x_world) {
          20.0 * std::sin(2.3 * x_world.x() - 3.9 * x_world.z() + 2.0);
 }
 
-// Distance along the unit ray from `origin` (inside the sphere) to it.
-double RayToSphere(const Vec3& origin, const Vec3& direction) {
-  const double b = origin.dot(direction);
-  const double c = origin.squaredNorm() - kSphereRadius * kSphereRadius;
-  return -b + std::sqrt(b * b - c);
-}
-
-// The sphere seen by a frame, I = exp(a) Texture + b (the model of eq. 2),
-// as 16-bit grey to keep the quantisation far below the residual scale.
+// The sphere seen by a frame, as 16-bit grey to keep the quantisation far
+// below the residual scale.
 Image Render(const Camera& camera, const FrameParameters& frame) {
-  const SE3 world_from_cam = CamFromWorld(frame).Inverse();
-  const double gain = std::exp(frame[7]);
-  cv::Mat mat(camera.height(), camera.width(), CV_16UC1);
-  for (int y = 0; y < camera.height(); ++y) {
-    for (int x = 0; x < camera.width(); ++x) {
-      Vec3 bearing;
-      double value = 128.0;
-      if (camera.Unproject(Vec2(x, y), &bearing)) {
-        const Vec3 direction = world_from_cam.rotation * bearing;
-        const Vec3 origin = world_from_cam.translation;
-        value = gain * Texture(origin + RayToSphere(origin, direction) *
-                                            direction) +
-                frame[8];
-      }
-      mat.at<uint16_t>(y, x) = static_cast<uint16_t>(
-          std::lround(std::clamp(value, 0.0, 255.0) * 65535.0 / 255.0));
-    }
-  }
-  return Image(mat);
+  return test_support::RenderSphere(camera, frame, kSphereRadius, Texture,
+                                    test_support::PixelDepth::k16Bit);
 }
-
 
 // kNumFrames frames near the sphere's centre, each hosting kPointsPerFrame
 // points seen in all other frames.
@@ -86,8 +61,9 @@ std::unique_ptr<Scene> MakeScene(CameraModel model, unsigned seed) {
       const Vec2 uv(std::round(u_host(rng)), std::round(v_host(rng)));
       Vec3 bearing;
       if (!camera.Unproject(uv, &bearing)) continue;
-      const double distance = RayToSphere(world_from_cam.translation,
-                                          world_from_cam.rotation * bearing);
+      const double distance = test_support::RayToSphere(
+          world_from_cam.translation, world_from_cam.rotation * bearing,
+          kSphereRadius);
       const int64_t point = static_cast<int64_t>(scene->patches.size());
       scene->uv_host.push_back(uv);
       scene->patches.push_back(MakeHostPatch(camera, scene->images[i], uv));

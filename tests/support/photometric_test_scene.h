@@ -27,10 +27,6 @@ using Residuals = Eigen::Matrix<double, 8, 1>;
 constexpr int kNumFrames = 4;
 constexpr int kPointsPerFrame = 30;
 
-inline constexpr CameraModel kModels[] = {CameraModel::kPinhole,
-                                          CameraModel::kRadTan,
-                                          CameraModel::kKannalaBrandt};
-
 struct Scene {
   Camera camera;
   std::vector<FrameParameters> frames;  // ground truth
