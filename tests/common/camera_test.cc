@@ -187,8 +187,7 @@ TEST_P(CameraModels, UnprojectRejectsNonFinitePixel) {
 
 INSTANTIATE_TEST_SUITE_P(
     AllModels, CameraModels,
-    testing::Values(CameraModel::kPinhole, CameraModel::kRadTan,
-                    CameraModel::kKannalaBrandt),
+    testing::ValuesIn(test_support::kCameraModels),
     [](const testing::TestParamInfo<CameraModel>& info) {
       return ToString(info.param);
     });

@@ -14,6 +14,7 @@
 
 #include "common/util/error.h"
 #include "tests/common/map_io_test_util.h"
+#include "tests/support/cameras.h"
 #include "tests/support/temp_dir.h"
 
 namespace dpba {
@@ -32,7 +33,9 @@ constexpr char kTempPrefix[] = "dpba_map_io_test";
 
 constexpr double kPoseTolerance = 1e-12;
 
-Camera MakeCamera(CameraModel model) {
+// A 64x48 camera for the small pattern images (test_support::MakeCamera is
+// 752x480), with distortion values that do not print exactly.
+Camera MakeSmallCamera(CameraModel model) {
   const std::vector<double> distortion =
       model == CameraModel::kPinhole ? std::vector<double>{}
       : model == CameraModel::kRadTan
@@ -52,7 +55,7 @@ Map MakeMap(CameraModel model) {
                Vec3(normal(rng), normal(rng), 100 * normal(rng)));
   };
   Map map;
-  map.camera = MakeCamera(model);
+  map.camera = MakeSmallCamera(model);
   std::vector<std::pair<FrameId, double>> frames = {
       {7, 100.25}, {2, 100.0}, {11, 1403715280.562143087}, {5, 0.1}};
   for (FrameId id = 20; id < 40; ++id) frames.emplace_back(id, 200.0 + id);
@@ -205,9 +208,7 @@ TEST_P(MapIoRoundTrip, ReadsBackWhatItWrote) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllModels, MapIoRoundTrip,
-                         testing::Values(CameraModel::kPinhole,
-                                         CameraModel::kRadTan,
-                                         CameraModel::kKannalaBrandt),
+                         testing::ValuesIn(test_support::kCameraModels),
                          [](const testing::TestParamInfo<CameraModel>& info) {
                            return ToString(info.param);
                          });
