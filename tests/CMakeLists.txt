@@ -5,8 +5,9 @@ add_library(dpba_test_support STATIC
   support/cameras.cc
   support/photometric_test_scene.cc
   support/sphere_scene.cc
-  support/temp_dir.cc)
-target_link_libraries(dpba_test_support PUBLIC dpba_photometric GTest::gtest)
+  support/temp_dir.cc
+  support/tiny_scene.cc)
+target_link_libraries(dpba_test_support PUBLIC dpba_synth_lib GTest::gtest)
 
 # dpba_add_test(<name> <sources>... LINK <libraries>...): a GoogleTest
 # binary linked with the project libraries it tests; its tests are registered
@@ -55,10 +56,12 @@ add_test(NAME dpba_master_end_to_end
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/master/dpba_master_test.sh"
           "${PROJECT_BINARY_DIR}/bin" "${CMAKE_CURRENT_BINARY_DIR}/dpba_master_test")
 set_tests_properties(dpba_master_end_to_end PROPERTIES TIMEOUT 600)
-dpba_add_test(photometric_problem_test common/photometric_problem_test.cc LINK dpba_stages dpba_synth_lib)
-dpba_add_test(pba_test common/pba_test.cc LINK dpba_stages dpba_synth_lib)
+dpba_add_test(photometric_problem_test common/photometric_problem_test.cc
+  LINK dpba_stages dpba_test_support)
+dpba_add_test(pba_test common/pba_test.cc LINK dpba_stages dpba_test_support)
 dpba_add_test(pipeline_test master/pipeline_test.cc LINK dpba_master_lib
   dpba_synth_lib dpba_test_support)
 dpba_add_test(clustering_test common/clustering_test.cc LINK dpba_partition)
 dpba_add_test(observation_graph_test common/observation_graph_test.cc LINK dpba_map)
-dpba_add_test(decomposition_test common/decomposition_test.cc LINK dpba_partition dpba_stages dpba_synth_lib)
+dpba_add_test(decomposition_test common/decomposition_test.cc LINK dpba_partition
+  dpba_stages dpba_test_support)

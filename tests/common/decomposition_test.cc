@@ -13,10 +13,13 @@
 #include "common/stages/pba.h"
 #include "common/photometric/photometric_problem.h"
 #include "common/photometric/photometric_residual.h"
-#include "tools/synth/scene_generator.h"
+#include "tests/support/tiny_scene.h"
 
 namespace dpba {
 namespace {
+
+using test_support::MakeTinyScene;
+using test_support::TinyScene;
 
 // The copies' weights 1/n sum to 1 up to the rounding of n additions.
 constexpr double kWeightSumTol = 4e-16;
@@ -94,19 +97,13 @@ TEST(Decompose, RejectsInconsistentInput) {
 class DecomposeTinyScene : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    synth::SceneGeneratorOptions options = synth::PresetOptions("tiny");
-    options.seed = 3;
-    synthetic_ = new synth::SyntheticMap(synth::GenerateSyntheticMap(options));
-    synthetic_->map.RebuildIndex();
-    images_ = new std::vector<Image>();
-    for (const cv::Mat& mat : synthetic_->images) images_->emplace_back(mat);
+    scene_ = new TinyScene(MakeTinyScene(3));
     central_ = new PhotometricProblemData(
-        MakeCentralProblemData(synthetic_->map, *images_));
+        MakeCentralProblemData(scene_->synthetic.map, scene_->images));
   }
   static void TearDownTestSuite() {
     delete central_;
-    delete images_;
-    delete synthetic_;
+    delete scene_;
   }
 
   static ClusteringResult Cluster(ClusteringStrategy strategy,
@@ -114,20 +111,19 @@ class DecomposeTinyScene : public ::testing::Test {
     ClusteringOptions options;
     options.strategy = strategy;
     options.num_clusters = num_clusters;
-    return ClusterFrames(synthetic_->map, options, 1);
+    return ClusterFrames(scene_->synthetic.map, options, 1);
   }
 
-  static synth::SyntheticMap* synthetic_;
-  static std::vector<Image>* images_;
+  static TinyScene* scene_;
   static PhotometricProblemData* central_;
 };
 
-synth::SyntheticMap* DecomposeTinyScene::synthetic_ = nullptr;
-std::vector<Image>* DecomposeTinyScene::images_ = nullptr;
+TinyScene* DecomposeTinyScene::scene_ = nullptr;
 PhotometricProblemData* DecomposeTinyScene::central_ = nullptr;
 
 TEST_F(DecomposeTinyScene, MapStructureMatchesTheCentralProblem) {
-  const ProblemStructure structure = MakeProblemStructure(ObservationGraph(synthetic_->map));
+  const ProblemStructure structure =
+      MakeProblemStructure(ObservationGraph(scene_->synthetic.map));
   EXPECT_EQ(structure.num_frames,
             static_cast<int64_t>(central_->frames.size()));
   EXPECT_EQ(structure.point_hosts, central_->point_hosts);
@@ -184,7 +180,7 @@ TEST_F(DecomposeTinyScene, EveryResidualsCopiesWeighOne) {
 TEST_F(DecomposeTinyScene, WeightedLocalCostsSumToTheCentralCost) {
   const PhotometricOptions options;
   std::vector<const Image*> all_images;
-  for (const Image& image : *images_) all_images.push_back(&image);
+  for (const Image& image : scene_->images) all_images.push_back(&image);
   const double central_cost =
       EvaluatePhotometricCost(central_->camera, all_images, central_->frames,
                               central_->patches, central_->inv_dist,
@@ -202,7 +198,7 @@ TEST_F(DecomposeTinyScene, WeightedLocalCostsSumToTheCentralCost) {
       for (int l = 0; l < num_clusters; ++l) {
         const ClusterProblem cluster = MakeClusterProblem(*central_, d, l);
         const std::vector<const Image*> local_images =
-            ClusterImages(cluster.scope, *images_);
+            ClusterImages(cluster.scope, scene_->images);
         for (size_t k = 0; k < local_images.size(); ++k) {
           EXPECT_EQ(local_images[k] != nullptr,
                     cluster.scope.frame_needs_image[k]);

@@ -12,10 +12,14 @@
 #include "common/geometry/geometry.h"
 #include "common/geometry/image.h"
 #include "common/map/map.h"
+#include "tests/support/tiny_scene.h"
 #include "tools/synth/scene_generator.h"
 
 namespace dpba {
 namespace {
+
+using test_support::MakeTinyScene;
+using test_support::TinyScene;
 
 // Costs may not rise between iterations beyond summation rounding.
 constexpr double kMonotoneRelTol = 1e-12;
@@ -32,23 +36,6 @@ constexpr double kOdometryTranslationRpeRatio = 1.0;
 constexpr double kOdometryCostRatio = 0.5;
 // Final costs after the same iterations with exact and CG Schur steps.
 constexpr double kSolverPathRelTol = 0.02;
-
-struct Scene {
-  synth::SyntheticMap synthetic;
-  std::vector<Image> images;
-};
-
-Scene MakeTinyScene(int64_t seed) {
-  synth::SceneGeneratorOptions options = synth::PresetOptions("tiny");
-  options.seed = seed;
-  Scene scene;
-  scene.synthetic = synth::GenerateSyntheticMap(options);
-  for (const cv::Mat& mat : scene.synthetic.images) {
-    scene.images.emplace_back(mat);
-  }
-  scene.synthetic.map.RebuildIndex();
-  return scene;
-}
 
 // Ground truth with independent per-frame noise of `rotation_rad`,
 // `translation` (m, per axis) and relative depth noise `inv_dist_rel`.
@@ -118,7 +105,7 @@ void ExpectNonIncreasingCosts(const PhotometricSolveSummary& summary) {
 }
 
 TEST(Pba, ConvergesFromPerturbedGroundTruth) {
-  Scene scene = MakeTinyScene(11);
+  TinyScene scene = MakeTinyScene(11);
   Map& map = scene.synthetic.map;
   // The cost's minimum on this scene lies ~7 mm (ATE) from ground truth
   // (rendering at 160x120), so the noise must be well above that while
@@ -154,7 +141,7 @@ TEST(Pba, ConvergesFromPerturbedGroundTruth) {
 }
 
 TEST(Pba, LowersCostAndRpeFromOdometryInit) {
-  Scene scene = MakeTinyScene(12);
+  TinyScene scene = MakeTinyScene(12);
   Map& map = scene.synthetic.map;
   double scale = 1.0;
   Ate(map, &scale);
@@ -179,7 +166,7 @@ TEST(Pba, LowersCostAndRpeFromOdometryInit) {
 }
 
 TEST(Pba, CallbackSeesEveryIterationAtItsState) {
-  Scene scene = MakeTinyScene(13);
+  TinyScene scene = MakeTinyScene(13);
   Map& map = scene.synthetic.map;
   PbaOptions options;
   options.max_iterations = 4;
@@ -209,7 +196,7 @@ TEST(Pba, CallbackSeesEveryIterationAtItsState) {
 }
 
 TEST(Pba, IterativeSchurLowersCostLikeSparseSchur) {
-  Scene scene = MakeTinyScene(14);
+  TinyScene scene = MakeTinyScene(14);
   PbaOptions options;
   options.max_iterations = 5;
   double final_cost[2];
@@ -231,7 +218,7 @@ TEST(Pba, IterativeSchurLowersCostLikeSparseSchur) {
 }
 
 TEST(Pba, SparseLibrariesTakeTheSameSteps) {
-  Scene scene = MakeTinyScene(15);
+  TinyScene scene = MakeTinyScene(15);
   PbaOptions options;
   options.max_iterations = 5;
   Map refined[2];

@@ -15,10 +15,12 @@
 #include "common/geometry/image.h"
 #include "common/stages/pba.h"
 #include "common/photometric/photometric_residual.h"
-#include "tools/synth/scene_generator.h"
+#include "tests/support/tiny_scene.h"
 
 namespace dpba {
 namespace {
+
+using test_support::TinyScene;
 
 // Costs of the same terms summed in a different order.
 constexpr double kCostRelTol = 1e-9;
@@ -30,29 +32,11 @@ constexpr double kPathCostRelTol = 1e-4;
 // A trust-region radius read back from Ceres.
 constexpr double kRadiusRelTol = 1e-12;
 
-// The tiny preset (40 keyframes, 160x120) at ground truth, generated once.
-struct TinyScene {
-  synth::SyntheticMap synthetic;
-  std::vector<Image> images;
-};
-
+// The tiny scene at ground truth, generated once.
 const TinyScene& Tiny() {
   static const TinyScene* scene = [] {
-    auto* s = new TinyScene;
-    synth::SceneGeneratorOptions options = synth::PresetOptions("tiny");
-    options.seed = 3;
-    s->synthetic = synth::GenerateSyntheticMap(options);
-    Map& map = s->synthetic.map;
-    for (size_t i = 0; i < map.frames.size(); ++i) {
-      map.frames[i].cam_from_world = s->synthetic.cam_from_world_true[i];
-      map.frames[i].a = s->synthetic.a_true[i];
-      map.frames[i].b = s->synthetic.b_true[i];
-    }
-    for (size_t q = 0; q < map.points.size(); ++q) {
-      map.points[q].inv_dist_host = s->synthetic.inv_dist_true[q];
-    }
-    map.RebuildIndex();
-    for (const cv::Mat& mat : s->synthetic.images) s->images.emplace_back(mat);
+    auto* s = new TinyScene(test_support::MakeTinyScene(3));
+    test_support::SetGroundTruthState(&s->synthetic);
     return s;
   }();
   return *scene;

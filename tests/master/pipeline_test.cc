@@ -12,6 +12,7 @@
 #include "common/stages/pgo.h"
 #include "common/map/trajectory.h"
 #include "tests/support/temp_dir.h"
+#include "tests/support/tiny_scene.h"
 #include "tools/synth/scene_generator.h"
 
 namespace dpba {
@@ -23,9 +24,7 @@ namespace fs = std::filesystem;
 constexpr int64_t kSeed = 2;
 
 synth::SyntheticMap TinyDriftScene() {
-  synth::SceneGeneratorOptions options = synth::PresetOptions("tiny");
-  options.seed = kSeed;
-  return synth::GenerateSyntheticMap(options);
+  return synth::GenerateSyntheticMap(test_support::TinySceneOptions(kSeed));
 }
 
 class PipelineTest : public ::testing::Test {
