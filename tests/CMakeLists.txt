@@ -3,6 +3,7 @@ include(GoogleTest)
 # tests/support/: what the tests and the benchmarks share, once each.
 add_library(dpba_test_support STATIC
   support/cameras.cc
+  support/check_message.cc
   support/photometric_test_scene.cc
   support/sphere_scene.cc
   support/temp_dir.cc
@@ -24,7 +25,8 @@ endfunction()
 
 # One line per test binary (add yours once its sources exist):
 dpba_add_test(geometry_test common/geometry_test.cc LINK dpba_geometry)
-dpba_add_test(evaluation_test common/evaluation_test.cc LINK dpba_map)
+dpba_add_test(evaluation_test common/evaluation_test.cc LINK dpba_map
+  dpba_test_support)
 dpba_add_test(dpba_eval_test tools/dpba_eval_test.cc LINK dpba_map
   dpba_test_support)
 add_dependencies(dpba_eval_test dpba_eval)
@@ -41,8 +43,9 @@ dpba_add_test(map_read_test common/map_read_test.cc LINK dpba_map
   dpba_test_support)
 dpba_add_test(trajectory_test common/trajectory_test.cc LINK dpba_map
   dpba_test_support)
-dpba_add_test(augmentation_test common/augmentation_test.cc LINK dpba_stages)
-dpba_add_test(pgo_test common/pgo_test.cc LINK dpba_stages)
+dpba_add_test(augmentation_test common/augmentation_test.cc LINK dpba_stages
+  dpba_test_support)
+dpba_add_test(pgo_test common/pgo_test.cc LINK dpba_stages dpba_test_support)
 dpba_add_test(synth_test tools/synth_test.cc LINK dpba_synth_lib
   dpba_test_support)
 dpba_add_test(photometric_residual_test common/photometric_residual_test.cc
@@ -61,7 +64,8 @@ dpba_add_test(photometric_problem_test common/photometric_problem_test.cc
 dpba_add_test(pba_test common/pba_test.cc LINK dpba_stages dpba_test_support)
 dpba_add_test(pipeline_test master/pipeline_test.cc LINK dpba_master_lib
   dpba_synth_lib dpba_test_support)
-dpba_add_test(clustering_test common/clustering_test.cc LINK dpba_partition)
+dpba_add_test(clustering_test common/clustering_test.cc LINK dpba_partition
+  dpba_test_support)
 dpba_add_test(observation_graph_test common/observation_graph_test.cc LINK dpba_map)
 dpba_add_test(decomposition_test common/decomposition_test.cc LINK dpba_partition
   dpba_stages dpba_test_support)

@@ -12,11 +12,14 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/check_message.h"
+
 namespace dpba {
 namespace {
 
 using FramePair = std::pair<FrameId, FrameId>;
 using ObservationKey = std::pair<PointId, FrameId>;
+using test_support::CheckRejects;
 
 constexpr int kWidth = 640;
 constexpr int kHeight = 480;
@@ -220,24 +223,21 @@ TEST(AugmentationOptions, DefaultsAreTable4) {
 }
 
 TEST(AugmentationOptions, CheckRejectsBadValues) {
-  std::string why;
   AugmentationOptions options;
   options.margin_px = -1.0;
-  EXPECT_FALSE(options.Check(&why));
-  EXPECT_NE(why.find("margin_px"), std::string::npos);
+  EXPECT_TRUE(CheckRejects(options, "margin_px", -1.0));
   options = AugmentationOptions();
   options.min_relative_scale = 1.0;
-  EXPECT_FALSE(options.Check(&why));
+  EXPECT_TRUE(CheckRejects(options, "min_relative_scale", 1.0));
   options = AugmentationOptions();
   options.min_relative_scale = 0.0;
-  EXPECT_FALSE(options.Check(&why));
+  EXPECT_TRUE(CheckRejects(options, "min_relative_scale", 0.0));
   options = AugmentationOptions();
   options.max_relative_scale = 0.9;
-  EXPECT_FALSE(options.Check(&why));
-  EXPECT_NE(why.find("max_relative_scale"), std::string::npos);
+  EXPECT_TRUE(CheckRejects(options, "max_relative_scale", 0.9));
   options = AugmentationOptions();
   options.num_threads = 0;
-  EXPECT_FALSE(options.Check(&why));
+  EXPECT_TRUE(CheckRejects(options, "num_threads", 0));
 
   Map map = TwoLapScene();
   EXPECT_THROW(AugmentMap(options, &map), std::invalid_argument);

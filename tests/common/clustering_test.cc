@@ -9,9 +9,12 @@
 #include <gtest/gtest.h>
 
 #include "common/map/map.h"
+#include "tests/support/check_message.h"
 
 namespace dpba {
 namespace {
+
+using test_support::CheckRejects;
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -106,14 +109,15 @@ TEST(ClusteringOptions, CheckAndStrategyNames) {
   ClusteringOptions options;
   std::string why;
   EXPECT_TRUE(options.Check(&why));
+  // The messages name the field but not yet the rejected value.
   options.balance_tolerance = 1.0;
-  EXPECT_FALSE(options.Check(&why));
+  EXPECT_TRUE(CheckRejects(options, "balance_tolerance"));
   options = ClusteringOptions();
   options.max_iterations = 0;
-  EXPECT_FALSE(options.Check(&why));
+  EXPECT_TRUE(CheckRejects(options, "max_iterations"));
   options = ClusteringOptions();
   options.num_clusters = -1;
-  EXPECT_FALSE(options.Check(&why));
+  EXPECT_TRUE(CheckRejects(options, "num_clusters"));
 
   ClusteringStrategy strategy = ClusteringStrategy::kKMeans;
   EXPECT_TRUE(FromString("metis", &strategy));

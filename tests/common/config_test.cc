@@ -7,6 +7,7 @@
 
 #include "common/util/error.h"
 #include "common/util/options.h"
+#include "tests/support/check_message.h"
 #include "tests/support/temp_dir.h"
 
 namespace dpba {
@@ -83,8 +84,9 @@ TEST_F(ConfigTest, WrongTypeNamesKey) {
 TEST_F(ConfigTest, OutOfRangeValueFailsCheck) {
   const std::string error = LoadError(
       "map: m\noutput: o\nevaluation:\n  max_time_difference: -1\n");
-  EXPECT_NE(error.find("evaluation"), std::string::npos) << error;
-  EXPECT_NE(error.find("max_time_difference"), std::string::npos) << error;
+  EXPECT_NE(error.find("'evaluation'"), std::string::npos) << error;
+  EXPECT_TRUE(
+      test_support::NamesFieldAndValue(error, "max_time_difference", -1.0));
 }
 
 TEST_F(ConfigTest, UnknownEnumValueNamesKey) {

@@ -13,9 +13,12 @@
 #include <gtest/gtest.h>
 
 #include "common/map/trajectory.h"
+#include "tests/support/check_message.h"
 
 namespace dpba {
 namespace {
+
+using test_support::CheckRejects;
 
 constexpr double kEvoRelTol = 1e-6;  // DPBA data README: rmse to 1e-6 rel.
 
@@ -234,10 +237,9 @@ TEST(AteOptions, CheckRejectsNonPositiveTimeDifference) {
   std::string why;
   EXPECT_TRUE(options.Check(&why));
   options.max_time_difference = 0.0;
-  EXPECT_FALSE(options.Check(&why));
-  EXPECT_NE(why.find("max_time_difference"), std::string::npos);
+  EXPECT_TRUE(CheckRejects(options, "max_time_difference", 0.0));
   options.max_time_difference = std::nan("");
-  EXPECT_FALSE(options.Check(&why));
+  EXPECT_TRUE(CheckRejects(options, "max_time_difference", std::nan("")));
   EXPECT_THROW(ComputeAte(HelixTrajectory(5), HelixTrajectory(5), options),
                std::invalid_argument);
 }

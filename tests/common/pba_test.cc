@@ -12,12 +12,14 @@
 #include "common/geometry/geometry.h"
 #include "common/geometry/image.h"
 #include "common/map/map.h"
+#include "tests/support/check_message.h"
 #include "tests/support/tiny_scene.h"
 #include "tools/synth/scene_generator.h"
 
 namespace dpba {
 namespace {
 
+using test_support::CheckRejects;
 using test_support::MakeTinyScene;
 using test_support::TinyScene;
 
@@ -249,15 +251,16 @@ TEST(Pba, SparseLibrariesTakeTheSameSteps) {
 TEST(PbaOptions, CheckRejectsOutOfRangeValues) {
   std::string why;
   EXPECT_TRUE(PbaOptions().Check(&why));
+  // The messages name the field but not yet the rejected value.
   PbaOptions options;
   options.max_iterations = 0;
-  EXPECT_FALSE(options.Check(&why));
+  EXPECT_TRUE(CheckRejects(options, "max_iterations"));
   options = PbaOptions();
   options.min_inv_dist = 0.0;
-  EXPECT_FALSE(options.Check(&why));
+  EXPECT_TRUE(CheckRejects(options, "min_inv_dist"));
   options = PbaOptions();
   options.initial_trust_region_radius = -1.0;
-  EXPECT_FALSE(options.Check(&why));
+  EXPECT_TRUE(CheckRejects(options, "initial_trust_region_radius"));
   LinearSolver solver = LinearSolver::kSparseSchur;
   EXPECT_TRUE(FromString("iterative_schur", &solver));
   EXPECT_EQ(ToString(solver), "iterative_schur");

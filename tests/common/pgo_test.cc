@@ -11,9 +11,12 @@
 #include <gtest/gtest.h>
 
 #include "common/map/evaluation.h"
+#include "tests/support/check_message.h"
 
 namespace dpba {
 namespace {
+
+using test_support::CheckRejects;
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -298,15 +301,13 @@ TEST(PgoOptions, CheckRejectsNonPositiveValues) {
 
   PgoOptions options;
   options.loop_scale_weight = 0.0;
-  EXPECT_FALSE(options.Check(&why));
-  EXPECT_NE(why.find("loop_scale_weight"), std::string::npos);
+  EXPECT_TRUE(CheckRejects(options, "loop_scale_weight", 0.0));
   Map map;
   EXPECT_THROW(RunPoseGraphOptimization(options, &map), std::invalid_argument);
 
   options = PgoOptions();
   options.max_iterations = 0;
-  EXPECT_FALSE(options.Check(&why));
-  EXPECT_NE(why.find("max_iterations"), std::string::npos);
+  EXPECT_TRUE(CheckRejects(options, "max_iterations", 0));
 }
 
 }  // namespace

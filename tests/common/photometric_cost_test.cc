@@ -16,6 +16,7 @@
 #include "common/util/error.h"
 #include "common/util/options.h"
 #include "tests/support/cameras.h"
+#include "tests/support/check_message.h"
 #include "tests/support/photometric_test_scene.h"
 
 namespace dpba {
@@ -28,6 +29,7 @@ using photometric_test::MakeTargets;
 using photometric_test::PerturbState;
 using photometric_test::ReferenceProjection;
 using photometric_test::Scene;
+using test_support::CheckRejects;
 using test_support::kCameraModels;
 
 // The same cost summed in different orders (Ceres, threads, reference).
@@ -215,10 +217,10 @@ TEST(PhotometricOptions, LoadsFromYamlAndChecks) {
   options = PhotometricOptions();
   EXPECT_TRUE(options.Check(&why));
   options.target_margin_px = 0.5;
-  EXPECT_FALSE(options.Check(&why));
+  EXPECT_TRUE(CheckRejects(options, "target_margin_px", 0.5));
   options = PhotometricOptions();
   options.huber_gamma = 0.0;
-  EXPECT_FALSE(options.Check(&why));
+  EXPECT_TRUE(CheckRejects(options, "huber_gamma", 0.0));
   for (PhotometricJacobians value :
        {PhotometricJacobians::kAnalytic, PhotometricJacobians::kAutodiff}) {
     PhotometricJacobians parsed;

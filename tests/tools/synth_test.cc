@@ -18,6 +18,7 @@
 #include "common/geometry/image.h"
 #include "common/map/map_io.h"
 #include "common/util/options.h"
+#include "tests/support/check_message.h"
 #include "tests/support/temp_dir.h"
 #include "tools/synth/point_selection.h"
 #include "tools/synth/scene_generator.h"
@@ -51,6 +52,8 @@ constexpr double kLoopRotationTolRad = 0.02;
 constexpr double kLoopTranslationTol = 0.05;
 constexpr double kLoopScaleRelTol = 0.03;
 
+using test_support::NamesField;
+using test_support::NamesFieldAndValue;
 using test_support::ScopedTempDir;
 
 constexpr char kTempPrefix[] = "dpba_synth_test";
@@ -325,16 +328,31 @@ TEST(SceneGenerator, WrittenMapReadsBack) {
   }
 }
 
-TEST(SceneGeneratorOptions, RejectsBadInput) {
+// The InputError message of applying `overrides` to the tiny preset, or ""
+// when they apply.
+std::string OverrideError(const std::vector<std::string>& overrides) {
   SceneGeneratorOptions options = PresetOptions("tiny");
-  EXPECT_THROW(ApplyOverrides({"path.num_keyframes=1"}, "test", &options),
-               InputError);
-  EXPECT_THROW(ApplyOverrides({"path.no_such_key=1"}, "test", &options),
-               InputError);
-  EXPECT_THROW(ApplyOverrides({"camera.distortion=[0.1]"}, "test", &options),
-               InputError);
-  EXPECT_THROW(ApplyOverrides({"path.radii=[5, 5]"}, "test", &options),
-               InputError);
+  try {
+    ApplyOverrides(overrides, "test", &options);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(SceneGeneratorOptions, RejectsBadInput) {
+  // Check() rejections. The messages name the field but not the rejected
+  // value; the distortion's reports the number of coefficients, and the
+  // room's names neither the field (radii) nor its value.
+  EXPECT_TRUE(NamesField(OverrideError({"path.num_keyframes=1"}),
+                         "num_keyframes"));
+  EXPECT_TRUE(NamesFieldAndValue(OverrideError({"camera.distortion=[0.1]"}),
+                                 "distortion", 1));
+  const std::string outside = OverrideError({"path.radii=[5, 5]"});
+  EXPECT_NE(outside.find("path leaves the room along x"), std::string::npos)
+      << outside;
+  EXPECT_TRUE(NamesField(OverrideError({"path.no_such_key=1"}),
+                         "path.no_such_key"));
   EXPECT_THROW(PresetOptions("huge"), InputError);
   for (const std::string& name : PresetNames()) {
     std::string why;
