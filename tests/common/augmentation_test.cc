@@ -1,6 +1,7 @@
 #include "common/stages/augmentation.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <random>
@@ -273,7 +274,11 @@ TEST(AugmentMap, MatchesBruteForceOverCandidatePairs) {
   const std::set<ObservationKey> expected =
       BruteForceAdded(before, candidates, options);
 
+  const auto start = std::chrono::steady_clock::now();
   const AugmentationResult result = AugmentMap(options, &map);
+  const double outer_seconds = std::chrono::duration<double>(
+                                   std::chrono::steady_clock::now() - start)
+                                   .count();
 
   const std::vector<ObservationKey> added =
       AddedObservations(map, before.observations.size());
@@ -288,7 +293,9 @@ TEST(AugmentMap, MatchesBruteForceOverCandidatePairs) {
   EXPECT_DOUBLE_EQ(result.added_fraction,
                    static_cast<double>(result.num_added) /
                        static_cast<double>(before.observations.size()));
-  EXPECT_GE(result.seconds, 0.0);
+  // The stage's own time, in seconds, lies within the call's.
+  EXPECT_GT(result.seconds, 0.0);
+  EXPECT_LE(result.seconds, outer_seconds);
   EXPECT_TRUE(std::is_sorted(added.begin(), added.end()));
   // The map is unchanged otherwise.
   EXPECT_EQ(map.points.size(), before.points.size());

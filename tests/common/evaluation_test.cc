@@ -60,6 +60,29 @@ double Statistic(const AteResult& ate, const std::string& name) {
   throw std::invalid_argument("unknown statistic '" + name + "'");
 }
 
+// The number of pairs of evo's association, by brute force: the stamps of
+// the shorter trajectory (the estimate when both are as long) that have a
+// stamp of the other within max_diff.
+size_t BruteForcePairCount(const std::vector<TimedPose>& groundtruth,
+                           const std::vector<TimedPose>& estimate,
+                           double max_diff) {
+  const bool estimate_longer = estimate.size() > groundtruth.size();
+  const std::vector<TimedPose>& shorter =
+      estimate_longer ? groundtruth : estimate;
+  const std::vector<TimedPose>& longer =
+      estimate_longer ? estimate : groundtruth;
+  size_t count = 0;
+  for (const TimedPose& query : shorter) {
+    for (const TimedPose& other : longer) {
+      if (std::abs(other.timestamp - query.timestamp) <= max_diff) {
+        ++count;
+        break;
+      }
+    }
+  }
+  return count;
+}
+
 struct ReferencePair {
   std::string name;  // key prefix in expected_ape.json
   std::string groundtruth_file;
@@ -90,7 +113,9 @@ TEST(ComputeAte, ReproducesEvoApeReference) {
       AteOptions options;
       options.alignment = alignment;
       const AteResult ate = ComputeAte(groundtruth, estimate, options);
-      EXPECT_GE(ate.num_pairs, 3u);
+      EXPECT_EQ(ate.num_pairs, BruteForcePairCount(groundtruth, estimate,
+                                                   options.max_time_difference))
+          << key;
       for (const auto& [name, value] : expected) {
         EXPECT_NEAR(Statistic(ate, name), value, kEvoRelTol * value)
             << key << " " << name;

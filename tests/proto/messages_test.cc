@@ -9,17 +9,19 @@ namespace {
 
 TEST(ControlMessage, RoundTrip) {
   ControlMessage message;
+  message.version = kProtocolVersion + 1;  // carried, not defaulted
   message.command = Command::kAbort;
   message.reason = "map.yaml:3: field 'format': expected dpba-map";
   const ControlMessage copy =
       Deserialize<ControlMessage>(Serialize(message));
-  EXPECT_EQ(copy.version, kProtocolVersion);
+  EXPECT_EQ(copy.version, kProtocolVersion + 1);
   EXPECT_EQ(copy.command, Command::kAbort);
   EXPECT_EQ(copy.reason, message.reason);
 }
 
 TEST(WorkerReport, RoundTrip) {
   WorkerReport report;
+  report.version = kProtocolVersion + 1;  // carried, not defaulted
   report.rank = 4;
   report.hostname = "node07";
   report.peak_rss_bytes = int64_t{5} << 33;
@@ -27,7 +29,7 @@ TEST(WorkerReport, RoundTrip) {
   report.bytes_received = 42;
   report.error = "out of memory";
   const WorkerReport copy = Deserialize<WorkerReport>(Serialize(report));
-  EXPECT_EQ(copy.version, kProtocolVersion);
+  EXPECT_EQ(copy.version, kProtocolVersion + 1);
   EXPECT_EQ(copy.rank, 4);
   EXPECT_EQ(copy.hostname, "node07");
   EXPECT_EQ(copy.peak_rss_bytes, report.peak_rss_bytes);
