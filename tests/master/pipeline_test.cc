@@ -1,13 +1,21 @@
 #include "master/pipeline.h"
 
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <set>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "common/stages/augmentation.h"
+#include "common/map/map.h"
 #include "common/map/map_io.h"
 #include "common/stages/pgo.h"
 #include "common/map/trajectory.h"
@@ -19,6 +27,71 @@ namespace dpba {
 namespace {
 
 namespace fs = std::filesystem;
+
+// points.ply stores positions as float: their rounding (2^-24 relative)
+// and the map's text round trip, relative to max(1 m, |position|).
+constexpr double kPlyPositionRelTol = 1e-6;
+
+struct PlyVertex {
+  Vec3 position;
+  std::array<uint8_t, 3> colour;
+};
+
+// The vertices of a binary little-endian PLY whose only element is
+// "vertex" with the properties float x, y, z and uchar red, green, blue.
+void ReadPointsPly(const fs::path& path, std::vector<PlyVertex>* vertices) {
+  std::ifstream file(path, std::ios::binary);
+  ASSERT_TRUE(file) << path;
+  const std::string bytes(std::istreambuf_iterator<char>(file), {});
+  const std::string kEnd = "end_header\n";
+  const size_t end = bytes.find(kEnd);
+  ASSERT_NE(end, std::string::npos) << "no end_header in " << path;
+  std::istringstream header(bytes.substr(0, end));
+  std::string line;
+  ASSERT_TRUE(std::getline(header, line));
+  ASSERT_EQ(line, "ply");
+  ASSERT_TRUE(std::getline(header, line));
+  ASSERT_EQ(line, "format binary_little_endian 1.0");
+  int64_t count = -1;
+  std::vector<std::string> properties;
+  while (std::getline(header, line)) {
+    if (line.rfind("comment", 0) == 0) continue;
+    if (line.rfind("element ", 0) == 0) {
+      ASSERT_EQ(count, -1) << "a second element: " << line;
+      std::istringstream words(line.substr(8));
+      std::string name;
+      ASSERT_TRUE(words >> name >> count) << line;
+      ASSERT_EQ(name, "vertex");
+      ASSERT_GE(count, 0);
+    } else {
+      properties.push_back(line);
+    }
+  }
+  ASSERT_EQ(properties,
+            (std::vector<std::string>{"property float x", "property float y",
+                                      "property float z", "property uchar red",
+                                      "property uchar green",
+                                      "property uchar blue"}));
+  constexpr size_t kVertexBytes = 3 * 4 + 3;
+  const size_t body = end + kEnd.size();
+  ASSERT_EQ(bytes.size() - body, static_cast<size_t>(count) * kVertexBytes);
+  vertices->clear();
+  for (int64_t n = 0; n < count; ++n) {
+    const auto* v =
+        reinterpret_cast<const uint8_t*>(bytes.data() + body + n * kVertexBytes);
+    PlyVertex vertex;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t bits = uint32_t{v[4 * k]} | uint32_t{v[4 * k + 1]} << 8 |
+                            uint32_t{v[4 * k + 2]} << 16 |
+                            uint32_t{v[4 * k + 3]} << 24;
+      float value;
+      std::memcpy(&value, &bits, sizeof(value));
+      vertex.position[k] = value;
+      vertex.colour[k] = v[12 + k];
+    }
+    vertices->push_back(vertex);
+  }
+}
 
 // The tiny scene with drift used by these tests.
 constexpr int64_t kSeed = 2;
@@ -105,7 +178,29 @@ TEST_F(PipelineTest, WritesTrajectoriesPointsConvergenceAndRefinedMap) {
         ReadTum((out / (std::string("trajectory_") + stage + ".tum")).string());
     EXPECT_EQ(trajectory.size(), input.frames.size()) << stage;
   }
-  EXPECT_GT(fs::file_size(out / "points.ply"), input.points.size() * 15);
+
+  // points.ply: the refined map's points in world coordinates, in map
+  // order, all in the colour of the one cluster.
+  const Map refined = ReadMap((out / "map").string());
+  std::vector<Vec3> expected;
+  for (const Point& point : refined.points) {
+    Vec3 point_world;
+    if (PointInWorld(refined, point, &point_world)) {
+      expected.push_back(point_world);
+    }
+  }
+  EXPECT_EQ(expected.size(), refined.points.size());
+  std::vector<PlyVertex> vertices;
+  ASSERT_NO_FATAL_FAILURE(ReadPointsPly(out / "points.ply", &vertices));
+  ASSERT_EQ(vertices.size(), expected.size());
+  for (size_t n = 0; n < vertices.size(); ++n) {
+    const double tol = kPlyPositionRelTol * std::max(1.0, expected[n].norm());
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(vertices[n].position[k], expected[n][k], tol)
+          << "vertex " << n << " coordinate " << k;
+    }
+    EXPECT_EQ(vertices[n].colour, vertices[0].colour) << "vertex " << n;
+  }
 
   std::ifstream convergence(out / "convergence.csv");
   std::string line;
@@ -113,7 +208,6 @@ TEST_F(PipelineTest, WritesTrajectoriesPointsConvergenceAndRefinedMap) {
   while (std::getline(convergence, line)) ++rows;
   EXPECT_EQ(rows, Figure(Stage("pba"), "iterations") + 1);
 
-  const Map refined = ReadMap((out / "map").string());
   EXPECT_EQ(refined.frames.size(), input.frames.size());
   EXPECT_EQ(refined.points.size(), input.points.size());
   EXPECT_EQ(refined.observations.size(),
