@@ -1,6 +1,8 @@
 include(GoogleTest)
 
-# tests/support/: what the tests and the benchmarks share, once each.
+# tests/support/: what the tests and the benchmarks share, once each
+# (temporary directories, cameras, the rendered sphere, the tiny synthetic
+# scene, assertions on option messages).
 add_library(dpba_test_support STATIC
   support/cameras.cc
   support/check_message.cc
@@ -11,12 +13,13 @@ add_library(dpba_test_support STATIC
 target_link_libraries(dpba_test_support PUBLIC dpba_synth_lib GTest::gtest)
 
 # dpba_add_test(<name> <sources>... LINK <libraries>...): a GoogleTest
-# binary linked with the project libraries it tests; its tests are registered
-# with CTest one by one.
+# binary linked with the project libraries it tests and dpba_test_support;
+# its tests are registered with CTest one by one.
 function(dpba_add_test name)
   cmake_parse_arguments(PARSE_ARGV 1 TEST "" "" "LINK")
   add_executable(${name} ${TEST_UNPARSED_ARGUMENTS})
-  target_link_libraries(${name} PRIVATE ${TEST_LINK} GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ${TEST_LINK} dpba_test_support
+    GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     DPBA_SHARED_DATA_DIR="${DPBA_SHARED_DATA_DIR}"
     DPBA_BINARY_DIR="${PROJECT_BINARY_DIR}")
@@ -25,33 +28,21 @@ endfunction()
 
 # One line per test binary (add yours once its sources exist):
 dpba_add_test(geometry_test common/geometry_test.cc LINK dpba_geometry)
-dpba_add_test(evaluation_test common/evaluation_test.cc LINK dpba_map
-  dpba_test_support)
-dpba_add_test(dpba_eval_test tools/dpba_eval_test.cc LINK dpba_map
-  dpba_test_support)
+dpba_add_test(evaluation_test common/evaluation_test.cc LINK dpba_map)
+dpba_add_test(dpba_eval_test tools/dpba_eval_test.cc LINK dpba_map)
 add_dependencies(dpba_eval_test dpba_eval)
-dpba_add_test(config_test common/config_test.cc LINK dpba_master_lib
-  dpba_test_support)
+dpba_add_test(config_test common/config_test.cc LINK dpba_master_lib)
 dpba_add_test(messages_test proto/messages_test.cc LINK dpba_proto)
-dpba_add_test(camera_test common/camera_test.cc LINK dpba_geometry
-  dpba_test_support)
-dpba_add_test(image_test common/image_test.cc LINK dpba_geometry
-  dpba_test_support)
-dpba_add_test(map_io_test common/map_io_test.cc LINK dpba_map
-  dpba_test_support)
-dpba_add_test(map_read_test common/map_read_test.cc LINK dpba_map
-  dpba_test_support)
-dpba_add_test(trajectory_test common/trajectory_test.cc LINK dpba_map
-  dpba_test_support)
-dpba_add_test(augmentation_test common/augmentation_test.cc LINK dpba_stages
-  dpba_test_support)
-dpba_add_test(pgo_test common/pgo_test.cc LINK dpba_stages dpba_test_support)
-dpba_add_test(synth_test tools/synth_test.cc LINK dpba_synth_lib
-  dpba_test_support)
-dpba_add_test(photometric_residual_test common/photometric_residual_test.cc
-  LINK dpba_photometric dpba_test_support)
-dpba_add_test(photometric_cost_test common/photometric_cost_test.cc
-  LINK dpba_photometric dpba_test_support)
+dpba_add_test(camera_test common/camera_test.cc LINK dpba_geometry)
+dpba_add_test(image_test common/image_test.cc LINK dpba_geometry)
+dpba_add_test(map_io_test common/map_io_test.cc LINK dpba_map)
+dpba_add_test(map_read_test common/map_read_test.cc LINK dpba_map)
+dpba_add_test(trajectory_test common/trajectory_test.cc LINK dpba_map)
+dpba_add_test(augmentation_test common/augmentation_test.cc LINK dpba_stages)
+dpba_add_test(pgo_test common/pgo_test.cc LINK dpba_stages)
+dpba_add_test(synth_test tools/synth_test.cc LINK dpba_synth_lib)
+dpba_add_test(photometric_residual_test common/photometric_residual_test.cc LINK dpba_photometric)
+dpba_add_test(photometric_cost_test common/photometric_cost_test.cc LINK dpba_photometric)
 
 # End-to-end: mpirun -np 1 and 3 dpba_master on a generated scene, and clean
 # failures on bad input.
@@ -59,13 +50,9 @@ add_test(NAME dpba_master_end_to_end
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/master/dpba_master_test.sh"
           "${PROJECT_BINARY_DIR}/bin" "${CMAKE_CURRENT_BINARY_DIR}/dpba_master_test")
 set_tests_properties(dpba_master_end_to_end PROPERTIES TIMEOUT 600)
-dpba_add_test(photometric_problem_test common/photometric_problem_test.cc
-  LINK dpba_stages dpba_test_support)
-dpba_add_test(pba_test common/pba_test.cc LINK dpba_stages dpba_test_support)
-dpba_add_test(pipeline_test master/pipeline_test.cc LINK dpba_master_lib
-  dpba_synth_lib dpba_test_support)
-dpba_add_test(clustering_test common/clustering_test.cc LINK dpba_partition
-  dpba_test_support)
+dpba_add_test(photometric_problem_test common/photometric_problem_test.cc LINK dpba_stages dpba_synth_lib)
+dpba_add_test(pba_test common/pba_test.cc LINK dpba_stages dpba_synth_lib)
+dpba_add_test(pipeline_test master/pipeline_test.cc LINK dpba_master_lib dpba_synth_lib)
+dpba_add_test(clustering_test common/clustering_test.cc LINK dpba_partition)
 dpba_add_test(observation_graph_test common/observation_graph_test.cc LINK dpba_map)
-dpba_add_test(decomposition_test common/decomposition_test.cc LINK dpba_partition
-  dpba_stages dpba_test_support)
+dpba_add_test(decomposition_test common/decomposition_test.cc LINK dpba_partition dpba_stages dpba_synth_lib)
