@@ -1,12 +1,25 @@
 include(GoogleTest)
 
+# tests/support/: what the tests and the benchmarks share, once each
+# (temporary directories, cameras, the rendered sphere, the tiny synthetic
+# scene, assertions on option messages).
+add_library(dpba_test_support STATIC
+  support/cameras.cc
+  support/check_message.cc
+  support/photometric_test_scene.cc
+  support/sphere_scene.cc
+  support/temp_dir.cc
+  support/tiny_scene.cc)
+target_link_libraries(dpba_test_support PUBLIC dpba_synth_lib GTest::gtest)
+
 # dpba_add_test(<name> <sources>... LINK <libraries>...): a GoogleTest
-# binary linked with the project libraries it tests; its tests are registered
-# with CTest one by one.
+# binary linked with the project libraries it tests and dpba_test_support;
+# its tests are registered with CTest one by one.
 function(dpba_add_test name)
   cmake_parse_arguments(PARSE_ARGV 1 TEST "" "" "LINK")
   add_executable(${name} ${TEST_UNPARSED_ARGUMENTS})
-  target_link_libraries(${name} PRIVATE ${TEST_LINK} GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ${TEST_LINK} dpba_test_support
+    GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     DPBA_SHARED_DATA_DIR="${DPBA_SHARED_DATA_DIR}"
     DPBA_BINARY_DIR="${PROJECT_BINARY_DIR}")
@@ -29,10 +42,8 @@ dpba_add_test(augmentation_test common/augmentation_test.cc LINK dpba_stages)
 dpba_add_test(pgo_test common/pgo_test.cc LINK dpba_stages)
 dpba_add_test(synth_test tools/synth_test.cc LINK dpba_synth_lib)
 add_dependencies(synth_test dpba_synth)
-dpba_add_test(photometric_residual_test common/photometric_residual_test.cc
-  common/photometric_test_scene.cc LINK dpba_photometric)
-dpba_add_test(photometric_cost_test common/photometric_cost_test.cc
-  common/photometric_test_scene.cc LINK dpba_photometric)
+dpba_add_test(photometric_residual_test common/photometric_residual_test.cc LINK dpba_photometric)
+dpba_add_test(photometric_cost_test common/photometric_cost_test.cc LINK dpba_photometric)
 
 # The benchmark programs' --help and usage errors (no benchmark runs).
 add_test(NAME bench_cli

@@ -1,6 +1,7 @@
 #include "common/stages/augmentation.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <random>
@@ -12,11 +13,14 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/check_message.h"
+
 namespace dpba {
 namespace {
 
 using FramePair = std::pair<FrameId, FrameId>;
 using ObservationKey = std::pair<PointId, FrameId>;
+using test_support::CheckRejects;
 
 constexpr int kWidth = 640;
 constexpr int kHeight = 480;
@@ -220,24 +224,21 @@ TEST(AugmentationOptions, DefaultsAreTable4) {
 }
 
 TEST(AugmentationOptions, CheckRejectsBadValues) {
-  std::string why;
   AugmentationOptions options;
   options.margin_px = -1.0;
-  EXPECT_FALSE(options.Check(&why));
-  EXPECT_NE(why.find("margin_px"), std::string::npos);
+  EXPECT_TRUE(CheckRejects(options, "margin_px", -1.0));
   options = AugmentationOptions();
   options.min_relative_scale = 1.0;
-  EXPECT_FALSE(options.Check(&why));
+  EXPECT_TRUE(CheckRejects(options, "min_relative_scale", 1.0));
   options = AugmentationOptions();
   options.min_relative_scale = 0.0;
-  EXPECT_FALSE(options.Check(&why));
+  EXPECT_TRUE(CheckRejects(options, "min_relative_scale", 0.0));
   options = AugmentationOptions();
   options.max_relative_scale = 0.9;
-  EXPECT_FALSE(options.Check(&why));
-  EXPECT_NE(why.find("max_relative_scale"), std::string::npos);
+  EXPECT_TRUE(CheckRejects(options, "max_relative_scale", 0.9));
   options = AugmentationOptions();
   options.num_threads = 0;
-  EXPECT_FALSE(options.Check(&why));
+  EXPECT_TRUE(CheckRejects(options, "num_threads", 0));
 
   Map map = TwoLapScene();
   EXPECT_THROW(AugmentMap(options, &map), std::invalid_argument);
@@ -273,7 +274,11 @@ TEST(AugmentMap, MatchesBruteForceOverCandidatePairs) {
   const std::set<ObservationKey> expected =
       BruteForceAdded(before, candidates, options);
 
+  const auto start = std::chrono::steady_clock::now();
   const AugmentationResult result = AugmentMap(options, &map);
+  const double outer_seconds = std::chrono::duration<double>(
+                                   std::chrono::steady_clock::now() - start)
+                                   .count();
 
   const std::vector<ObservationKey> added =
       AddedObservations(map, before.observations.size());
@@ -288,7 +293,9 @@ TEST(AugmentMap, MatchesBruteForceOverCandidatePairs) {
   EXPECT_DOUBLE_EQ(result.added_fraction,
                    static_cast<double>(result.num_added) /
                        static_cast<double>(before.observations.size()));
-  EXPECT_GE(result.seconds, 0.0);
+  // The stage's own time, in seconds, lies within the call's.
+  EXPECT_GT(result.seconds, 0.0);
+  EXPECT_LE(result.seconds, outer_seconds);
   EXPECT_TRUE(std::is_sorted(added.begin(), added.end()));
   // The map is unchanged otherwise.
   EXPECT_EQ(map.points.size(), before.points.size());
