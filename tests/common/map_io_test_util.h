@@ -9,7 +9,6 @@
 
 #include <opencv2/core.hpp>
 
-
 namespace dpba {
 namespace map_io_test {
 

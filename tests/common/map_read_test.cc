@@ -136,7 +136,7 @@ TEST(MapIo, ToleratesCarriageReturnsBlankLinesAndSpaces) {
 }
 
 TEST(MapIo, ReadsCrlfFilesWithoutAFinalNewline) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
   const Map expected = ReadMap(dir.path().string());
   for (const char* name : {"frames.csv", "points.csv", "observations.csv",
@@ -441,7 +441,7 @@ struct RewrittenFileCase {
 class MapIoFirstError : public testing::TestWithParam<RewrittenFileCase> {};
 
 TEST_P(MapIoFirstError, ReportsTheEarliestLineInFull) {
-  TempDir dir;
+  const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());
   const RewrittenFileCase& c = GetParam();
   WriteText(dir.path() / c.file, c.text);

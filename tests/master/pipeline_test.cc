@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdint>
 #include <cstring>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -16,6 +17,7 @@
 
 #include "common/stages/augmentation.h"
 #include "common/map/map.h"
+#include "common/geometry/image.h"
 #include "common/map/map_io.h"
 #include "common/stages/pgo.h"
 #include "common/map/trajectory.h"
@@ -180,13 +182,18 @@ TEST_F(PipelineTest, WritesTrajectoriesPointsConvergenceAndRefinedMap) {
   }
 
   // points.ply: the refined map's points in world coordinates, in map
-  // order, all in the colour of the one cluster.
+  // order, each in the grey level of its host pixel.
   const Map refined = ReadMap((out / "map").string());
   std::vector<Vec3> expected;
+  std::vector<uint8_t> expected_grey;
   for (const Point& point : refined.points) {
     Vec3 point_world;
     if (PointInWorld(refined, point, &point_world)) {
       expected.push_back(point_world);
+      const Image host = LoadImage(refined.directory + "/" +
+                                   refined.FrameById(point.host).image);
+      expected_grey.push_back(static_cast<uint8_t>(std::lround(
+          host.InterpolateIntensity(point.uv_host.x(), point.uv_host.y()))));
     }
   }
   EXPECT_EQ(expected.size(), refined.points.size());
@@ -199,7 +206,10 @@ TEST_F(PipelineTest, WritesTrajectoriesPointsConvergenceAndRefinedMap) {
       EXPECT_NEAR(vertices[n].position[k], expected[n][k], tol)
           << "vertex " << n << " coordinate " << k;
     }
-    EXPECT_EQ(vertices[n].colour, vertices[0].colour) << "vertex " << n;
+    EXPECT_EQ(vertices[n].colour,
+              (std::array<uint8_t, 3>{expected_grey[n], expected_grey[n],
+                                      expected_grey[n]}))
+        << "vertex " << n;
   }
 
   std::ifstream convergence(out / "convergence.csv");

@@ -10,7 +10,7 @@
 
 #include "common/map/evaluation.h"
 #include "common/map/trajectory.h"
-#include "tests/run_command.h"
+#include "tests/support/run_command.h"
 #include "tests/support/temp_dir.h"
 
 namespace dpba {

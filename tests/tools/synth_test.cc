@@ -22,7 +22,7 @@
 #include "tests/support/check_message.h"
 #include "tests/support/temp_dir.h"
 #include "tools/synth/point_selection.h"
-#include "tests/run_command.h"
+#include "tests/support/run_command.h"
 #include "tools/synth/scene_generator.h"
 
 namespace dpba {
@@ -449,8 +449,8 @@ TEST(DpbaSynth, UnknownPresetIsAUsageErrorNamingTheAllowedOnes) {
 }
 
 TEST(DpbaSynth, UnwritableOutputIsAFailedRun) {
-  TempDir dir;
-  const std::string not_a_directory = dir.Sub("file");
+  const ScopedTempDir dir(kTempPrefix);
+  const std::string not_a_directory = dir.File("file");
   std::ofstream(not_a_directory) << "x";
   const CommandResult run =
       RunSynth("--preset tiny --set path.num_keyframes=2 --out '" +
