@@ -9,7 +9,7 @@ namespace {
 // The position of `id` in `items` by `index`, checked against the vector:
 // its size must be the indexed one and the entry found must carry the id.
 template <class Item, class Id>
-int64_t Find(const std::unordered_map<Id, int64_t>& index,
+int64_t Find(const std::vector<std::pair<Id, int64_t>>& index,
              int64_t indexed_size, const std::vector<Item>& items, Id id,
              const char* what) {
   const auto stale = [&]() {
@@ -18,10 +18,33 @@ int64_t Find(const std::unordered_map<Id, int64_t>& index,
                             "the map's " + what + "s");
   };
   if (indexed_size != static_cast<int64_t>(items.size())) throw stale();
-  const auto it = index.find(id);
-  if (it == index.end()) return -1;
+  const auto it = std::lower_bound(
+      index.begin(), index.end(), id,
+      [](const std::pair<Id, int64_t>& entry, Id key) {
+        return entry.first < key;
+      });
+  if (it == index.end() || it->first != id) return -1;
   if (items[it->second].id != id) throw stale();
   return it->second;
+}
+
+// The sorted (id, position) index of `items`; throws std::invalid_argument
+// on a duplicate id.
+template <class Item>
+auto MakeIndex(const std::vector<Item>& items, const char* what) {
+  std::vector<std::pair<decltype(Item::id), int64_t>> index(items.size());
+  for (size_t i = 0; i < items.size(); ++i) {
+    index[i] = {items[i].id, static_cast<int64_t>(i)};
+  }
+  std::sort(index.begin(), index.end());
+  const auto duplicate = std::adjacent_find(
+      index.begin(), index.end(),
+      [](const auto& x, const auto& y) { return x.first == y.first; });
+  if (duplicate != index.end()) {
+    throw std::invalid_argument(std::string("duplicate ") + what + " id " +
+                                std::to_string(duplicate->first));
+  }
+  return index;
 }
 
 }  // namespace
@@ -47,21 +70,9 @@ const Point& Map::PointById(PointId id) const {
 }
 
 void Map::RebuildIndex() {
-  frame_index_.clear();
-  point_index_.clear();
   indexed_frames_ = indexed_points_ = -1;
-  for (size_t i = 0; i < frames.size(); ++i) {
-    if (!frame_index_.emplace(frames[i].id, i).second) {
-      throw std::invalid_argument("duplicate frame id " +
-                                  std::to_string(frames[i].id));
-    }
-  }
-  for (size_t i = 0; i < points.size(); ++i) {
-    if (!point_index_.emplace(points[i].id, i).second) {
-      throw std::invalid_argument("duplicate point id " +
-                                  std::to_string(points[i].id));
-    }
-  }
+  frame_index_ = MakeIndex(frames, "frame");
+  point_index_ = MakeIndex(points, "point");
   indexed_frames_ = static_cast<int64_t>(frames.size());
   indexed_points_ = static_cast<int64_t>(points.size());
 }

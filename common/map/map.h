@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
-#include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "common/geometry/camera.h"
@@ -76,8 +76,9 @@ struct Map {
   void RebuildIndex();
 
  private:
-  std::unordered_map<FrameId, int64_t> frame_index_;
-  std::unordered_map<PointId, int64_t> point_index_;
+  // (id, position) sorted by id: 16 bytes an entry, a third of a hash map.
+  std::vector<std::pair<FrameId, int64_t>> frame_index_;
+  std::vector<std::pair<PointId, int64_t>> point_index_;
   // Sizes of `frames` / `points` when the index was made; -1: never made.
   int64_t indexed_frames_ = -1;
   int64_t indexed_points_ = -1;
