@@ -1,0 +1,60 @@
+// The options of the consensus step of the distributed solver (paper
+// sec. 4.2, suppl. B; docs/design.md "Distributed formulation") and its
+// penalty weights ρ_• = κ α_• ρ0 β^k, with one κ for the whole map.
+#pragma once
+
+#include <string>
+
+#include "common/partition/decomposition.h"
+#include "common/photometric/photometric_problem.h"
+
+namespace dpba {
+
+// The consensus step's options, for config section `dpba` (defaults from
+// Table 4).
+struct ConsensusOptions {
+  double rho0 = 1e2;               // ρ0, base factor of ρ_•, > 0
+  double alpha_rotation = 1.0;     // α_R, > 0
+  double alpha_translation = 1.0;  // α_t, > 0
+  double alpha_a = 1.0;            // α_a, > 0
+  double alpha_b = 0.02;           // α_b, > 0
+  double beta = 1.06;              // growth of ρ_• per outer iteration, >= 1
+  int max_inner_iterations = 5;    // N_max^gauge: global/gauge rounds, >= 1
+  bool gauge = true;               // false: nogauge, eq. (10) only
+  // The scale of a cluster is undetermined (s̃ = 1) when the Schur
+  // denominator A22 − A12ᵀA12/n is at most this times A22, i.e. its
+  // consensus camera centres coincide to this relative precision; [0, 1).
+  double scale_tolerance = 1e-10;
+
+  template <class Visitor>
+  void VisitFields(Visitor& v) {
+    v("rho0", &rho0, "base factor rho0 of the penalty weights (Table 4), > 0");
+    v("alpha_rotation", &alpha_rotation,
+      "alpha_R: rho_R = kappa alpha_R rho0 beta^k, > 0");
+    v("alpha_translation", &alpha_translation,
+      "alpha_t: rho_t = kappa alpha_t rho0 beta^k, > 0");
+    v("alpha_a", &alpha_a, "alpha_a: rho_a = kappa alpha_a rho0 beta^k, > 0");
+    v("alpha_b", &alpha_b, "alpha_b: rho_b = kappa alpha_b rho0 beta^k, > 0");
+    v("beta", &beta,
+      "growth factor of the penalty weights per outer iteration, >= 1");
+    v("max_inner_iterations", &max_inner_iterations,
+      "rounds of global and gauge update per outer iteration, >= 1");
+    v("gauge", &gauge,
+      "gauge-aware consensus (eq. 13); false: nogauge, naive means (eq. 10)");
+    v("scale_tolerance", &scale_tolerance,
+      "relative Schur denominator below which a cluster's gauge keeps scale "
+      "1, [0, 1)");
+  }
+  bool Check(std::string* why) const;
+};
+
+// κ of suppl. B for the whole map: the mean number of residuals a local
+// frame variable takes part in, over all local frame copies,
+// Σ_l 2 |residuals of l| / Σ_l |C^l|; 0 without local frames.
+double ConsensusKappa(const Decomposition& decomposition);
+
+// ρ_• = κ α_• ρ0 β^k at outer iteration k >= 0 (suppl. B).
+PenaltyWeights ConsensusPenaltyWeights(const ConsensusOptions& options,
+                                       double kappa, int outer_iteration);
+
+}  // namespace dpba
