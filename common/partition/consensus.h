@@ -1,11 +1,20 @@
-// The options of the consensus step of the distributed solver (paper
-// sec. 4.2, suppl. B; docs/design.md "Distributed formulation") and its
-// penalty weights ρ_• = κ α_• ρ0 β^k, with one κ for the whole map.
+// The consensus step of the distributed solver (paper sec. 4.2, suppl. B;
+// docs/design.md "Distributed formulation"): its options, the penalty
+// weights ρ_• = κ α_• ρ0 β^k with one κ for the whole map, the consensus
+// frames of a cluster and the gauge transform of its local variables,
+// eq. (11)-(12).
+//
+// Frames are the paper's T_i = (R_i, t_i), cam_from_world
+// (frame_manifold.h).
 #pragma once
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
+#include "common/geometry/geometry.h"
 #include "common/partition/decomposition.h"
+#include "common/photometric/frame_manifold.h"
 #include "common/photometric/photometric_problem.h"
 
 namespace dpba {
@@ -56,5 +65,38 @@ double ConsensusKappa(const Decomposition& decomposition);
 // ρ_• = κ α_• ρ0 β^k at outer iteration k >= 0 (suppl. B).
 PenaltyWeights ConsensusPenaltyWeights(const ConsensusOptions& options,
                                        double kappa, int outer_iteration);
+
+// The consensus frames S^l ⊆ C^l of one cluster and their local copies.
+struct ClusterCopies {
+  std::vector<int64_t> frames;         // global frame indices, distinct
+  std::vector<FrameParameters> local;  // θ_i^l, per entry of `frames`
+};
+
+// The entries of `scope` that are shared (frame_is_shared), from the
+// cluster's local frames in scope order. Throws std::invalid_argument when
+// the sizes differ.
+ClusterCopies MakeClusterCopies(const ClusterScope& scope,
+                                const std::vector<FrameParameters>& local);
+
+// The gauge ξ^l = (R̃, t̃, s̃, ã) of eq. (11)-(12); s̃ > 0.
+struct Gauge {
+  Mat3 R_tilde = Mat3::Identity();
+  Vec3 t_tilde = Vec3::Zero();
+  double s_tilde = 1.0;
+  double a_tilde = 0.0;
+
+  static Gauge Identity() { return Gauge(); }
+};
+
+// θ̃_i^l(θ_i^l, ξ^l) of eq. (11)-(12): R ← R R̃, t ← R t̃ + s̃ t (the old R),
+// a ← a + ã, b unchanged.
+FrameParameters ApplyGauge(const Gauge& gauge, const FrameParameters& local);
+// The same on all of a cluster's local variables: every frame, and every
+// inverse distance d ← d / s̃. Every relative pose T_j T_i⁻¹ keeps its
+// rotation and has its translation scaled by s̃, camera-frame distances
+// scale by s̃, and a_j − a_i is kept, so every photometric residual stays.
+// Throws std::invalid_argument unless s̃ > 0.
+void ApplyGauge(const Gauge& gauge, std::vector<FrameParameters>* frames,
+                std::vector<double>* inv_dist);
 
 }  // namespace dpba
