@@ -26,6 +26,21 @@ FrameParameters ToParameters(const Mat3& R, const Vec3& t, double a, double b) {
   return ToFrameParameters(SE3(Quat(R), t), a, b);
 }
 
+void CheckSizes(const ClusterCopies& cluster, size_t num_globals,
+                const char* caller) {
+  const auto fail = [caller](const std::string& what) {
+    throw std::invalid_argument(std::string(caller) + ": " + what);
+  };
+  if (cluster.frames.size() != cluster.local.size()) {
+    fail("need one local copy per frame");
+  }
+  for (int64_t i : cluster.frames) {
+    if (i < 0 || static_cast<size_t>(i) >= num_globals) {
+      fail("frame index " + std::to_string(i) + " out of range");
+    }
+  }
+}
+
 }  // namespace
 
 bool ConsensusOptions::Check(std::string* why) const {
@@ -101,6 +116,114 @@ void ApplyGauge(const Gauge& gauge, std::vector<FrameParameters>* frames,
   }
   for (FrameParameters& frame : *frames) frame = ApplyGauge(gauge, frame);
   for (double& d : *inv_dist) d /= gauge.s_tilde;
+}
+
+void UpdateGlobals(const std::vector<ClusterCopies>& clusters,
+                   const std::vector<Gauge>& gauges,
+                   std::vector<FrameParameters>* globals) {
+  const auto fail = [](const std::string& what) {
+    throw std::invalid_argument("UpdateGlobals: " + what);
+  };
+  if (gauges.size() != clusters.size()) fail("need one gauge per cluster");
+  const size_t num_frames = globals->size();
+  std::vector<int> copies(num_frames, 0);
+  std::vector<int> last_cluster(num_frames, -1);
+  for (size_t l = 0; l < clusters.size(); ++l) {
+    CheckSizes(clusters[l], num_frames, "UpdateGlobals");
+    for (int64_t i : clusters[l].frames) {
+      if (last_cluster[i] == static_cast<int>(l)) {
+        fail("frame " + std::to_string(i) + " listed twice in cluster " +
+             std::to_string(l));
+      }
+      last_cluster[i] = static_cast<int>(l);
+      ++copies[i];
+    }
+  }
+  for (size_t i = 0; i < num_frames; ++i) {
+    if (copies[i] == 1) {
+      fail("frame " + std::to_string(i) +
+           " has a single copy, it takes no part in the consensus");
+    }
+  }
+
+  // Sums of the gauge-transformed copies; Proj_SO3 of the sum is that of
+  // the mean.
+  std::vector<FrameState> sums(num_frames,
+                               {Mat3::Zero(), Vec3::Zero(), 0.0, 0.0});
+  for (size_t l = 0; l < clusters.size(); ++l) {
+    const ClusterCopies& cluster = clusters[l];
+    for (size_t k = 0; k < cluster.frames.size(); ++k) {
+      const FrameState copy = ToState(ApplyGauge(gauges[l], cluster.local[k]));
+      FrameState& sum = sums[cluster.frames[k]];
+      sum.R += copy.R;
+      sum.t += copy.t;
+      sum.a += copy.a;
+      sum.b += copy.b;
+    }
+  }
+  for (size_t i = 0; i < num_frames; ++i) {
+    if (copies[i] == 0) continue;
+    const double m_i = copies[i];
+    const FrameState& sum = sums[i];
+    // Eq. (22)-(25).
+    (*globals)[i] = ToParameters(ProjectToSO3(sum.R), sum.t / m_i, sum.a / m_i,
+                                 sum.b / m_i);
+  }
+}
+
+GaugeUpdate UpdateGauge(const ClusterCopies& cluster,
+                        const std::vector<FrameParameters>& globals,
+                        double scale_tolerance) {
+  CheckSizes(cluster, globals.size(), "UpdateGauge");
+  GaugeUpdate update;
+  const size_t n = cluster.frames.size();
+  if (n == 0) {
+    update.degenerate = true;
+    return update;
+  }
+  // With u_i = (R_i^l)ᵀ t_i^l and v_i = (R_i^l)ᵀ t_i, the translation term
+  // of eq. (13) is Σ ‖v_i − t̃ − s̃ u_i‖²: A12 = n ū, b1 = n v̄,
+  // A22 = Σ ‖u_i‖², b2 = Σ u_iᵀ v_i, and the Schur terms of eq. (34)-(35)
+  // are A_s = Σ ‖u_i − ū‖², b_s = Σ (u_i − ū)ᵀ (v_i − v̄), summed centred to
+  // avoid cancellation.
+  Mat3 rotation_sum = Mat3::Zero();
+  double a_sum = 0.0;
+  std::vector<Vec3> u(n), v(n);
+  Vec3 u_mean = Vec3::Zero(), v_mean = Vec3::Zero();
+  double A22 = 0.0;
+  for (size_t k = 0; k < n; ++k) {
+    const FrameState local = ToState(cluster.local[k]);
+    const FrameState global = ToState(globals[cluster.frames[k]]);
+    rotation_sum += local.R.transpose() * global.R;
+    a_sum += global.a - local.a;
+    u[k] = local.R.transpose() * local.t;
+    v[k] = local.R.transpose() * global.t;
+    u_mean += u[k] / static_cast<double>(n);
+    v_mean += v[k] / static_cast<double>(n);
+    A22 += u[k].squaredNorm();
+  }
+  double A_s = 0.0, b_s = 0.0;
+  for (size_t k = 0; k < n; ++k) {
+    A_s += (u[k] - u_mean).squaredNorm();
+    b_s += (u[k] - u_mean).dot(v[k] - v_mean);
+  }
+  double s_tilde = 1.0;
+  if (n < 2 || A_s <= scale_tolerance * A22) {
+    update.degenerate = true;
+  } else {
+    s_tilde = b_s / A_s;  // eq. (36)
+    update.solved_s_tilde = s_tilde;
+    if (!(s_tilde > 0.0)) {
+      update.scale_fallback = true;
+      s_tilde = 1.0;
+    }
+  }
+  Gauge& gauge = update.gauge;
+  gauge.R_tilde = ProjectToSO3(rotation_sum);      // eq. (26)
+  gauge.a_tilde = a_sum / static_cast<double>(n);  // eq. (27)
+  gauge.s_tilde = s_tilde;
+  gauge.t_tilde = v_mean - s_tilde * u_mean;  // eq. (37)
+  return update;
 }
 
 }  // namespace dpba

@@ -1,8 +1,19 @@
-// The consensus step of the distributed solver (paper sec. 4.2, suppl. B;
-// docs/design.md "Distributed formulation"): its options, the penalty
-// weights ρ_• = κ α_• ρ0 β^k with one κ for the whole map, the consensus
-// frames of a cluster and the gauge transform of its local variables,
-// eq. (11)-(12).
+// The consensus step of the distributed solver (paper sec. 4.2, suppl. B,
+// Algorithm 1 lines 4-9; docs/design.md "Distributed formulation"), as pure
+// functions over the local copies gathered on the master:
+//
+// * the global update, eq. (22)-(25): each consensus frame's Θ_i from its
+//   gauge-transformed copies (the naive update, eq. 10, for identity
+//   gauges);
+// * the gauge update, eq. (26)-(37) with the corrected eq. (28)-(33) of
+//   docs/design.md: each cluster's ξ^l minimising eq. (13) for fixed
+//   globals;
+// * the gauge transform of a cluster's local variables, eq. (11)-(12);
+// * the penalty weights ρ_• = κ α_• ρ0 β^k with one κ for the whole map.
+//
+// Only consensus frames (copies in >= 2 scopes) take part: single-copy
+// frames have ρ = 0 (suppl. B). All clusters share the same ρ, so the
+// minimisers of eq. (10) and (13) are plain means independent of ρ.
 //
 // Frames are the paper's T_i = (R_i, t_i), cam_from_world
 // (frame_manifold.h).
@@ -98,5 +109,39 @@ FrameParameters ApplyGauge(const Gauge& gauge, const FrameParameters& local);
 // Throws std::invalid_argument unless s̃ > 0.
 void ApplyGauge(const Gauge& gauge, std::vector<FrameParameters>* frames,
                 std::vector<double>* inv_dist);
+
+// Eq. (22)-(25): for every frame of `clusters` (each must be listed by >= 2
+// clusters), R_i = Proj_SO3 of the mean of R_i^l R̃^l and t_i, a_i, b_i the
+// means of the transformed copies; with identity gauges the naive update,
+// eq. (10). Writes only those entries of *globals. Throws
+// std::invalid_argument on mismatched sizes, a frame index outside
+// *globals, a frame listed twice in a cluster or by only one cluster.
+void UpdateGlobals(const std::vector<ClusterCopies>& clusters,
+                   const std::vector<Gauge>& gauges,
+                   std::vector<FrameParameters>* globals);
+
+// One cluster's gauge update with its outcome.
+struct GaugeUpdate {
+  Gauge gauge;
+  // Fewer than 2 consensus frames or a Schur denominator within
+  // scale_tolerance of zero: s̃ = 1, the rest solved for it (identity for
+  // no frames).
+  bool degenerate = false;
+  // The solved s̃ was <= 0 and was replaced by 1 (the rest solved for it).
+  bool scale_fallback = false;
+  // b_s / A_s of eq. (34)-(36) before the fallback; 1 when degenerate.
+  double solved_s_tilde = 1.0;
+};
+
+// The ξ^l minimising eq. (13) over the consensus frames of `cluster` for
+// fixed `globals` (indexed by global frame), docs/design.md's corrected
+// eq. (26)-(37):
+//   R̃ = Proj_SO3(Σ (R_i^l)ᵀ R_i),  ã = mean(a_i − a_i^l),
+//   s̃ = (b2 − A12ᵀ b1 / n) / (A22 − A12ᵀ A12 / n),  t̃ = (b1 − A12 s̃) / n.
+// Throws std::invalid_argument on mismatched sizes or a frame index
+// outside `globals`.
+GaugeUpdate UpdateGauge(const ClusterCopies& cluster,
+                        const std::vector<FrameParameters>& globals,
+                        double scale_tolerance);
 
 }  // namespace dpba

@@ -22,12 +22,24 @@
 namespace dpba {
 namespace {
 
+// A minimum against a perturbation of it: the same sums in double
+// precision, so only their rounding separates equal values.
+constexpr double kMinimumRelTol = 1e-12;
+// Closed forms against an exact construction (SVD, a few sums).
+constexpr double kRecoverTol = 1e-9;
 // Poses, brightness and points through one gauge transform (a few
 // products of O(1) values).
 constexpr double kTransformTol = 1e-12;
 // Photometric cost of the same residuals at transformed variables: the
 // projections move by rounding only.
 constexpr double kCostRelTol = 1e-9;
+
+Mat3 Rotation(const FrameParameters& frame) {
+  return CamFromWorld(frame).RotationMatrix();
+}
+Vec3 Translation(const FrameParameters& frame) {
+  return CamFromWorld(frame).translation;
+}
 
 Vec3 RandomVector(double sigma, std::mt19937* rng) {
   std::normal_distribution<double> normal(0.0, sigma);
@@ -290,6 +302,289 @@ TEST(ApplyGauge, LeavesThePhotometricCostUnchanged) {
   EXPECT_EQ(after.num_out_of_image, before.num_out_of_image);
   EXPECT_NEAR(after.photometric, before.photometric,
               kCostRelTol * before.photometric);
+}
+
+// The local copy that `gauge` maps onto `global` (eq. 11-12 inverted).
+FrameParameters Ungauged(const Gauge& gauge, const FrameParameters& global) {
+  const Mat3 R_local = Rotation(global) * gauge.R_tilde.transpose();
+  const Vec3 t_local =
+      (Translation(global) - R_local * gauge.t_tilde) / gauge.s_tilde;
+  return ToFrameParameters(SE3(Quat(R_local), t_local),
+                           global[7] - gauge.a_tilde, global[8]);
+}
+
+// The weights of the defaults at κ = 3.
+PenaltyWeights TestWeights() {
+  return ConsensusPenaltyWeights(ConsensusOptions(), 3.0, 0);
+}
+
+// Eq. (13) of one cluster: Σ_i P_i^l(Θ_i, θ̃_i^l(θ_i^l, ξ^l)); eq. (10) for
+// the identity gauge.
+double ClusterConsensusCost(const ClusterCopies& cluster, const Gauge& gauge,
+                            const std::vector<FrameParameters>& globals,
+                            const PenaltyWeights& rho) {
+  double cost = 0.0;
+  for (size_t k = 0; k < cluster.frames.size(); ++k) {
+    FramePenalty penalty;
+    penalty.global = globals[cluster.frames[k]];
+    penalty.rho = rho;
+    cost += FramePenaltyCost(penalty, ApplyGauge(gauge, cluster.local[k]));
+  }
+  return cost;
+}
+
+double ConsensusCost(const std::vector<ClusterCopies>& clusters,
+                     const std::vector<Gauge>& gauges,
+                     const std::vector<FrameParameters>& globals,
+                     const PenaltyWeights& rho) {
+  double cost = 0.0;
+  for (size_t l = 0; l < clusters.size(); ++l) {
+    cost += ClusterConsensusCost(clusters[l], gauges[l], globals, rho);
+  }
+  return cost;
+}
+
+// Eight frames in three clusters, every frame in two or three of them
+// (frame 0 in all); each cluster's copies are a random gauge of the truth
+// plus noise of the given size.
+struct Scenario {
+  std::vector<FrameParameters> truth;
+  std::vector<ClusterCopies> clusters;
+  std::vector<Gauge> true_gauges;
+};
+
+Scenario MakeScenario(unsigned seed, double noise) {
+  std::mt19937 rng(seed);
+  Scenario scenario;
+  for (int i = 0; i < 8; ++i) scenario.truth.push_back(RandomFrame(&rng));
+  const std::vector<std::vector<int64_t>> frames = {
+      {0, 1, 2, 3, 4, 5}, {0, 1, 2, 6, 7}, {0, 3, 4, 5, 6, 7}};
+  for (const std::vector<int64_t>& cluster_frames : frames) {
+    const Gauge gauge = RandomGauge(&rng);
+    ClusterCopies cluster;
+    cluster.frames = cluster_frames;
+    for (int64_t i : cluster_frames) {
+      cluster.local.push_back(Perturb(Ungauged(gauge, scenario.truth[i]), noise,
+                                      noise, noise, noise, &rng));
+    }
+    scenario.clusters.push_back(cluster);
+    scenario.true_gauges.push_back(gauge);
+  }
+  return scenario;
+}
+
+// Checks that `cost` of `minimum` is at most that of every perturbation
+// `perturb(minimum, scale, rng)` at several scales.
+template <class T, class Cost, class PerturbFn>
+void ExpectMinimum(const T& minimum, const Cost& cost,
+                   const PerturbFn& perturb) {
+  std::mt19937 rng(7);
+  const double minimum_cost = cost(minimum);
+  for (double scale : {1e-5, 1e-3, 1e-1, 1.0}) {
+    for (int trial = 0; trial < 50; ++trial) {
+      const double perturbed_cost = cost(perturb(minimum, scale, &rng));
+      EXPECT_GE(perturbed_cost, minimum_cost * (1.0 - kMinimumRelTol))
+          << "scale " << scale << ", trial " << trial;
+    }
+  }
+}
+
+void ExpectGlobalUpdateIsMinimum(const Scenario& scenario,
+                                 const std::vector<Gauge>& gauges) {
+  std::vector<FrameParameters> globals(scenario.truth.size());
+  UpdateGlobals(scenario.clusters, gauges, &globals);
+  const PenaltyWeights rho = TestWeights();
+  const auto cost = [&](const std::vector<FrameParameters>& g) {
+    return ConsensusCost(scenario.clusters, gauges, g, rho);
+  };
+  // All frames at once (the cost separates over frames).
+  ExpectMinimum(
+      globals, cost,
+      [](std::vector<FrameParameters> g, double scale, std::mt19937* rng) {
+        for (FrameParameters& frame : g) {
+          frame = Perturb(frame, scale, scale, scale, scale, rng);
+        }
+        return g;
+      });
+}
+
+TEST(UpdateGlobals, MinimisesTheNaiveConsensusCost) {
+  // Eq. (10): identity gauges.
+  const Scenario scenario = MakeScenario(1, 0.1);
+  ExpectGlobalUpdateIsMinimum(scenario,
+                              std::vector<Gauge>(scenario.clusters.size()));
+}
+
+TEST(UpdateGlobals, MinimisesTheGaugeConsensusCostForFixedGauges) {
+  // Eq. (13) over the globals, eq. (22)-(25).
+  const Scenario scenario = MakeScenario(2, 0.1);
+  std::mt19937 rng(3);
+  std::vector<Gauge> gauges;
+  for (size_t l = 0; l < scenario.clusters.size(); ++l) {
+    gauges.push_back(RandomGauge(&rng));
+  }
+  ExpectGlobalUpdateIsMinimum(scenario, gauges);
+}
+
+TEST(UpdateGlobals, WritesOnlyTheConsensusFrames) {
+  const Scenario scenario = MakeScenario(4, 0.1);
+  std::vector<FrameParameters> globals(10, FrameParameters{});
+  globals[9][8] = 42.0;
+  UpdateGlobals(scenario.clusters, std::vector<Gauge>(scenario.clusters.size()),
+                &globals);
+  EXPECT_EQ(globals[8], FrameParameters{});
+  EXPECT_EQ(globals[9][8], 42.0);
+  EXPECT_NE(globals[0], FrameParameters{});
+}
+
+TEST(UpdateGlobals, RejectsInconsistentInput) {
+  const Scenario scenario = MakeScenario(5, 0.1);
+  const std::vector<Gauge> gauges(scenario.clusters.size());
+  std::vector<FrameParameters> globals(8);
+  EXPECT_THROW(UpdateGlobals(scenario.clusters, {}, &globals),
+               std::invalid_argument);
+  std::vector<FrameParameters> too_few(7);
+  EXPECT_THROW(UpdateGlobals(scenario.clusters, gauges, &too_few),
+               std::invalid_argument);
+
+  std::vector<ClusterCopies> single_copy = scenario.clusters;
+  single_copy[1].frames.pop_back();  // frame 7 only in cluster 2
+  single_copy[1].local.pop_back();
+  EXPECT_THROW(UpdateGlobals(single_copy, gauges, &globals),
+               std::invalid_argument);
+
+  std::vector<ClusterCopies> twice = scenario.clusters;
+  twice[0].frames[1] = 0;
+  EXPECT_THROW(UpdateGlobals(twice, gauges, &globals), std::invalid_argument);
+
+  std::vector<ClusterCopies> no_copy = scenario.clusters;
+  no_copy[0].local.pop_back();
+  EXPECT_THROW(UpdateGlobals(no_copy, gauges, &globals), std::invalid_argument);
+}
+
+TEST(UpdateGauge, MinimisesTheGaugeConsensusCostForFixedGlobals) {
+  // Eq. (13) over ξ^l = (R̃, t̃, s̃, ã) for fixed globals (the b term is
+  // constant in the gauge).
+  const Scenario scenario = MakeScenario(6, 0.1);
+  std::mt19937 rng(8);
+  std::vector<FrameParameters> globals = scenario.truth;
+  for (FrameParameters& frame : globals) {
+    frame = Perturb(frame, 0.05, 0.1, 0.05, 1.0, &rng);
+  }
+  const PenaltyWeights rho = TestWeights();
+  for (const ClusterCopies& cluster : scenario.clusters) {
+    const GaugeUpdate update = UpdateGauge(cluster, globals, 1e-10);
+    ASSERT_FALSE(update.degenerate);
+    ASSERT_FALSE(update.scale_fallback);
+    ExpectMinimum(
+        update.gauge,
+        [&](const Gauge& gauge) {
+          return ClusterConsensusCost(cluster, gauge, globals, rho);
+        },
+        [](Gauge gauge, double scale, std::mt19937* rng) {
+          std::normal_distribution<double> normal(0.0, scale);
+          gauge.R_tilde = ExpSO3(RandomVector(scale, rng)).toRotationMatrix() *
+                          gauge.R_tilde;
+          gauge.t_tilde += RandomVector(scale, rng);
+          gauge.s_tilde *= std::exp(normal(*rng));
+          gauge.a_tilde += normal(*rng);
+          return gauge;
+        });
+  }
+}
+
+TEST(UpdateGauge, RecoversAnExactGauge) {
+  std::mt19937 rng(9);
+  std::vector<FrameParameters> globals;
+  ClusterCopies cluster;
+  const Gauge gauge = RandomGauge(&rng);
+  for (int i = 0; i < 5; ++i) {
+    globals.push_back(RandomFrame(&rng));
+    cluster.frames.push_back(i);
+    cluster.local.push_back(Ungauged(gauge, globals.back()));
+  }
+  const GaugeUpdate update = UpdateGauge(cluster, globals, 1e-10);
+  EXPECT_FALSE(update.degenerate);
+  EXPECT_FALSE(update.scale_fallback);
+  EXPECT_LT((update.gauge.R_tilde - gauge.R_tilde).norm(), kRecoverTol);
+  EXPECT_LT((update.gauge.t_tilde - gauge.t_tilde).norm(), kRecoverTol);
+  EXPECT_NEAR(update.gauge.s_tilde, gauge.s_tilde, kRecoverTol);
+  EXPECT_NEAR(update.solved_s_tilde, gauge.s_tilde, kRecoverTol);
+  EXPECT_NEAR(update.gauge.a_tilde, gauge.a_tilde, kRecoverTol);
+}
+
+TEST(UpdateGauge, SingleConsensusFrameKeepsUnitScaleAndAlignsTheCopy) {
+  std::mt19937 rng(10);
+  const std::vector<FrameParameters> globals = {RandomFrame(&rng),
+                                                RandomFrame(&rng)};
+  ClusterCopies cluster;
+  cluster.frames = {1};
+  cluster.local = {RandomFrame(&rng)};
+  const GaugeUpdate update = UpdateGauge(cluster, globals, 1e-10);
+  EXPECT_TRUE(update.degenerate);
+  EXPECT_FALSE(update.scale_fallback);
+  EXPECT_EQ(update.gauge.s_tilde, 1.0);
+  // R̃, t̃ and ã solved for s̃ = 1 put the copy onto its global.
+  const FrameParameters aligned = ApplyGauge(update.gauge, cluster.local[0]);
+  EXPECT_LT((Rotation(aligned) - Rotation(globals[1])).norm(), kRecoverTol);
+  EXPECT_LT((Translation(aligned) - Translation(globals[1])).norm(),
+            kRecoverTol);
+  EXPECT_NEAR(aligned[7], globals[1][7], kRecoverTol);
+}
+
+TEST(UpdateGauge, CoincidentCameraCentresKeepUnitScale) {
+  // t_i^l = −R_i^l c: every local camera centre at c, A22 − A12ᵀA12/n = 0.
+  std::mt19937 rng(11);
+  const Vec3 centre(1.0, -2.0, 0.5);
+  std::vector<FrameParameters> globals;
+  ClusterCopies cluster;
+  for (int i = 0; i < 4; ++i) {
+    globals.push_back(RandomFrame(&rng));
+    const Quat rotation = ExpSO3(RandomVector(1.0, &rng));
+    cluster.frames.push_back(i);
+    cluster.local.push_back(
+        ToFrameParameters(SE3(rotation, -(rotation * centre)), 0.0, 0.0));
+  }
+  const GaugeUpdate update = UpdateGauge(cluster, globals, 1e-10);
+  EXPECT_TRUE(update.degenerate);
+  EXPECT_EQ(update.gauge.s_tilde, 1.0);
+}
+
+TEST(UpdateGauge, NoConsensusFrameGivesTheIdentity) {
+  const GaugeUpdate update = UpdateGauge(ClusterCopies(), {}, 1e-10);
+  EXPECT_TRUE(update.degenerate);
+  EXPECT_EQ(update.gauge.R_tilde, Mat3::Identity());
+  EXPECT_EQ(update.gauge.t_tilde, Vec3::Zero());
+  EXPECT_EQ(update.gauge.s_tilde, 1.0);
+  EXPECT_EQ(update.gauge.a_tilde, 0.0);
+}
+
+TEST(UpdateGauge, NonPositiveScaleFallsBackToOne) {
+  // Copies with the global rotations and mirrored translations t_i^l = −t_i:
+  // the regression of eq. (36) gives s̃ = −1.
+  std::mt19937 rng(12);
+  std::vector<FrameParameters> globals;
+  ClusterCopies cluster;
+  for (int i = 0; i < 4; ++i) {
+    globals.push_back(RandomFrame(&rng));
+    FrameParameters mirrored = globals.back();
+    for (int k = 4; k < 7; ++k) mirrored[k] = -mirrored[k];
+    cluster.frames.push_back(i);
+    cluster.local.push_back(mirrored);
+  }
+  const GaugeUpdate update = UpdateGauge(cluster, globals, 1e-10);
+  EXPECT_FALSE(update.degenerate);
+  EXPECT_TRUE(update.scale_fallback);
+  EXPECT_NEAR(update.solved_s_tilde, -1.0, kRecoverTol);
+  EXPECT_EQ(update.gauge.s_tilde, 1.0);
+  // t̃ is the least-squares translation for s̃ = 1: with R̃ = I here, the
+  // mean of (R_i^l)ᵀ (t_i − t_i^l).
+  Vec3 t_expected = Vec3::Zero();
+  for (const FrameParameters& frame : globals) {
+    t_expected += Rotation(frame).transpose() * 2.0 * Translation(frame) / 4.0;
+  }
+  EXPECT_LT((update.gauge.t_tilde - t_expected).norm(), kRecoverTol);
+  EXPECT_LT((update.gauge.R_tilde - Mat3::Identity()).norm(), kRecoverTol);
 }
 
 }  // namespace
