@@ -226,4 +226,37 @@ GaugeUpdate UpdateGauge(const ClusterCopies& cluster,
   return update;
 }
 
+ConsensusResult RunConsensus(const ConsensusOptions& options,
+                             const std::vector<ClusterCopies>& clusters,
+                             int64_t num_frames) {
+  std::string why;
+  if (!options.Check(&why)) {
+    throw std::invalid_argument("RunConsensus: " + why);
+  }
+  if (num_frames < 0) {
+    throw std::invalid_argument("RunConsensus: negative frame count");
+  }
+  ConsensusResult result;
+  result.globals.assign(num_frames, ToFrameParameters(SE3(), 0.0, 0.0));
+  result.gauges.assign(clusters.size(), Gauge::Identity());
+  if (!options.gauge) {
+    UpdateGlobals(clusters, result.gauges, &result.globals);  // eq. (10)
+    result.num_rounds = 1;
+    return result;
+  }
+  for (int round = 0; round < options.max_inner_iterations; ++round) {
+    UpdateGlobals(clusters, result.gauges, &result.globals);
+    ++result.num_rounds;
+    result.num_degenerate_clusters = 0;
+    for (size_t l = 0; l < clusters.size(); ++l) {
+      const GaugeUpdate update =
+          UpdateGauge(clusters[l], result.globals, options.scale_tolerance);
+      result.gauges[l] = update.gauge;
+      result.num_degenerate_clusters += update.degenerate ? 1 : 0;
+      result.num_scale_fallbacks += update.scale_fallback ? 1 : 0;
+    }
+  }
+  return result;
+}
+
 }  // namespace dpba

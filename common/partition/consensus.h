@@ -8,12 +8,14 @@
 // * the gauge update, eq. (26)-(37) with the corrected eq. (28)-(33) of
 //   docs/design.md: each cluster's ξ^l minimising eq. (13) for fixed
 //   globals;
-// * the gauge transform of a cluster's local variables, eq. (11)-(12);
+// * the inner loop alternating both, and the gauge transform of a
+//   cluster's local variables, eq. (11)-(12);
 // * the penalty weights ρ_• = κ α_• ρ0 β^k with one κ for the whole map.
 //
 // Only consensus frames (copies in >= 2 scopes) take part: single-copy
 // frames have ρ = 0 (suppl. B). All clusters share the same ρ, so the
-// minimisers of eq. (10) and (13) are plain means independent of ρ.
+// minimisers of eq. (10) and (13) are means (projected onto SO(3) for
+// rotations) that do not depend on ρ.
 //
 // Frames are the paper's T_i = (R_i, t_i), cam_from_world
 // (frame_manifold.h).
@@ -143,5 +145,28 @@ struct GaugeUpdate {
 GaugeUpdate UpdateGauge(const ClusterCopies& cluster,
                         const std::vector<FrameParameters>& globals,
                         double scale_tolerance);
+
+struct ConsensusResult {
+  // By global frame (num_frames entries): Θ_i of the consensus frames;
+  // the others are the identity pose with a = b = 0.
+  std::vector<FrameParameters> globals;
+  std::vector<Gauge> gauges;  // ξ^l per cluster; identity with gauge = false
+  int num_rounds = 0;         // global updates made
+  // Clusters whose scale was undetermined (it depends on the local copies
+  // only, so it is the same in every round).
+  int num_degenerate_clusters = 0;
+  // Gauge updates whose s̃ <= 0 was replaced by 1, over rounds and clusters.
+  int num_scale_fallbacks = 0;
+};
+
+// Lines 4-7 of Algorithm 1 from identity gauges: max_inner_iterations
+// rounds of UpdateGlobals then UpdateGauge of every cluster; with
+// options.gauge false one naive global update (eq. 10). The caller then
+// transforms each cluster's local variables by its gauge (ApplyGauge).
+// Throws std::invalid_argument on failed options or the input errors of
+// UpdateGlobals (frame indices must be below num_frames).
+ConsensusResult RunConsensus(const ConsensusOptions& options,
+                             const std::vector<ClusterCopies>& clusters,
+                             int64_t num_frames);
 
 }  // namespace dpba

@@ -587,5 +587,145 @@ TEST(UpdateGauge, NonPositiveScaleFallsBackToOne) {
   EXPECT_LT((update.gauge.R_tilde - Mat3::Identity()).norm(), kRecoverTol);
 }
 
+TEST(RunConsensus, InnerLoopDecreasesTheConsensusCost) {
+  // Alternating minimisation of eq. (13): every round lowers it, starting
+  // from nogauge's naive update (eq. 10).
+  const Scenario scenario = MakeScenario(13, 0.01);
+  const PenaltyWeights rho = TestWeights();
+  ConsensusOptions options;
+  options.gauge = false;
+  const ConsensusResult nogauge = RunConsensus(options, scenario.clusters, 8);
+  double previous_cost =
+      ConsensusCost(scenario.clusters, nogauge.gauges, nogauge.globals, rho);
+  const double nogauge_cost = previous_cost;
+  options.gauge = true;
+  for (int rounds = 1; rounds <= 5; ++rounds) {
+    options.max_inner_iterations = rounds;
+    const ConsensusResult result = RunConsensus(options, scenario.clusters, 8);
+    EXPECT_EQ(result.num_rounds, rounds);
+    EXPECT_EQ(result.num_degenerate_clusters, 0);
+    EXPECT_EQ(result.num_scale_fallbacks, 0);
+    const double cost =
+        ConsensusCost(scenario.clusters, result.gauges, result.globals, rho);
+    EXPECT_LE(cost, previous_cost * (1.0 + kMinimumRelTol))
+        << rounds << " rounds";
+    previous_cost = cost;
+  }
+  // Gauge-related clusters: aligning the gauges removes nearly all of the
+  // cost (what is left comes from the noise).
+  EXPECT_LT(previous_cost, 1e-3 * nogauge_cost);
+}
+
+TEST(RunConsensus, NogaugeGivesIdentityGaugesAndPlainMeans) {
+  // Two clusters sharing three frames: the Fréchet mean of two rotations
+  // under the Frobenius norm is their geodesic midpoint.
+  std::mt19937 rng(14);
+  std::vector<ClusterCopies> clusters(2);
+  for (ClusterCopies& cluster : clusters) {
+    for (int i = 0; i < 3; ++i) {
+      cluster.frames.push_back(i + 1);
+      cluster.local.push_back(RandomFrame(&rng));
+    }
+  }
+  ConsensusOptions options;
+  options.gauge = false;
+  const ConsensusResult result = RunConsensus(options, clusters, 5);
+  EXPECT_EQ(result.num_rounds, 1);
+  ASSERT_EQ(result.gauges.size(), 2u);
+  for (const Gauge& gauge : result.gauges) {
+    EXPECT_EQ(gauge.R_tilde, Mat3::Identity());
+    EXPECT_EQ(gauge.t_tilde, Vec3::Zero());
+    EXPECT_EQ(gauge.s_tilde, 1.0);
+    EXPECT_EQ(gauge.a_tilde, 0.0);
+  }
+  ASSERT_EQ(result.globals.size(), 5u);
+  for (int k = 0; k < 3; ++k) {
+    const FrameParameters& first = clusters[0].local[k];
+    const FrameParameters& second = clusters[1].local[k];
+    const FrameParameters& global = result.globals[k + 1];
+    const Quat q_first = CamFromWorld(first).rotation;
+    const Quat midpoint =
+        q_first * ExpSO3(0.5 * LogSO3(q_first.conjugate() *
+                                      CamFromWorld(second).rotation));
+    EXPECT_LT((Rotation(global) - midpoint.toRotationMatrix()).norm(),
+              kRecoverTol);
+    EXPECT_LT(
+        (Translation(global) - 0.5 * (Translation(first) + Translation(second)))
+            .norm(),
+        kRecoverTol);
+    EXPECT_NEAR(global[7], 0.5 * (first[7] + second[7]), kRecoverTol);
+    EXPECT_NEAR(global[8], 0.5 * (first[8] + second[8]), kRecoverTol);
+  }
+  // Frames 0 and 4 are in no cluster: identity, a = b = 0.
+  EXPECT_EQ(result.globals[0], ToFrameParameters(SE3(), 0.0, 0.0));
+  EXPECT_EQ(result.globals[4], ToFrameParameters(SE3(), 0.0, 0.0));
+}
+
+TEST(RunConsensus, CountsScaleFallbacks) {
+  // Clusters 0 and 1 hold the truth, cluster 2 its mirror t_i^l = −t_i with
+  // zero-mean translations: the first global translations are t_i / 3, so
+  // clusters 0 and 1 get s̃ = 1/3 and cluster 2 s̃ = −1/3, replaced by 1.
+  std::mt19937 rng(15);
+  std::vector<FrameParameters> truth;
+  Vec3 mean = Vec3::Zero();
+  for (int i = 0; i < 4; ++i) {
+    truth.push_back(ToFrameParameters(
+        SE3(Quat::Identity(), RandomVector(1.0, &rng)), 0.0, 0.0));
+    mean += Translation(truth.back()) / 4.0;
+  }
+  for (FrameParameters& frame : truth) {
+    for (int k = 0; k < 3; ++k) frame[4 + k] -= mean[k];
+  }
+  std::vector<ClusterCopies> clusters(3);
+  for (int l = 0; l < 3; ++l) {
+    for (int i = 0; i < 4; ++i) {
+      FrameParameters copy = truth[i];
+      if (l == 2) {
+        for (int k = 4; k < 7; ++k) copy[k] = -copy[k];
+      }
+      clusters[l].frames.push_back(i);
+      clusters[l].local.push_back(copy);
+    }
+  }
+  ConsensusOptions options;
+  options.max_inner_iterations = 1;
+  const ConsensusResult result = RunConsensus(options, clusters, 4);
+  EXPECT_EQ(result.num_scale_fallbacks, 1);
+  EXPECT_EQ(result.num_degenerate_clusters, 0);
+  EXPECT_NEAR(result.gauges[0].s_tilde, 1.0 / 3.0, kRecoverTol);
+  EXPECT_NEAR(result.gauges[1].s_tilde, 1.0 / 3.0, kRecoverTol);
+  EXPECT_EQ(result.gauges[2].s_tilde, 1.0);
+
+  options.max_inner_iterations = 5;
+  const ConsensusResult five_rounds = RunConsensus(options, clusters, 4);
+  EXPECT_GE(five_rounds.num_scale_fallbacks, 5);  // at least one per round
+  for (const Gauge& gauge : five_rounds.gauges) EXPECT_GT(gauge.s_tilde, 0.0);
+}
+
+TEST(RunConsensus, CountsDegenerateClusters) {
+  // Cluster 2 shares only frame 0, cluster 3 nothing.
+  std::mt19937 rng(16);
+  std::vector<ClusterCopies> clusters(4);
+  for (int l = 0; l < 2; ++l) {
+    for (int i = 0; i < 4; ++i) {
+      clusters[l].frames.push_back(i);
+      clusters[l].local.push_back(RandomFrame(&rng));
+    }
+  }
+  clusters[2].frames = {0};
+  clusters[2].local = {RandomFrame(&rng)};
+  const ConsensusResult result = RunConsensus(ConsensusOptions(), clusters, 4);
+  EXPECT_EQ(result.num_degenerate_clusters, 2);
+  EXPECT_EQ(result.gauges[2].s_tilde, 1.0);
+  EXPECT_EQ(result.gauges[3].R_tilde, Mat3::Identity());
+  EXPECT_EQ(result.gauges[3].s_tilde, 1.0);
+}
+
+TEST(RunConsensus, RejectsFailedOptions) {
+  ConsensusOptions options;
+  options.max_inner_iterations = 0;
+  EXPECT_THROW(RunConsensus(options, {}, 0), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace dpba
