@@ -45,7 +45,8 @@ struct ClusterScope {
   std::vector<double> weights;           // per local observation: 1/n_iqj
   // κ of suppl. B: the average number of residuals a local frame variable
   // appears in, 2 |observations| / |C^l| (each residual has a host and a
-  // target frame); 0 for an empty scope. ρ_• = κ α_• ρ0.
+  // target frame); 0 for an empty scope. The penalties ρ_• = κ α_• ρ0 use
+  // one κ for the whole map instead (ConsensusKappa, consensus.h).
   double kappa = 0.0;
 };
 
