@@ -16,10 +16,10 @@
 #include <string>
 #include <vector>
 
-#include "common/partition/clustering.h"
-#include "common/partition/decomposition.h"
 #include "common/map/map.h"
 #include "common/map/map_io.h"
+#include "common/partition/clustering.h"
+#include "common/partition/decomposition.h"
 #include "common/util/cli.h"
 
 namespace dpba {
@@ -61,9 +61,9 @@ TableColumn Measure(const Map& map, const ProblemStructure& structure,
   const Decomposition decomposition =
       Decompose(structure, clustering.cluster_of_frame, num_clusters);
   TableColumn column;
-  column.decomposition_seconds = std::chrono::duration<double>(
-                                     std::chrono::steady_clock::now() - start)
-                                     .count();
+  column.decomposition_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
   column.num_clusters = num_clusters;
   const double num_frames = static_cast<double>(structure.num_frames);
   const double num_points = static_cast<double>(structure.point_hosts.size());
@@ -151,8 +151,8 @@ void PrintCsvRow(ClusteringStrategy strategy, const TableColumn& c) {
             << Fixed(c.landmark_fraction, 4) << ","
             << Fixed(c.observation_fraction, 4) << ","
             << Fixed(c.copies_per_camera, 4) << ","
-            << Fixed(c.single_copy_fraction, 4) << "," << c.min_partition
-            << "," << c.max_partition << "," << (c.balanced ? 1 : 0) << ","
+            << Fixed(c.single_copy_fraction, 4) << "," << c.min_partition << ","
+            << c.max_partition << "," << (c.balanced ? 1 : 0) << ","
             << c.num_fusions << "," << c.num_disconnected_left << ","
             << c.cut_residuals << "," << Fixed(c.clustering_seconds, 4) << ","
             << Fixed(c.decomposition_seconds, 4) << "\n";

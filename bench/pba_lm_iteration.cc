@@ -32,19 +32,19 @@
 #include <utility>
 #include <vector>
 
-#include <malloc.h>
 #include <ceres/sized_cost_function.h>
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 
 #include "bench/cost_function_pass.h"
 #include "common/geometry/image.h"
 #include "common/map/map.h"
 #include "common/map/map_io.h"
-#include "common/util/cli.h"
-#include "common/util/memory.h"
-#include "common/stages/pba.h"
 #include "common/photometric/photometric_problem.h"
 #include "common/photometric/photometric_residual.h"
+#include "common/stages/pba.h"
+#include "common/util/cli.h"
+#include "common/util/memory.h"
 #include "common/util/timer.h"
 #include "tools/synth/scene_generator.h"
 
@@ -220,9 +220,9 @@ LmFigures RunLm(PhotometricProblemData data,
   PhotometricProblem problem(std::move(data), images, photometric,
                              PbaOptions().min_inv_dist, make_cost);
   figures.build_heap_bytes = HeapBytesInUse() - heap_before;
-  figures.build_seconds = std::chrono::duration<double>(
-                              std::chrono::steady_clock::now() - start)
-                              .count();
+  figures.build_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
   PhotometricSolveOptions solve;
   solve.max_iterations = options.iterations;
   solve.function_tolerance = 0.0;
@@ -231,13 +231,14 @@ LmFigures RunLm(PhotometricProblemData data,
   solve.linear_solver = options.linear_solver;
   solve.sparse_library = options.sparse_library;
   solve.count_invalid_pixels = false;
-  if (make_cost) solve.initial_trust_region_radius = kReferenceTrustRegionRadius;
+  if (make_cost)
+    solve.initial_trust_region_radius = kReferenceTrustRegionRadius;
   // CPU time at iteration 0 and at the last iteration.
   double cpu_seconds_first = 0.0;
   double cpu_seconds_last = 0.0;
   const PhotometricSolveSummary summary = problem.Solve(
-      solve, [&](const PhotometricIterationRecord& record,
-                 const PhotometricProblem&) {
+      solve,
+      [&](const PhotometricIterationRecord& record, const PhotometricProblem&) {
         cpu_seconds_last = ProcessCpuSeconds();
         if (record.iteration == 0) cpu_seconds_first = cpu_seconds_last;
       });
@@ -251,9 +252,8 @@ LmFigures RunLm(PhotometricProblemData data,
   figures.preprocess_seconds = summary.preprocessor_seconds;
   const double initial_seconds =
       summary.iterations.front().time_seconds - summary.preprocessor_seconds;
-  const double iterations_seconds =
-      summary.iterations.back().time_seconds -
-      summary.iterations.front().time_seconds;
+  const double iterations_seconds = summary.iterations.back().time_seconds -
+                                    summary.iterations.front().time_seconds;
   const auto n = static_cast<double>(figures.observations);
   const double per = 1e6 / (n * figures.iterations);
   figures.initial_evaluation_us = initial_seconds * 1e6 / n;
@@ -265,14 +265,12 @@ LmFigures RunLm(PhotometricProblemData data,
       summary.evaluation_seconds - summary.jacobian_evaluation_seconds;
   figures.residual_evaluation_us =
       residual_seconds * 1e6 / (n * summary.num_residual_evaluations);
-  figures.jacobian_evaluation_us =
-      summary.jacobian_evaluation_seconds * 1e6 /
-      (n * summary.num_jacobian_evaluations);
+  figures.jacobian_evaluation_us = summary.jacobian_evaluation_seconds * 1e6 /
+                                   (n * summary.num_jacobian_evaluations);
   figures.residual_evaluations_per_iteration =
       static_cast<double>(summary.num_residual_evaluations - 1) /
       figures.iterations;
-  figures.evaluation_us =
-      (summary.evaluation_seconds - initial_seconds) * per;
+  figures.evaluation_us = (summary.evaluation_seconds - initial_seconds) * per;
   figures.linear_solver_us = summary.linear_solver_seconds * per;
   figures.initial_cost = summary.initial_photometric_cost;
   figures.final_cost = summary.final_photometric_cost;
@@ -293,10 +291,9 @@ void PrintLm(const char* name, const LmFigures& f, bool last) {
       name, static_cast<long long>(f.observations), f.iterations,
       f.build_seconds, f.preprocess_seconds, f.initial_evaluation_us,
       f.us_per_observation_iteration, f.cpu_us_per_observation_iteration,
-      f.evaluation_us, f.linear_solver_us,
-      f.residual_evaluation_us, f.jacobian_evaluation_us,
-      f.residual_evaluations_per_iteration, f.initial_cost, f.final_cost,
-      last ? "" : ",");
+      f.evaluation_us, f.linear_solver_us, f.residual_evaluation_us,
+      f.jacobian_evaluation_us, f.residual_evaluations_per_iteration,
+      f.initial_cost, f.final_cost, last ? "" : ",");
 }
 
 int Run(const BenchOptions& options) {
@@ -321,13 +318,13 @@ int Run(const BenchOptions& options) {
     synth::SyntheticMap synthetic = synth::GenerateSyntheticMap(generator);
     for (const cv::Mat& mat : synthetic.images) images.emplace_back(mat);
     map = std::move(synthetic.map);
-    source = "preset " + options.preset + " seed " +
-             std::to_string(options.seed);
+    source =
+        "preset " + options.preset + " seed " + std::to_string(options.seed);
   }
   map.RebuildIndex();
-  const double setup_seconds = std::chrono::duration<double>(
-                                   std::chrono::steady_clock::now() - start)
-                                   .count();
+  const double setup_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
   int64_t image_bytes = 0;
   std::vector<const Image*> image_pointers;
   for (const Image& image : images) {
@@ -340,13 +337,11 @@ int Run(const BenchOptions& options) {
   const int64_t base_rss = CurrentRssBytes();
   PhotometricProblemData data = MakeCentralProblemData(map, images);
   const auto num_observations = static_cast<int64_t>(data.observations.size());
-  const int64_t data_bytes =
-      static_cast<int64_t>(data.patches.size() *
-                               (sizeof(HostPatch) + sizeof(double) +
-                                sizeof(int64_t)) +
-                           data.observations.size() *
-                               sizeof(PhotometricObservation) +
-                           data.frames.size() * sizeof(FrameParameters));
+  const int64_t data_bytes = static_cast<int64_t>(
+      data.patches.size() *
+          (sizeof(HostPatch) + sizeof(double) + sizeof(int64_t)) +
+      data.observations.size() * sizeof(PhotometricObservation) +
+      data.frames.size() * sizeof(FrameParameters));
   const LmFigures full = RunLm(std::move(data), image_pointers,
                                PhotometricJacobians::kAnalytic, options);
   const int64_t peak_rss = PeakRssBytes();
@@ -360,11 +355,10 @@ int Run(const BenchOptions& options) {
   const LmFigures reference = RunLm(
       data, image_pointers, PhotometricJacobians::kAnalytic, options,
       [&reference_table](const PhotometricObservation& observation) {
-        const auto entry = static_cast<size_t>(observation.point * 31 +
-                                               observation.target) %
-                           reference_table.size();
-        return std::make_unique<ReferenceCostFunction>(
-            &reference_table[entry]);
+        const auto entry =
+            static_cast<size_t>(observation.point * 31 + observation.target) %
+            reference_table.size();
+        return std::make_unique<ReferenceCostFunction>(&reference_table[entry]);
       });
 
   // A prefix of the map's frames with about autodiff_observations.
@@ -394,14 +388,16 @@ int Run(const BenchOptions& options) {
   std::printf("  \"camera\": \"%s %dx%d\",\n",
               ToString(map.camera.model()).c_str(), map.camera.width(),
               map.camera.height());
-  std::printf("  \"frames\": %zu,\n  \"points\": %zu,\n  \"observations\": "
-              "%lld,\n",
-              map.frames.size(), map.points.size(),
-              static_cast<long long>(num_observations));
-  std::printf("  \"setup_seconds\": %.1f,\n  \"threads\": 1,\n"
-              "  \"linear_solver\": \"%s\",\n  \"sparse_library\": \"%s\",\n",
-              setup_seconds, ToString(options.linear_solver).c_str(),
-              ToString(options.sparse_library).c_str());
+  std::printf(
+      "  \"frames\": %zu,\n  \"points\": %zu,\n  \"observations\": "
+      "%lld,\n",
+      map.frames.size(), map.points.size(),
+      static_cast<long long>(num_observations));
+  std::printf(
+      "  \"setup_seconds\": %.1f,\n  \"threads\": 1,\n"
+      "  \"linear_solver\": \"%s\",\n  \"sparse_library\": \"%s\",\n",
+      setup_seconds, ToString(options.linear_solver).c_str(),
+      ToString(options.sparse_library).c_str());
   PrintLm("analytic", full, false);
   PrintLm("ceres_reference", reference, false);
   std::printf("  \"analytic_over_reference\": %.3f,\n",
@@ -426,9 +422,8 @@ int Run(const BenchOptions& options) {
       "\"problem_data\": %.0f, \"problem_blocks_heap\": %.0f, "
       "\"jacobian\": %.0f}}\n}\n",
       static_cast<long long>(peak_rss), static_cast<long long>(base_rss),
-      peak_rss / n, (peak_rss - base_rss) / n, image_bytes / n,
-      data_bytes / n, full.build_heap_bytes / n,
-      kJacobianBytesPerObservation * 1.0);
+      peak_rss / n, (peak_rss - base_rss) / n, image_bytes / n, data_bytes / n,
+      full.build_heap_bytes / n, kJacobianBytesPerObservation * 1.0);
   return 0;
 }
 

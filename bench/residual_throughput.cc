@@ -20,9 +20,9 @@
 
 #include "bench/cost_function_pass.h"
 #include "common/photometric/frame_manifold.h"
+#include "common/photometric/photometric_residual.h"
 #include "common/util/cli.h"
 #include "common/util/memory.h"
-#include "common/photometric/photometric_residual.h"
 #include "tests/support/cameras.h"
 #include "tests/support/sphere_scene.h"
 
@@ -98,9 +98,8 @@ Scene MakeScene(const BenchOptions& options) {
     const SE3 world_from_cam(
         ExpSO3(Vec3(0.05 * std::sin(6.0 * s), 0.6 * s, 0.0)),
         Vec3(1.0 * s, 0.1 * std::sin(3.0 * s), 0.2 * s));
-    scene.frames.push_back(ToFrameParameters(world_from_cam.Inverse(),
-                                             0.1 * normal(rng),
-                                             3.0 * normal(rng)));
+    scene.frames.push_back(ToFrameParameters(
+        world_from_cam.Inverse(), 0.1 * normal(rng), 3.0 * normal(rng)));
     scene.images.push_back(test_support::RenderSphere(
         scene.camera, scene.frames.back(), kSphereRadius, texture,
         test_support::PixelDepth::k8Bit));
@@ -155,9 +154,9 @@ std::vector<std::unique_ptr<ceres::CostFunction>> MakeCostFunctions(
   std::vector<std::unique_ptr<ceres::CostFunction>> costs;
   costs.reserve(scene.observations.size());
   for (const PhotometricObservation& obs : scene.observations) {
-    costs.emplace_back(CreatePhotometricCostFunction(
-        &scene.patches[obs.point], &targets[obs.target], obs.weight,
-        jacobians));
+    costs.emplace_back(CreatePhotometricCostFunction(&scene.patches[obs.point],
+                                                     &targets[obs.target],
+                                                     obs.weight, jacobians));
   }
   return costs;
 }
@@ -192,12 +191,11 @@ LmFigures RunLm(const Scene& scene,
   }
   for (int64_t n = 0; n < num_observations; ++n) {
     const PhotometricObservation& obs = scene.observations[n];
-    problem.AddResidualBlock(
-        CreatePhotometricCostFunction(&scene.patches[obs.point],
-                                      &targets[obs.target], obs.weight,
-                                      jacobians),
-        nullptr, frames[obs.host].data(), frames[obs.target].data(),
-        &inv_dist[obs.point]);
+    problem.AddResidualBlock(CreatePhotometricCostFunction(
+                                 &scene.patches[obs.point],
+                                 &targets[obs.target], obs.weight, jacobians),
+                             nullptr, frames[obs.host].data(),
+                             frames[obs.target].data(), &inv_dist[obs.point]);
     problem.SetParameterLowerBound(&inv_dist[obs.point], 0, 1e-6);
   }
   ceres::Solver::Options solver_options;
@@ -316,17 +314,17 @@ int Run(const BenchOptions& options) {
   std::printf("  \"frames\": %d,\n  \"points\": %zu,\n", kNumFrames,
               scene.patches.size());
   std::printf("  \"observations\": %zu,\n", scene.observations.size());
-  std::printf("  \"valid_pixel_fraction\": %.4f,\n",
-              static_cast<double>(cost.num_valid) /
-                  std::max<int64_t>(total_pixels, 1));
+  std::printf(
+      "  \"valid_pixel_fraction\": %.4f,\n",
+      static_cast<double>(cost.num_valid) / std::max<int64_t>(total_pixels, 1));
   std::printf("  \"setup_seconds\": %.2f,\n  \"repeats\": %d,\n", setup_seconds,
               options.repeats);
-  std::printf("  \"bytes_per_block\": {\"analytic\": %zu, "
-              "\"autodiff\": %zu},\n",
-              sizeof(PhotometricCostFunction),
-              sizeof(ceres::AutoDiffCostFunction<PhotometricAutoDiffCost, 8, 9,
-                                                 9, 1>) +
-                  sizeof(PhotometricAutoDiffCost));
+  std::printf(
+      "  \"bytes_per_block\": {\"analytic\": %zu, "
+      "\"autodiff\": %zu},\n",
+      sizeof(PhotometricCostFunction),
+      sizeof(ceres::AutoDiffCostFunction<PhotometricAutoDiffCost, 8, 9, 9, 1>) +
+          sizeof(PhotometricAutoDiffCost));
   for (int order = 0; order < 2; ++order) {
     const double* v = ns + 4 * order;
     std::printf(
@@ -337,10 +335,11 @@ int Run(const BenchOptions& options) {
         order == 0 ? "map_order" : "shuffled_order", v[0], v[1], v[2], v[3],
         v[1] / v[0], v[3] / v[2]);
   }
-  std::printf("  \"lm\": {\n    \"observations\": %lld,\n"
-              "    \"linear_solver\": \"SPARSE_SCHUR\",\n"
-              "    \"threads\": 1,\n",
-              static_cast<long long>(lm_observations));
+  std::printf(
+      "  \"lm\": {\n    \"observations\": %lld,\n"
+      "    \"linear_solver\": \"SPARSE_SCHUR\",\n"
+      "    \"threads\": 1,\n",
+      static_cast<long long>(lm_observations));
   PrintLm("analytic", lm_analytic, lm_observations, false);
   PrintLm("autodiff", lm_autodiff, lm_observations, true);
   std::printf("  },\n");

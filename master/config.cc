@@ -47,13 +47,14 @@ RunConfig LoadRunConfig(const std::string& path,
   RunConfig config;
   LoadOptions(root, path, "", &config, given_keys);
   std::vector<std::string> overridden;
-  if (!overrides.empty()) ApplyOverrides(overrides, "--set", &config, &overridden);
+  if (!overrides.empty())
+    ApplyOverrides(overrides, "--set", &config, &overridden);
   const auto resolve = [&](const std::string& key, const std::string& value) {
     const bool from_command_line =
-        std::find(overridden.begin(), overridden.end(), key) != overridden.end();
-    const fs::path base = from_command_line
-                              ? fs::current_path()
-                              : fs::absolute(path).parent_path();
+        std::find(overridden.begin(), overridden.end(), key) !=
+        overridden.end();
+    const fs::path base = from_command_line ? fs::current_path()
+                                            : fs::absolute(path).parent_path();
     return (base / value).lexically_normal().string();
   };
   config.map = resolve("map", config.map);

@@ -199,9 +199,9 @@ int RunMaster(int argc, char** argv, proto::Communicator& comm) {
   std::cerr << "dpba_master: error: " << error << std::endl;
   if (!workers_released) {
     try {
-      SendToAllWorkers(comm, proto::ControlMessage{proto::kProtocolVersion,
-                                                   proto::Command::kAbort,
-                                                   error, ""});
+      SendToAllWorkers(
+          comm, proto::ControlMessage{proto::kProtocolVersion,
+                                      proto::Command::kAbort, error, ""});
     } catch (const std::exception& e) {
       std::cerr << "dpba_master: could not stop the workers: " << e.what()
                 << std::endl;

@@ -20,9 +20,16 @@ constexpr char kFailedRunName[] = "failed_run";
 
 // Distinct colours for clusters (cycled).
 constexpr std::array<Rgb, 10> kPalette = {{
-    {230, 25, 75}, {60, 180, 75}, {0, 130, 200}, {245, 130, 48},
-    {145, 30, 180}, {70, 240, 240}, {240, 50, 230}, {210, 245, 60},
-    {250, 190, 190}, {0, 128, 128},
+    {230, 25, 75},
+    {60, 180, 75},
+    {0, 130, 200},
+    {245, 130, 48},
+    {145, 30, 180},
+    {70, 240, 240},
+    {240, 50, 230},
+    {210, 245, 60},
+    {250, 190, 190},
+    {0, 128, 128},
 }};
 
 template <class T>
@@ -84,8 +91,8 @@ std::vector<Rgb> GreyColours(const std::vector<double>& intensity_of_point) {
 std::vector<Rgb> ClusterColours(const std::vector<int>& cluster_of_point) {
   std::vector<Rgb> colours(cluster_of_point.size());
   for (size_t q = 0; q < colours.size(); ++q) {
-    colours[q] = kPalette[static_cast<size_t>(cluster_of_point[q]) %
-                          kPalette.size()];
+    colours[q] =
+        kPalette[static_cast<size_t>(cluster_of_point[q]) % kPalette.size()];
   }
   return colours;
 }
@@ -93,23 +100,24 @@ std::vector<Rgb> ClusterColours(const std::vector<int>& cluster_of_point) {
 void WritePointsPly(const std::string& path, const Map& map,
                     const std::vector<Rgb>& colour_of_point) {
   if (colour_of_point.size() != map.points.size()) {
-    throw std::invalid_argument("WritePointsPly: " +
-                                std::to_string(colour_of_point.size()) +
-                                " colours for " +
-                                std::to_string(map.points.size()) + " points");
+    throw std::invalid_argument(
+        "WritePointsPly: " + std::to_string(colour_of_point.size()) +
+        " colours for " + std::to_string(map.points.size()) + " points");
   }
   std::string body;
   int64_t count = 0;
   for (size_t q = 0; q < map.points.size(); ++q) {
     Vec3 point_world;
     if (!PointInWorld(map, map.points[q], &point_world)) continue;
-    for (int k = 0; k < 3; ++k) Append(&body, static_cast<float>(point_world[k]));
+    for (int k = 0; k < 3; ++k)
+      Append(&body, static_cast<float>(point_world[k]));
     for (int k = 0; k < 3; ++k) Append(&body, colour_of_point[q][k]);
     ++count;
   }
   std::string header =
       "ply\nformat binary_little_endian 1.0\ncomment dpba landmarks\n"
-      "element vertex " + std::to_string(count) +
+      "element vertex " +
+      std::to_string(count) +
       "\nproperty float x\nproperty float y\nproperty float z\n"
       "property uchar red\nproperty uchar green\nproperty uchar blue\n"
       "end_header\n";

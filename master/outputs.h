@@ -54,13 +54,13 @@ void WritePointsPly(const std::string& path, const Map& map,
 class ConvergenceLog {
  public:
   struct Row {
-    std::string stage;            // pba or dpba
+    std::string stage;  // pba or dpba
     int iteration = 0;
-    double wall_time_s = 0.0;     // since the stage started
-    double global_cost = 0.0;     // eq. (1) at the global variables
-    double local_cost = 0.0;      // sum of local costs; = global for pba
-    std::optional<double> rho;    // the penalty base factor (dpba only)
-    std::optional<double> ate;    // m, when the map has ground truth
+    double wall_time_s = 0.0;   // since the stage started
+    double global_cost = 0.0;   // eq. (1) at the global variables
+    double local_cost = 0.0;    // sum of local costs; = global for pba
+    std::optional<double> rho;  // the penalty base factor (dpba only)
+    std::optional<double> ate;  // m, when the map has ground truth
   };
 
   explicit ConvergenceLog(std::string path);

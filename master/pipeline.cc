@@ -7,16 +7,16 @@
 
 #include <spdlog/spdlog.h>
 
-#include "common/stages/augmentation.h"
-#include "common/partition/clustering.h"
-#include "common/partition/decomposition.h"
-#include "common/util/file_util.h"
 #include "common/geometry/image.h"
 #include "common/map/map_io.h"
+#include "common/map/trajectory.h"
+#include "common/partition/clustering.h"
+#include "common/partition/decomposition.h"
+#include "common/stages/augmentation.h"
 #include "common/stages/pba.h"
 #include "common/stages/pgo.h"
+#include "common/util/file_util.h"
 #include "common/util/timer.h"
-#include "common/map/trajectory.h"
 #include "master/outputs.h"
 
 namespace dpba {
@@ -56,8 +56,8 @@ std::optional<StageReport> SkipIfApplied(const Map& map,
   if (!WasApplied(map, name)) return std::nullopt;
   StageReport stage{name};
   stage.ran = false;
-  stage.skipped_reason = "already applied to this map (its " +
-                         std::string(kProvenanceFile) + ")";
+  stage.skipped_reason =
+      "already applied to this map (its " + std::string(kProvenanceFile) + ")";
   spdlog::warn("{} skipped: {}", name, stage.skipped_reason);
   return stage;
 }
@@ -95,10 +95,11 @@ StageReport RunPgoStage(const Context& run, Map* map, RunReport* report) {
                    {"iterations", result.iterations},
                    {"initial_sum_of_squares", result.initial_sum_of_squares},
                    {"final_sum_of_squares", result.final_sum_of_squares}};
-  spdlog::info("pgo: {} odometry and {} loop edges, sum of squares {:.6g} -> "
-               "{:.6g}",
-               result.num_odometry_edges, result.num_loop_edges,
-               result.initial_sum_of_squares, result.final_sum_of_squares);
+  spdlog::info(
+      "pgo: {} odometry and {} loop edges, sum of squares {:.6g} -> "
+      "{:.6g}",
+      result.num_odometry_edges, result.num_loop_edges,
+      result.initial_sum_of_squares, result.final_sum_of_squares);
   map->applied_stages.push_back("pgo");
   FinishStage(run, *map, &stage);
   return stage;
@@ -133,8 +134,8 @@ std::vector<int> RunClusteringStage(const Context& run, int num_workers,
   const ClusteringResult clustering =
       ClusterFrames(map, run.config.clustering, num_workers);
   const Decomposition decomposition =
-      Decompose(MakeProblemStructure(ObservationGraph(map)), clustering.cluster_of_frame,
-                clustering.num_clusters);
+      Decompose(MakeProblemStructure(ObservationGraph(map)),
+                clustering.cluster_of_frame, clustering.num_clusters);
   stage->time_s = clustering.seconds;
 
   std::string csv = "frame,cluster\n";
@@ -233,8 +234,8 @@ std::vector<double> RunPbaStage(const Context& run, Map* map,
     }
     convergence->Add(row);
   };
-  const PbaResult result = RunPba(run.config.pba, run.config.photometric,
-                                  images, map, on_iteration);
+  const PbaResult result =
+      RunPba(run.config.pba, run.config.photometric, images, map, on_iteration);
   stage.time_s = SecondsSince(start);
   const PhotometricSolveSummary& s = result.summary;
   stage.termination = ceres::TerminationTypeToString(s.termination_type);
@@ -304,9 +305,9 @@ void RunPipeline(const RunConfig& config, const std::string& output_dir,
 
   const bool by_cluster = config.points_colour == PointsColour::kCluster &&
                           !cluster_of_point.empty();
-  WritePointsPly(run.Path("points.ply"), *map,
-                 by_cluster ? ClusterColours(cluster_of_point)
-                            : GreyColours(intensity));
+  WritePointsPly(
+      run.Path("points.ply"), *map,
+      by_cluster ? ClusterColours(cluster_of_point) : GreyColours(intensity));
   WriteMap(*map, run.Path("map"));
 }
 

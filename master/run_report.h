@@ -16,10 +16,10 @@ namespace dpba {
 struct StageReport {
   explicit StageReport(std::string stage_name) : name(std::move(stage_name)) {}
 
-  std::string name;              // init, pgo, augment, cluster, pba, dpba
+  std::string name;  // init, pgo, augment, cluster, pba, dpba
   bool ran = true;
-  std::string skipped_reason;    // when !ran
-  bool failed = false;           // the run ended here
+  std::string skipped_reason;  // when !ran
+  bool failed = false;         // the run ended here
   // Of a solver stage: Ceres' termination type (CONVERGENCE, NO_CONVERGENCE,
   // USER_SUCCESS, USER_FAILURE, FAILURE) and message; of a failed stage, the
   // error.

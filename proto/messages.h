@@ -1,6 +1,6 @@
 // Messages between the master (rank 0) and the workers, as
-// cereal-serialisable structs (docs/design.md "Messages"). Every message carries
-// the protocol version; a receiver rejects any other version.
+// cereal-serialisable structs (docs/design.md "Messages"). Every message
+// carries the protocol version; a receiver rejects any other version.
 #pragma once
 
 #include <cstdint>

@@ -40,8 +40,8 @@ void Communicator::SendBytes(const std::string& bytes, int destination,
                     static_cast<int>(tag), MPI_COMM_WORLD),
            "MPI_Send");
   for (uint64_t offset = 0; offset < length; offset += kMaxChunkBytes) {
-    const int count = static_cast<int>(
-        std::min<uint64_t>(kMaxChunkBytes, length - offset));
+    const int count =
+        static_cast<int>(std::min<uint64_t>(kMaxChunkBytes, length - offset));
     CheckMpi(MPI_Send(bytes.data() + offset, count, MPI_BYTE, destination,
                       static_cast<int>(tag), MPI_COMM_WORLD),
              "MPI_Send");
@@ -56,11 +56,10 @@ std::string Communicator::RecvBytes(int source, Tag tag) {
            "MPI_Recv");
   std::string bytes(length, '\0');
   for (uint64_t offset = 0; offset < length; offset += kMaxChunkBytes) {
-    const int count = static_cast<int>(
-        std::min<uint64_t>(kMaxChunkBytes, length - offset));
+    const int count =
+        static_cast<int>(std::min<uint64_t>(kMaxChunkBytes, length - offset));
     CheckMpi(MPI_Recv(bytes.data() + offset, count, MPI_BYTE, source,
-                      static_cast<int>(tag), MPI_COMM_WORLD,
-                      MPI_STATUS_IGNORE),
+                      static_cast<int>(tag), MPI_COMM_WORLD, MPI_STATUS_IGNORE),
              "MPI_Recv");
   }
   bytes_received_ += static_cast<int64_t>(length + sizeof(length));

@@ -16,8 +16,8 @@ int RunWorker(proto::Communicator& comm) {
   while (true) {
     proto::ControlMessage control;
     try {
-      control = comm.Recv<proto::ControlMessage>(kMasterRank,
-                                                 proto::Tag::kControl);
+      control =
+          comm.Recv<proto::ControlMessage>(kMasterRank, proto::Tag::kControl);
       if (control.command == proto::Command::kConfigure) {
         LoggingOptions logging;
         logging.level = control.log_level;

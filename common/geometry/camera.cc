@@ -23,8 +23,8 @@ void FisheyeThetaD(const std::vector<double>& k, double theta, double* theta_d,
   *theta_d =
       theta * (1.0 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3]))));
   *dtheta_d =
-      1.0 + t2 * (3.0 * k[0] + t2 * (5.0 * k[1] + t2 * (7.0 * k[2] +
-                                                         t2 * 9.0 * k[3])));
+      1.0 + t2 * (3.0 * k[0] +
+                  t2 * (5.0 * k[1] + t2 * (7.0 * k[2] + t2 * 9.0 * k[3])));
 }
 
 // First theta in (0, kMaxFisheyeTheta) where d(theta_d)/d(theta) reaches 0,
@@ -129,16 +129,18 @@ Camera::Camera(CameraModel model, int width, int height,
     throw std::invalid_argument("camera focal lengths must be positive");
   }
   for (double x : intrinsics) {
-    if (!std::isfinite(x)) throw std::invalid_argument("intrinsics must be finite");
+    if (!std::isfinite(x))
+      throw std::invalid_argument("intrinsics must be finite");
   }
   for (double x : distortion) {
-    if (!std::isfinite(x)) throw std::invalid_argument("distortion must be finite");
+    if (!std::isfinite(x))
+      throw std::invalid_argument("distortion must be finite");
   }
   if (static_cast<int>(distortion.size()) != NumDistortionCoeffs(model)) {
-    throw std::invalid_argument(
-        "camera model " + ToString(model) + " takes " +
-        std::to_string(NumDistortionCoeffs(model)) +
-        " distortion coefficients, got " + std::to_string(distortion.size()));
+    throw std::invalid_argument("camera model " + ToString(model) + " takes " +
+                                std::to_string(NumDistortionCoeffs(model)) +
+                                " distortion coefficients, got " +
+                                std::to_string(distortion.size()));
   }
   if (model == CameraModel::kRadTan) {
     max_radius2_ = RadTanMaxRadius2(distortion[0], distortion[1]);

@@ -20,7 +20,8 @@ struct SE3 {
   Vec3 translation = Vec3::Zero();
 
   SE3() = default;
-  SE3(const Quat& q, const Vec3& t) : rotation(q.normalized()), translation(t) {}
+  SE3(const Quat& q, const Vec3& t)
+      : rotation(q.normalized()), translation(t) {}
 
   Vec3 operator*(const Vec3& x) const { return rotation * x + translation; }
   SE3 operator*(const SE3& other) const {

@@ -77,9 +77,9 @@ Eigen::Vector3f Image::RawPixelWithGradient(int x, int y) const {
   const int x1 = std::min(x + 1, width_ - 1);
   const int y0 = std::max(y - 1, 0);
   const int y1 = std::min(y + 1, height_ - 1);
-  return Eigen::Vector3f(
-      Raw(x, y), x1 > x0 ? (Raw(x1, y) - Raw(x0, y)) / (x1 - x0) : 0.f,
-      y1 > y0 ? (Raw(x, y1) - Raw(x, y0)) / (y1 - y0) : 0.f);
+  return Eigen::Vector3f(Raw(x, y),
+                         x1 > x0 ? (Raw(x1, y) - Raw(x0, y)) / (x1 - x0) : 0.f,
+                         y1 > y0 ? (Raw(x, y1) - Raw(x, y0)) / (y1 - y0) : 0.f);
 }
 
 template <typename Pixel>
@@ -121,10 +121,10 @@ float Image::RawInterpolateIntensity(const Pixel* pixels, double u,
   // The cell of RawInterpolate: x + 1 <= width-1 and y + 1 <= height-1 in
   // both of its branches.
   const bool small = width_ < 4 || height_ < 4;
-  const int x = small ? static_cast<int>(u)
-                      : std::min(static_cast<int>(u), width_ - 3);
-  const int y = small ? static_cast<int>(v)
-                      : std::min(static_cast<int>(v), height_ - 3);
+  const int x =
+      small ? static_cast<int>(u) : std::min(static_cast<int>(u), width_ - 3);
+  const int y =
+      small ? static_cast<int>(v) : std::min(static_cast<int>(v), height_ - 3);
   const float du = static_cast<float>(u - x);
   const float dv = static_cast<float>(v - y);
   const int w = width_;
@@ -135,9 +135,9 @@ float Image::RawInterpolateIntensity(const Pixel* pixels, double u,
 
 Eigen::Vector3f Image::Interpolate(double u, double v) const {
   assert(InBounds(u, v, 0.0));
-  return grey_per_unit_ *
-         (pixels8_.empty() ? RawInterpolate(pixels16_.data(), u, v)
-                           : RawInterpolate(pixels8_.data(), u, v));
+  return grey_per_unit_ * (pixels8_.empty()
+                               ? RawInterpolate(pixels16_.data(), u, v)
+                               : RawInterpolate(pixels8_.data(), u, v));
 }
 
 float Image::InterpolateIntensity(double u, double v) const {

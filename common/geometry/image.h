@@ -36,8 +36,8 @@ class Image {
   // True when (u, v) is at least `margin` pixels inside the area where
   // Interpolate is defined (1 <= u <= width-2, likewise v, shrunk by margin).
   bool InBounds(double u, double v, double margin) const {
-    return u >= 1.0 + margin && v >= 1.0 + margin &&
-           u <= width_ - 2 - margin && v <= height_ - 2 - margin;
+    return u >= 1.0 + margin && v >= 1.0 + margin && u <= width_ - 2 - margin &&
+           v <= height_ - 2 - margin;
   }
 
   // Bilinear interpolation of (I, dI/du, dI/dv) at (u, v), the gradient
@@ -63,11 +63,9 @@ class Image {
   // of Interpolate.
   Eigen::Vector3f RawPixelWithGradient(int x, int y) const;
   template <typename Pixel>
-  Eigen::Vector3f RawInterpolate(const Pixel* pixels, double u,
-                                 double v) const;
+  Eigen::Vector3f RawInterpolate(const Pixel* pixels, double u, double v) const;
   template <typename Pixel>
-  float RawInterpolateIntensity(const Pixel* pixels, double u,
-                                double v) const;
+  float RawInterpolateIntensity(const Pixel* pixels, double u, double v) const;
 
   // Row-major pixels of an 8-bit or of a 16-bit source (the other is empty).
   std::vector<uint8_t> pixels8_;

@@ -119,9 +119,9 @@ AteResult ComputeAte(const std::vector<TimedPose>& groundtruth,
       Associate(groundtruth, estimate, options.max_time_difference);
   if (pairs.size() < 3) {
     throw std::invalid_argument(
-        "ComputeAte: " + std::to_string(pairs.size()) +
-        " pose pairs within " + std::to_string(options.max_time_difference) +
-        " s (of " + std::to_string(estimate.size()) + " estimated, " +
+        "ComputeAte: " + std::to_string(pairs.size()) + " pose pairs within " +
+        std::to_string(options.max_time_difference) + " s (of " +
+        std::to_string(estimate.size()) + " estimated, " +
         std::to_string(groundtruth.size()) +
         " ground-truth poses); at least 3 are needed");
   }

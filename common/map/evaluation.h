@@ -38,8 +38,8 @@ struct AteResult {
 };
 
 // Pairs each stamp of the shorter trajectory (the estimate on a tie) with
-// the nearest stamp of the other within max_time_difference, as evo does. Throws std::invalid_argument with fewer than
-// 3 pairs.
+// the nearest stamp of the other within max_time_difference, as evo does.
+// Throws std::invalid_argument with fewer than 3 pairs.
 AteResult ComputeAte(const std::vector<TimedPose>& groundtruth,
                      const std::vector<TimedPose>& estimate,
                      const AteOptions& options);

@@ -18,11 +18,9 @@ int64_t Find(const std::vector<std::pair<Id, int64_t>>& index,
                             "the map's " + what + "s");
   };
   if (indexed_size != static_cast<int64_t>(items.size())) throw stale();
-  const auto it = std::lower_bound(
-      index.begin(), index.end(), id,
-      [](const std::pair<Id, int64_t>& entry, Id key) {
-        return entry.first < key;
-      });
+  const auto it = std::lower_bound(index.begin(), index.end(), id,
+                                   [](const std::pair<Id, int64_t>& entry,
+                                      Id key) { return entry.first < key; });
   if (it == index.end() || it->first != id) return -1;
   if (items[it->second].id != id) throw stale();
   return it->second;
@@ -59,13 +57,15 @@ int64_t Map::PointIndex(PointId id) const {
 
 const Frame& Map::FrameById(FrameId id) const {
   const int64_t index = FrameIndex(id);
-  if (index < 0) throw std::out_of_range("unknown frame id " + std::to_string(id));
+  if (index < 0)
+    throw std::out_of_range("unknown frame id " + std::to_string(id));
   return frames[index];
 }
 
 const Point& Map::PointById(PointId id) const {
   const int64_t index = PointIndex(id);
-  if (index < 0) throw std::out_of_range("unknown point id " + std::to_string(id));
+  if (index < 0)
+    throw std::out_of_range("unknown point id " + std::to_string(id));
   return points[index];
 }
 

@@ -13,14 +13,14 @@
 #include <system_error>
 #include <utility>
 
+#include <yaml-cpp/yaml.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <yaml-cpp/yaml.h>
 
+#include "common/map/trajectory.h"
 #include "common/util/error.h"
 #include "common/util/file_util.h"
 #include "common/util/options.h"
-#include "common/map/trajectory.h"
 
 namespace dpba {
 namespace {
@@ -33,8 +33,8 @@ const std::vector<std::string> kFrameColumns = {
 const std::vector<std::string> kPointColumns = {"id", "host", "u", "v",
                                                 "inv_dist"};
 const std::vector<std::string> kObservationColumns = {"point", "target"};
-const std::vector<std::string> kLoopColumns = {
-    "a", "b", "tx", "ty", "tz", "qx", "qy", "qz", "qw", "s"};
+const std::vector<std::string> kLoopColumns = {"a",  "b",  "tx", "ty", "tz",
+                                               "qx", "qy", "qz", "qw", "s"};
 constexpr size_t kNumLoopIdColumns = 2;  // the measurement may be left out
 constexpr double kMaxQuatNormError = 1e-6;
 
@@ -286,7 +286,8 @@ std::vector<double> ReadNumbers(const YAML::Node& node, const std::string& file,
   }
   std::vector<double> numbers(count);
   for (size_t i = 0; i < count; ++i) {
-    ReadYamlScalar(node[i], file, key + "[" + std::to_string(i) + "]", &numbers[i]);
+    ReadYamlScalar(node[i], file, key + "[" + std::to_string(i) + "]",
+                   &numbers[i]);
   }
   return numbers;
 }
@@ -306,8 +307,8 @@ Camera ReadCamera(const YAML::Node& node, const std::string& file) {
   }
   int width = 0;
   int height = 0;
-  for (const auto& [key, value] : {std::pair("width", &width),
-                                   std::pair("height", &height)}) {
+  for (const auto& [key, value] :
+       {std::pair("width", &width), std::pair("height", &height)}) {
     const YAML::Node size_node = RequiredKey(node, key, file, "camera.");
     ReadYamlScalar(size_node, file, std::string("camera.") + key, value);
     if (*value <= 0) {
@@ -530,8 +531,9 @@ void ReadLoops(const std::string& path, Map* map) {
     if (num_given > 0) {
       for (size_t col = kNumLoopIdColumns; col < kLoopColumns.size(); ++col) {
         if (row.IsEmpty(col)) {
-          row.Fail(col, "empty; the measurement columns are either all given "
-                        "or all empty");
+          row.Fail(col,
+                   "empty; the measurement columns are either all given "
+                   "or all empty");
         }
       }
       const SE3 pose = ParsePose(row, 2, kMaxQuatNormError);
@@ -640,17 +642,17 @@ void WriteImages(const Map& map, const fs::path& directory,
     if (fs::exists(destination)) continue;  // frames sharing one image
     const fs::path source = fs::path(map.directory) / frame.image;
     if (!fs::is_regular_file(source)) {
-      ThrowInputError(source.string(), 0, "",
-                      "image of frame " + std::to_string(frame.id) +
-                          " not found");
+      ThrowInputError(
+          source.string(), 0, "",
+          "image of frame " + std::to_string(frame.id) + " not found");
     }
     std::error_code error;
     fs::create_hard_link(source, destination, error);
     if (error) fs::copy_file(source, destination, error);
     if (error) {
-      ThrowInputError(destination.string(), 0, "",
-                      "cannot copy '" + source.string() + "': " +
-                          error.message());
+      ThrowInputError(
+          destination.string(), 0, "",
+          "cannot copy '" + source.string() + "': " + error.message());
     }
   }
 }
@@ -675,8 +677,8 @@ std::vector<std::string> ReadProvenance(const std::string& file) {
     ReadYamlScalar(applied[k], file, key, &stage);
     if (std::find(names.begin(), names.end(), stage) == names.end()) {
       ThrowInputError(file, YamlLine(applied[k]), key,
-                      "unknown stage '" + stage + "' (expected one of: " +
-                          Join(names, ", ") + ")");
+                      "unknown stage '" + stage +
+                          "' (expected one of: " + Join(names, ", ") + ")");
     }
     stages.push_back(stage);
   }

@@ -14,9 +14,9 @@ ObservationGraph::ObservationGraph(const Map& map) {
   for (int64_t q = 0; q < num_points; ++q) {
     hosts_[q] = map.FrameIndex(map.points[q].host);
     if (hosts_[q] < 0) {
-      throw std::invalid_argument(
-          "point " + std::to_string(map.points[q].id) + " names unknown host " +
-          "frame " + std::to_string(map.points[q].host));
+      throw std::invalid_argument("point " + std::to_string(map.points[q].id) +
+                                  " names unknown host " + "frame " +
+                                  std::to_string(map.points[q].host));
     }
   }
   observations_.resize(map.observations.size());

@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "common/util/file_util.h"
 #include "common/map/map.h"
+#include "common/util/file_util.h"
 
 namespace dpba {
 

@@ -76,8 +76,7 @@ class GraphDistances {
       for (int j = 0; j < num_frames_; ++j) {
         double& d = distance_[static_cast<size_t>(i) * num_frames_ + j];
         if (!std::isfinite(d)) {
-          d = largest_finite +
-              (camera_centers[i] - camera_centers[j]).norm();
+          d = largest_finite + (camera_centers[i] - camera_centers[j]).norm();
         }
       }
     }
@@ -100,9 +99,8 @@ double UniformUnit(std::mt19937_64* rng) {
 
 // k-means++ on D: the first medoid uniformly, every further one with
 // probability proportional to D² to the nearest medoid chosen so far.
-std::vector<int> InitialMedoids(const GraphDistances& distances,
-                                int num_frames, int num_clusters,
-                                int64_t seed) {
+std::vector<int> InitialMedoids(const GraphDistances& distances, int num_frames,
+                                int num_clusters, int64_t seed) {
   std::mt19937_64 rng(static_cast<uint64_t>(seed));
   std::vector<int> medoids = {static_cast<int>(rng() % num_frames)};
   std::vector<double> nearest_squared(num_frames);
@@ -127,8 +125,8 @@ std::vector<int> InitialMedoids(const GraphDistances& distances,
       }
     }
     if (next < 0) {  // all remaining frames sit on medoids: the first of them
-      next = static_cast<int>(
-          std::find(chosen.begin(), chosen.end(), false) - chosen.begin());
+      next = static_cast<int>(std::find(chosen.begin(), chosen.end(), false) -
+                              chosen.begin());
     }
     chosen[next] = true;
     medoids.push_back(next);
@@ -242,8 +240,8 @@ double Objective(const GraphDistances& distances,
                  const std::vector<int>& medoids) {
   double objective = 0.0;
   for (size_t i = 0; i < cluster_of_frame.size(); ++i) {
-    objective += distances.Squared(static_cast<int>(i),
-                                   medoids[cluster_of_frame[i]]);
+    objective +=
+        distances.Squared(static_cast<int>(i), medoids[cluster_of_frame[i]]);
   }
   return objective;
 }
@@ -279,9 +277,9 @@ std::vector<int> LabelClusterComponents(
   return component;
 }
 
-std::vector<int> MetisPartition(const ObservationGraph& graph,
-                                int num_clusters, double balance_tolerance,
-                                int64_t seed, bool connected) {
+std::vector<int> MetisPartition(const ObservationGraph& graph, int num_clusters,
+                                double balance_tolerance, int64_t seed,
+                                bool connected) {
   const int num_frames = static_cast<int>(graph.num_frames());
   std::vector<idx_t> xadj = {0};
   std::vector<idx_t> adjncy;
@@ -309,8 +307,10 @@ std::vector<int> MetisPartition(const ObservationGraph& graph,
       nullptr, adjwgt.data(), &num_parts, nullptr, &imbalance, options,
       &edge_cut, part.data());
   if (status != METIS_OK) {
-    throw std::runtime_error("ClusterFrames: METIS_PartGraphKway failed with "
-                             "status " + std::to_string(status));
+    throw std::runtime_error(
+        "ClusterFrames: METIS_PartGraphKway failed with "
+        "status " +
+        std::to_string(status));
   }
   return std::vector<int>(part.begin(), part.end());
 }
@@ -322,9 +322,9 @@ std::string ToString(ClusteringStrategy strategy) {
 }
 
 bool FromString(const std::string& name, ClusteringStrategy* strategy) {
-  return EnumFromName(
-      name, {ClusteringStrategy::kKMeans, ClusteringStrategy::kMetis},
-      strategy);
+  return EnumFromName(name,
+                      {ClusteringStrategy::kKMeans, ClusteringStrategy::kMetis},
+                      strategy);
 }
 
 bool ClusteringOptions::Check(std::string* why) const {
@@ -417,12 +417,11 @@ std::vector<ComponentFusion> FuseDisconnectedComponents(
 void BalanceBounds(int num_frames, int num_clusters, double balance_tolerance,
                    int* b_low, int* b_high) {
   const double average = static_cast<double>(num_frames) / num_clusters;
-  *b_low = std::max(
-      1, static_cast<int>(std::floor(average * (1.0 - balance_tolerance) +
-                                     kBoundSlack)));
-  *b_high = std::max(
-      *b_low, static_cast<int>(std::ceil(average * (1.0 + balance_tolerance) -
-                                         kBoundSlack)));
+  *b_low = std::max(1, static_cast<int>(std::floor(
+                           average * (1.0 - balance_tolerance) + kBoundSlack)));
+  *b_high =
+      std::max(*b_low, static_cast<int>(std::ceil(
+                           average * (1.0 + balance_tolerance) - kBoundSlack)));
 }
 
 ClusteringResult ClusterFrames(const Map& map, const ClusteringOptions& options,
@@ -501,9 +500,9 @@ ClusteringResult ClusterFrames(const Map& map, const ClusteringOptions& options,
       }
     }
   }
-  result.seconds = std::chrono::duration<double>(
-                       std::chrono::steady_clock::now() - start)
-                       .count();
+  result.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
   return result;
 }
 

@@ -95,22 +95,22 @@ std::vector<ComponentFusion> FuseDisconnectedComponents(
 
 struct ClusteringResult {
   ClusteringStrategy strategy = ClusteringStrategy::kKMeans;
-  int num_clusters = 0;                // L
-  std::vector<int> cluster_of_frame;   // per map.frames index, in [0, L)
-  std::vector<int> cluster_sizes;      // |F^l|, after the fusions
-  int b_low = 0;                       // bounds of eq. (17)
+  int num_clusters = 0;               // L
+  std::vector<int> cluster_of_frame;  // per map.frames index, in [0, L)
+  std::vector<int> cluster_sizes;     // |F^l|, after the fusions
+  int b_low = 0;                      // bounds of eq. (17)
   int b_high = 0;
-  bool balanced = false;               // b_low <= |F^l| <= b_high for all l
-  int num_iterations = 0;              // k-means assignment steps (metis: 0)
-  bool converged = false;              // k-means fixed point (metis: true)
+  bool balanced = false;   // b_low <= |F^l| <= b_high for all l
+  int num_iterations = 0;  // k-means assignment steps (metis: 0)
+  bool converged = false;  // k-means fixed point (metis: true)
   // Eq. (18) in m² for the final cluster_of_frame, each cluster with its
   // best medoid (eq. 20).
   double objective = 0.0;
-  int64_t cut_residuals = 0;           // residuals between different F^l
+  int64_t cut_residuals = 0;  // residuals between different F^l
   int num_graph_components = 0;
   std::vector<ComponentFusion> fusions;
-  int num_disconnected_left = 0;       // Σ_l (components of F^l - 1) at the end
-  double seconds = 0.0;                // wall time of ClusterFrames
+  int num_disconnected_left = 0;  // Σ_l (components of F^l - 1) at the end
+  double seconds = 0.0;           // wall time of ClusterFrames
 };
 
 // b_low and b_high of the file comment for num_frames >= num_clusters >= 1.
@@ -118,8 +118,8 @@ void BalanceBounds(int num_frames, int num_clusters, double balance_tolerance,
                    int* b_low, int* b_high);
 
 // Partitions the frames of `map` into L = options.num_clusters clusters (or
-// num_workers when that is 0). Throws std::invalid_argument on failed options or unless 1 <= L <=
-// number of frames, std::runtime_error when METIS fails.
+// num_workers when that is 0). Throws std::invalid_argument on failed options
+// or unless 1 <= L <= number of frames, std::runtime_error when METIS fails.
 ClusteringResult ClusterFrames(const Map& map, const ClusteringOptions& options,
                                int num_workers);
 

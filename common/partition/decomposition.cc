@@ -41,8 +41,8 @@ Decomposition DecomposeStructure(
 
   // Scopes C^l (eq. 4): each frame in its own cluster, every target in the
   // cluster of its point's host.
-  std::vector<std::vector<bool>> in_scope(
-      num_clusters, std::vector<bool>(num_frames, false));
+  std::vector<std::vector<bool>> in_scope(num_clusters,
+                                          std::vector<bool>(num_frames, false));
   for (int64_t i = 0; i < num_frames; ++i) {
     in_scope[cluster_of_frame[i]][i] = true;
   }
@@ -72,8 +72,7 @@ Decomposition DecomposeStructure(
     const PhotometricObservation& obs = observations[n];
     for (int l : scopes_of_frame[obs.host]) {
       if (!in_scope[l][obs.target]) continue;
-      decomposition.clusters[l].observations.push_back(
-          static_cast<int64_t>(n));
+      decomposition.clusters[l].observations.push_back(static_cast<int64_t>(n));
       ++decomposition.copies_of_observation[n];
     }
   }
@@ -146,8 +145,9 @@ ClusterProblem MakeClusterProblem(const PhotometricProblemData& problem,
       problem.patches.size() != problem.inv_dist.size() ||
       problem.observations.size() !=
           decomposition.copies_of_observation.size()) {
-    throw std::invalid_argument("MakeClusterProblem: the problem is not the "
-                                "one that was decomposed");
+    throw std::invalid_argument(
+        "MakeClusterProblem: the problem is not the "
+        "one that was decomposed");
   }
   ClusterProblem cluster_problem;
   cluster_problem.scope = decomposition.clusters[cluster];

@@ -39,10 +39,10 @@ struct ClusterScope {
   // Per local frame: a target of a local residual, so its image is needed
   // (host intensities travel in the host patches).
   std::vector<bool> frame_needs_image;
-  std::vector<int64_t> points;           // ∪_{i ∈ C^l} P_i^l (eq. 5), ascending
-  std::vector<bool> point_is_owned;      // per local point: host in F^l
-  std::vector<int64_t> observations;     // cluster l's residuals, ascending
-  std::vector<double> weights;           // per local observation: 1/n_iqj
+  std::vector<int64_t> points;       // ∪_{i ∈ C^l} P_i^l (eq. 5), ascending
+  std::vector<bool> point_is_owned;  // per local point: host in F^l
+  std::vector<int64_t> observations;  // cluster l's residuals, ascending
+  std::vector<double> weights;        // per local observation: 1/n_iqj
   // κ of suppl. B: the average number of residuals a local frame variable
   // appears in, 2 |observations| / |C^l| (each residual has a host and a
   // target frame); 0 for an empty scope. The penalties ρ_• = κ α_• ρ0 use

@@ -49,8 +49,7 @@ bool FrameManifold::Minus(const double* y, const double* x,
   return true;
 }
 
-bool FrameManifold::MinusJacobian(const double* /*x*/,
-                                  double* jacobian) const {
+bool FrameManifold::MinusJacobian(const double* /*x*/, double* jacobian) const {
   Eigen::Map<Eigen::Matrix<double, kFrameTangentSize, kFrameAmbientSize,
                            Eigen::RowMajor>>
       J(jacobian);

@@ -58,8 +58,7 @@ class FrameManifold final : public ceres::Manifold {
 // ambient Jacobians (PhotometricAutoDiffCost). Its rotation tangent is
 // Ceres' half-angle one: Plus(x, (δω/2, δt, δa, δb)) equals
 // FrameManifold::Plus(x, (δω, δt, δa, δb)).
-using TrueFrameManifold =
-    ceres::ProductManifold<ceres::EigenQuaternionManifold,
-                           ceres::EuclideanManifold<5>>;
+using TrueFrameManifold = ceres::ProductManifold<ceres::EigenQuaternionManifold,
+                                                 ceres::EuclideanManifold<5>>;
 
 }  // namespace dpba

@@ -26,21 +26,20 @@ ProblemStructure MakeProblemStructure(const ObservationGraph& graph) {
                                       observation.point, observation.target,
                                       1.0});
   }
-  std::stable_sort(structure.observations.begin(),
-                   structure.observations.end(),
-                   [](const PhotometricObservation& x,
-                      const PhotometricObservation& y) {
-                     return x.host != y.host ? x.host < y.host
-                                             : x.point < y.point;
-                   });
+  std::stable_sort(
+      structure.observations.begin(), structure.observations.end(),
+      [](const PhotometricObservation& x, const PhotometricObservation& y) {
+        return x.host != y.host ? x.host < y.host : x.point < y.point;
+      });
   return structure;
 }
 
 PhotometricProblemData MakeCentralProblemData(
     const Map& map, const std::vector<Image>& images) {
   if (images.size() != map.frames.size()) {
-    throw std::invalid_argument("MakeCentralProblemData: need one image per "
-                                "frame");
+    throw std::invalid_argument(
+        "MakeCentralProblemData: need one image per "
+        "frame");
   }
   PhotometricProblemData data;
   data.camera = map.camera;
@@ -56,8 +55,8 @@ PhotometricProblemData MakeCentralProblemData(
   data.inv_dist.resize(num_points);
   for (size_t q = 0; q < num_points; ++q) {
     const Point& point = map.points[q];
-    data.patches[q] = MakeHostPatch(map.camera, images[data.point_hosts[q]],
-                                    point.uv_host);
+    data.patches[q] =
+        MakeHostPatch(map.camera, images[data.point_hosts[q]], point.uv_host);
     data.inv_dist[q] = point.inv_dist_host;
   }
   return data;

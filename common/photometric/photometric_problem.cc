@@ -13,8 +13,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "common/util/enum_names.h"
 #include "common/geometry/geometry.h"
+#include "common/util/enum_names.h"
 #include "common/util/options.h"
 
 namespace dpba {
@@ -36,8 +36,8 @@ template <typename T>
 void PenaltyResiduals(const FramePenalty& penalty, const T* x, T* residuals) {
   using Mat3T = Eigen::Matrix<T, 3, 3, Eigen::RowMajor>;
   const PenaltyScales s(penalty.rho);
-  const Mat3T R_local = Eigen::Map<const Eigen::Quaternion<T>>(x)
-                            .toRotationMatrix();
+  const Mat3T R_local =
+      Eigen::Map<const Eigen::Quaternion<T>>(x).toRotationMatrix();
   const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R_global =
       Eigen::Map<const Quat>(penalty.global.data()).toRotationMatrix();
   for (int k = 0; k < 9; ++k) {
@@ -115,7 +115,8 @@ void NormaliseQuaternion(FrameParameters* frame) {
 class SolveMonitor final : public ceres::IterationCallback {
  public:
   SolveMonitor(const PhotometricProblem& problem, int max_successful,
-               double fixed_cost, const PhotometricIterationCallback& on_iteration,
+               double fixed_cost,
+               const PhotometricIterationCallback& on_iteration,
                PhotometricSolveSummary* summary)
       : problem_(problem),
         max_successful_(max_successful),
@@ -185,8 +186,8 @@ std::string ToString(SparseLibrary library) {
 }
 
 bool FromString(const std::string& name, SparseLibrary* library) {
-  return EnumFromName(name, {SparseLibrary::kEigen, SparseLibrary::kSuiteSparse},
-                      library);
+  return EnumFromName(
+      name, {SparseLibrary::kEigen, SparseLibrary::kSuiteSparse}, library);
 }
 
 double FramePenaltyCost(const FramePenalty& penalty,
@@ -211,9 +212,8 @@ ceres::CostFunction* CreateFramePenaltyCostFunction(
 bool PhotometricSolveOptions::Check(std::string* why) const {
   return CheckField(max_iterations >= 1, "max_iterations", ">= 1",
                     max_iterations, why) &&
-         CheckField(max_successful_iterations >= 0,
-                    "max_successful_iterations", ">= 0",
-                    max_successful_iterations, why) &&
+         CheckField(max_successful_iterations >= 0, "max_successful_iterations",
+                    ">= 0", max_successful_iterations, why) &&
          CheckField(std::isfinite(initial_trust_region_radius) &&
                         initial_trust_region_radius > 0.0,
                     "initial_trust_region_radius", "> 0",
@@ -278,7 +278,8 @@ PhotometricProblem::PhotometricProblem(PhotometricProblemData data,
     NormaliseQuaternion(&penalty.global);
   }
   for (int64_t frame : data_.constant_frames) {
-    if (frame < 0 || frame >= num_frames) Invalid("constant frame out of range");
+    if (frame < 0 || frame >= num_frames)
+      Invalid("constant frame out of range");
   }
   for (FrameParameters& frame : data_.frames) NormaliseQuaternion(&frame);
   for (size_t q = 0; q < data_.inv_dist.size(); ++q) {
@@ -397,7 +398,8 @@ PhotometricSolveSummary PhotometricProblem::Solve(
   // Ceres edits the ordering it is given, so it is rebuilt per solve.
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   for (size_t q = 0; q < data_.inv_dist.size(); ++q) {
-    if (point_in_problem_[q]) ordering->AddElementToGroup(&data_.inv_dist[q], 0);
+    if (point_in_problem_[q])
+      ordering->AddElementToGroup(&data_.inv_dist[q], 0);
   }
   for (size_t i = 0; i < data_.frames.size(); ++i) {
     if (frame_in_problem_[i]) {
@@ -425,8 +427,8 @@ PhotometricSolveSummary PhotometricProblem::Solve(
   ceres::Solver::Summary ceres_summary;
   ceres::Solve(solver_options, problem_.get(), &ceres_summary);
 
-  summary.num_iterations = std::max<int>(
-      0, static_cast<int>(ceres_summary.iterations.size()) - 1);
+  summary.num_iterations =
+      std::max<int>(0, static_cast<int>(ceres_summary.iterations.size()) - 1);
   summary.evaluation_seconds =
       ceres_summary.residual_evaluation_time_in_seconds +
       ceres_summary.jacobian_evaluation_time_in_seconds;

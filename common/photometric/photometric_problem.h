@@ -29,8 +29,8 @@
 #include <ceres/types.h>
 
 #include "common/geometry/camera.h"
-#include "common/photometric/frame_manifold.h"
 #include "common/geometry/image.h"
+#include "common/photometric/frame_manifold.h"
 #include "common/photometric/photometric_residual.h"
 
 namespace dpba {
@@ -61,7 +61,7 @@ struct PenaltyWeights {
 
 // P_i^l of eq. (8) for one local frame.
 struct FramePenalty {
-  int64_t frame = 0;        // local frame index
+  int64_t frame = 0;         // local frame index
   FrameParameters global{};  // Θ_i = (R_i, t_i, a_i, b_i), unit quaternion
   PenaltyWeights rho;
 };
@@ -91,7 +91,7 @@ struct PhotometricProblemData {
   // blocks are added in this order: keep them grouped by host frame, then
   // by point, as a map lists them (a shuffled order is much slower).
   std::vector<PhotometricObservation> observations;
-  std::vector<FramePenalty> penalties;  // at most one per frame
+  std::vector<FramePenalty> penalties;   // at most one per frame
   std::vector<int64_t> constant_frames;  // frames held fixed
 };
 
@@ -100,10 +100,10 @@ struct PhotometricSolveOptions {
   // Stop after this many successful LM steps (suppl. B: 2); 0: no limit.
   int max_successful_iterations = 0;
   double initial_trust_region_radius = 1e4;  // 1/λ, > 0
-  double function_tolerance = 1e-6;   // Ceres' meaning, >= 0
-  double gradient_tolerance = 1e-10;  // >= 0
-  double parameter_tolerance = 1e-8;  // >= 0
-  int num_threads = 1;                // >= 1
+  double function_tolerance = 1e-6;          // Ceres' meaning, >= 0
+  double gradient_tolerance = 1e-10;         // >= 0
+  double parameter_tolerance = 1e-8;         // >= 0
+  int num_threads = 1;                       // >= 1
   LinearSolver linear_solver = LinearSolver::kSparseSchur;
   SparseLibrary sparse_library = SparseLibrary::kEigen;  // for kSparseSchur
   // Evaluate the final state once more for the invalid-pixel counts.
@@ -146,7 +146,7 @@ struct PhotometricSolveSummary {
   std::vector<PhotometricIterationRecord> iterations;  // from iteration 0
   // Evaluations of all blocks, from iteration 0: cost-only ones (trial
   // points) and ones with Jacobians (accepted points).
-  double evaluation_seconds = 0.0;     // both kinds
+  double evaluation_seconds = 0.0;           // both kinds
   double jacobian_evaluation_seconds = 0.0;  // the ones with Jacobians
   int num_residual_evaluations = 0;
   int num_jacobian_evaluations = 0;
@@ -154,7 +154,7 @@ struct PhotometricSolveSummary {
   // Ceres' preprocessing (reduced program, orderings, the Jacobian's
   // structure), once per Solve; part of iterations[0].time_seconds.
   double preprocessor_seconds = 0.0;
-  double total_seconds = 0.0;          // Ceres' total, with preprocessing
+  double total_seconds = 0.0;  // Ceres' total, with preprocessing
   ceres::TerminationType termination_type = ceres::FAILURE;
   std::string message;
   // Invalid pattern pixels at the final state (count_invalid_pixels).
@@ -172,8 +172,9 @@ struct PhotometricSolveSummary {
 
 class PhotometricProblem;
 // Called after every iteration, the problem at its current state.
-using PhotometricIterationCallback = std::function<void(
-    const PhotometricIterationRecord& record, const PhotometricProblem& problem)>;
+using PhotometricIterationCallback =
+    std::function<void(const PhotometricIterationRecord& record,
+                       const PhotometricProblem& problem)>;
 
 // Makes the cost function of one observation in place of the photometric
 // one: 8 residuals over the same blocks (host frame, target frame, d_q),
@@ -189,9 +190,10 @@ class PhotometricProblem {
   // may be null for a frame that is never a target. A non-positive or
   // non-finite inverse distance is an error naming the point; positive ones
   // below min_inv_dist (> 0, the lower bound keeping d_q positive) are
-  // raised to it and counted (num_inv_dist_raised). make_cost, when set, replaces every photometric block's
-  // cost function (options.jacobians must then be kAnalytic). Throws
-  // std::invalid_argument on inconsistent data or options.
+  // raised to it and counted (num_inv_dist_raised). make_cost, when set,
+  // replaces every photometric block's cost function (options.jacobians must
+  // then be kAnalytic). Throws std::invalid_argument on inconsistent data or
+  // options.
   PhotometricProblem(PhotometricProblemData data,
                      std::vector<const Image*> images,
                      const PhotometricOptions& options, double min_inv_dist,

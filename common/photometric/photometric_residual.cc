@@ -260,13 +260,11 @@ bool PhotometricCostFunction::Evaluate(double const* const* parameters,
                                 parameters[0], parameters[1], parameters[2][0],
                                 residuals, jacobians[0], jacobians[1],
                                 jacobians[2])
-          : EvaluatePatch<false>(*data_.patch, *data_.target,
-                                 data_.sqrt_weight, parameters[0],
-                                 parameters[1], parameters[2][0], residuals,
-                                 nullptr, nullptr, nullptr);
-  photometric_internal::CountInvalid(data_.target->stats,
-                                     counts.num_out_of_image,
-                                     counts.num_behind_camera);
+          : EvaluatePatch<false>(*data_.patch, *data_.target, data_.sqrt_weight,
+                                 parameters[0], parameters[1], parameters[2][0],
+                                 residuals, nullptr, nullptr, nullptr);
+  photometric_internal::CountInvalid(
+      data_.target->stats, counts.num_out_of_image, counts.num_behind_camera);
   return true;
 }
 
@@ -274,8 +272,8 @@ ceres::CostFunction* PhotometricAutoDiffCost::Create(
     const HostPatch* patch, const PhotometricTarget* target, double weight) {
   return new ceres::AutoDiffCostFunction<PhotometricAutoDiffCost, kPatternSize,
                                          kFrameAmbientSize, kFrameAmbientSize,
-                                         1>(new PhotometricAutoDiffCost(
-      PhotometricBlockData(patch, target, weight)));
+                                         1>(
+      new PhotometricAutoDiffCost(PhotometricBlockData(patch, target, weight)));
 }
 
 ceres::CostFunction* CreatePhotometricCostFunction(

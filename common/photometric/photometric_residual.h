@@ -54,8 +54,8 @@
 #include <Eigen/Geometry>
 
 #include "common/geometry/camera.h"
-#include "common/photometric/frame_manifold.h"
 #include "common/geometry/image.h"
+#include "common/photometric/frame_manifold.h"
 
 namespace dpba {
 
@@ -245,10 +245,10 @@ bool PhotometricAutoDiffCost::operator()(const T* host, const T* target,
   using std::sqrt;
   using Mat3T = Eigen::Matrix<T, 3, 3>;
   using Vec3T = Eigen::Matrix<T, 3, 1>;
-  const Mat3T R_i = Eigen::Map<const Eigen::Quaternion<T>>(host)
-                        .toRotationMatrix();
-  const Mat3T R_j = Eigen::Map<const Eigen::Quaternion<T>>(target)
-                        .toRotationMatrix();
+  const Mat3T R_i =
+      Eigen::Map<const Eigen::Quaternion<T>>(host).toRotationMatrix();
+  const Mat3T R_j =
+      Eigen::Map<const Eigen::Quaternion<T>>(target).toRotationMatrix();
   const Mat3T R_ji = R_j * R_i.transpose();
   const Vec3T t_ji = Eigen::Map<const Vec3T>(target + 4) -
                      R_ji * Eigen::Map<const Vec3T>(host + 4);
@@ -286,9 +286,9 @@ bool PhotometricAutoDiffCost::operator()(const T* host, const T* target,
     const T intensity = static_cast<double>(I[0]) +
                         static_cast<double>(I[1]) * (uv[0] - u) +
                         static_cast<double>(I[2]) * (uv[1] - v);
-    const T r = (intensity - target[8]) -
-                brightness *
-                    (static_cast<double>(patch.intensity_host[k]) - host[8]);
+    const T r =
+        (intensity - target[8]) -
+        brightness * (static_cast<double>(patch.intensity_host[k]) - host[8]);
     const double r0 = ScalarPart(r);
     T f_k;
     if (std::abs(r0) <= gamma) {

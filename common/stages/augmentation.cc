@@ -56,10 +56,10 @@ bool AugmentationOptions::Check(std::string* why) const {
          CheckField(min_relative_scale > 0.0 && min_relative_scale < 1.0,
                     "min_relative_scale", "in (0, 1)", min_relative_scale,
                     why) &&
-         CheckField(std::isfinite(max_relative_scale) &&
-                        max_relative_scale > 1.0,
-                    "max_relative_scale", "a finite number > 1",
-                    max_relative_scale, why) &&
+         CheckField(
+             std::isfinite(max_relative_scale) && max_relative_scale > 1.0,
+             "max_relative_scale", "a finite number > 1", max_relative_scale,
+             why) &&
          CheckField(num_threads >= 1, "num_threads", "> 0", num_threads, why);
 }
 
@@ -85,9 +85,9 @@ AugmentationResult AugmentMap(const AugmentationOptions& options, Map* map) {
   result.num_observations_before =
       static_cast<int64_t>(map->observations.size());
   const auto finish = [&]() {
-    result.seconds = std::chrono::duration<double>(
-                         std::chrono::steady_clock::now() - start)
-                         .count();
+    result.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+            .count();
     return result;
   };
   if (!options.enabled) return finish();
@@ -142,9 +142,8 @@ AugmentationResult AugmentMap(const AugmentationOptions& options, Map* map) {
   // Thread k takes the pairs k, k + num_threads, ...; the final sort makes
   // the result independent of the split. A point hosted in i meets target j
   // only through the pair {i, j}, so the added observations are distinct.
-  const size_t num_threads =
-      std::min(static_cast<size_t>(options.num_threads),
-               std::max<size_t>(pairs.size(), 1));
+  const size_t num_threads = std::min(static_cast<size_t>(options.num_threads),
+                                      std::max<size_t>(pairs.size(), 1));
   std::vector<std::vector<std::pair<int64_t, int64_t>>> added(num_threads);
   const auto run = [&](size_t thread) {
     for (size_t k = thread; k < pairs.size(); k += num_threads) {

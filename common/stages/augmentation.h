@@ -69,7 +69,7 @@ struct AugmentationOptions {
 };
 
 struct AugmentationResult {
-  int64_t num_candidate_pairs = 0;      // unordered frame pairs {i, j}
+  int64_t num_candidate_pairs = 0;  // unordered frame pairs {i, j}
   int64_t num_observations_before = 0;
   int64_t num_added = 0;
   double added_fraction = 0.0;  // num_added / num_observations_before, or 0

@@ -21,22 +21,25 @@ class IterationProgress {
 
   void Log(const PhotometricIterationRecord& record) {
     if (record.iteration == 0) {
-      spdlog::info("pba iteration 0/{}: cost {:.6e}; preprocessing and first "
-                   "evaluation took {:.2f} s",
-                   max_iterations_, record.cost, record.time_seconds);
+      spdlog::info(
+          "pba iteration 0/{}: cost {:.6e}; preprocessing and first "
+          "evaluation took {:.2f} s",
+          max_iterations_, record.cost, record.time_seconds);
       start_time_ = record.time_seconds;
     } else {
       const double seconds = record.time_seconds - previous_time_;
-      const double mean = (record.time_seconds - start_time_) / record.iteration;
+      const double mean =
+          (record.time_seconds - start_time_) / record.iteration;
       const double change =
           previous_cost_ > 0.0 ? (record.cost - previous_cost_) / previous_cost_
                                : 0.0;
-      spdlog::info("pba iteration {}/{}: cost {:.6e} ({:+.3e} relative), {}, "
-                   "radius {:.3e}, {:.2f} s, at most {:.0f} s left",
-                   record.iteration, max_iterations_, record.cost, change,
-                   record.successful ? "accepted" : "rejected",
-                   record.trust_region_radius, seconds,
-                   mean * (max_iterations_ - record.iteration));
+      spdlog::info(
+          "pba iteration {}/{}: cost {:.6e} ({:+.3e} relative), {}, "
+          "radius {:.3e}, {:.2f} s, at most {:.0f} s left",
+          record.iteration, max_iterations_, record.cost, change,
+          record.successful ? "accepted" : "rejected",
+          record.trust_region_radius, seconds,
+          mean * (max_iterations_ - record.iteration));
     }
     previous_time_ = record.time_seconds;
     previous_cost_ = record.cost;
@@ -60,7 +63,8 @@ bool PbaOptions::Check(std::string* why) const {
                     gradient_tolerance, why) &&
          CheckField(parameter_tolerance >= 0.0, "parameter_tolerance", ">= 0",
                     parameter_tolerance, why) &&
-         CheckField(num_threads >= 1, "num_threads", ">= 1", num_threads, why) &&
+         CheckField(num_threads >= 1, "num_threads", ">= 1", num_threads,
+                    why) &&
          CheckField(initial_trust_region_radius > 0.0,
                     "initial_trust_region_radius", "> 0",
                     initial_trust_region_radius, why) &&
@@ -99,28 +103,31 @@ PbaResult RunPba(const PbaOptions& options,
 
   result.num_inv_dist_raised = problem.num_inv_dist_raised();
   if (result.num_inv_dist_raised > 0) {
-    spdlog::warn("pba: {} inverse distance(s) below min_inv_dist {} raised "
-                 "to it",
-                 result.num_inv_dist_raised, options.min_inv_dist);
+    spdlog::warn(
+        "pba: {} inverse distance(s) below min_inv_dist {} raised "
+        "to it",
+        result.num_inv_dist_raised, options.min_inv_dist);
   }
-  spdlog::info("pba: {} frames, {} points, {} observations; Ceres builds its "
-               "problem structure",
-               result.num_frames, result.num_points, result.num_observations);
+  spdlog::info(
+      "pba: {} frames, {} points, {} observations; Ceres builds its "
+      "problem structure",
+      result.num_frames, result.num_points, result.num_observations);
   IterationProgress progress(options.max_iterations);
-  result.summary = problem.Solve(
-      solve_options, [&](const PhotometricIterationRecord& record,
-                         const PhotometricProblem& current) {
+  result.summary =
+      problem.Solve(solve_options, [&](const PhotometricIterationRecord& record,
+                                       const PhotometricProblem& current) {
         progress.Log(record);
         if (on_iteration) on_iteration(record, current);
       });
   const PhotometricSolveSummary& summary = result.summary;
-  spdlog::info("pba: cost {:.6e} -> {:.6e} in {} iterations ({} successful), "
-               "{:.2f} s: {} ({})",
-               summary.initial_photometric_cost, summary.final_photometric_cost,
-               summary.num_iterations, summary.num_successful_iterations,
-               summary.total_seconds,
-               ceres::TerminationTypeToString(summary.termination_type),
-               summary.message);
+  spdlog::info(
+      "pba: cost {:.6e} -> {:.6e} in {} iterations ({} successful), "
+      "{:.2f} s: {} ({})",
+      summary.initial_photometric_cost, summary.final_photometric_cost,
+      summary.num_iterations, summary.num_successful_iterations,
+      summary.total_seconds,
+      ceres::TerminationTypeToString(summary.termination_type),
+      summary.message);
   if (!summary.IsSolutionUsable()) return result;
 
   for (size_t i = 0; i < map->frames.size(); ++i) {

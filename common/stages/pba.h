@@ -21,15 +21,15 @@ namespace dpba {
 // projected gradient < gradient_tolerance, or when the step is smaller than
 // parameter_tolerance × (|x| + parameter_tolerance).
 struct PbaOptions {
-  int max_iterations = 100;             // LM iterations, >= 1
-  double function_tolerance = 1e-6;     // relative cost change, >= 0
-  double gradient_tolerance = 1e-10;    // max-norm of the gradient, >= 0
-  double parameter_tolerance = 1e-8;    // relative step size, >= 0
-  int num_threads = 1;                  // Jacobian evaluation threads, >= 1
+  int max_iterations = 100;           // LM iterations, >= 1
+  double function_tolerance = 1e-6;   // relative cost change, >= 0
+  double gradient_tolerance = 1e-10;  // max-norm of the gradient, >= 0
+  double parameter_tolerance = 1e-8;  // relative step size, >= 0
+  int num_threads = 1;                // Jacobian evaluation threads, >= 1
   LinearSolver linear_solver = LinearSolver::kSparseSchur;
   SparseLibrary sparse_library = SparseLibrary::kEigen;  // for sparse_schur
   double initial_trust_region_radius = 1e4;  // 1/λ, > 0 (Ceres' default)
-  double min_inv_dist = 1e-6;  // 1/m, lower bound of d_q, > 0
+  double min_inv_dist = 1e-6;                // 1/m, lower bound of d_q, > 0
 
   template <class Visitor>
   void VisitFields(Visitor& v) {

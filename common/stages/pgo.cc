@@ -19,9 +19,8 @@ namespace {
 // [qx qy qz qw | tx ty tz | log s] (Eigen quaternion order), 7-dof tangent.
 constexpr int kSim3BlockSize = 8;
 using Sim3Block = std::array<double, kSim3BlockSize>;
-using Sim3Manifold =
-    ceres::ProductManifold<ceres::EigenQuaternionManifold,
-                           ceres::EuclideanManifold<4>>;
+using Sim3Manifold = ceres::ProductManifold<ceres::EigenQuaternionManifold,
+                                            ceres::EuclideanManifold<4>>;
 
 // PGO is small and cheap: solve it tightly.
 constexpr double kFunctionTolerance = 1e-12;
@@ -134,10 +133,10 @@ std::vector<int64_t> HostIndices(const Map& map) {
   for (size_t p = 0; p < map.points.size(); ++p) {
     hosts[p] = map.FrameIndex(map.points[p].host);
     if (hosts[p] < 0) {
-      throw std::invalid_argument(
-          "RunPoseGraphOptimization: point " +
-          std::to_string(map.points[p].id) + " has unknown host frame " +
-          std::to_string(map.points[p].host));
+      throw std::invalid_argument("RunPoseGraphOptimization: point " +
+                                  std::to_string(map.points[p].id) +
+                                  " has unknown host frame " +
+                                  std::to_string(map.points[p].host));
     }
   }
   return hosts;
@@ -146,8 +145,8 @@ std::vector<int64_t> HostIndices(const Map& map) {
 Sim3Block ToBlock(const Sim3& world_from_cam) {
   const Quat& q = world_from_cam.rotation;
   const Vec3& t = world_from_cam.translation;
-  return {q.x(), q.y(), q.z(), q.w(), t.x(), t.y(), t.z(),
-          std::log(world_from_cam.scale)};
+  return {q.x(), q.y(), q.z(), q.w(),
+          t.x(), t.y(), t.z(), std::log(world_from_cam.scale)};
 }
 
 Sim3 FromBlock(const Sim3Block& block) {
@@ -259,9 +258,9 @@ PgoResult RunPoseGraphOptimization(const PgoOptions& options, Map* map) {
   const auto start = std::chrono::steady_clock::now();
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
-  result.time_s = std::chrono::duration<double>(
-                      std::chrono::steady_clock::now() - start)
-                      .count();
+  result.time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
   result.iterations =
       summary.num_successful_steps + summary.num_unsuccessful_steps;
   result.termination = ceres::TerminationTypeToString(summary.termination_type);

@@ -18,7 +18,7 @@ namespace dpba {
 // rotation in rad, translation in the local units of the frames (the
 // odometry's units), scale as a log-ratio.
 struct PgoOptions {
-  bool enabled = true;      // false when the input map is already corrected
+  bool enabled = true;       // false when the input map is already corrected
   int max_iterations = 100;  // LM iterations, > 0
   int num_threads = 1;       // Ceres threads, > 0
   double odometry_rotation_weight = 1.0;     // 1/rad, > 0
@@ -62,7 +62,7 @@ struct PgoResult {
   double initial_sum_of_squares = 0.0;
   double final_sum_of_squares = 0.0;
   int iterations = 0;
-  double time_s = 0.0;  // wall time of the solve
+  double time_s = 0.0;         // wall time of the solve
   std::string termination;     // Ceres' termination type, e.g. CONVERGENCE
   std::string solver_message;  // Ceres termination message
   // Corrected scale s_i' per entry of map.frames (same order); the first

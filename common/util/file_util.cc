@@ -72,9 +72,9 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
     fd = open(temp_path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
   } while (fd < 0 && errno == EEXIST);
   if (fd < 0) {
-    ThrowInputError(path, 0, "",
-                    std::string("cannot create a temporary file: ") +
-                        std::strerror(errno));
+    ThrowInputError(
+        path, 0, "",
+        std::string("cannot create a temporary file: ") + std::strerror(errno));
   }
   int error = 0;
   for (size_t written = 0; written < content.size() && error == 0;) {
@@ -93,8 +93,8 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
   }
   if (error != 0) {
     unlink(temp_path.c_str());
-    ThrowInputError(path, 0, "", std::string("cannot write: ") +
-                                     std::strerror(error));
+    ThrowInputError(path, 0, "",
+                    std::string("cannot write: ") + std::strerror(error));
   }
 }
 
@@ -121,9 +121,9 @@ void RenameOrThrow(const fs::path& from, const fs::path& to) {
   std::error_code error;
   fs::rename(from, to, error);
   if (error) {
-    ThrowInputError(to.string(), 0, "",
-                    "cannot rename '" + from.string() + "' to it: " +
-                        error.message());
+    ThrowInputError(
+        to.string(), 0, "",
+        "cannot rename '" + from.string() + "' to it: " + error.message());
   }
 }
 
@@ -243,9 +243,8 @@ std::string FormatDouble(double value) {
 
 std::string FormatFixed(double value) {
   char buffer[400];
-  const std::to_chars_result result =
-      std::to_chars(buffer, buffer + sizeof(buffer), value + 0.0,
-                    std::chars_format::fixed);
+  const std::to_chars_result result = std::to_chars(
+      buffer, buffer + sizeof(buffer), value + 0.0, std::chars_format::fixed);
   return std::string(buffer, result.ptr);
 }
 

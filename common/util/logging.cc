@@ -12,8 +12,10 @@ namespace {
 
 bool ParseLevel(const std::string& name, spdlog::level::level_enum* level) {
   static const std::pair<const char*, spdlog::level::level_enum> kLevels[] = {
-      {"trace", spdlog::level::trace}, {"debug", spdlog::level::debug},
-      {"info", spdlog::level::info},   {"warn", spdlog::level::warn},
+      {"trace", spdlog::level::trace},
+      {"debug", spdlog::level::debug},
+      {"info", spdlog::level::info},
+      {"warn", spdlog::level::warn},
       {"error", spdlog::level::err}};
   for (const auto& [level_name, value] : kLevels) {
     if (name == level_name) {

@@ -36,7 +36,7 @@ inline int YamlLine(const YAML::Node& node) {
 // a wrong type, an unknown enum value or a non-finite number.
 template <class T>
 void ReadYamlScalar(const YAML::Node& node, const std::string& file,
-                const std::string& key, T* value) {
+                    const std::string& key, T* value) {
   if (!node.IsScalar()) {
     ThrowInputError(file, YamlLine(node), key, "expected a scalar value");
   }
@@ -51,12 +51,12 @@ void ReadYamlScalar(const YAML::Node& node, const std::string& file,
     try {
       *value = node.as<T>();
     } catch (const YAML::Exception&) {
-      const char* type = std::is_same_v<T, bool>            ? "a boolean"
-                         : std::is_floating_point_v<T>       ? "a number"
-                                                             : "an integer";
-      ThrowInputError(file, YamlLine(node), key,
-                      std::string("expected ") + type + ", got '" +
-                          node.Scalar() + "'");
+      const char* type = std::is_same_v<T, bool>       ? "a boolean"
+                         : std::is_floating_point_v<T> ? "a number"
+                                                       : "an integer";
+      ThrowInputError(
+          file, YamlLine(node), key,
+          std::string("expected ") + type + ", got '" + node.Scalar() + "'");
     }
     if constexpr (std::is_floating_point_v<T>) {
       if (!std::isfinite(*value)) {
@@ -105,7 +105,8 @@ class LoadVisitor {
       field->VisitFields(nested);
       nested.RejectUnknownKeys();
       std::string why;
-      if (!field->Check(&why)) ThrowInputError(file_, YamlLine(child), key, why);
+      if (!field->Check(&why))
+        ThrowInputError(file_, YamlLine(child), key, why);
     } else if constexpr (std::is_same_v<F, std::vector<double>>) {
       if (given_) given_->push_back(key);
       if (!child.IsSequence()) {
@@ -114,7 +115,8 @@ class LoadVisitor {
       field->clear();
       for (size_t i = 0; i < child.size(); ++i) {
         double x = 0.0;
-        ReadYamlScalar(child[i], file_, key + "[" + std::to_string(i) + "]", &x);
+        ReadYamlScalar(child[i], file_, key + "[" + std::to_string(i) + "]",
+                       &x);
         field->push_back(x);
       }
     } else {
@@ -244,17 +246,16 @@ void LoadOptions(const YAML::Node& node, const std::string& file,
                  const std::string& prefix, Options* options,
                  std::vector<std::string>* given_keys = nullptr) {
   if (!node.IsMap()) {
-    ThrowInputError(file, YamlLine(node), prefix,
-                    "expected a mapping");
+    ThrowInputError(file, YamlLine(node), prefix, "expected a mapping");
   }
   options_internal::LoadVisitor visitor(node, file, prefix, given_keys);
   options->VisitFields(visitor);
   visitor.RejectUnknownKeys();
   std::string why;
   if (!options->Check(&why)) {
-    ThrowInputError(file, YamlLine(node),
-                    prefix.empty() ? "config" : prefix.substr(0, prefix.size() - 1),
-                    why);
+    ThrowInputError(
+        file, YamlLine(node),
+        prefix.empty() ? "config" : prefix.substr(0, prefix.size() - 1), why);
   }
 }
 
@@ -301,8 +302,8 @@ template <class T>
 bool CheckField(bool ok, const std::string& key, const std::string& rule,
                 const T& value, std::string* why) {
   if (ok) return true;
-  *why = key + " must be " + rule + ", got " +
-         options_internal::FieldText(value);
+  *why =
+      key + " must be " + rule + ", got " + options_internal::FieldText(value);
   return false;
 }
 
@@ -336,7 +337,8 @@ std::string OptionsMarkdownTable(Options& options) {
   options.VisitFields(visitor);
   const auto escaped = [](const std::string& cell) {
     std::string out;
-    for (char c : cell) out += c == '|' ? std::string("\\|") : std::string(1, c);
+    for (char c : cell)
+      out += c == '|' ? std::string("\\|") : std::string(1, c);
     return out;
   };
   std::string text = "| key | default | meaning |\n| --- | --- | --- |\n";

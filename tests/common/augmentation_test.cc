@@ -88,8 +88,8 @@ Map TwoLapScene() {
   map.camera = TestCamera();
   for (int lap = 0; lap < 2; ++lap) {
     for (int k = 0; k < kFramesPerLap; ++k) {
-      const Vec3 centre = lap == 0 ? Vec3(0.2 * k, 0.0, 0.0)
-                                   : Vec3(0.2 * k + 0.03, 0.02, 0.4);
+      const Vec3 centre =
+          lap == 0 ? Vec3(0.2 * k, 0.0, 0.0) : Vec3(0.2 * k + 0.03, 0.02, 0.4);
       AddFrame(lap * kFramesPerLap + k,
                CamFromWorld(centre, lap == 0 ? 0.0 : 0.03), &map);
     }
@@ -114,8 +114,8 @@ Map TwoLapScene() {
     }
   }
   for (const Point& point : map.points) {
-    const FrameId lap_end = point.host < kFramesPerLap ? kFramesPerLap
-                                                       : 2 * kFramesPerLap;
+    const FrameId lap_end =
+        point.host < kFramesPerLap ? kFramesPerLap : 2 * kFramesPerLap;
     for (FrameId target = point.host + 1;
          target <= point.host + 2 && target < lap_end; ++target) {
       map.observations.push_back({point.id, target});
@@ -258,10 +258,10 @@ TEST(AugmentMap, CandidatePairsFollowLoopsAndTheirNeighbours) {
   EXPECT_TRUE(expected.count({1, 15}));
   EXPECT_TRUE(expected.count({8, 18}));
   EXPECT_TRUE(expected.count({10, 20}));
-  EXPECT_FALSE(expected.count({1, 17}));   // neighbours of both ends
+  EXPECT_FALSE(expected.count({1, 17}));  // neighbours of both ends
   EXPECT_FALSE(expected.count({10, 18}));
-  EXPECT_FALSE(expected.count({3, 5}));    // already joined: not a new edge
-  EXPECT_FALSE(expected.count({3, 15}));   // the loop itself is observed
+  EXPECT_FALSE(expected.count({3, 5}));   // already joined: not a new edge
+  EXPECT_FALSE(expected.count({3, 15}));  // the loop itself is observed
   EXPECT_FALSE(expected.count({0, 20}));
   EXPECT_FALSE(expected.count({6, 17}));
 }
@@ -276,9 +276,9 @@ TEST(AugmentMap, MatchesBruteForceOverCandidatePairs) {
 
   const auto start = std::chrono::steady_clock::now();
   const AugmentationResult result = AugmentMap(options, &map);
-  const double outer_seconds = std::chrono::duration<double>(
-                                   std::chrono::steady_clock::now() - start)
-                                   .count();
+  const double outer_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
 
   const std::vector<ObservationKey> added =
       AddedObservations(map, before.observations.size());
@@ -323,8 +323,8 @@ TEST(AugmentMap, AddsOnlyAcrossCandidatePairsWithoutDuplicates) {
        AddedObservations(map, before.observations.size())) {
     const FrameId host = host_of.at(point);
     EXPECT_NE(host, target);
-    EXPECT_TRUE(candidates.count({std::min(host, target),
-                                  std::max(host, target)}))
+    EXPECT_TRUE(
+        candidates.count({std::min(host, target), std::max(host, target)}))
         << "point " << point << " host " << host << " target " << target;
   }
   std::set<ObservationKey> all;
@@ -409,9 +409,8 @@ TEST(AugmentMap, ObeysTheBoundaryMargin) {
   for (const auto& [host, target] : {FramePair(0, 1), FramePair(1, 0)}) {
     for (double border_distance : {9.0, 11.0}) {
       const double d = border_distance;
-      for (const Vec2& uv_target :
-           {Vec2(d, mid_v), Vec2(right - d, mid_v), Vec2(mid_u, d),
-            Vec2(mid_u, bottom - d)}) {
+      for (const Vec2& uv_target : {Vec2(d, mid_v), Vec2(right - d, mid_v),
+                                    Vec2(mid_u, d), Vec2(mid_u, bottom - d)}) {
         const PointId id = AddPointAt(
             host, WorldPointSeenAt(map, target, uv_target, kDist), &map);
         if (border_distance > 10.0) expected.emplace(id, target);

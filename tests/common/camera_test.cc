@@ -5,9 +5,9 @@
 #include <random>
 #include <vector>
 
-#include <Eigen/Geometry>
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -185,12 +185,11 @@ TEST_P(CameraModels, UnprojectRejectsNonFinitePixel) {
   EXPECT_FALSE(camera.Unproject(Eigen::Vector2d(10.0, INFINITY), &bearing));
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    AllModels, CameraModels,
-    testing::ValuesIn(test_support::kCameraModels),
-    [](const testing::TestParamInfo<CameraModel>& info) {
-      return ToString(info.param);
-    });
+INSTANTIATE_TEST_SUITE_P(AllModels, CameraModels,
+                         testing::ValuesIn(test_support::kCameraModels),
+                         [](const testing::TestParamInfo<CameraModel>& info) {
+                           return ToString(info.param);
+                         });
 
 // OpenCV's camera matrix of a camera.
 cv::Matx33d CameraMatrix(const Camera& camera) {
@@ -341,10 +340,10 @@ TEST(Camera, KannalaBrandtAxisSeriesMatchesClosedForm) {
     const double v_expected =
         static_cast<double>(380.0L * theta_d * y / r + 240.0L);
     Eigen::Vector2d uv;
-    ASSERT_TRUE(camera.Project(Eigen::Vector3d(static_cast<double>(x),
-                                               static_cast<double>(y),
-                                               static_cast<double>(z)),
-                               &uv));
+    ASSERT_TRUE(camera.Project(
+        Eigen::Vector3d(static_cast<double>(x), static_cast<double>(y),
+                        static_cast<double>(z)),
+        &uv));
     EXPECT_NEAR(uv.x(), u_expected, 1e-11) << r_over_z;
     EXPECT_NEAR(uv.y(), v_expected, 1e-11) << r_over_z;
   }
@@ -374,12 +373,10 @@ TEST(Camera, RadTanDomainEndsWhereDistortionFolds) {
   // Pixels beyond the fold radius have no inverse.
   const double rd_max = r_fold * (1.0 - 0.5 * r_fold * r_fold);
   Eigen::Vector3d bearing;
-  EXPECT_TRUE(
-      camera.Unproject(Eigen::Vector2d(320.0 + 300.0 * (rd_max - 1e-3), 240.0),
-                       &bearing));
-  EXPECT_FALSE(
-      camera.Unproject(Eigen::Vector2d(320.0 + 300.0 * (rd_max + 1e-3), 240.0),
-                       &bearing));
+  EXPECT_TRUE(camera.Unproject(
+      Eigen::Vector2d(320.0 + 300.0 * (rd_max - 1e-3), 240.0), &bearing));
+  EXPECT_FALSE(camera.Unproject(
+      Eigen::Vector2d(320.0 + 300.0 * (rd_max + 1e-3), 240.0), &bearing));
 }
 
 TEST(Camera, PrincipalPointUnprojectsToOpticalAxis) {

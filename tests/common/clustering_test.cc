@@ -76,7 +76,8 @@ Map MakeTwoChainMap(int first_length, int second_length) {
 
 // Frames 0..num_frames-1, each hosting one point; an edge {i, j} is an
 // observation of frame i's point in frame j.
-Map MakeGraphMap(int num_frames, const std::vector<std::pair<int, int>>& edges) {
+Map MakeGraphMap(int num_frames,
+                 const std::vector<std::pair<int, int>>& edges) {
   Map map;
   for (int i = 0; i < num_frames; ++i) {
     Frame frame;
@@ -135,7 +136,7 @@ TEST(BalanceBounds, FeasibleIntegerBounds) {
   EXPECT_EQ(b_low, 126);
   EXPECT_EQ(b_high, 154);
   BalanceBounds(40, 3, 0.1, &b_low, &b_high);
-  EXPECT_EQ(b_low, 12);  // floor(12.0)
+  EXPECT_EQ(b_low, 12);   // floor(12.0)
   EXPECT_EQ(b_high, 15);  // ceil(14.67)
   for (int num_frames = 1; num_frames <= 200; ++num_frames) {
     for (int num_clusters = 1; num_clusters <= num_frames; ++num_clusters) {
@@ -272,8 +273,8 @@ TEST(ClusterFrames, MetisGivesAValidConnectedPartition) {
     const ClusteringResult result = ClusterFrames(map, options, 1);
     ExpectValidPartition(result, 120);
     EXPECT_EQ(result.num_iterations, 0);
-    for (int count : CountClusterComponents(graph, result.cluster_of_frame,
-                                            num_clusters)) {
+    for (int count :
+         CountClusterComponents(graph, result.cluster_of_frame, num_clusters)) {
       EXPECT_EQ(count, 1);
     }
     EXPECT_EQ(result.cut_residuals == 0, num_clusters == 1);

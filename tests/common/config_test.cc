@@ -82,8 +82,8 @@ TEST_F(ConfigTest, WrongTypeNamesKey) {
 }
 
 TEST_F(ConfigTest, OutOfRangeValueFailsCheck) {
-  const std::string error = LoadError(
-      "map: m\noutput: o\nevaluation:\n  max_time_difference: -1\n");
+  const std::string error =
+      LoadError("map: m\noutput: o\nevaluation:\n  max_time_difference: -1\n");
   EXPECT_NE(error.find("'evaluation'"), std::string::npos) << error;
   EXPECT_TRUE(
       test_support::NamesFieldAndValue(error, "max_time_difference", -1.0));
@@ -129,9 +129,9 @@ TEST_F(ConfigTest, MissingFileNamesPath) {
 }
 
 TEST_F(ConfigTest, EffectiveConfigLoadsBackUnchanged) {
-  RunConfig config = LoadRunConfig(Write(
-      "map: m\noutput: o\nevaluation:\n  align: se3\n"
-      "  max_time_difference: 0.125\n"));
+  RunConfig config =
+      LoadRunConfig(Write("map: m\noutput: o\nevaluation:\n  align: se3\n"
+                          "  max_time_difference: 0.125\n"));
   const std::string yaml = RunConfigToYaml(config);
   EXPECT_NE(yaml.find("max_time_difference"), std::string::npos);
   EXPECT_NE(yaml.find("level"), std::string::npos);
@@ -147,8 +147,8 @@ TEST(OptionsOverrides, AppliesDottedKeys) {
   RunConfig config;
   config.map = "m";
   config.output = "o";
-  ApplyOverrides({"evaluation.align=se3", "logging.level=warn"},
-                 "command line", &config);
+  ApplyOverrides({"evaluation.align=se3", "logging.level=warn"}, "command line",
+                 &config);
   EXPECT_EQ(config.evaluation.alignment, Alignment::kSE3);
   EXPECT_EQ(config.logging.level, "warn");
 }

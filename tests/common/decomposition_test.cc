@@ -7,12 +7,12 @@
 
 #include <gtest/gtest.h>
 
-#include "common/partition/clustering.h"
 #include "common/geometry/image.h"
 #include "common/map/map.h"
-#include "common/stages/pba.h"
+#include "common/partition/clustering.h"
 #include "common/photometric/photometric_problem.h"
 #include "common/photometric/photometric_residual.h"
+#include "common/stages/pba.h"
 #include "tests/support/tiny_scene.h"
 
 namespace dpba {
@@ -41,8 +41,7 @@ ProblemStructure Figure4Structure() {
 }
 
 TEST(Decompose, Figure4ScopesCopiesAndMultiplicities) {
-  const Decomposition d =
-      Decompose(Figure4Structure(), {0, 0, 1, 1, 1}, 2);
+  const Decomposition d = Decompose(Figure4Structure(), {0, 0, 1, 1, 1}, 2);
   ASSERT_EQ(d.clusters.size(), 2u);
   const ClusterScope& c1 = d.clusters[0];
   const ClusterScope& c2 = d.clusters[1];
@@ -76,8 +75,7 @@ TEST(Decompose, Figure4ScopesCopiesAndMultiplicities) {
 
   // Images: targets only; frame 4 is in no residual.
   EXPECT_EQ(c1.frame_needs_image, (std::vector<bool>{true, true, true}));
-  EXPECT_EQ(c2.frame_needs_image,
-            (std::vector<bool>{true, true, true, false}));
+  EXPECT_EQ(c2.frame_needs_image, (std::vector<bool>{true, true, true, false}));
   // κ = 2 |residuals| / |C^l|.
   EXPECT_DOUBLE_EQ(c1.kappa, 8.0 / 3.0);
   EXPECT_DOUBLE_EQ(c2.kappa, 2.0);
@@ -86,8 +84,7 @@ TEST(Decompose, Figure4ScopesCopiesAndMultiplicities) {
 TEST(Decompose, RejectsInconsistentInput) {
   const ProblemStructure structure = Figure4Structure();
   EXPECT_THROW(Decompose(structure, {0, 0, 1, 1}, 2), std::invalid_argument);
-  EXPECT_THROW(Decompose(structure, {0, 0, 1, 1, 2}, 2),
-               std::invalid_argument);
+  EXPECT_THROW(Decompose(structure, {0, 0, 1, 1, 2}, 2), std::invalid_argument);
   ProblemStructure wrong_host = structure;
   wrong_host.observations[0].host = 1;
   EXPECT_THROW(Decompose(wrong_host, {0, 0, 1, 1, 1}, 2),
@@ -236,9 +233,9 @@ TEST_F(DecomposeTinyScene, OneClusterIsTheWholeProblem) {
   EXPECT_EQ(data.inv_dist, central_->inv_dist);
   ASSERT_EQ(data.patches.size(), central_->patches.size());
   for (size_t q = 0; q < data.patches.size(); ++q) {
-    EXPECT_EQ(std::memcmp(&data.patches[q], &central_->patches[q],
-                          sizeof(HostPatch)),
-              0);
+    EXPECT_EQ(
+        std::memcmp(&data.patches[q], &central_->patches[q], sizeof(HostPatch)),
+        0);
   }
   ASSERT_EQ(data.observations.size(), central_->observations.size());
   for (size_t n = 0; n < data.observations.size(); ++n) {

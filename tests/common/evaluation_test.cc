@@ -271,8 +271,8 @@ TEST(AteOptions, CheckRejectsNonPositiveTimeDifference) {
 
 TEST(Alignment, StringRoundTrip) {
   for (Alignment alignment : {Alignment::kSim3, Alignment::kSE3}) {
-    Alignment parsed = alignment == Alignment::kSim3 ? Alignment::kSE3
-                                                     : Alignment::kSim3;
+    Alignment parsed =
+        alignment == Alignment::kSim3 ? Alignment::kSE3 : Alignment::kSim3;
     ASSERT_TRUE(FromString(ToString(alignment), &parsed));
     EXPECT_EQ(parsed, alignment);
   }

@@ -74,10 +74,10 @@ TEST(Image, InterpolateAtIntegerPositionsEqualsPixelAndGradient) {
     for (int x = 1; x <= 21; ++x) {
       const Eigen::Vector3f value = image.Interpolate(x, y);
       EXPECT_EQ(value[0], mat.at<uint8_t>(y, x));
-      EXPECT_EQ(value[1], 0.5f * (mat.at<uint8_t>(y, x + 1) -
-                                  mat.at<uint8_t>(y, x - 1)));
-      EXPECT_EQ(value[2], 0.5f * (mat.at<uint8_t>(y + 1, x) -
-                                  mat.at<uint8_t>(y - 1, x)));
+      EXPECT_EQ(value[1],
+                0.5f * (mat.at<uint8_t>(y, x + 1) - mat.at<uint8_t>(y, x - 1)));
+      EXPECT_EQ(value[2],
+                0.5f * (mat.at<uint8_t>(y + 1, x) - mat.at<uint8_t>(y - 1, x)));
     }
   }
 }
@@ -120,7 +120,9 @@ TEST(Image, InterpolateIntensityEqualsInterpolate) {
     std::uniform_real_distribution<double> u_dist(1.0, width - 2.0);
     std::uniform_real_distribution<double> v_dist(1.0, height - 2.0);
     std::vector<std::pair<double, double>> positions = {
-        {1.0, 1.0}, {width - 2.0, height - 2.0}, {1.0, height - 2.0},
+        {1.0, 1.0},
+        {width - 2.0, height - 2.0},
+        {1.0, height - 2.0},
         {width - 2.0, 1.0}};
     for (int i = 0; i < 300; ++i) {
       positions.emplace_back(u_dist(rng), v_dist(rng));

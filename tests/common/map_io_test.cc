@@ -69,9 +69,9 @@ Map MakeMap(CameraModel model) {
                 {42, 11, Vec2(31.25, 17.0625), 2.5},
                 {8, 5, Vec2(1e-3, 40.1), 1e-5}};
   map.observations = {{100, 2}, {100, 11}, {3, 7}, {42, 5}, {8, 7}, {8, 2}};
-  map.loops = {{7, 11, Sim3(Quat(0.99996, 0, 0, 0.0087),
-                            Vec3(0.03, -0.01, 0.2), 1.02)},
-               {2, 5, std::nullopt}};
+  map.loops = {
+      {7, 11, Sim3(Quat(0.99996, 0, 0, 0.0087), Vec3(0.03, -0.01, 0.2), 1.02)},
+      {2, 5, std::nullopt}};
   map.groundtruth = {{100.0, random_pose()}, {100.25, random_pose()}};
   map.RebuildIndex();
   return map;
@@ -222,7 +222,8 @@ TEST(MapIo, WritesOptionalFilesOnlyWhenNonEmpty) {
   WriteMap(map, dir.File("map"), &images);
   EXPECT_FALSE(fs::exists(dir.path() / "map/loops.csv"));
   EXPECT_FALSE(fs::exists(dir.path() / "map/groundtruth.tum"));
-  EXPECT_EQ(ReadText(dir.File("map/map.yaml")).find("loops"), std::string::npos);
+  EXPECT_EQ(ReadText(dir.File("map/map.yaml")).find("loops"),
+            std::string::npos);
   ExpectSameMap(map, ReadMap(dir.File("map")));
 }
 

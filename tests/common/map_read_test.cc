@@ -30,19 +30,19 @@ constexpr char kTempPrefix[] = "dpba_map_read_test";
 // Line numbers are 1-based, as in the error messages.
 void WriteBaseMap(const fs::path& dir) {
   WriteText(dir / "map.yaml",
-            "format: dpba-map\n"                              // 1
-            "version: 1\n"                                    // 2
-            "camera:\n"                                       // 3
-            "  model: radtan\n"                               // 4
-            "  width: 64\n"                                   // 5
-            "  height: 48\n"                                  // 6
-            "  intrinsics: [50.0, 51.0, 31.5, 23.5]\n"        // 7
-            "  distortion: [-0.1, 0.01, 0.001, -0.002]\n"     // 8
-            "frames: frames.csv\n"                            // 9
-            "points: points.csv\n"                            // 10
-            "observations: observations.csv\n"                // 11
-            "loops: loops.csv\n"                              // 12
-            "groundtruth: groundtruth.tum\n");                // 13
+            "format: dpba-map\n"                           // 1
+            "version: 1\n"                                 // 2
+            "camera:\n"                                    // 3
+            "  model: radtan\n"                            // 4
+            "  width: 64\n"                                // 5
+            "  height: 48\n"                               // 6
+            "  intrinsics: [50.0, 51.0, 31.5, 23.5]\n"     // 7
+            "  distortion: [-0.1, 0.01, 0.001, -0.002]\n"  // 8
+            "frames: frames.csv\n"                         // 9
+            "points: points.csv\n"                         // 10
+            "observations: observations.csv\n"             // 11
+            "loops: loops.csv\n"                           // 12
+            "groundtruth: groundtruth.tum\n");             // 13
   WriteText(dir / "frames.csv",
             "id,timestamp,image,tx,ty,tz,qx,qy,qz,qw,a,b\n"
             "4,10.0,images/4.png,0,0,0,0,0,0,1,0,0\n"
@@ -360,8 +360,7 @@ INSTANTIATE_TEST_SUITE_P(
                       "inv_dist"},
         MalformedCase{"PointsInvDistNegative", kP, 3, "3,1,40.5,30,-0.25", 3,
                       "inv_dist"},
-        MalformedCase{"PointsUOutsideImage", kP, 3, "3,1,63.5,30,0.25", 3,
-                      "u"},
+        MalformedCase{"PointsUOutsideImage", kP, 3, "3,1,63.5,30,0.25", 3, "u"},
         MalformedCase{"PointsVOutsideImage", kP, 3, "3,1,40.5,-0.5,0.25", 3,
                       "v"},
         // observations.csv
@@ -384,8 +383,8 @@ INSTANTIATE_TEST_SUITE_P(
         MalformedCase{"LoopsSameFrame", kL, 3, "9,9,,,,,,,,", 3, "b"},
         MalformedCase{"LoopsScaleZero", kL, 2, "4,9,0.2,0,0.05,0,0,0,1,0", 2,
                       "s"},
-        MalformedCase{"LoopsScaleNegative", kL, 2,
-                      "4,9,0.2,0,0.05,0,0,0,1,-1", 2, "s"},
+        MalformedCase{"LoopsScaleNegative", kL, 2, "4,9,0.2,0,0.05,0,0,0,1,-1",
+                      2, "s"},
         MalformedCase{"LoopsPartialMeasurement", kL, 3, "1,9,0.1,,,,,,,", 3,
                       "ty"},
         MalformedCase{"LoopsMissingColumn", kL, 2, "4,9,0.2,0,0.05,0,0,0,1", 2,
@@ -411,8 +410,8 @@ INSTANTIATE_TEST_SUITE_P(
                       "camera.model"},
         MalformedCase{"YamlWrongDistortionCount", kY, 8, "  distortion: [0.1]",
                       8, "camera.distortion"},
-        MalformedCase{"YamlPinholeWithDistortion", kY, 4, "  model: pinhole",
-                      8, "camera.distortion"},
+        MalformedCase{"YamlPinholeWithDistortion", kY, 4, "  model: pinhole", 8,
+                      "camera.distortion"},
         MalformedCase{"YamlWrongIntrinsicsCount", kY, 7,
                       "  intrinsics: [50.0, 51.0, 31.5]", 7,
                       "camera.intrinsics"},

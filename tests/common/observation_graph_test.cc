@@ -26,8 +26,8 @@ Map MakeMap() {
     point.inv_dist_host = 1.0;
     map.points.push_back(point);
   }
-  map.observations = {{100, 11}, {100, 12}, {100, 14}, {101, 10},
-                      {101, 12}, {103, 14}};
+  map.observations = {{100, 11}, {100, 12}, {100, 14},
+                      {101, 10}, {101, 12}, {103, 14}};
   map.RebuildIndex();
   return map;
 }
@@ -92,8 +92,9 @@ TEST(ObservationGraph, UnknownIdsAreErrorsNamingThem) {
     ObservationGraph graph(map);
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("observation 6 (point 100, target 99)"),
-              std::string::npos)
+    EXPECT_NE(
+        std::string(e.what()).find("observation 6 (point 100, target 99)"),
+        std::string::npos)
         << e.what();
   }
   map = MakeMap();
@@ -103,8 +104,9 @@ TEST(ObservationGraph, UnknownIdsAreErrorsNamingThem) {
     ObservationGraph graph(map);
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("point 102 names unknown host frame 77"),
-              std::string::npos)
+    EXPECT_NE(
+        std::string(e.what()).find("point 102 names unknown host frame 77"),
+        std::string::npos)
         << e.what();
   }
 }

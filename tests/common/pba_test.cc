@@ -7,11 +7,11 @@
 
 #include <gtest/gtest.h>
 
-#include "common/stages/augmentation.h"
-#include "common/map/evaluation.h"
 #include "common/geometry/geometry.h"
 #include "common/geometry/image.h"
+#include "common/map/evaluation.h"
 #include "common/map/map.h"
+#include "common/stages/augmentation.h"
 #include "tests/support/check_message.h"
 #include "tests/support/tiny_scene.h"
 #include "tools/synth/scene_generator.h"
@@ -80,8 +80,8 @@ Rpe ComputeRpe(const Map& map, const std::vector<SE3>& cam_from_world_true,
                     map.frames[k].cam_from_world.Inverse();
     const SE3 rel_true =
         cam_from_world_true[k + 1] * cam_from_world_true[k].Inverse();
-    rpe.rotation += LogSO3(rel.rotation * rel_true.rotation.conjugate())
-                        .squaredNorm();
+    rpe.rotation +=
+        LogSO3(rel.rotation * rel_true.rotation.conjugate()).squaredNorm();
     rpe.translation +=
         (scale * rel.translation - rel_true.translation).squaredNorm();
   }
@@ -118,8 +118,8 @@ TEST(Pba, ConvergesFromPerturbedGroundTruth) {
   ASSERT_GT(AugmentMap(AugmentationOptions(), &map).num_added, 0);
   double scale = 1.0;
   const double ate_before = Ate(map, &scale);
-  const Rpe rpe_before = ComputeRpe(map, scene.synthetic.cam_from_world_true,
-                                    scale);
+  const Rpe rpe_before =
+      ComputeRpe(map, scene.synthetic.cam_from_world_true, scale);
 
   const PbaResult result =
       RunPba(PbaOptions(), PhotometricOptions(), scene.images, &map);
@@ -162,8 +162,7 @@ TEST(Pba, LowersCostAndRpeFromOdometryInit) {
   EXPECT_LT(rpe_after.translation,
             kOdometryTranslationRpeRatio * rpe_before.translation)
       << rpe_before.translation << " -> " << rpe_after.translation;
-  EXPECT_LT(rpe_after.rotation,
-            kOdometryRotationRpeRatio * rpe_before.rotation)
+  EXPECT_LT(rpe_after.rotation, kOdometryRotationRpeRatio * rpe_before.rotation)
       << rpe_before.rotation << " -> " << rpe_after.rotation;
 }
 
@@ -173,15 +172,15 @@ TEST(Pba, CallbackSeesEveryIterationAtItsState) {
   PbaOptions options;
   options.max_iterations = 4;
   std::vector<PhotometricIterationRecord> seen;
-  const PbaResult result = RunPba(
-      options, PhotometricOptions(), scene.images, &map,
-      [&seen](const PhotometricIterationRecord& record,
-              const PhotometricProblem& problem) {
-        seen.push_back(record);
-        const double cost = problem.EvaluateCost().Total();
-        EXPECT_NEAR(cost, record.cost, kStateCostRelTol * record.cost)
-            << "iteration " << record.iteration;
-      });
+  const PbaResult result =
+      RunPba(options, PhotometricOptions(), scene.images, &map,
+             [&seen](const PhotometricIterationRecord& record,
+                     const PhotometricProblem& problem) {
+               seen.push_back(record);
+               const double cost = problem.EvaluateCost().Total();
+               EXPECT_NEAR(cost, record.cost, kStateCostRelTol * record.cost)
+                   << "iteration " << record.iteration;
+             });
   const PhotometricSolveSummary& summary = result.summary;
   ASSERT_EQ(seen.size(), summary.iterations.size());
   EXPECT_EQ(summary.num_iterations, options.max_iterations);

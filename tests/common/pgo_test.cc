@@ -66,8 +66,8 @@ Scene MakeTwoLapScene(const SceneOptions& options, uint32_t seed) {
 
   Scene scene;
   Map& map = scene.map;
-  map.camera = Camera(CameraModel::kPinhole, 640, 480,
-                      {400.0, 400.0, 319.5, 239.5}, {});
+  map.camera =
+      Camera(CameraModel::kPinhole, 640, 480, {400.0, 400.0, 319.5, 239.5}, {});
   const int num_frames = 2 * options.frames_per_lap;
 
   std::vector<SE3> world_from_cam_true(num_frames);
@@ -94,8 +94,7 @@ Scene MakeTwoLapScene(const SceneOptions& options, uint32_t seed) {
     const SE3 k_from_next_odom(
         k_from_next.rotation *
             ExpSO3(options.rotation_drift + noise3(options.rotation_noise)),
-        sigma[k] * k_from_next.translation +
-            noise3(options.translation_noise));
+        sigma[k] * k_from_next.translation + noise3(options.translation_noise));
     world_from_cam_odom[k + 1] = world_from_cam_odom[k] * k_from_next_odom;
     sigma[k + 1] = sigma[k] * (1.0 + options.scale_drift);
   }
@@ -111,8 +110,8 @@ Scene MakeTwoLapScene(const SceneOptions& options, uint32_t seed) {
       Point point;
       point.id = static_cast<PointId>(map.points.size());
       point.host = frame.id;
-      point.uv_host = Vec2(20.0 + 600.0 * uniform(rng),
-                           20.0 + 440.0 * uniform(rng));
+      point.uv_host =
+          Vec2(20.0 + 600.0 * uniform(rng), 20.0 + 440.0 * uniform(rng));
       const double distance = 2.0 + 4.0 * uniform(rng);  // m
       point.inv_dist_host = 1.0 / (sigma[k] * distance);
       Vec3 bearing;
@@ -218,8 +217,7 @@ TEST(PoseGraphOptimization, RescalesHostedPointsWithTheirFrame) {
     const double scale = result.scale_per_frame[host];
     max_scale_change = std::max(max_scale_change, std::abs(scale - 1.0));
     // d <- d / s_i'.
-    EXPECT_NEAR(point.inv_dist_host * scale,
-                before.points[p].inv_dist_host,
+    EXPECT_NEAR(point.inv_dist_host * scale, before.points[p].inv_dist_host,
                 kIdentityRelTol * before.points[p].inv_dist_host);
     // The point's distance to its host camera, in metres of the aligned
     // corrected map, matches the true one: local geometry follows the
@@ -228,8 +226,8 @@ TEST(PoseGraphOptimization, RescalesHostedPointsWithTheirFrame) {
         scene.map.frames[host].cam_from_world.Inverse().translation;
     const double distance = groundtruth_from_estimate.scale *
                             (PointWorld(scene.map, point) - center).norm();
-    const Vec3 center_true = scene.groundtruth[(point.host - 100) / 3]
-                                 .world_from_cam.translation;
+    const Vec3 center_true =
+        scene.groundtruth[(point.host - 100) / 3].world_from_cam.translation;
     const double distance_true =
         (scene.point_world_true[p] - center_true).norm();
     EXPECT_NEAR(distance, distance_true, kPointDistanceRelTol * distance_true)
@@ -245,9 +243,9 @@ TEST(PoseGraphOptimization, KeepsFirstFrameFixed) {
   const SE3 cam_from_world = scene.map.frames[first].cam_from_world;
   const PgoResult result = RunPoseGraphOptimization(PgoOptions(), &scene.map);
   ASSERT_TRUE(result.ran) << result.skipped_reason;
-  EXPECT_LE(PoseDistance(scene.map.frames[first].cam_from_world,
-                         cam_from_world),
-            kIdentityRelTol);
+  EXPECT_LE(
+      PoseDistance(scene.map.frames[first].cam_from_world, cam_from_world),
+      kIdentityRelTol);
   EXPECT_NEAR(result.scale_per_frame[first], 1.0, kIdentityRelTol);
 }
 

@@ -46,9 +46,9 @@ TEST(EvaluatePhotometricCost, CountsInvalidPixels) {
   // Point 0 sits on the host image border: 3 of its pixels are invalid.
   std::vector<HostPatch> patches = scene.patches;
   patches[0] = MakeHostPatch(scene.camera, scene.images[0], Vec2(1.0, 100.0));
-  const PhotometricCostSummary summary = EvaluatePhotometricCost(
-      scene.camera, scene.image_ptrs, frames, patches, scene.inv_dist,
-      scene.observations, options, 2);
+  const PhotometricCostSummary summary =
+      EvaluatePhotometricCost(scene.camera, scene.image_ptrs, frames, patches,
+                              scene.inv_dist, scene.observations, options, 2);
   int64_t expected_valid = 0;
   int64_t expected_out = 0;
   int64_t expected_behind = 0;
@@ -58,10 +58,9 @@ TEST(EvaluatePhotometricCost, CountsInvalidPixels) {
       Vec2 uv;
       if (!(patch.valid_mask & (1u << k))) {
         ++expected_out;
-      } else if (!ReferenceProjection(scene, frames[obs.host],
-                                      frames[obs.target],
-                                      scene.inv_dist[obs.point], patch, k,
-                                      &uv)) {
+      } else if (!ReferenceProjection(
+                     scene, frames[obs.host], frames[obs.target],
+                     scene.inv_dist[obs.point], patch, k, &uv)) {
         ++expected_behind;
       } else if (!scene.camera.IsInImage(uv, options.target_margin_px)) {
         ++expected_out;
@@ -194,10 +193,9 @@ TEST(EvaluatePhotometricCost, WeightsScaleCostLinearly) {
 TEST(EvaluatePhotometricCost, RejectsBadIndices) {
   const Scene& scene = GetScene(CameraModel::kPinhole);
   std::vector<PhotometricObservation> observations = {{0, 0, kNumFrames, 1.0}};
-  EXPECT_THROW(EvaluatePhotometricCost(scene.camera, scene.image_ptrs,
-                                       scene.frames, scene.patches,
-                                       scene.inv_dist, observations,
-                                       PhotometricOptions()),
+  EXPECT_THROW(EvaluatePhotometricCost(
+                   scene.camera, scene.image_ptrs, scene.frames, scene.patches,
+                   scene.inv_dist, observations, PhotometricOptions()),
                std::invalid_argument);
 }
 
@@ -235,7 +233,6 @@ TEST(HuberNorm, IsQuadraticThenLinear) {
   EXPECT_DOUBLE_EQ(HuberNorm(-5.0, gamma), 25.0);
   EXPECT_DOUBLE_EQ(HuberNorm(-8.0, gamma), 2.0 * 5.0 * 8.0 - 25.0);
 }
-
 
 }  // namespace
 }  // namespace dpba

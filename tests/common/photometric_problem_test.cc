@@ -2,20 +2,20 @@
 
 #include <algorithm>
 #include <cmath>
-#include <string>
 #include <memory>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <ceres/manifold.h>
 #include <ceres/sized_cost_function.h>
 #include <gtest/gtest.h>
 
-#include "common/photometric/frame_manifold.h"
 #include "common/geometry/geometry.h"
 #include "common/geometry/image.h"
-#include "common/stages/pba.h"
+#include "common/photometric/frame_manifold.h"
 #include "common/photometric/photometric_residual.h"
+#include "common/stages/pba.h"
 #include "tests/support/tiny_scene.h"
 
 namespace dpba {
@@ -154,8 +154,8 @@ TEST(PhotometricProblem, WeightedPenalisedCostMatchesTermsByHand) {
   PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
                              1e-6);
 
-  const double photometric = PhotometricByHand(
-      reference, reference.data.frames, reference.data.inv_dist);
+  const double photometric = PhotometricByHand(reference, reference.data.frames,
+                                               reference.data.inv_dist);
   const double penalty =
       PenaltyByHand(reference.data.penalties, reference.data.frames);
   ASSERT_GT(penalty, 1e-3 * photometric);  // far above the tolerance
@@ -231,12 +231,11 @@ TEST(PhotometricProblem, PenaltyJacobianMatchesAutodiff) {
   penalty.global =
       Perturb(ToFrameParameters(SE3(), 0.1, 2.0), 0.3, 0.5, 1.0, &rng);
   penalty.rho = {3.0, 5.0, 7.0, 11.0};
-  const FrameParameters x =
-      Perturb(penalty.global, 0.2, 0.3, 1.0, &rng);
-  std::unique_ptr<ceres::CostFunction> analytic(
-      CreateFramePenaltyCostFunction(&penalty, PhotometricJacobians::kAnalytic));
-  std::unique_ptr<ceres::CostFunction> autodiff(
-      CreateFramePenaltyCostFunction(&penalty, PhotometricJacobians::kAutodiff));
+  const FrameParameters x = Perturb(penalty.global, 0.2, 0.3, 1.0, &rng);
+  std::unique_ptr<ceres::CostFunction> analytic(CreateFramePenaltyCostFunction(
+      &penalty, PhotometricJacobians::kAnalytic));
+  std::unique_ptr<ceres::CostFunction> autodiff(CreateFramePenaltyCostFunction(
+      &penalty, PhotometricJacobians::kAutodiff));
   const double* parameters[] = {x.data()};
   double r_analytic[kPenaltyResiduals], r_autodiff[kPenaltyResiduals];
   double J_analytic[kPenaltyResiduals * kFrameAmbientSize];
@@ -283,8 +282,8 @@ TEST(PhotometricProblem, StopsAfterMaxSuccessfulIterations) {
   options.max_iterations = 10;
 
   // Without the limit more than 2 steps succeed from this state.
-  PhotometricProblem unlimited(subset.data, subset.images,
-                               PhotometricOptions(), 1e-6);
+  PhotometricProblem unlimited(subset.data, subset.images, PhotometricOptions(),
+                               1e-6);
   ASSERT_GT(unlimited.Solve(options).num_successful_iterations, 2);
 
   PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
@@ -310,8 +309,8 @@ TEST(PhotometricProblem, HonoursInitialTrustRegionRadius) {
   Subset subset = MakeSubset(0, 10);
   MakeLocalProblem(&subset, 4);
   for (double radius : {1e4, 1e2}) {
-    PhotometricProblem problem(subset.data, subset.images,
-                               PhotometricOptions(), 1e-6);
+    PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
+                               1e-6);
     PhotometricSolveOptions options;
     options.max_iterations = 1;
     options.initial_trust_region_radius = radius;
@@ -430,8 +429,8 @@ class UnitResidualCost final
     const std::vector<int32_t>& sizes = parameter_block_sizes();
     for (size_t block = 0; block < sizes.size(); ++block) {
       if (jacobians[block] == nullptr) continue;
-      std::fill(jacobians[block], jacobians[block] + kPatternSize * sizes[block],
-                0.0);
+      std::fill(jacobians[block],
+                jacobians[block] + kPatternSize * sizes[block], 0.0);
     }
     return true;
   }
@@ -459,9 +458,9 @@ TEST(PhotometricProblem, ReplacementCostFunctionsServeEveryObservation) {
 
   PhotometricOptions autodiff;
   autodiff.jacobians = PhotometricJacobians::kAutodiff;
-  EXPECT_THROW(PhotometricProblem(subset.data, subset.images, autodiff, 1e-6,
-                                  make_cost),
-               std::invalid_argument);
+  EXPECT_THROW(
+      PhotometricProblem(subset.data, subset.images, autodiff, 1e-6, make_cost),
+      std::invalid_argument);
 }
 
 // A residual whose evaluation always fails, so that Ceres' solve fails.
@@ -478,11 +477,10 @@ TEST(PhotometricProblem, FailedSolveIsNotUsableAndKeepsTheStart) {
   Subset subset = MakeSubset(2, 6);
   subset.data.penalties.clear();
   const std::vector<FrameParameters> start = subset.data.frames;
-  PhotometricProblem problem(
-      subset.data, subset.images, PhotometricOptions(), 1e-6,
-      [](const PhotometricObservation&) {
-        return std::make_unique<FailingCost>();
-      });
+  PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
+                             1e-6, [](const PhotometricObservation&) {
+                               return std::make_unique<FailingCost>();
+                             });
   PhotometricSolveOptions options;
   options.max_iterations = 3;
   const PhotometricSolveSummary summary = problem.Solve(options);
@@ -509,8 +507,7 @@ TEST(PhotometricProblem, FinalCostIsTheCostOfTheStateKept) {
   const PhotometricSolveSummary summary = problem.Solve(options);
   ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
   const PhotometricCost kept = problem.EvaluateCost();
-  ExpectRelNear(summary.final_photometric_cost, kept.photometric,
-                kCostRelTol);
+  ExpectRelNear(summary.final_photometric_cost, kept.photometric, kCostRelTol);
   ExpectRelNear(summary.final_penalty_cost, kept.penalty, kCostRelTol);
   ExpectRelNear(summary.iterations.back().cost, kept.Total(), kCostRelTol);
 }

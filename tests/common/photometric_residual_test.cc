@@ -68,10 +68,10 @@ TEST(FrameManifold, PlusMatchesProductManifoldWithHalfAngleTangent) {
   const FrameManifold frame_manifold;
   const TrueFrameManifold true_manifold;
   for (int trial = 0; trial < 20; ++trial) {
-    const FrameParameters x = ToFrameParameters(
-        SE3(ExpSO3(Vec3(unit(rng), unit(rng), unit(rng))),
-            Vec3(unit(rng), unit(rng), unit(rng))),
-        unit(rng), 10.0 * unit(rng));
+    const FrameParameters x =
+        ToFrameParameters(SE3(ExpSO3(Vec3(unit(rng), unit(rng), unit(rng))),
+                              Vec3(unit(rng), unit(rng), unit(rng))),
+                          unit(rng), 10.0 * unit(rng));
     double delta[8];
     for (double& value : delta) value = 0.3 * unit(rng);
     double delta_ceres[8];
@@ -277,13 +277,13 @@ TEST(PhotometricCostFunction, JacobianMatchesNumericGeometry) {
           const double f = analytic.residuals[k] / std::sqrt(weight);
           const double s = std::abs(f) <= gamma ? 1.0 : gamma / std::abs(f);
           numeric(k, v) = std::sqrt(weight) * s *
-                          Eigen::RowVector2d(I[1], I[2]).dot(
-                              (uv_plus[k] - uv_minus[k]) / (2.0 * step));
+                          Eigen::RowVector2d(I[1], I[2])
+                              .dot((uv_plus[k] - uv_minus[k]) / (2.0 * step));
         }
       }
       for (int k = 0; k < kPatternSize; ++k) {
-        worst = std::max(worst, RowRelativeError(TangentRow(analytic, k),
-                                                 numeric.row(k)));
+        worst = std::max(
+            worst, RowRelativeError(TangentRow(analytic, k), numeric.row(k)));
       }
     }
     EXPECT_LT(worst, kGeometryJacobianRelTol);
@@ -312,9 +312,8 @@ TEST(PhotometricCostFunction, JacobianMatchesNumericDifferentiation) {
       const FrameParameters& host = frames[obs.host];
       const FrameParameters& target = frames[obs.target];
       const double d = inv_dist[obs.point];
-      const PhotometricTarget target_data(&scene.camera,
-                                          scene.image_ptrs[obs.target],
-                                          options);
+      const PhotometricTarget target_data(
+          &scene.camera, scene.image_ptrs[obs.target], options);
       const PhotometricCostFunction cost(&patch, &target_data, 1.0);
       const BlockEvaluation analytic = EvaluateBlock(cost, host, target, d);
       for (int k = 0; k < kPatternSize; ++k) {
@@ -386,9 +385,8 @@ TEST(PhotometricCostFunction, MatchesAutoDiff) {
     int num_valid_rows = 0;
     for (const PhotometricObservation& obs : scene.observations) {
       const double weight = 0.5;
-      const PhotometricTarget target_data(&scene.camera,
-                                          scene.image_ptrs[obs.target],
-                                          options);
+      const PhotometricTarget target_data(
+          &scene.camera, scene.image_ptrs[obs.target], options);
       const PhotometricCostFunction analytic_cost(&scene.patches[obs.point],
                                                   &target_data, weight);
       const std::unique_ptr<ceres::CostFunction> autodiff_cost(
@@ -452,12 +450,12 @@ TEST(PhotometricCostFunction, InvalidPixelsAreZeroAndCounted) {
       const FrameParameters& host = scene.frames[obs.host];
       const double d = scene.inv_dist[obs.point];
       const HostPatch& patch = scene.patches[obs.point];
-      const PhotometricTarget analytic_target(
-          &scene.camera, scene.image_ptrs[obs.target], options,
-          &analytic_stats);
-      const PhotometricTarget autodiff_target(
-          &scene.camera, scene.image_ptrs[obs.target], options,
-          &autodiff_stats);
+      const PhotometricTarget analytic_target(&scene.camera,
+                                              scene.image_ptrs[obs.target],
+                                              options, &analytic_stats);
+      const PhotometricTarget autodiff_target(&scene.camera,
+                                              scene.image_ptrs[obs.target],
+                                              options, &autodiff_stats);
       const PhotometricCostFunction analytic_cost(&patch, &analytic_target,
                                                   1.0);
       const std::unique_ptr<ceres::CostFunction> autodiff_cost(
@@ -573,7 +571,6 @@ TEST(PhotometricCostFunction, LevenbergMarquardtLowersCostWithBothJacobians) {
   }
   EXPECT_NEAR(final_costs[0], final_costs[1], 0.05 * final_costs[0]);
 }
-
 
 }  // namespace
 }  // namespace dpba

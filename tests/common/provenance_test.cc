@@ -25,7 +25,8 @@ class Provenance : public ::testing::Test {
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     // Two frames, one point seen from the other frame.
-    map_.camera = Camera(CameraModel::kPinhole, 32, 24, {30.0, 30.0, 15.5, 11.5}, {});
+    map_.camera =
+        Camera(CameraModel::kPinhole, 32, 24, {30.0, 30.0, 15.5, 11.5}, {});
     for (int i = 0; i < 2; ++i) {
       Frame frame;
       frame.id = i;

@@ -67,11 +67,11 @@ TEST(ConfigReference, HelpListsEveryKeyWithItsDefault) {
 class RunConfigOverrides : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::path(::testing::TempDir()) /
-           ("config_reference_test_" +
-            std::string(::testing::UnitTest::GetInstance()
-                            ->current_test_info()
-                            ->name()));
+    dir_ =
+        fs::path(::testing::TempDir()) /
+        ("config_reference_test_" +
+         std::string(
+             ::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::create_directories(dir_ / "cfg");
     config_ = (dir_ / "cfg" / "config.yaml").string();
     std::ofstream(config_) << "map: m\noutput: o\npba:\n  max_iterations: 5\n";

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -15,12 +15,12 @@
 
 #include <gtest/gtest.h>
 
-#include "common/stages/augmentation.h"
-#include "common/map/map.h"
 #include "common/geometry/image.h"
+#include "common/map/map.h"
 #include "common/map/map_io.h"
-#include "common/stages/pgo.h"
 #include "common/map/trajectory.h"
+#include "common/stages/augmentation.h"
+#include "common/stages/pgo.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/tiny_scene.h"
 #include "tools/synth/scene_generator.h"
@@ -69,18 +69,17 @@ void ReadPointsPly(const fs::path& path, std::vector<PlyVertex>* vertices) {
       properties.push_back(line);
     }
   }
-  ASSERT_EQ(properties,
-            (std::vector<std::string>{"property float x", "property float y",
-                                      "property float z", "property uchar red",
-                                      "property uchar green",
-                                      "property uchar blue"}));
+  ASSERT_EQ(properties, (std::vector<std::string>{
+                            "property float x", "property float y",
+                            "property float z", "property uchar red",
+                            "property uchar green", "property uchar blue"}));
   constexpr size_t kVertexBytes = 3 * 4 + 3;
   const size_t body = end + kEnd.size();
   ASSERT_EQ(bytes.size() - body, static_cast<size_t>(count) * kVertexBytes);
   vertices->clear();
   for (int64_t n = 0; n < count; ++n) {
-    const auto* v =
-        reinterpret_cast<const uint8_t*>(bytes.data() + body + n * kVertexBytes);
+    const auto* v = reinterpret_cast<const uint8_t*>(bytes.data() + body +
+                                                     n * kVertexBytes);
     PlyVertex vertex;
     for (int k = 0; k < 3; ++k) {
       const uint32_t bits = uint32_t{v[4 * k]} | uint32_t{v[4 * k + 1]} << 8 |
@@ -235,8 +234,8 @@ TEST(PipelineAugmentation, AddsOnlyAcrossLoopCandidatesWithinMarginAndScale) {
   ASSERT_TRUE(RunPoseGraphOptimization(PgoOptions{}, &map).ran);
   const std::vector<std::pair<FrameId, FrameId>> candidates =
       AugmentationCandidatePairs(map);
-  const std::set<std::pair<FrameId, FrameId>> candidate_set(
-      candidates.begin(), candidates.end());
+  const std::set<std::pair<FrameId, FrameId>> candidate_set(candidates.begin(),
+                                                            candidates.end());
   const size_t before = map.observations.size();
   const AugmentationOptions options;
   const AugmentationResult result = AugmentMap(options, &map);
@@ -245,15 +244,16 @@ TEST(PipelineAugmentation, AddsOnlyAcrossLoopCandidatesWithinMarginAndScale) {
   for (size_t k = before; k < map.observations.size(); ++k) {
     const Observation& observation = map.observations[k];
     const Point& point = map.points[map.PointIndex(observation.point)];
-    EXPECT_TRUE(candidate_set.count({std::min(point.host, observation.target),
-                                     std::max(point.host, observation.target)}));
+    EXPECT_TRUE(
+        candidate_set.count({std::min(point.host, observation.target),
+                             std::max(point.host, observation.target)}));
     const Frame& host = map.frames[map.FrameIndex(point.host)];
     const Frame& target = map.frames[map.FrameIndex(observation.target)];
     Vec3 bearing_host;
     ASSERT_TRUE(map.camera.Unproject(point.uv_host, &bearing_host));
     const Vec3 point_host = bearing_host / point.inv_dist_host;
-    const Vec3 point_target = target.cam_from_world *
-                              (host.cam_from_world.Inverse() * point_host);
+    const Vec3 point_target =
+        target.cam_from_world * (host.cam_from_world.Inverse() * point_host);
     Vec2 uv_target;
     ASSERT_TRUE(map.camera.Project(point_target, &uv_target));
     EXPECT_TRUE(map.camera.IsInImage(uv_target, options.margin_px));

@@ -12,8 +12,7 @@ TEST(ControlMessage, RoundTrip) {
   message.version = kProtocolVersion + 1;  // carried, not defaulted
   message.command = Command::kAbort;
   message.reason = "map.yaml:3: field 'format': expected dpba-map";
-  const ControlMessage copy =
-      Deserialize<ControlMessage>(Serialize(message));
+  const ControlMessage copy = Deserialize<ControlMessage>(Serialize(message));
   EXPECT_EQ(copy.version, kProtocolVersion + 1);
   EXPECT_EQ(copy.command, Command::kAbort);
   EXPECT_EQ(copy.reason, message.reason);
@@ -23,8 +22,7 @@ TEST(ControlMessage, ConfigureCarriesTheLogLevel) {
   ControlMessage message;
   message.command = Command::kConfigure;
   message.log_level = "debug";
-  const ControlMessage copy =
-      Deserialize<ControlMessage>(Serialize(message));
+  const ControlMessage copy = Deserialize<ControlMessage>(Serialize(message));
   EXPECT_EQ(copy.command, Command::kConfigure);
   EXPECT_EQ(copy.log_level, "debug");
 }

@@ -17,7 +17,7 @@ namespace photometric_test {
 namespace {
 
 constexpr double kSphereRadius = 6.0;  // m, textured sphere around the rig
-constexpr int kImageBorderPx = 12;  // host pixels are kept this far inside
+constexpr int kImageBorderPx = 12;     // host pixels are kept this far inside
 
 // Smooth texture on the world sphere, grey levels 128 +- 75.
 double Texture(const Vec3& x_world) {
@@ -111,7 +111,6 @@ void PerturbState(unsigned seed, std::vector<FrameParameters>* frames,
   }
   for (double& d : *inv_dist) d *= 1.0 + 0.03 * normal(rng);
 }
-
 
 BlockEvaluation EvaluateBlock(const ceres::CostFunction& cost,
                               const FrameParameters& host,

@@ -13,9 +13,9 @@
 #include <Eigen/Core>
 
 #include "common/geometry/camera.h"
-#include "common/photometric/frame_manifold.h"
 #include "common/geometry/geometry.h"
 #include "common/geometry/image.h"
+#include "common/photometric/frame_manifold.h"
 #include "common/photometric/photometric_residual.h"
 
 namespace dpba {

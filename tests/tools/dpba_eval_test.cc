@@ -63,9 +63,9 @@ TEST(DpbaEval, PrintsTheLibraryAteOnEvoReferenceData) {
     ASSERT_EQ(figures.size(), 7u) << run.output;
     EXPECT_EQ(figures.at("pairs"), static_cast<double>(expected.num_pairs));
     const std::map<std::string, double> expected_figures = {
-        {"rmse", expected.rmse}, {"mean", expected.mean},
+        {"rmse", expected.rmse},     {"mean", expected.mean},
         {"median", expected.median}, {"std", expected.std},
-        {"min", expected.min},   {"max", expected.max}};
+        {"min", expected.min},       {"max", expected.max}};
     for (const auto& [name, value] : expected_figures) {
       EXPECT_NEAR(figures.at(name), value, kPrintRelTol * value)
           << ToString(alignment) << " " << name;

@@ -14,15 +14,15 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
-#include "common/util/error.h"
 #include "common/geometry/geometry.h"
 #include "common/geometry/image.h"
 #include "common/map/map_io.h"
+#include "common/util/error.h"
 #include "common/util/options.h"
 #include "tests/support/check_message.h"
+#include "tests/support/run_command.h"
 #include "tests/support/temp_dir.h"
 #include "tools/synth/point_selection.h"
-#include "tests/support/run_command.h"
 #include "tools/synth/scene_generator.h"
 
 namespace dpba {
@@ -31,8 +31,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr std::array<std::array<int, 2>, 8> kPattern = {{
-    {0, -2}, {-1, -1}, {1, -1}, {-2, 0}, {0, 0}, {2, 0}, {-1, 1}, {0, 2}}};
+constexpr std::array<std::array<int, 2>, 8> kPattern = {
+    {{0, -2}, {-1, -1}, {1, -1}, {-2, 0}, {0, 0}, {2, 0}, {-1, 1}, {0, 2}}};
 
 // Median and RMS |residual| at ground truth, grey levels, with image noise
 // sigma 1 (the noise alone gives about 0.95 and 1.45: |N(0, 2)| and the
@@ -60,7 +60,8 @@ using test_support::ScopedTempDir;
 
 constexpr char kTempPrefix[] = "dpba_synth_test";
 
-SceneGeneratorOptions TinyOptions(const std::vector<std::string>& overrides = {}) {
+SceneGeneratorOptions TinyOptions(
+    const std::vector<std::string>& overrides = {}) {
   SceneGeneratorOptions options = PresetOptions("tiny");
   ApplyOverrides(overrides, "test", &options);
   return options;
@@ -73,7 +74,8 @@ std::string ReadFile(const fs::path& path) {
 }
 
 // Relative path -> content of every file below `root`.
-std::vector<std::pair<std::string, std::string>> ReadTree(const std::string& root) {
+std::vector<std::pair<std::string, std::string>> ReadTree(
+    const std::string& root) {
   std::vector<std::pair<std::string, std::string>> files;
   for (const auto& entry : fs::recursive_directory_iterator(root)) {
     if (!entry.is_regular_file()) continue;
@@ -140,13 +142,15 @@ std::vector<double> GroundTruthResiduals(const SyntheticMap& synthetic,
 
 std::vector<Vec3> Centers(const std::vector<SE3>& cam_from_world) {
   std::vector<Vec3> centers;
-  for (const SE3& pose : cam_from_world) centers.push_back(pose.Inverse().translation);
+  for (const SE3& pose : cam_from_world)
+    centers.push_back(pose.Inverse().translation);
   return centers;
 }
 
 double AlignedAte(const SyntheticMap& synthetic) {
   std::vector<SE3> init;
-  for (const Frame& frame : synthetic.map.frames) init.push_back(frame.cam_from_world);
+  for (const Frame& frame : synthetic.map.frames)
+    init.push_back(frame.cam_from_world);
   const std::vector<Vec3> estimate = Centers(init);
   const std::vector<Vec3> truth = Centers(synthetic.cam_from_world_true);
   const Sim3 truth_from_estimate = UmeyamaAlignment(estimate, truth, true);
@@ -192,7 +196,8 @@ TEST_P(GroundTruthResidualTest, ResidualsAreAtNoiseLevel) {
   ASSERT_GT(synthetic.map.observations.size(), 1000u);
 
   const double centre = Median(GroundTruthResiduals(synthetic, 1.0, false));
-  const std::vector<double> pattern = GroundTruthResiduals(synthetic, 1.0, true);
+  const std::vector<double> pattern =
+      GroundTruthResiduals(synthetic, 1.0, true);
   const double all = Median(pattern);
   double sum2 = 0.0;
   for (double r : pattern) sum2 += r * r;
@@ -205,21 +210,24 @@ TEST_P(GroundTruthResidualTest, ResidualsAreAtNoiseLevel) {
 }
 
 INSTANTIATE_TEST_SUITE_P(CameraModels, GroundTruthResidualTest,
-                         ::testing::Values("pinhole", "kannala_brandt", "radtan"));
+                         ::testing::Values("pinhole", "kannala_brandt",
+                                           "radtan"));
 
 TEST(SceneGenerator, InitAteGrowsWithDrift) {
   const std::vector<std::string> fast = {"imaging.supersampling=1",
                                          "points.num_points=20"};
   std::vector<std::string> off = fast;
-  off.insert(off.end(), {"drift.rotation_sigma_deg=0", "drift.translation_sigma=0",
-                         "drift.scale_sigma=0"});
+  off.insert(off.end(), {"drift.rotation_sigma_deg=0",
+                         "drift.translation_sigma=0", "drift.scale_sigma=0"});
   std::vector<std::string> strong = fast;
-  strong.insert(strong.end(), {"drift.rotation_sigma_deg=0.15",
-                               "drift.translation_sigma=0.02",
-                               "drift.scale_sigma=0.03"});
+  strong.insert(strong.end(),
+                {"drift.rotation_sigma_deg=0.15",
+                 "drift.translation_sigma=0.02", "drift.scale_sigma=0.03"});
   const double ate_off = AlignedAte(GenerateSyntheticMap(TinyOptions(off)));
-  const double ate_default = AlignedAte(GenerateSyntheticMap(TinyOptions(fast)));
-  const double ate_strong = AlignedAte(GenerateSyntheticMap(TinyOptions(strong)));
+  const double ate_default =
+      AlignedAte(GenerateSyntheticMap(TinyOptions(fast)));
+  const double ate_strong =
+      AlignedAte(GenerateSyntheticMap(TinyOptions(strong)));
   EXPECT_LT(ate_off, kDriftFreeAteTol);
   EXPECT_GT(ate_default, 1e-3);
   EXPECT_GT(ate_strong, 2.0 * ate_default);
@@ -325,7 +333,8 @@ TEST(SceneGenerator, WrittenMapReadsBack) {
     const int64_t i = synthetic.map.FrameIndex(map.frames[k].id);
     EXPECT_NEAR(map.frames[k].timestamp, map.groundtruth[k].timestamp, 1e-9);
     const Vec3 c_read = map.frames[k].cam_from_world.Inverse().translation;
-    const Vec3 c_orig = synthetic.map.frames[i].cam_from_world.Inverse().translation;
+    const Vec3 c_orig =
+        synthetic.map.frames[i].cam_from_world.Inverse().translation;
     EXPECT_LT((c_read - c_orig).norm(), 1e-9);
   }
 }
@@ -346,15 +355,15 @@ TEST(SceneGeneratorOptions, RejectsBadInput) {
   // Check() rejections. The messages name the field but not the rejected
   // value; the distortion's reports the number of coefficients, and the
   // room's names neither the field (radii) nor its value.
-  EXPECT_TRUE(NamesField(OverrideError({"path.num_keyframes=1"}),
-                         "num_keyframes"));
+  EXPECT_TRUE(
+      NamesField(OverrideError({"path.num_keyframes=1"}), "num_keyframes"));
   EXPECT_TRUE(NamesFieldAndValue(OverrideError({"camera.distortion=[0.1]"}),
                                  "distortion", 1));
   const std::string outside = OverrideError({"path.radii=[5, 5]"});
   EXPECT_NE(outside.find("path leaves the room along x"), std::string::npos)
       << outside;
-  EXPECT_TRUE(NamesField(OverrideError({"path.no_such_key=1"}),
-                         "path.no_such_key"));
+  EXPECT_TRUE(
+      NamesField(OverrideError({"path.no_such_key=1"}), "path.no_such_key"));
   EXPECT_THROW(PresetOptions("huge"), InputError);
   for (const std::string& name : PresetNames()) {
     std::string why;
@@ -376,12 +385,13 @@ TEST(PointSelection, SpreadsPointsOverTexturedImage) {
     EXPECT_GE(p.y(), options.border);
     EXPECT_LE(p.x(), image.cols - 1 - options.border);
     EXPECT_LE(p.y(), image.rows - 1 - options.border);
-    ++quadrant[(p.x() < image.cols / 2 ? 0 : 1) + (p.y() < image.rows / 2 ? 0 : 2)];
+    ++quadrant[(p.x() < image.cols / 2 ? 0 : 1) +
+               (p.y() < image.rows / 2 ? 0 : 2)];
   }
   for (int count : quadrant) EXPECT_GT(count, 10);
   // A flat image has no gradient above the threshold.
-  EXPECT_TRUE(SelectPoints(cv::Mat(120, 160, CV_8UC1, cv::Scalar(90)), cv::Mat(),
-                           options, 7)
+  EXPECT_TRUE(SelectPoints(cv::Mat(120, 160, CV_8UC1, cv::Scalar(90)),
+                           cv::Mat(), options, 7)
                   .empty());
 }
 

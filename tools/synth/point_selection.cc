@@ -131,7 +131,8 @@ std::vector<Eigen::Vector2i> SelectPoints(const cv::Mat& image,
   // Adapt the block size to the number of points.
   const int wanted = options.num_points;
   const double area = static_cast<double>(w - 2 * border) * (h - 2 * border);
-  int block = std::max(1, static_cast<int>(std::lround(std::sqrt(area / wanted))));
+  int block =
+      std::max(1, static_cast<int>(std::lround(std::sqrt(area / wanted))));
   std::vector<Eigen::Vector2i> best;
   bool best_enough = false;
   for (int round = 0; round < kMaxBlockRounds; ++round) {
@@ -145,8 +146,8 @@ std::vector<Eigen::Vector2i> SelectPoints(const cv::Mat& image,
     }
     if (enough && n <= kAcceptedSurplus * wanted) break;
     if (!enough && block == 1) break;
-    int next = static_cast<int>(
-        std::lround(block * std::sqrt(static_cast<double>(std::max(n, 1)) / wanted)));
+    int next = static_cast<int>(std::lround(
+        block * std::sqrt(static_cast<double>(std::max(n, 1)) / wanted)));
     if (next == block) next = enough ? block + 1 : block - 1;
     block = std::max(1, next);
   }

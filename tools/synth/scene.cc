@@ -152,7 +152,8 @@ bool TextureOptions::Check(std::string* why) const {
   }
   if (!(edge_width > 0.0) || !(line_width > 0.0) || !(tile_size >= 0.0) ||
       !(seam_width >= 0.0)) {
-    *why = "edge_width and line_width must be > 0, tile_size and seam_width >= 0";
+    *why =
+        "edge_width and line_width must be > 0, tile_size and seam_width >= 0";
     return false;
   }
   if (!(radiance_min >= 0.0 && radiance_min < radiance_max &&
@@ -211,9 +212,9 @@ Scene::Scene(const SceneOptions& options, uint64_t seed,
     Box box;
     const double sx = rng.Uniform(options_.box_size_min, options_.box_size_max);
     const double sy = rng.Uniform(options_.box_size_min, options_.box_size_max);
-    const double sz = std::min(
-        rng.Uniform(options_.box_height_min, options_.box_height_max),
-        size.z() - kBoxGap);
+    const double sz =
+        std::min(rng.Uniform(options_.box_height_min, options_.box_height_max),
+                 size.z() - kBoxGap);
     box.half_size = 0.5 * Vec3(sx, sy, sz);
     box.yaw = rng.Uniform(0.0, 0.5 * kPi);
     const double radius = box.half_size.head<2>().norm();
@@ -276,21 +277,20 @@ Scene::Scene(const SceneOptions& options, uint64_t seed,
   for (int i = 0; i < num_surfaces; ++i) {
     Rng surface_rng(seed, Stream::kScene, 1 + static_cast<uint64_t>(i));
     Surface& surface = surfaces_[i];
-    surface.key = static_cast<uint32_t>(StreamSeed(seed, Stream::kScene,
-                                                   1000000 + i));
+    surface.key =
+        static_cast<uint32_t>(StreamSeed(seed, Stream::kScene, 1000000 + i));
     surface.base = mid + half * surface_rng.Uniform(-0.35, 0.35);
     surface.contrast = surface_rng.Uniform(0.7, 1.3);
-    surface.offset = Vec2(surface_rng.Uniform(0.0, 100.0),
-                          surface_rng.Uniform(0.0, 100.0));
+    surface.offset =
+        Vec2(surface_rng.Uniform(0.0, 100.0), surface_rng.Uniform(0.0, 100.0));
     surface.tiled = i == kFloorSurface && texture.tile_size > 0.0;
     const int face = i < kRoomSurfaces ? i : (i - kRoomSurfaces) % kBoxSurfaces;
     const int axis = face / 2;
-    const Vec3 extent = i < kRoomSurfaces
-                            ? size
-                            : Vec3(2.0 * boxes_[(i - kRoomSurfaces) / kBoxSurfaces]
-                                             .half_size);
-    surface.extent =
-        Vec2(extent[axis == 0 ? 1 : 0], extent[axis == 2 ? 1 : 2]);
+    const Vec3 extent =
+        i < kRoomSurfaces
+            ? size
+            : Vec3(2.0 * boxes_[(i - kRoomSurfaces) / kBoxSurfaces].half_size);
+    surface.extent = Vec2(extent[axis == 0 ? 1 : 0], extent[axis == 2 ? 1 : 2]);
   }
 }
 
@@ -376,14 +376,14 @@ bool Scene::CastRay(const Vec3& origin, const Vec3& direction,
   if (box_best < 0) {
     const Vec3 p = origin + t_best * direction;
     hit->surface = 2 * axis_best + side;
-    hit->surface_coords =
-        Vec2(p[i] - room_min_[i], p[j] - room_min_[j]);
+    hit->surface_coords = Vec2(p[i] - room_min_[i], p[j] - room_min_[j]);
   } else {
     const PlacedBox& placed = placed_[box_best];
     const Vec3 p = placed.ToBox(origin - placed.box.center) +
                    t_best * placed.ToBox(direction);
     const Vec3& h = placed.box.half_size;
-    hit->surface = kRoomSurfaces + kBoxSurfaces * box_best + 2 * axis_best + side;
+    hit->surface =
+        kRoomSurfaces + kBoxSurfaces * box_best + 2 * axis_best + side;
     hit->surface_coords = Vec2(p[i] + h[i], p[j] + h[j]);
   }
   return true;
@@ -408,7 +408,7 @@ double Scene::FeatureLayer(const Surface& surface, const Vec2& st, double cell,
   const int type = static_cast<int>(next() * 3.0);
   double sdf = 0.0;
   double size = 0.0;  // cell units, for the footprint fade
-  if (type == 0) {  // disc
+  if (type == 0) {    // disc
     const Vec2 c(0.3 + 0.4 * next(), 0.3 + 0.4 * next());
     const double r = 0.1 + 0.15 * next();
     sdf = (p - c).norm() - r;
@@ -424,7 +424,8 @@ double Scene::FeatureLayer(const Surface& surface, const Vec2& st, double cell,
     const Vec2 local(std::abs(ca * q.x() + sa * q.y()),
                      std::abs(-sa * q.x() + ca * q.y()));
     const Vec2 d = local - half;
-    sdf = d.cwiseMax(Vec2::Zero()).norm() + std::min(std::max(d.x(), d.y()), 0.0);
+    sdf =
+        d.cwiseMax(Vec2::Zero()).norm() + std::min(std::max(d.x(), d.y()), 0.0);
     size = 2.0 * half.minCoeff();
   } else {  // line segment
     const Vec2 a(0.1 + 0.8 * next(), 0.1 + 0.8 * next());
@@ -447,10 +448,10 @@ double Scene::Radiance(const RayHit& hit, double footprint) const {
   double noise = 0.0;
   for (size_t o = 0; o < octaves_.size(); ++o) {
     const Octave& octave = octaves_[o];
-    const double weight =
-        footprint > 0.0 ? SmoothStep(kOctaveFadeStart, kOctaveFadeEnd,
-                                     octave.wavelength / footprint)
-                        : 1.0;
+    const double weight = footprint > 0.0
+                              ? SmoothStep(kOctaveFadeStart, kOctaveFadeEnd,
+                                           octave.wavelength / footprint)
+                              : 1.0;
     if (weight <= 0.0) break;
     const double x = octave.frequency_x.dot(st);
     const double y = octave.frequency_y.dot(st);
@@ -460,11 +461,10 @@ double Scene::Radiance(const RayHit& hit, double footprint) const {
   }
 
   const double edge = std::max(texture.edge_width, kEdgeFootprints * footprint);
-  double features =
-      FeatureLayer(surface, st, texture.blob_cell, texture.blob_density, 1,
-                   edge) +
-      FeatureLayer(surface, st, texture.detail_cell, texture.detail_density, 2,
-                   edge);
+  double features = FeatureLayer(surface, st, texture.blob_cell,
+                                 texture.blob_density, 1, edge) +
+                    FeatureLayer(surface, st, texture.detail_cell,
+                                 texture.detail_density, 2, edge);
   if (surface.tiled) {
     const double tile = texture.tile_size;
     const auto grout = [tile](double c) {
@@ -475,9 +475,9 @@ double Scene::Radiance(const RayHit& hit, double footprint) const {
     const double half_width = 0.5 * texture.line_width;
     const double fade = SmoothStep(kFeatureFadeStart, kFeatureFadeEnd,
                                    texture.line_width / edge);
-    features -= kGroutContrast * fade *
-                (1.0 - SmoothStep(half_width - 0.5 * edge,
-                                  half_width + 0.5 * edge, d));
+    features -=
+        kGroutContrast * fade *
+        (1.0 - SmoothStep(half_width - 0.5 * edge, half_width + 0.5 * edge, d));
   }
 
   double value =
@@ -487,12 +487,12 @@ double Scene::Radiance(const RayHit& hit, double footprint) const {
     // All surfaces blend into one seam value at their borders, so that the
     // radiance is continuous across the room's and the boxes' edges.
     const Vec2& c = hit.surface_coords;
-    const double border =
-        std::min(std::min(c.x(), surface.extent.x() - c.x()),
-                 std::min(c.y(), surface.extent.y() - c.y()));
+    const double border = std::min(std::min(c.x(), surface.extent.x() - c.x()),
+                                   std::min(c.y(), surface.extent.y() - c.y()));
     const double blend = 1.0 - SmoothStep(0.0, texture.seam_width, border);
-    const double seam = texture.radiance_min +
-                        kSeamLevel * (texture.radiance_max - texture.radiance_min);
+    const double seam =
+        texture.radiance_min +
+        kSeamLevel * (texture.radiance_max - texture.radiance_min);
     value += blend * (seam - value);
   }
   const double mid = 0.5 * (texture.radiance_min + texture.radiance_max);

@@ -30,21 +30,21 @@ namespace dpba {
 namespace synth {
 
 struct TextureOptions {
-  double max_wavelength = 1.2;   // m, coarsest noise octave; > min_wavelength
-  double min_wavelength = 0.04;  // m, finest noise octave; > 0
-  double persistence = 0.6;      // amplitude ratio between octaves, (0, 1]
-  double noise_contrast = 45.0;  // grey levels, amplitude of the noise, >= 0
+  double max_wavelength = 1.2;     // m, coarsest noise octave; > min_wavelength
+  double min_wavelength = 0.04;    // m, finest noise octave; > 0
+  double persistence = 0.6;        // amplitude ratio between octaves, (0, 1]
+  double noise_contrast = 45.0;    // grey levels, amplitude of the noise, >= 0
   double feature_contrast = 55.0;  // grey levels, of blobs/lines, >= 0
-  double blob_cell = 0.5;        // m, cell of the coarse feature layer, > 0
-  double blob_density = 0.6;     // fraction of coarse cells with a feature
-  double detail_cell = 0.15;     // m, cell of the fine feature layer, > 0
-  double detail_density = 0.4;   // fraction of fine cells with a feature
-  double edge_width = 0.01;      // m, smallest width of a feature edge, > 0
-  double line_width = 0.02;      // m, width of line segments, > 0
-  double tile_size = 0.6;        // m, floor grout grid; 0 = none
-  double seam_width = 0.05;      // m, blend into a common seam at edges
-  double radiance_min = 16.0;    // grey levels, the darkest radiance, >= 0
-  double radiance_max = 190.0;   // grey levels, the brightest, <= 255
+  double blob_cell = 0.5;          // m, cell of the coarse feature layer, > 0
+  double blob_density = 0.6;       // fraction of coarse cells with a feature
+  double detail_cell = 0.15;       // m, cell of the fine feature layer, > 0
+  double detail_density = 0.4;     // fraction of fine cells with a feature
+  double edge_width = 0.01;        // m, smallest width of a feature edge, > 0
+  double line_width = 0.02;        // m, width of line segments, > 0
+  double tile_size = 0.6;          // m, floor grout grid; 0 = none
+  double seam_width = 0.05;        // m, blend into a common seam at edges
+  double radiance_min = 16.0;      // grey levels, the darkest radiance, >= 0
+  double radiance_max = 190.0;     // grey levels, the brightest, <= 255
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
@@ -104,8 +104,8 @@ struct Box {
 };
 
 struct RayHit {
-  double distance = 0.0;  // along the unit ray direction, m
-  int surface = 0;        // index into the scene's surfaces
+  double distance = 0.0;               // along the unit ray direction, m
+  int surface = 0;                     // index into the scene's surfaces
   Vec2 surface_coords = Vec2::Zero();  // m, on that surface
 };
 
@@ -132,9 +132,9 @@ class Scene {
  private:
   // Per-surface texture parameters.
   struct Surface {
-    uint32_t key = 0;  // hash key of its texture
-    double base = 0.0;      // grey levels, mean radiance
-    double contrast = 1.0;  // multiplies the texture contrasts
+    uint32_t key = 0;            // hash key of its texture
+    double base = 0.0;           // grey levels, mean radiance
+    double contrast = 1.0;       // multiplies the texture contrasts
     Vec2 offset = Vec2::Zero();  // m, shifts the texture coordinates
     bool tiled = false;          // has floor grout lines
     Vec2 extent = Vec2::Ones();  // m, size of the face

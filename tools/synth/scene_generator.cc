@@ -12,9 +12,9 @@
 
 #include <spdlog/spdlog.h>
 
-#include "common/util/error.h"
 #include "common/map/map_io.h"
 #include "common/photometric/photometric_residual.h"
+#include "common/util/error.h"
 #include "common/util/timer.h"
 #include "tools/synth/random.h"
 
@@ -68,8 +68,10 @@ SE3 PathPose(const PathOptions& path, double u) {
   const double rx = path.radii[0] * shrink;
   const double ry = path.radii[1] * shrink;
   const Vec3 position(
-      path.center[0] + rx * std::cos(theta), path.center[1] + ry * std::sin(theta),
-      path.height + path.height_amplitude * std::sin(path.height_cycles * theta) +
+      path.center[0] + rx * std::cos(theta),
+      path.center[1] + ry * std::sin(theta),
+      path.height +
+          path.height_amplitude * std::sin(path.height_cycles * theta) +
           path.lap_height_change * u);
   const double travel = std::atan2(ry * std::cos(theta), -rx * std::sin(theta));
   const double yaw =
@@ -78,8 +80,8 @@ SE3 PathPose(const PathOptions& path, double u) {
                    path.yaw_amplitude_deg * std::sin(path.yaw_cycles * theta) +
                    path.lap_yaw_change_deg * u);
   const double pitch =
-      kDegToRad * (path.pitch_deg +
-                   path.pitch_amplitude_deg * std::sin(2.0 * theta + 0.5));
+      kDegToRad *
+      (path.pitch_deg + path.pitch_amplitude_deg * std::sin(2.0 * theta + 0.5));
   const double roll =
       kDegToRad * path.roll_amplitude_deg * std::sin(3.0 * theta + 1.0);
   return SE3(Quat(CameraRotation(yaw, pitch, roll)), position);
@@ -97,11 +99,11 @@ std::vector<double> KeyframeParameters(const PathOptions& path) {
   std::vector<double> cumulative(num_dense + 1, 0.0);
   SE3 previous = PathPose(path, 0.0);
   for (int m = 1; m <= num_dense; ++m) {
-    const SE3 pose = PathPose(path, path.num_laps * static_cast<double>(m) / num_dense);
-    cumulative[m] = cumulative[m - 1] +
-                    (pose.translation - previous.translation).norm() +
-                    path.rotation_weight *
-                        RotationAngle(previous.rotation, pose.rotation);
+    const SE3 pose =
+        PathPose(path, path.num_laps * static_cast<double>(m) / num_dense);
+    cumulative[m] =
+        cumulative[m - 1] + (pose.translation - previous.translation).norm() +
+        path.rotation_weight * RotationAngle(previous.rotation, pose.rotation);
     previous = pose;
   }
   std::vector<double> parameters(path.num_keyframes);
@@ -112,7 +114,8 @@ std::vector<double> KeyframeParameters(const PathOptions& path) {
     while (m + 1 < num_dense && cumulative[m + 1] < target) ++m;
     const double span = cumulative[m + 1] - cumulative[m];
     const double fraction =
-        span > 0.0 ? std::clamp((target - cumulative[m]) / span, 0.0, 1.0) : 0.0;
+        span > 0.0 ? std::clamp((target - cumulative[m]) / span, 0.0, 1.0)
+                   : 0.0;
     parameters[k] = path.num_laps * (m + fraction) / num_dense;
   }
   return parameters;
@@ -169,7 +172,8 @@ void Generator::MakePath() {
   const std::vector<double> parameters = KeyframeParameters(path);
   for (double u : parameters) {
     world_from_cam_.push_back(PathPose(path, u));
-    lap_.push_back(std::min(static_cast<int>(std::floor(u)), path.num_laps - 1));
+    lap_.push_back(
+        std::min(static_cast<int>(std::floor(u)), path.num_laps - 1));
   }
   const int num_dense = kDenseSamplesPerLap * path.num_laps;
   for (int m = 0; m <= num_dense; m += kClearanceSampleStride) {
@@ -205,12 +209,13 @@ void Generator::MakeOdometry() {
   scale_init_[0] = 1.0;
   for (int k = 1; k < n; ++k) {
     Rng rng(seed_, Stream::kDrift, k);
-    const SE3 prev_from_cur = world_from_cam_[k - 1].Inverse() * world_from_cam_[k];
-    scale_init_[k] = scale_init_[k - 1] * std::exp(drift.scale_sigma * rng.Gaussian());
-    const Vec3 t_noisy =
-        prev_from_cur.translation + drift.translation_sigma *
-                                        prev_from_cur.translation.norm() *
-                                        rng.Gaussian3();
+    const SE3 prev_from_cur =
+        world_from_cam_[k - 1].Inverse() * world_from_cam_[k];
+    scale_init_[k] =
+        scale_init_[k - 1] * std::exp(drift.scale_sigma * rng.Gaussian());
+    const Vec3 t_noisy = prev_from_cur.translation +
+                         drift.translation_sigma *
+                             prev_from_cur.translation.norm() * rng.Gaussian3();
     const Quat r_noisy =
         prev_from_cur.rotation *
         ExpSO3(kDegToRad * drift.rotation_sigma_deg * rng.Gaussian3());
@@ -236,8 +241,8 @@ KeyframeResult Generator::ProcessKeyframe(int k) const {
     uint8_t* row = result.image.ptr<uint8_t>(y);
     for (int x = 0; x < w; ++x) {
       const uint64_t pixel = static_cast<uint64_t>(y) * w + x;
-      const double noise =
-          ToGaussian(Mix64(noise_key + 2 * pixel), Mix64(noise_key + 2 * pixel + 1));
+      const double noise = ToGaussian(Mix64(noise_key + 2 * pixel),
+                                      Mix64(noise_key + 2 * pixel + 1));
       const double value = gain * radiance[pixel] + b_true_[k] + sigma * noise;
       row[x] = static_cast<uint8_t>(std::clamp(std::lround(value), 0L, 255L));
     }
@@ -267,11 +272,12 @@ void Generator::SelectAndObserve(int k, const cv::Mat& image,
     for (size_t p = 0; p < kPattern.size() && usable; ++p) {
       const Vec2 uv(pixel.x() + kPattern[p][0], pixel.y() + kPattern[p][1]);
       RayHit hit;
-      usable = camera_.Unproject(uv, &bearings[p]) &&
-               scene_->CastRay(host.translation, host_rotation * bearings[p],
-                               &hit);
+      usable =
+          camera_.Unproject(uv, &bearings[p]) &&
+          scene_->CastRay(host.translation, host_rotation * bearings[p], &hit);
       if (!usable) break;
-      surface_world[p] = host.translation + hit.distance * (host_rotation * bearings[p]);
+      surface_world[p] =
+          host.translation + hit.distance * (host_rotation * bearings[p]);
       if (kPattern[p][0] == 0 && kPattern[p][1] == 0) distance = hit.distance;
     }
     if (!usable || !(distance > 0.0)) {
@@ -279,7 +285,8 @@ void Generator::SelectAndObserve(int k, const cv::Mat& image,
       continue;
     }
     for (size_t p = 0; p < kPattern.size() && usable; ++p) {
-      const double pattern_distance = (surface_world[p] - host.translation).norm();
+      const double pattern_distance =
+          (surface_world[p] - host.translation).norm();
       usable = std::abs(pattern_distance / distance - 1.0) <=
                obs.pattern_depth_tolerance;
     }
@@ -291,7 +298,8 @@ void Generator::SelectAndObserve(int k, const cv::Mat& image,
     HostedPoint point;
     point.pixel = pixel;
     point.inv_dist_true = 1.0 / distance;
-    const Vec3 point_world = host.translation + distance * (host_rotation * bearings[4]);
+    const Vec3 point_world =
+        host.translation + distance * (host_rotation * bearings[4]);
     for (int j = k + 1; j <= last_target; ++j) {
       ++result->stats.num_candidates;
       const SE3 cam_from_world = world_from_cam_[j].Inverse();
@@ -446,8 +454,9 @@ void Generator::AssembleMap(std::vector<KeyframeResult>* results,
       point.id = static_cast<PointId>(map.points.size());
       point.host = k;
       point.uv_host = hosted.pixel.cast<double>();
-      point.inv_dist_host = hosted.inv_dist_true / scale_init_[k] *
-                            std::exp(options_.drift.inv_dist_sigma * rng.Gaussian());
+      point.inv_dist_host =
+          hosted.inv_dist_true / scale_init_[k] *
+          std::exp(options_.drift.inv_dist_sigma * rng.Gaussian());
       for (int target : hosted.targets) {
         map.observations.push_back({point.id, static_cast<FrameId>(target)});
       }
@@ -480,9 +489,11 @@ void Generator::MakeLoops(SyntheticMap* out) const {
     double best_distance = loops.max_distance;
     for (int a = 0; a < n && lap_[a] < lap_[b]; ++a) {
       const double distance =
-          (world_from_cam_[a].translation - world_from_cam_[b].translation).norm();
+          (world_from_cam_[a].translation - world_from_cam_[b].translation)
+              .norm();
       if (distance <= best_distance &&
-          world_from_cam_[a].RotationMatrix().col(2).dot(forward_b) >= max_cos) {
+          world_from_cam_[a].RotationMatrix().col(2).dot(forward_b) >=
+              max_cos) {
         best_distance = distance;
         best_a = a;
       }

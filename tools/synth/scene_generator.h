@@ -36,11 +36,12 @@
 // * Loops (loops.csv): keyframes b of a later lap close to an earlier-lap
 //   keyframe a (centre distance and viewing direction), thinned to one edge
 //   every min_separation keyframes (the presets: about one edge per 30
-//   keyframes, as LDSO finds on EuRoC, so augmentation adds 10-40%). The Sim(3) measurement a_from_b is the
-//   pose of b in a's frame in a's local odometry scale: rotation R_a_b true,
-//   translation sigma_a * t_a_b_true, scale s = sigma_a / sigma_b, each
-//   perturbed by the loop noise options. With the odometry's local scales,
-//   x_a = s R x_b + t maps b's local coordinates to a's.
+//   keyframes, as LDSO finds on EuRoC, so augmentation adds 10-40%). The Sim(3)
+//   measurement a_from_b is the pose of b in a's frame in a's local odometry
+//   scale: rotation R_a_b true, translation sigma_a * t_a_b_true, scale s =
+//   sigma_a / sigma_b, each perturbed by the loop noise options. With the
+//   odometry's local scales, x_a = s R x_b + t maps b's local coordinates to
+//   a's.
 // * groundtruth.tum: the exact camera-to-world poses, with the frames'
 //   timestamps.
 //
@@ -52,10 +53,12 @@
 // and image noise sigma 1 grey level; drift per keyframe step (rotation per
 // axis, translation as a fraction of the step, log scale):
 //
-// | preset | camera                     | keyframes | pts/kf | laps | room (m)    | drift rot / trans / scale |
-// | tiny   | pinhole 160x120, f 100      |        40 |    120 |    2 | 6 x 6 x 3   | 0.05 deg / 0.5% / 0.01    |
-// | small  | pinhole 320x240, f 170      |       140 |    400 |    2 | 8 x 6 x 3   | 0.02 deg / 0.5% / 0.002   |
-// | euroc  | radtan 752x480, EuRoC cam0  |       700 |   1500 |    3 | 14 x 10 x 4 | 0.01 deg / 0.5% / 0.0015  |
+// | preset | camera                     | keyframes | pts/kf | laps | room (m)
+// | drift rot / trans / scale | | tiny   | pinhole 160x120, f 100      | 40 |
+// 120 |    2 | 6 x 6 x 3   | 0.05 deg / 0.5% / 0.01    | | small  | pinhole
+// 320x240, f 170      |       140 |    400 |    2 | 8 x 6 x 3   | 0.02 deg /
+// 0.5% / 0.002   | | euroc  | radtan 752x480, EuRoC cam0  |       700 |   1500
+// |    3 | 14 x 10 x 4 | 0.01 deg / 0.5% / 0.0015  |
 //
 // Maps of `dpba_synth --preset NAME --seed 1` (2 threads):
 //
@@ -89,10 +92,11 @@ namespace synth {
 
 struct SynthCameraOptions {
   CameraModel model = CameraModel::kPinhole;
-  int width = 320;   // px, >= 16
-  int height = 240;  // px, >= 16
+  int width = 320;                                                // px, >= 16
+  int height = 240;                                               // px, >= 16
   std::vector<double> intrinsics = {200.0, 200.0, 159.5, 119.5};  // fx fy cx cy
-  std::vector<double> distortion;  // radtan: k1 k2 p1 p2; kannala_brandt: k1..k4
+  std::vector<double>
+      distortion;  // radtan: k1 k2 p1 p2; kannala_brandt: k1..k4
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
@@ -101,7 +105,8 @@ struct SynthCameraOptions {
     v("height", &height, "px, >= 16");
     v("intrinsics", &intrinsics, "[fx, fy, cx, cy] in px");
     v("distortion", &distortion,
-      "radtan: [k1, k2, p1, p2]; kannala_brandt: [k1, k2, k3, k4]; pinhole: []");
+      "radtan: [k1, k2, p1, p2]; kannala_brandt: [k1, k2, k3, k4]; pinhole: "
+      "[]");
   }
   bool Check(std::string* why) const;
   Camera ToCamera() const;
@@ -114,21 +119,21 @@ struct SynthCameraOptions {
 // Keyframes are spaced evenly in translation + rotation_weight * rotation
 // angle, as an odometry's keyframe criterion would.
 struct PathOptions {
-  int num_keyframes = 120;  // >= 2
-  int num_laps = 2;         // >= 1; loop closures need >= 2
+  int num_keyframes = 120;                  // >= 2
+  int num_laps = 2;                         // >= 1; loop closures need >= 2
   std::vector<double> center = {0.0, 0.0};  // m, ellipse centre - room centre
   std::vector<double> radii = {2.4, 1.6};   // m, semi-axes along x and y, > 0
-  double height = 1.4;             // m, mean camera height above the floor
-  double height_amplitude = 0.3;   // m
-  int height_cycles = 3;           // oscillations per lap
+  double height = 1.4;            // m, mean camera height above the floor
+  double height_amplitude = 0.3;  // m
+  int height_cycles = 3;          // oscillations per lap
   // 1: the heading turns with the direction of travel (yaw_offset_deg from
   // it, positive towards the inside); 0: a fixed mean heading of
   // yaw_offset_deg from the x axis.
   int yaw_turns = 1;
   double yaw_offset_deg = 40.0;
-  double yaw_amplitude_deg = 10.0;  // oscillation of the heading
-  int yaw_cycles = 4;               // oscillations per lap
-  double pitch_deg = -5.0;          // mean pitch, negative looks down
+  double yaw_amplitude_deg = 10.0;   // oscillation of the heading
+  int yaw_cycles = 4;                // oscillations per lap
+  double pitch_deg = -5.0;           // mean pitch, negative looks down
   double pitch_amplitude_deg = 5.0;  // oscillates twice per lap
   double roll_amplitude_deg = 3.0;   // oscillates three times per lap
   double lap_radius_change = 0.08;   // relative shrink of the radii per lap
@@ -142,7 +147,8 @@ struct PathOptions {
   void VisitFields(Visitor& v) {
     v("num_keyframes", &num_keyframes, "keyframes, >= 2");
     v("num_laps", &num_laps, "laps around the room, >= 1 (loops need >= 2)");
-    v("center", &center, "m, [x, y] of the ellipse centre from the room centre");
+    v("center", &center,
+      "m, [x, y] of the ellipse centre from the room centre");
     v("radii", &radii, "m, [x, y] semi-axes of the ellipse, > 0");
     v("height", &height, "m, mean camera height above the floor");
     v("height_amplitude", &height_amplitude, "m, height oscillation");
@@ -178,13 +184,13 @@ struct PathOptions {
 // b_i = offset_amplitude sin(2 pi i / offset_period + phi3); phases from the
 // seed.
 struct ImagingOptions {
-  int supersampling = 2;            // rays per pixel side, [1, 8]
-  double blur = 1.5;                // px, texture prefilter width, [0, 10]
-  double noise_sigma = 1.0;         // grey levels, Gaussian image noise, >= 0
+  int supersampling = 2;             // rays per pixel side, [1, 8]
+  double blur = 1.5;                 // px, texture prefilter width, [0, 10]
+  double noise_sigma = 1.0;          // grey levels, Gaussian image noise, >= 0
   double exposure_amplitude = 0.25;  // max |a|, log exposure, [0, 1]
-  double exposure_period = 40.0;    // keyframes, > 0
-  double offset_amplitude = 4.0;    // max |b|, grey levels, [0, 50]
-  double offset_period = 60.0;      // keyframes, > 0
+  double exposure_period = 40.0;     // keyframes, > 0
+  double offset_amplitude = 4.0;     // max |b|, grey levels, [0, 50]
+  double offset_period = 60.0;       // keyframes, > 0
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
@@ -195,8 +201,7 @@ struct ImagingOptions {
     v("exposure_amplitude", &exposure_amplitude,
       "max |a| (log exposure), [0, 1]");
     v("exposure_period", &exposure_period, "keyframes, period of a, > 0");
-    v("offset_amplitude", &offset_amplitude,
-      "grey levels, max |b|, [0, 50]");
+    v("offset_amplitude", &offset_amplitude, "grey levels, max |b|, [0, 50]");
     v("offset_period", &offset_period, "keyframes, period of b, > 0");
   }
   bool Check(std::string* why) const;
@@ -277,9 +282,9 @@ struct DriftOptions {
 };
 
 struct LoopOptions {
-  double max_distance = 0.3;   // m, between the camera centres, > 0
-  double max_angle_deg = 20.0;  // between the viewing directions, > 0
-  int min_separation = 4;       // keyframes between accepted loop frames b
+  double max_distance = 0.3;        // m, between the camera centres, > 0
+  double max_angle_deg = 20.0;      // between the viewing directions, > 0
+  int min_separation = 4;           // keyframes between accepted loop frames b
   double rotation_sigma_deg = 0.2;  // measurement noise per axis, >= 0
   double translation_sigma = 0.01;  // m (in a's scale), per axis, >= 0
   double scale_sigma = 0.005;       // log scale, >= 0
@@ -332,18 +337,18 @@ std::vector<std::string> PresetNames();
 SceneGeneratorOptions PresetOptions(const std::string& name);
 
 struct SyntheticStats {
-  size_t num_selected = 0;        // candidates found by the point selector
-  size_t num_depth_edge = 0;      // dropped on depth edges
-  size_t num_unobserved = 0;      // dropped without observations
-  size_t num_candidates = 0;      // (point, target) pairs tested
-  size_t num_outside = 0;         // rejected: pattern outside the image
-  size_t num_occluded = 0;        // rejected: occluded
-  size_t num_view_change = 0;     // rejected: scale or viewing angle
-  size_t num_pattern_error = 0;   // rejected: pattern model error
-  size_t num_outliers = 0;        // rejected: residual at ground truth
-  size_t num_boxes = 0;           // boxes placed
-  double render_seconds = 0.0;    // wall time of the per-keyframe stage
-  double total_seconds = 0.0;     // wall time of GenerateSyntheticMap
+  size_t num_selected = 0;       // candidates found by the point selector
+  size_t num_depth_edge = 0;     // dropped on depth edges
+  size_t num_unobserved = 0;     // dropped without observations
+  size_t num_candidates = 0;     // (point, target) pairs tested
+  size_t num_outside = 0;        // rejected: pattern outside the image
+  size_t num_occluded = 0;       // rejected: occluded
+  size_t num_view_change = 0;    // rejected: scale or viewing angle
+  size_t num_pattern_error = 0;  // rejected: pattern model error
+  size_t num_outliers = 0;       // rejected: residual at ground truth
+  size_t num_boxes = 0;          // boxes placed
+  double render_seconds = 0.0;   // wall time of the per-keyframe stage
+  double total_seconds = 0.0;    // wall time of GenerateSyntheticMap
 };
 
 struct SyntheticMap {

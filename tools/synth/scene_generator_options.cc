@@ -48,21 +48,26 @@ bool PathOptions::Check(std::string* why) const {
   if (num_keyframes < 2 || num_keyframes > 1000000) {
     return Fail(why, "num_keyframes must be in [2, 1e6]");
   }
-  if (num_laps < 1 || num_laps > 100) return Fail(why, "num_laps must be in [1, 100]");
+  if (num_laps < 1 || num_laps > 100)
+    return Fail(why, "num_laps must be in [1, 100]");
   if (center.size() != 2 || radii.size() != 2) {
     return Fail(why, "center and radii must have 2 entries (x, y)");
   }
-  if (!(radii[0] > 0.0) || !(radii[1] > 0.0)) return Fail(why, "radii must be > 0");
+  if (!(radii[0] > 0.0) || !(radii[1] > 0.0))
+    return Fail(why, "radii must be > 0");
   if (height_cycles < 0 || yaw_cycles < 0) {
     return Fail(why, "height_cycles and yaw_cycles must be >= 0");
   }
-  if (yaw_turns != 0 && yaw_turns != 1) return Fail(why, "yaw_turns must be 0 or 1");
+  if (yaw_turns != 0 && yaw_turns != 1)
+    return Fail(why, "yaw_turns must be 0 or 1");
   if (!(lap_radius_change >= 0.0 && lap_radius_change * num_laps <= 0.5)) {
     return Fail(why, "lap_radius_change must be >= 0, at most 0.5 / num_laps");
   }
-  if (!(rotation_weight >= 0.0)) return Fail(why, "rotation_weight must be >= 0");
+  if (!(rotation_weight >= 0.0))
+    return Fail(why, "rotation_weight must be >= 0");
   if (!(keyframe_interval > 0.02)) {
-    return Fail(why, "keyframe_interval must be > 0.02 s (ground-truth pairing)");
+    return Fail(why,
+                "keyframe_interval must be > 0.02 s (ground-truth pairing)");
   }
   if (!(start_time >= 0.0)) return Fail(why, "start_time must be >= 0");
   return true;
@@ -73,7 +78,8 @@ bool ImagingOptions::Check(std::string* why) const {
     return Fail(why, "supersampling must be in [1, 8]");
   }
   if (!(noise_sigma >= 0.0)) return Fail(why, "noise_sigma must be >= 0");
-  if (!(blur >= 0.0 && blur <= 10.0)) return Fail(why, "blur must be in [0, 10]");
+  if (!(blur >= 0.0 && blur <= 10.0))
+    return Fail(why, "blur must be in [0, 10]");
   if (!(exposure_amplitude >= 0.0 && exposure_amplitude <= 1.0)) {
     return Fail(why, "exposure_amplitude must be in [0, 1]");
   }
@@ -94,7 +100,8 @@ bool ObservationOptions::Check(std::string* why) const {
   if (!(occlusion_tolerance > 0.0 && occlusion_tolerance < 0.5)) {
     return Fail(why, "occlusion_tolerance must be in (0, 0.5)");
   }
-  if (!(max_scale_change >= 1.0)) return Fail(why, "max_scale_change must be >= 1");
+  if (!(max_scale_change >= 1.0))
+    return Fail(why, "max_scale_change must be >= 1");
   if (!(max_view_angle_deg > 0.0 && max_view_angle_deg <= 180.0)) {
     return Fail(why, "max_view_angle_deg must be in (0, 180]");
   }
@@ -104,7 +111,8 @@ bool ObservationOptions::Check(std::string* why) const {
   if (!(max_pattern_error_px > 0.0)) {
     return Fail(why, "max_pattern_error_px must be > 0");
   }
-  if (!(max_residual_rms > 0.0)) return Fail(why, "max_residual_rms must be > 0");
+  if (!(max_residual_rms > 0.0))
+    return Fail(why, "max_residual_rms must be > 0");
   return true;
 }
 
@@ -113,8 +121,8 @@ bool DriftOptions::Check(std::string* why) const {
                        inv_dist_sigma, a_sigma, b_sigma}) {
     if (!(sigma >= 0.0)) return Fail(why, "every drift sigma must be >= 0");
   }
-  if (rotation_sigma_deg > 10.0 || translation_sigma > 1.0 || scale_sigma > 0.5 ||
-      inv_dist_sigma > 1.0) {
+  if (rotation_sigma_deg > 10.0 || translation_sigma > 1.0 ||
+      scale_sigma > 0.5 || inv_dist_sigma > 1.0) {
     return Fail(why,
                 "drift sigmas too large (rotation <= 10 deg, translation <= 1, "
                 "scale <= 0.5, inv_dist <= 1)");
@@ -265,8 +273,9 @@ SceneGeneratorOptions PresetOptions(const std::string& name) {
     for (const std::string& preset : PresetNames()) {
       names += (names.empty() ? "" : ", ") + preset;
     }
-    ThrowInputError("command line", 0, "preset",
-                    "unknown preset '" + name + "' (expected one of: " + names + ")");
+    ThrowInputError(
+        "command line", 0, "preset",
+        "unknown preset '" + name + "' (expected one of: " + names + ")");
   }
   return o;
 }
