@@ -133,8 +133,9 @@ class SolveMonitor final : public ceres::IterationCallback {
     record.successful = iteration.iteration > 0 && iteration.step_is_successful;
     // Ceres reports the rejected candidate's cost for a rejected step; the
     // state, and so its cost, is the last accepted one.
+    record.candidate_cost = 2.0 * iteration.cost + fixed_cost_;
     if (iteration.iteration == 0 || record.successful) {
-      current_cost_ = 2.0 * iteration.cost + fixed_cost_;
+      current_cost_ = record.candidate_cost;
     }
     record.cost = current_cost_;
     record.trust_region_radius = iteration.trust_region_radius;
@@ -391,6 +392,9 @@ PhotometricSolveSummary PhotometricProblem::Solve(
   // quadratic interpolation needs only the cost there. Steps accepted at
   // full length, the usual case, are the same either way.
   solver_options.line_search_interpolation_type = ceres::QUADRATIC;
+  if (!options.line_search) {
+    solver_options.max_num_line_search_step_size_iterations = 0;
+  }
   solver_options.logging_type = ceres::SILENT;
   solver_options.minimizer_progress_to_stdout = false;
 

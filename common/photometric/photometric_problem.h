@@ -108,6 +108,12 @@ struct PhotometricSolveOptions {
   SparseLibrary sparse_library = SparseLibrary::kEigen;  // for kSparseSchur
   // Evaluate the final state once more for the invalid-pixel counts.
   bool count_invalid_pixels = true;
+  // With a bounded parameter (the lower bound on d_q) Ceres runs a
+  // projected Armijo line search along every LM step, which shortens a step
+  // that raises the cost instead of rejecting it. false: plain LM, such a
+  // step is rejected and λ increased (max_num_line_search_step_size_
+  // iterations = 0; the bounds still hold, Ceres clips every step to them).
+  bool line_search = true;
 
   bool Check(std::string* why) const;
 };
@@ -116,8 +122,12 @@ struct PhotometricIterationRecord {
   int iteration = 0;          // 0: the initial state
   double time_seconds = 0.0;  // wall time since the minimiser started
   double cost = 0.0;          // eq. (9) at the current state (2 × Ceres')
-  double step_norm = 0.0;     // |Δx| of this iteration's step (tangent)
-  bool successful = false;    // step accepted (iteration 0: false)
+  // Eq. (9) at this iteration's candidate point: cost for an accepted step
+  // and iteration 0, the rejected point's cost otherwise (the current one
+  // for a step Ceres found invalid before evaluating it).
+  double candidate_cost = 0.0;
+  double step_norm = 0.0;            // |Δx| of this iteration's step (tangent)
+  bool successful = false;           // step accepted (iteration 0: false)
   double trust_region_radius = 0.0;  // after this iteration's update
 };
 
@@ -229,6 +239,7 @@ class PhotometricProblem {
   void SetPenaltyWeights(const PenaltyWeights& rho);
 
   const PhotometricProblemData& data() const { return data_; }
+  const std::vector<const Image*>& images() const { return images_; }
   // Inverse distances raised to min_inv_dist so far (constructor and
   // SetState).
   int64_t num_inv_dist_raised() const { return num_inv_dist_raised_; }
