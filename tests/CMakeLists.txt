@@ -64,6 +64,7 @@ dpba_add_test(observation_graph_test common/observation_graph_test.cc LINK dpba_
 dpba_add_test(provenance_test common/provenance_test.cc LINK dpba_map)
 dpba_add_test(decomposition_test common/decomposition_test.cc LINK dpba_partition dpba_stages dpba_synth_lib)
 dpba_add_test(consensus_test common/consensus_test.cc LINK dpba_partition)
+dpba_add_test(local_update_test common/local_update_test.cc LINK dpba_partition dpba_stages dpba_synth_lib)
 dpba_add_test(config_reference_test master/config_reference_test.cc
   LINK dpba_master_lib)
 target_compile_definitions(config_reference_test PRIVATE

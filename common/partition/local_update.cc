@@ -1,0 +1,178 @@
+#include "common/partition/local_update.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+#include "common/util/options.h"
+#include "common/util/timer.h"
+
+namespace dpba {
+namespace {
+
+[[noreturn]] void Invalid(const std::string& what) {
+  throw std::invalid_argument("LocalUpdate: " + what);
+}
+
+const LocalUpdateOptions& Checked(const LocalUpdateOptions& options) {
+  std::string why;
+  if (!options.Check(&why)) Invalid("LocalUpdateOptions: " + why);
+  return options;
+}
+
+// The whole-problem indices of the penalised frames, which must be exactly
+// the scope's shared frames (MakeClusterProblem).
+std::vector<int64_t> ConsensusFrames(const ClusterScope& scope,
+                                     const PhotometricProblemData& data) {
+  if (scope.frames.size() != data.frames.size() ||
+      scope.frame_is_shared.size() != scope.frames.size() ||
+      scope.frame_in_partition.size() != scope.frames.size() ||
+      scope.points.size() != data.inv_dist.size() ||
+      scope.point_is_owned.size() != scope.points.size() ||
+      scope.weights.size() != data.observations.size()) {
+    Invalid("the scope does not describe the cluster's data");
+  }
+  std::vector<bool> has_penalty(scope.frames.size(), false);
+  std::vector<int64_t> frames;
+  for (const FramePenalty& penalty : data.penalties) {
+    if (penalty.frame < 0 ||
+        penalty.frame >= static_cast<int64_t>(scope.frames.size()) ||
+        (!frames.empty() && scope.frames[penalty.frame] <= frames.back())) {
+      Invalid("penalties out of range or not in scope order");
+    }
+    has_penalty[penalty.frame] = true;
+    frames.push_back(scope.frames[penalty.frame]);
+  }
+  if (has_penalty != scope.frame_is_shared) {
+    Invalid("the penalties are not exactly the shared frames");
+  }
+  return frames;
+}
+
+// The observations of the owned points, weighted back from w/n_iqj to the
+// whole problem's w.
+std::vector<PhotometricObservation> OwnedObservations(
+    const ClusterScope& scope, const PhotometricProblemData& data) {
+  std::vector<PhotometricObservation> owned;
+  for (size_t k = 0; k < data.observations.size(); ++k) {
+    PhotometricObservation obs = data.observations[k];
+    if (obs.point < 0 ||
+        obs.point >= static_cast<int64_t>(scope.points.size())) {
+      Invalid("observation " + std::to_string(k) + ": point out of range");
+    }
+    if (!scope.point_is_owned[obs.point]) continue;
+    obs.weight /= scope.weights[k];
+    owned.push_back(obs);
+  }
+  return owned;
+}
+
+}  // namespace
+
+bool LocalUpdateOptions::Check(std::string* why) const {
+  return CheckField(max_iterations >= 1, "max_iterations", ">= 1",
+                    max_iterations, why) &&
+         CheckField(max_successful_iterations >= 0, "max_successful_iterations",
+                    ">= 0", max_successful_iterations, why) &&
+         CheckField(
+             std::isfinite(max_initial_lambda) && max_initial_lambda > 0.0,
+             "max_initial_lambda", "> 0 and finite", max_initial_lambda, why) &&
+         CheckField(num_threads >= 1, "num_threads", ">= 1", num_threads,
+                    why) &&
+         CheckField(std::isfinite(min_inv_dist) && min_inv_dist > 0.0,
+                    "min_inv_dist", "> 0 and finite", min_inv_dist, why);
+}
+
+double NextInitialLambda(double max_initial_lambda, double initial_lambda,
+                         const PhotometricSolveSummary& summary) {
+  if (summary.num_successful_iterations == 0) return initial_lambda;
+  return std::min(max_initial_lambda, summary.min_successful_lambda);
+}
+
+LocalUpdate::LocalUpdate(ClusterProblem cluster,
+                         std::vector<const Image*> images,
+                         const PhotometricOptions& photometric_options,
+                         const LocalUpdateOptions& options)
+    : options_(Checked(options)),
+      scope_(std::move(cluster.scope)),
+      consensus_frames_(ConsensusFrames(scope_, cluster.data)),
+      owned_observations_(OwnedObservations(scope_, cluster.data)),
+      photometric_options_(photometric_options),
+      problem_(std::move(cluster.data), std::move(images), photometric_options,
+               options.min_inv_dist),
+      initial_lambda_(options.max_initial_lambda) {}
+
+LocalUpdateResult LocalUpdate::Step(
+    const std::vector<FrameParameters>& globals_of_consensus_frames,
+    const Gauge& gauge, const PenaltyWeights& rho) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  const double cpu_start = ProcessCpuSeconds();
+  if (globals_of_consensus_frames.size() != consensus_frames_.size()) {
+    Invalid("Step: need one global per consensus frame");
+  }
+  // Line 8 of Algorithm 1: eq. (11)-(12) on every frame and point.
+  std::vector<FrameParameters> frames = problem_.frames();
+  std::vector<double> inv_dist = problem_.inv_dist();
+  ApplyGauge(gauge, &frames, &inv_dist);
+  // Lines 5 and 9: the new Θ_i and ρ of eq. (8).
+  for (size_t k = 0; k < consensus_frames_.size(); ++k) {
+    problem_.SetPenalty(k, globals_of_consensus_frames[k], rho);
+  }
+  problem_.SetState(frames, inv_dist);
+
+  // Line 3: plain LM on eq. (9).
+  PhotometricSolveOptions solve_options;
+  solve_options.max_iterations = options_.max_iterations;
+  solve_options.max_successful_iterations = options_.max_successful_iterations;
+  solve_options.initial_trust_region_radius = 1.0 / initial_lambda_;
+  solve_options.num_threads = options_.num_threads;
+  solve_options.linear_solver = options_.linear_solver;
+  solve_options.sparse_library = options_.sparse_library;
+  solve_options.count_invalid_pixels = false;
+  solve_options.line_search = false;
+  LocalUpdateResult result;
+  result.initial_lambda = initial_lambda_;
+  result.summary = problem_.Solve(solve_options);
+  initial_lambda_ = NextInitialLambda(options_.max_initial_lambda,
+                                      initial_lambda_, result.summary);
+  result.copies = MakeClusterCopies(scope_, problem_.frames());
+  result.wall_seconds = SecondsSince(wall_start);
+  result.cpu_seconds = ProcessCpuSeconds() - cpu_start;
+  return result;
+}
+
+PhotometricCostSummary LocalUpdate::GlobalCostShare(
+    const std::vector<FrameParameters>& globals_by_local_frame) const {
+  if (globals_by_local_frame.size() != scope_.frames.size()) {
+    Invalid("GlobalCostShare: need one frame per local frame");
+  }
+  const PhotometricProblemData& data = problem_.data();
+  return EvaluatePhotometricCost(data.camera, problem_.images(),
+                                 globals_by_local_frame, data.patches,
+                                 problem_.inv_dist(), owned_observations_,
+                                 photometric_options_, options_.num_threads);
+}
+
+LocalUpdate::OwnedFrames LocalUpdate::GetOwnedFrames() const {
+  OwnedFrames owned;
+  for (size_t k = 0; k < scope_.frames.size(); ++k) {
+    if (!scope_.frame_in_partition[k]) continue;
+    owned.frames.push_back(scope_.frames[k]);
+    owned.local.push_back(problem_.frames()[k]);
+  }
+  return owned;
+}
+
+LocalUpdate::OwnedPoints LocalUpdate::GetOwnedPoints() const {
+  OwnedPoints owned;
+  for (size_t k = 0; k < scope_.points.size(); ++k) {
+    if (!scope_.point_is_owned[k]) continue;
+    owned.points.push_back(scope_.points[k]);
+    owned.inv_dist.push_back(problem_.inv_dist()[k]);
+  }
+  return owned;
+}
+
+}  // namespace dpba
