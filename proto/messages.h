@@ -17,6 +17,8 @@ enum class Tag : int {
   kControl = 1,
   kWorkerReport = 2,
 };
+// "control", "worker_report", ...; "unknown" for a value without a name.
+std::string ToString(Tag tag);
 
 // What the master tells a worker to do next.
 enum class Command : uint8_t {

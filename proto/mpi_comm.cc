@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <sstream>
+#include <stdexcept>
 
 #include "common/util/memory.h"
 
@@ -18,7 +20,45 @@ void CheckMpi(int code, const char* call) {
   throw MpiError(std::string(call) + " failed: " + std::string(text, length));
 }
 
+// The size in bytes of the next MPI message from `source` under `tag`, which
+// stays to be received.
+int64_t ProbeBytes(int source, Tag tag) {
+  MPI_Status status;
+  CheckMpi(MPI_Probe(source, static_cast<int>(tag), MPI_COMM_WORLD, &status),
+           "MPI_Probe");
+  int count = 0;
+  CheckMpi(MPI_Get_count(&status, MPI_BYTE, &count), "MPI_Get_count");
+  return count;
+}
+
 }  // namespace
+
+std::string DescribeOrigin(int source, Tag tag) {
+  return ToString(tag) + " message (tag " +
+         std::to_string(static_cast<int>(tag)) + ") from rank " +
+         std::to_string(source);
+}
+
+void CheckProtocolVersion(uint32_t version, int source, Tag tag) {
+  if (version == kProtocolVersion) return;
+  throw MpiError(DescribeOrigin(source, tag) + ": protocol version " +
+                 std::to_string(version) + ", expected " +
+                 std::to_string(kProtocolVersion));
+}
+
+uint32_t PeekProtocolVersion(const std::string& payload, int source, Tag tag) {
+  uint32_t version = 0;
+  if (payload.size() < sizeof(version)) {
+    throw MpiError(DescribeOrigin(source, tag) + ": the " +
+                   std::to_string(payload.size()) +
+                   "-byte payload is too short for a protocol version (" +
+                   std::to_string(sizeof(version)) + " bytes)");
+  }
+  std::istringstream stream(payload);
+  cereal::BinaryInputArchive archive(stream);
+  archive(version);
+  return version;
+}
 
 MpiEnvironment::MpiEnvironment(int* argc, char*** argv) {
   CheckMpi(MPI_Init(argc, argv), "MPI_Init");
@@ -33,15 +73,24 @@ Communicator::Communicator() {
   CheckMpi(MPI_Comm_size(MPI_COMM_WORLD, &size_), "MPI_Comm_size");
 }
 
+void Communicator::set_max_chunk_bytes(int64_t bytes) {
+  if (bytes < 1 || bytes > kMaxChunkBytes) {
+    throw std::invalid_argument("max_chunk_bytes must be in [1, " +
+                                std::to_string(kMaxChunkBytes) + "], got " +
+                                std::to_string(bytes));
+  }
+  max_chunk_bytes_ = bytes;
+}
+
 void Communicator::SendBytes(const std::string& bytes, int destination,
                              Tag tag) {
   const uint64_t length = bytes.size();
   CheckMpi(MPI_Send(&length, 1, MPI_UINT64_T, destination,
                     static_cast<int>(tag), MPI_COMM_WORLD),
            "MPI_Send");
-  for (uint64_t offset = 0; offset < length; offset += kMaxChunkBytes) {
-    const int count =
-        static_cast<int>(std::min<uint64_t>(kMaxChunkBytes, length - offset));
+  const uint64_t chunk = max_chunk_bytes_;
+  for (uint64_t offset = 0; offset < length; offset += chunk) {
+    const int count = static_cast<int>(std::min(chunk, length - offset));
     CheckMpi(MPI_Send(bytes.data() + offset, count, MPI_BYTE, destination,
                       static_cast<int>(tag), MPI_COMM_WORLD),
              "MPI_Send");
@@ -51,13 +100,29 @@ void Communicator::SendBytes(const std::string& bytes, int destination,
 
 std::string Communicator::RecvBytes(int source, Tag tag) {
   uint64_t length = 0;
+  constexpr int64_t kHeaderBytes = sizeof(length);
+  const int64_t header_bytes = ProbeBytes(source, tag);
+  if (header_bytes != kHeaderBytes) {
+    throw MpiError(DescribeOrigin(source, tag) + ": its length header has " +
+                   std::to_string(header_bytes) + " bytes, expected " +
+                   std::to_string(kHeaderBytes));
+  }
   CheckMpi(MPI_Recv(&length, 1, MPI_UINT64_T, source, static_cast<int>(tag),
                     MPI_COMM_WORLD, MPI_STATUS_IGNORE),
            "MPI_Recv");
   std::string bytes(length, '\0');
-  for (uint64_t offset = 0; offset < length; offset += kMaxChunkBytes) {
-    const int count =
-        static_cast<int>(std::min<uint64_t>(kMaxChunkBytes, length - offset));
+  const uint64_t chunk = max_chunk_bytes_;
+  for (uint64_t offset = 0; offset < length; offset += chunk) {
+    const int count = static_cast<int>(std::min(chunk, length - offset));
+    const int64_t arrived = ProbeBytes(source, tag);
+    if (arrived != count) {
+      throw MpiError(DescribeOrigin(source, tag) + ": the chunk at byte " +
+                     std::to_string(offset) + " of its " +
+                     std::to_string(length) + "-byte payload has " +
+                     std::to_string(arrived) + " bytes, expected " +
+                     std::to_string(count) + " (chunks of at most " +
+                     std::to_string(chunk) + " bytes)");
+    }
     CheckMpi(MPI_Recv(bytes.data() + offset, count, MPI_BYTE, source,
                       static_cast<int>(tag), MPI_COMM_WORLD, MPI_STATUS_IGNORE),
              "MPI_Recv");

@@ -1,10 +1,13 @@
 // A thin typed, RAII wrapper over MPI: messages are cereal structs, framed
 // as a 64-bit length followed by the payload in chunks of at most
-// kMaxChunkBytes (MPI counts are int). MPI errors become MpiError with the
-// MPI error string.
+// max_chunk_bytes() (MPI counts are int; docs/design.md "Messages"). MPI
+// errors become MpiError with the MPI error string; a message that does not
+// fit its framing, its protocol version or its type is an MpiError naming
+// its tag, its source rank and the sizes or versions involved.
 #pragma once
 
 #include <cstdint>
+#include <exception>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -50,6 +53,44 @@ Message Deserialize(const std::string& bytes) {
   return message;
 }
 
+// "cluster_setup message (tag 3) from rank 1": how errors name a message.
+std::string DescribeOrigin(int source, Tag tag);
+
+// Throws MpiError naming the message and both versions unless `version` is
+// kProtocolVersion.
+void CheckProtocolVersion(uint32_t version, int source, Tag tag);
+
+// The protocol version a payload starts with: every message serialises its
+// `version` first. Throws MpiError when the payload is too short for one.
+uint32_t PeekProtocolVersion(const std::string& payload, int source, Tag tag);
+
+// What Recv makes of a payload from rank `source` under `tag`: its version
+// is checked before the rest is read, so another version is reported as
+// such even when its layout differs. Throws MpiError naming the message, the
+// versions or the payload's size when the version differs, the payload does
+// not deserialise, or bytes are left over after the message.
+template <class Message>
+Message DecodeMessage(const std::string& payload, int source, Tag tag) {
+  CheckProtocolVersion(PeekProtocolVersion(payload, source, tag), source, tag);
+  Message message;
+  std::istringstream stream(payload);
+  try {
+    cereal::BinaryInputArchive archive(stream);
+    archive(message);
+  } catch (const std::exception& e) {
+    throw MpiError(DescribeOrigin(source, tag) + ": the " +
+                   std::to_string(payload.size()) +
+                   "-byte payload does not deserialise: " + e.what());
+  }
+  const auto consumed = static_cast<size_t>(stream.tellg());
+  if (consumed != payload.size()) {
+    throw MpiError(DescribeOrigin(source, tag) + ": the message ends after " +
+                   std::to_string(consumed) + " of the payload's " +
+                   std::to_string(payload.size()) + " bytes");
+  }
+  return message;
+}
+
 class Communicator {
  public:
   static constexpr int64_t kMaxChunkBytes = int64_t{1} << 30;  // 1 GiB
@@ -61,39 +102,37 @@ class Communicator {
   int64_t bytes_sent() const { return bytes_sent_; }
   int64_t bytes_received() const { return bytes_received_; }
 
+  // The payload travels in chunks of this many bytes, the last one shorter;
+  // sender and receiver must agree. Tests force tiny chunks; in [1,
+  // kMaxChunkBytes] (std::invalid_argument otherwise), kMaxChunkBytes by
+  // default.
+  int64_t max_chunk_bytes() const { return max_chunk_bytes_; }
+  void set_max_chunk_bytes(int64_t bytes);
+
   // Blocking send of one serialised message.
   template <class Message>
   void Send(const Message& message, int destination, Tag tag) {
     SendBytes(Serialize(message), destination, tag);
   }
 
-  // Blocking receive; throws MpiError on a protocol version mismatch or a
-  // payload that does not deserialise.
+  // Blocking receive (RecvBytes, then DecodeMessage); throws their
+  // MpiErrors.
   template <class Message>
   Message Recv(int source, Tag tag) {
-    Message message;
-    try {
-      message = Deserialize<Message>(RecvBytes(source, tag));
-    } catch (const cereal::Exception& e) {
-      throw MpiError("malformed message from rank " + std::to_string(source) +
-                     ": " + e.what());
-    }
-    if (message.version != kProtocolVersion) {
-      throw MpiError("rank " + std::to_string(source) +
-                     " speaks protocol version " +
-                     std::to_string(message.version) + ", expected " +
-                     std::to_string(kProtocolVersion));
-    }
-    return message;
+    return DecodeMessage<Message>(RecvBytes(source, tag), source, tag);
   }
 
   // The framing itself, exposed for tests and for pre-serialised payloads.
+  // RecvBytes checks the size of every MPI message that arrives
+  // (MPI_Get_count) against the framing and throws MpiError naming the
+  // message and both sizes when they differ.
   void SendBytes(const std::string& bytes, int destination, Tag tag);
   std::string RecvBytes(int source, Tag tag);
 
  private:
   int rank_ = 0;
   int size_ = 1;
+  int64_t max_chunk_bytes_ = kMaxChunkBytes;
   int64_t bytes_sent_ = 0;
   int64_t bytes_received_ = 0;
 };

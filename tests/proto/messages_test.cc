@@ -54,5 +54,103 @@ TEST(Deserialize, TruncatedPayloadThrows) {
   EXPECT_THROW(Deserialize<WorkerReport>(bytes), cereal::Exception);
 }
 
+// The MpiError that `decode` throws; fails the test when it throws none.
+template <class Decode>
+std::string MpiErrorOf(const Decode& decode) {
+  try {
+    decode();
+  } catch (const MpiError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no MpiError";
+  return "";
+}
+
+TEST(Tag, NamesEveryTag) {
+  EXPECT_EQ(ToString(Tag::kControl), "control");
+  EXPECT_EQ(ToString(Tag::kWorkerReport), "worker_report");
+  EXPECT_EQ(ToString(static_cast<Tag>(99)), "unknown");
+  EXPECT_EQ(DescribeOrigin(3, Tag::kWorkerReport),
+            "worker_report message (tag 2) from rank 3");
+}
+
+TEST(CheckProtocolVersion, NamesTagRankAndBothVersions) {
+  EXPECT_NO_THROW(CheckProtocolVersion(kProtocolVersion, 1, Tag::kControl));
+  const std::string error = MpiErrorOf(
+      [] { CheckProtocolVersion(kProtocolVersion + 5, 4, Tag::kControl); });
+  EXPECT_NE(error.find("control message (tag 1) from rank 4"),
+            std::string::npos)
+      << error;
+  EXPECT_NE(
+      error.find("protocol version " + std::to_string(kProtocolVersion + 5) +
+                 ", expected " + std::to_string(kProtocolVersion)),
+      std::string::npos)
+      << error;
+}
+
+TEST(DecodeMessage, RoundTrip) {
+  WorkerReport report;
+  report.rank = 2;
+  report.hostname = "node01";
+  const WorkerReport copy =
+      DecodeMessage<WorkerReport>(Serialize(report), 2, Tag::kWorkerReport);
+  EXPECT_EQ(copy.rank, 2);
+  EXPECT_EQ(copy.hostname, "node01");
+}
+
+TEST(DecodeMessage, ReportsAnotherVersionBeforeItsLayout) {
+  ControlMessage message;
+  message.version = kProtocolVersion + 1;
+  // A later version may carry anything after its version.
+  const std::string payload = Serialize(message).substr(0, 5);
+  const std::string error = MpiErrorOf(
+      [&] { DecodeMessage<ControlMessage>(payload, 1, Tag::kControl); });
+  EXPECT_NE(error.find("control message (tag 1) from rank 1"),
+            std::string::npos)
+      << error;
+  EXPECT_NE(
+      error.find("protocol version " + std::to_string(kProtocolVersion + 1)),
+      std::string::npos)
+      << error;
+}
+
+TEST(DecodeMessage, NamesATruncatedPayloadAndItsSize) {
+  WorkerReport report;
+  report.hostname = "a-rather-long-host-name";
+  std::string payload = Serialize(report);
+  payload.resize(payload.size() - 3);
+  const std::string error = MpiErrorOf(
+      [&] { DecodeMessage<WorkerReport>(payload, 6, Tag::kWorkerReport); });
+  EXPECT_NE(error.find("worker_report message (tag 2) from rank 6"),
+            std::string::npos)
+      << error;
+  EXPECT_NE(error.find("the " + std::to_string(payload.size()) +
+                       "-byte payload does not deserialise"),
+            std::string::npos)
+      << error;
+}
+
+TEST(DecodeMessage, NamesAPayloadTooShortForAVersion) {
+  const std::string error =
+      MpiErrorOf([] { DecodeMessage<ControlMessage>("ab", 2, Tag::kControl); });
+  EXPECT_NE(error.find("control message (tag 1) from rank 2: the 2-byte "
+                       "payload is too short for a protocol version"),
+            std::string::npos)
+      << error;
+}
+
+TEST(DecodeMessage, NamesBytesLeftOverAfterTheMessage) {
+  const std::string control = Serialize(ControlMessage{});
+  const std::string payload = control + "trailing bytes";
+  const std::string error = MpiErrorOf(
+      [&] { DecodeMessage<ControlMessage>(payload, 1, Tag::kControl); });
+  EXPECT_NE(error.find("control message (tag 1) from rank 1: the message "
+                       "ends after " +
+                       std::to_string(control.size()) + " of the payload's " +
+                       std::to_string(payload.size()) + " bytes"),
+            std::string::npos)
+      << error;
+}
+
 }  // namespace
 }  // namespace dpba::proto
