@@ -1,2 +1,4 @@
 add_library(dpba_proto STATIC messages.cc mpi_comm.cc)
-target_link_libraries(dpba_proto PUBLIC dpba_util cereal::cereal MPI::MPI_CXX)
+# dpba_partition for the cluster problems the messages carry (serialize.h).
+target_link_libraries(dpba_proto PUBLIC dpba_util dpba_partition cereal::cereal
+  MPI::MPI_CXX)

@@ -12,6 +12,11 @@ add_library(dpba_test_support STATIC
   support/tiny_scene.cc)
 target_link_libraries(dpba_test_support PUBLIC dpba_synth_lib GTest::gtest)
 
+# tests/proto/: sample values of what the messages carry, and field by
+# field expectations on them.
+add_library(dpba_proto_samples STATIC proto/samples.cc)
+target_link_libraries(dpba_proto_samples PUBLIC dpba_proto GTest::gtest)
+
 # dpba_add_test(<name> <sources>... LINK <libraries>...): a GoogleTest
 # binary linked with the project libraries it tests and dpba_test_support;
 # its tests are registered with CTest one by one.
@@ -32,7 +37,8 @@ dpba_add_test(evaluation_test common/evaluation_test.cc LINK dpba_map)
 dpba_add_test(dpba_eval_test tools/dpba_eval_test.cc LINK dpba_map)
 add_dependencies(dpba_eval_test dpba_eval)
 dpba_add_test(config_test common/config_test.cc LINK dpba_master_lib)
-dpba_add_test(messages_test proto/messages_test.cc LINK dpba_proto)
+dpba_add_test(messages_test proto/messages_test.cc LINK dpba_proto_samples)
+dpba_add_test(serialize_test proto/serialize_test.cc LINK dpba_proto_samples)
 dpba_add_test(camera_test common/camera_test.cc LINK dpba_geometry)
 dpba_add_test(image_test common/image_test.cc LINK dpba_geometry)
 dpba_add_test(map_io_test common/map_io_test.cc LINK dpba_map)

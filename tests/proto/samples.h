@@ -1,0 +1,44 @@
+// Sample values of the structs the messages carry, every field set to
+// something other than its default (and the same on every call, on every
+// rank), and gtest expectations that two of them agree field by field: what
+// the round-trip and transfer tests of proto/ compare.
+#pragma once
+
+#include "common/geometry/camera.h"
+#include "common/partition/consensus.h"
+#include "common/partition/decomposition.h"
+#include "common/photometric/photometric_problem.h"
+#include "common/photometric/photometric_residual.h"
+
+namespace dpba {
+namespace test_support {
+
+Camera SampleCamera();  // radtan, with distortion
+FrameParameters SampleFrame(int k);
+HostPatch SampleHostPatch(int k);
+PhotometricObservation SampleObservation(int k);
+PenaltyWeights SamplePenaltyWeights();
+FramePenalty SampleFramePenalty(int k);
+// num_frames >= 2 frames, num_points points with two observations each, a
+// penalty on every other frame and a constant frame.
+PhotometricProblemData SampleProblemData(int num_frames, int num_points);
+// The scope of SampleProblemData(num_frames, num_points) in a map three
+// times its size.
+ClusterScope SampleScope(int num_frames, int num_points);
+ClusterProblem SampleClusterProblem(int num_frames, int num_points);
+Gauge SampleGauge();
+
+void ExpectSame(const Camera& expected, const Camera& actual);
+void ExpectSame(const HostPatch& expected, const HostPatch& actual);
+void ExpectSame(const PhotometricObservation& expected,
+                const PhotometricObservation& actual);
+void ExpectSame(const PenaltyWeights& expected, const PenaltyWeights& actual);
+void ExpectSame(const FramePenalty& expected, const FramePenalty& actual);
+void ExpectSame(const PhotometricProblemData& expected,
+                const PhotometricProblemData& actual);
+void ExpectSame(const ClusterScope& expected, const ClusterScope& actual);
+void ExpectSame(const ClusterProblem& expected, const ClusterProblem& actual);
+void ExpectSame(const Gauge& expected, const Gauge& actual);
+
+}  // namespace test_support
+}  // namespace dpba
