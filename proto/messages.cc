@@ -8,6 +8,14 @@ std::string ToString(Tag tag) {
       return "control";
     case Tag::kWorkerReport:
       return "worker_report";
+    case Tag::kClusterSetup:
+      return "cluster_setup";
+    case Tag::kIterationCommand:
+      return "iteration_command";
+    case Tag::kIterationReply:
+      return "iteration_reply";
+    case Tag::kFinalPoints:
+      return "final_points";
   }
   return "unknown";
 }

@@ -1,23 +1,43 @@
 // Messages between the master (rank 0) and the workers, as
 // cereal-serialisable structs (docs/design.md "Messages"). Every message
-// carries the protocol version; a receiver rejects any other version.
+// carries the protocol version and serialises it first; a receiver rejects
+// any other version.
+//
+// The distributed solver's messages, per outer iteration of Algorithm 1:
+// ClusterSetup once per cluster before the first iteration, then an
+// IterationCommand to each worker and an IterationReply back, and at the end
+// FinalPoints. "Local order" is the order of a cluster's scope (ClusterScope,
+// decomposition.h); "consensus frames" are its frames with
+// frame_is_shared, those with a penalty.
 #pragma once
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <cereal/types/string.hpp>
+#include <cereal/types/vector.hpp>
+
+#include "common/partition/consensus.h"
+#include "common/partition/decomposition.h"
+#include "common/photometric/photometric_problem.h"
+#include "proto/serialize.h"
 
 namespace dpba::proto {
 
-constexpr uint32_t kProtocolVersion = 2;
+constexpr uint32_t kProtocolVersion = 3;
 
 // MPI tags, one per message type.
 enum class Tag : int {
   kControl = 1,
   kWorkerReport = 2,
+  kClusterSetup = 3,
+  kIterationCommand = 4,
+  kIterationReply = 5,
+  kFinalPoints = 6,
 };
-// "control", "worker_report", ...; "unknown" for a value without a name.
+// "control", "worker_report", "cluster_setup", ...; "unknown" for a value
+// without a name.
 std::string ToString(Tag tag);
 
 // What the master tells a worker to do next.
@@ -54,6 +74,149 @@ struct WorkerReport {
   void serialize(Archive& ar) {
     ar(version, rank, hostname, peak_rss_bytes, bytes_sent, bytes_received,
        error);
+  }
+};
+
+// The options of a worker's local update, LM on eq. (9) (docs/design.md
+// "Distributed formulation", local update), as plain fields.
+struct LocalSolveSettings {
+  int32_t max_iterations = 10;            // LM iterations per update, >= 1
+  int32_t max_successful_iterations = 2;  // stop after as many; 0: no limit
+  int32_t num_threads = 1;                // >= 1
+  double min_inv_dist = 1e-6;             // 1/m, lower bound of d_q, > 0
+  double huber_gamma = 5.0;       // grey levels, PhotometricOptions' meaning
+  double target_margin_px = 2.0;  // px, PhotometricOptions' meaning
+  std::string linear_solver = "sparse_schur";  // ToString(LinearSolver)
+
+  template <class Archive>
+  void serialize(Archive& ar) {
+    ar(max_iterations, max_successful_iterations, num_threads, min_inv_dist,
+       huber_gamma, target_margin_px, linear_solver);
+  }
+};
+
+// Master -> worker, once per cluster the worker holds: the cluster problem
+// and the images its residuals target.
+struct ClusterSetup {
+  uint32_t version = kProtocolVersion;
+  ClusterProblem problem;  // scope C^l and local data (MakeClusterProblem)
+  // Per local frame: the frame's image file as read from disk, still
+  // encoded (the worker decodes it), when scope.frame_needs_image; empty
+  // otherwise.
+  std::vector<std::string> image_files;
+  LocalSolveSettings settings;
+
+  int cluster() const { return problem.scope.cluster; }  // l
+
+  template <class Archive>
+  void serialize(Archive& ar) {
+    ar(version, problem, image_files, settings);
+  }
+};
+
+// What an IterationCommand tells a worker to do.
+enum class IterationAction : uint8_t {
+  // Per cluster: apply the gauge (eq. 11-12), set the penalties' targets
+  // and weights, run the local update, then send an IterationReply.
+  kIterate = 0,
+  // Per cluster: apply the gauge, then send FinalPoints.
+  kFinish = 1,
+  // The run failed on the master: stop without a reply.
+  kAbort = 2,
+};
+
+// One cluster's part of an IterationCommand.
+struct ClusterCommand {
+  int32_t cluster = 0;  // l
+  // Θ_i of the consensus frames of C^l in local order: the targets of the
+  // cluster's penalties, in their order.
+  std::vector<FrameParameters> globals;
+  Gauge gauge;         // ξ^l, applied to the local variables first
+  PenaltyWeights rho;  // ρ of every penalty (eq. 8)
+
+  template <class Archive>
+  void serialize(Archive& ar) {
+    ar(cluster, globals, gauge, rho);
+  }
+};
+
+// Master -> worker, every outer iteration.
+struct IterationCommand {
+  uint32_t version = kProtocolVersion;
+  IterationAction action = IterationAction::kIterate;
+  std::string reason;  // for kAbort: the master's error message
+  // For kIterate and kFinish: every cluster the worker holds.
+  std::vector<ClusterCommand> clusters;
+
+  template <class Archive>
+  void serialize(Archive& ar) {
+    ar(version, action, reason, clusters);
+  }
+};
+
+// One cluster's part of an IterationReply: its state after the local
+// update, its costs and how the update went.
+struct ClusterReply {
+  int32_t cluster = 0;  // l
+  // θ_i^l of the consensus frames of C^l, in local order.
+  std::vector<FrameParameters> consensus_frames;
+  // The frames of F^l, single-copy ones included, in local order: their
+  // global indices and θ_i^l.
+  std::vector<int64_t> partition_frames;
+  std::vector<FrameParameters> partition_frame_values;
+  double local_cost = 0.0;  // Σ w F at the new state: eq. (7) without P
+  // The cluster's share of the global cost, eq. (1) over the residuals
+  // hosted in F^l (docs/design.md "Distributed formulation", costs).
+  double global_cost_share = 0.0;
+  // The local update's LM (PhotometricSolveSummary).
+  int32_t num_iterations = 0;
+  int32_t num_successful_iterations = 0;
+  double min_successful_lambda = 0.0;  // 0: no successful step
+  double cpu_seconds = 0.0;            // in the local update
+  double wall_seconds = 0.0;
+  std::string error;  // non-empty: the worker failed on this cluster
+
+  template <class Archive>
+  void serialize(Archive& ar) {
+    ar(cluster, consensus_frames, partition_frames, partition_frame_values,
+       local_cost, global_cost_share, num_iterations, num_successful_iterations,
+       min_successful_lambda, cpu_seconds, wall_seconds, error);
+  }
+};
+
+// Worker -> master, in reply to IterationAction::kIterate.
+struct IterationReply {
+  uint32_t version = kProtocolVersion;
+  std::vector<ClusterReply> clusters;  // every cluster the worker holds
+  int64_t peak_rss_bytes = 0;          // the worker's, so far
+
+  template <class Archive>
+  void serialize(Archive& ar) {
+    ar(version, clusters, peak_rss_bytes);
+  }
+};
+
+// The points one cluster owns (their host is in F^l).
+struct ClusterPoints {
+  int32_t cluster = 0;           // l
+  std::vector<int64_t> points;   // global point indices, ascending
+  std::vector<double> inv_dist;  // d_q^l, per entry of `points`
+
+  template <class Archive>
+  void serialize(Archive& ar) {
+    ar(cluster, points, inv_dist);
+  }
+};
+
+// Worker -> master, in reply to IterationAction::kFinish: the inverse
+// distances of the refined map.
+struct FinalPoints {
+  uint32_t version = kProtocolVersion;
+  std::vector<ClusterPoints> clusters;  // every cluster the worker holds
+
+  template <class Archive>
+  void serialize(Archive& ar) {
+    ar(version, clusters);
   }
 };
 

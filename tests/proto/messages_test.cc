@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "proto/mpi_comm.h"
+#include "tests/proto/samples.h"
 
 namespace dpba::proto {
 namespace {
@@ -46,6 +47,56 @@ TEST(WorkerReport, RoundTrip) {
   EXPECT_EQ(copy.error, "out of memory");
 }
 
+using test_support::ExpectSame;
+
+// Every message's version is carried, not defaulted: round trips start from
+// another one.
+template <class Message>
+Message WithOtherVersion(Message message) {
+  message.version = kProtocolVersion + 1;
+  return message;
+}
+
+TEST(ClusterSetup, RoundTrip) {
+  const ClusterSetup setup =
+      WithOtherVersion(test_support::SampleClusterSetup(6, 9, 300));
+  ExpectSame(setup, Deserialize<ClusterSetup>(Serialize(setup)));
+  EXPECT_EQ(setup.cluster(), setup.problem.scope.cluster);
+}
+
+TEST(ClusterSetup, DefaultRoundTrip) {
+  const ClusterSetup empty;
+  ExpectSame(empty, Deserialize<ClusterSetup>(Serialize(empty)));
+}
+
+TEST(IterationCommand, RoundTrip) {
+  const IterationCommand command =
+      WithOtherVersion(test_support::SampleIterationCommand());
+  ExpectSame(command, Deserialize<IterationCommand>(Serialize(command)));
+}
+
+TEST(IterationCommand, CarriesEveryAction) {
+  for (IterationAction action :
+       {IterationAction::kIterate, IterationAction::kFinish,
+        IterationAction::kAbort}) {
+    IterationCommand command;
+    command.action = action;
+    EXPECT_EQ(Deserialize<IterationCommand>(Serialize(command)).action, action);
+  }
+}
+
+TEST(IterationReply, RoundTrip) {
+  const IterationReply reply =
+      WithOtherVersion(test_support::SampleIterationReply());
+  ExpectSame(reply, Deserialize<IterationReply>(Serialize(reply)));
+}
+
+TEST(FinalPoints, RoundTrip) {
+  const FinalPoints final_points =
+      WithOtherVersion(test_support::SampleFinalPoints());
+  ExpectSame(final_points, Deserialize<FinalPoints>(Serialize(final_points)));
+}
+
 TEST(Deserialize, TruncatedPayloadThrows) {
   WorkerReport report;
   report.hostname = "a-rather-long-host-name";
@@ -69,6 +120,10 @@ std::string MpiErrorOf(const Decode& decode) {
 TEST(Tag, NamesEveryTag) {
   EXPECT_EQ(ToString(Tag::kControl), "control");
   EXPECT_EQ(ToString(Tag::kWorkerReport), "worker_report");
+  EXPECT_EQ(ToString(Tag::kClusterSetup), "cluster_setup");
+  EXPECT_EQ(ToString(Tag::kIterationCommand), "iteration_command");
+  EXPECT_EQ(ToString(Tag::kIterationReply), "iteration_reply");
+  EXPECT_EQ(ToString(Tag::kFinalPoints), "final_points");
   EXPECT_EQ(ToString(static_cast<Tag>(99)), "unknown");
   EXPECT_EQ(DescribeOrigin(3, Tag::kWorkerReport),
             "worker_report message (tag 2) from rank 3");
@@ -89,13 +144,9 @@ TEST(CheckProtocolVersion, NamesTagRankAndBothVersions) {
 }
 
 TEST(DecodeMessage, RoundTrip) {
-  WorkerReport report;
-  report.rank = 2;
-  report.hostname = "node01";
-  const WorkerReport copy =
-      DecodeMessage<WorkerReport>(Serialize(report), 2, Tag::kWorkerReport);
-  EXPECT_EQ(copy.rank, 2);
-  EXPECT_EQ(copy.hostname, "node01");
+  const ClusterSetup setup = test_support::SampleClusterSetup(4, 6, 100);
+  ExpectSame(setup, DecodeMessage<ClusterSetup>(Serialize(setup), 1,
+                                                Tag::kClusterSetup));
 }
 
 TEST(DecodeMessage, ReportsAnotherVersionBeforeItsLayout) {
@@ -125,6 +176,24 @@ TEST(DecodeMessage, NamesATruncatedPayloadAndItsSize) {
             std::string::npos)
       << error;
   EXPECT_NE(error.find("the " + std::to_string(payload.size()) +
+                       "-byte payload does not deserialise"),
+            std::string::npos)
+      << error;
+}
+
+TEST(DecodeMessage, NamesAGarbledClusterSetup) {
+  // A camera that its constructor rejects, of width 0: the width follows
+  // the version, the scope and the camera model.
+  const ClusterSetup setup = test_support::SampleClusterSetup(4, 6, 100);
+  std::string payload = Serialize(setup);
+  const size_t width_offset = sizeof(setup.version) +
+                              Serialize(setup.problem.scope).size() +
+                              sizeof(CameraModel);
+  payload.replace(width_offset, sizeof(int), sizeof(int), '\0');
+  const std::string error = MpiErrorOf(
+      [&] { DecodeMessage<ClusterSetup>(payload, 2, Tag::kClusterSetup); });
+  EXPECT_NE(error.find("cluster_setup message (tag 3) from rank 2: the " +
+                       std::to_string(payload.size()) +
                        "-byte payload does not deserialise"),
             std::string::npos)
       << error;

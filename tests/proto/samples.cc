@@ -110,6 +110,94 @@ Gauge SampleGauge() {
   return gauge;
 }
 
+proto::LocalSolveSettings SampleLocalSolveSettings() {
+  proto::LocalSolveSettings settings;
+  settings.max_iterations = 7;
+  settings.max_successful_iterations = 3;
+  settings.num_threads = 4;
+  settings.min_inv_dist = 2.5e-5;
+  settings.huber_gamma = 9.0;
+  settings.target_margin_px = 3.5;
+  settings.linear_solver = "iterative_schur";
+  return settings;
+}
+
+proto::ClusterSetup SampleClusterSetup(int num_frames, int num_points,
+                                       int image_bytes) {
+  proto::ClusterSetup setup;
+  setup.problem = SampleClusterProblem(num_frames, num_points);
+  const ClusterScope& scope = setup.problem.scope;
+  for (size_t i = 0; i < scope.frames.size(); ++i) {
+    std::string file;
+    if (scope.frame_needs_image[i]) {
+      for (int k = 0; k < image_bytes; ++k) {
+        file.push_back(static_cast<char>((31 * k + 7 * i) % 256));
+      }
+    }
+    setup.image_files.push_back(file);
+  }
+  setup.settings = SampleLocalSolveSettings();
+  return setup;
+}
+
+proto::IterationCommand SampleIterationCommand() {
+  proto::IterationCommand command;
+  command.action = proto::IterationAction::kAbort;
+  command.reason = "worker 2 failed: cluster 4: out of memory";
+  for (int l : {1, 4}) {
+    proto::ClusterCommand cluster;
+    cluster.cluster = l;
+    for (int k = 0; k < 2 + l; ++k)
+      cluster.globals.push_back(SampleFrame(l + k));
+    cluster.gauge = SampleGauge();
+    cluster.gauge.s_tilde += l;
+    cluster.rho = SamplePenaltyWeights();
+    cluster.rho.b += l;
+    command.clusters.push_back(cluster);
+  }
+  return command;
+}
+
+proto::IterationReply SampleIterationReply() {
+  proto::IterationReply reply;
+  for (int l : {0, 3}) {
+    proto::ClusterReply cluster;
+    cluster.cluster = l;
+    for (int k = 0; k < 3; ++k) {
+      cluster.consensus_frames.push_back(SampleFrame(10 * l + k));
+    }
+    for (int k = 0; k < 4; ++k) {
+      cluster.partition_frames.push_back(5 * l + 2 * k);
+      cluster.partition_frame_values.push_back(SampleFrame(20 * l + k));
+    }
+    cluster.local_cost = 1234.5 + l;
+    cluster.global_cost_share = 987.25 + l;
+    cluster.num_iterations = 9;
+    cluster.num_successful_iterations = 2;
+    cluster.min_successful_lambda = 1.5e-5;
+    cluster.cpu_seconds = 3.75;
+    cluster.wall_seconds = 1.125;
+    cluster.error = l == 3 ? "cluster 3: Ceres failed" : "";
+    reply.clusters.push_back(cluster);
+  }
+  reply.peak_rss_bytes = int64_t{3} << 32;
+  return reply;
+}
+
+proto::FinalPoints SampleFinalPoints() {
+  proto::FinalPoints final_points;
+  for (int l : {2, 5}) {
+    proto::ClusterPoints cluster;
+    cluster.cluster = l;
+    for (int k = 0; k < 5; ++k) {
+      cluster.points.push_back(100 * l + 3 * k);
+      cluster.inv_dist.push_back(0.125 * (k + 1) + l);
+    }
+    final_points.clusters.push_back(cluster);
+  }
+  return final_points;
+}
+
 void ExpectSame(const Camera& expected, const Camera& actual) {
   EXPECT_EQ(actual.model(), expected.model());
   EXPECT_EQ(actual.width(), expected.width());
@@ -189,6 +277,79 @@ void ExpectSame(const Gauge& expected, const Gauge& actual) {
   EXPECT_EQ(actual.t_tilde, expected.t_tilde);
   EXPECT_EQ(actual.s_tilde, expected.s_tilde);
   EXPECT_EQ(actual.a_tilde, expected.a_tilde);
+}
+
+void ExpectSame(const proto::LocalSolveSettings& expected,
+                const proto::LocalSolveSettings& actual) {
+  EXPECT_EQ(actual.max_iterations, expected.max_iterations);
+  EXPECT_EQ(actual.max_successful_iterations,
+            expected.max_successful_iterations);
+  EXPECT_EQ(actual.num_threads, expected.num_threads);
+  EXPECT_EQ(actual.min_inv_dist, expected.min_inv_dist);
+  EXPECT_EQ(actual.huber_gamma, expected.huber_gamma);
+  EXPECT_EQ(actual.target_margin_px, expected.target_margin_px);
+  EXPECT_EQ(actual.linear_solver, expected.linear_solver);
+}
+
+void ExpectSame(const proto::ClusterSetup& expected,
+                const proto::ClusterSetup& actual) {
+  EXPECT_EQ(actual.version, expected.version);
+  ExpectSame(expected.problem, actual.problem);
+  EXPECT_EQ(actual.image_files, expected.image_files);
+  ExpectSame(expected.settings, actual.settings);
+}
+
+void ExpectSame(const proto::ClusterCommand& expected,
+                const proto::ClusterCommand& actual) {
+  EXPECT_EQ(actual.cluster, expected.cluster);
+  EXPECT_EQ(actual.globals, expected.globals);
+  ExpectSame(expected.gauge, actual.gauge);
+  ExpectSame(expected.rho, actual.rho);
+}
+
+void ExpectSame(const proto::IterationCommand& expected,
+                const proto::IterationCommand& actual) {
+  EXPECT_EQ(actual.version, expected.version);
+  EXPECT_EQ(actual.action, expected.action);
+  EXPECT_EQ(actual.reason, expected.reason);
+  ExpectSameElements(expected.clusters, actual.clusters);
+}
+
+void ExpectSame(const proto::ClusterReply& expected,
+                const proto::ClusterReply& actual) {
+  EXPECT_EQ(actual.cluster, expected.cluster);
+  EXPECT_EQ(actual.consensus_frames, expected.consensus_frames);
+  EXPECT_EQ(actual.partition_frames, expected.partition_frames);
+  EXPECT_EQ(actual.partition_frame_values, expected.partition_frame_values);
+  EXPECT_EQ(actual.local_cost, expected.local_cost);
+  EXPECT_EQ(actual.global_cost_share, expected.global_cost_share);
+  EXPECT_EQ(actual.num_iterations, expected.num_iterations);
+  EXPECT_EQ(actual.num_successful_iterations,
+            expected.num_successful_iterations);
+  EXPECT_EQ(actual.min_successful_lambda, expected.min_successful_lambda);
+  EXPECT_EQ(actual.cpu_seconds, expected.cpu_seconds);
+  EXPECT_EQ(actual.wall_seconds, expected.wall_seconds);
+  EXPECT_EQ(actual.error, expected.error);
+}
+
+void ExpectSame(const proto::IterationReply& expected,
+                const proto::IterationReply& actual) {
+  EXPECT_EQ(actual.version, expected.version);
+  ExpectSameElements(expected.clusters, actual.clusters);
+  EXPECT_EQ(actual.peak_rss_bytes, expected.peak_rss_bytes);
+}
+
+void ExpectSame(const proto::ClusterPoints& expected,
+                const proto::ClusterPoints& actual) {
+  EXPECT_EQ(actual.cluster, expected.cluster);
+  EXPECT_EQ(actual.points, expected.points);
+  EXPECT_EQ(actual.inv_dist, expected.inv_dist);
+}
+
+void ExpectSame(const proto::FinalPoints& expected,
+                const proto::FinalPoints& actual) {
+  EXPECT_EQ(actual.version, expected.version);
+  ExpectSameElements(expected.clusters, actual.clusters);
 }
 
 }  // namespace test_support

@@ -9,6 +9,7 @@
 #include "common/partition/decomposition.h"
 #include "common/photometric/photometric_problem.h"
 #include "common/photometric/photometric_residual.h"
+#include "proto/messages.h"
 
 namespace dpba {
 namespace test_support {
@@ -28,6 +29,17 @@ ClusterScope SampleScope(int num_frames, int num_points);
 ClusterProblem SampleClusterProblem(int num_frames, int num_points);
 Gauge SampleGauge();
 
+proto::LocalSolveSettings SampleLocalSolveSettings();
+// SampleClusterProblem(num_frames, num_points) with image files of
+// image_bytes bytes (every byte value, NUL included) for the frames that
+// need one.
+proto::ClusterSetup SampleClusterSetup(int num_frames, int num_points,
+                                       int image_bytes);
+// Two clusters each.
+proto::IterationCommand SampleIterationCommand();
+proto::IterationReply SampleIterationReply();
+proto::FinalPoints SampleFinalPoints();
+
 void ExpectSame(const Camera& expected, const Camera& actual);
 void ExpectSame(const HostPatch& expected, const HostPatch& actual);
 void ExpectSame(const PhotometricObservation& expected,
@@ -39,6 +51,22 @@ void ExpectSame(const PhotometricProblemData& expected,
 void ExpectSame(const ClusterScope& expected, const ClusterScope& actual);
 void ExpectSame(const ClusterProblem& expected, const ClusterProblem& actual);
 void ExpectSame(const Gauge& expected, const Gauge& actual);
+void ExpectSame(const proto::LocalSolveSettings& expected,
+                const proto::LocalSolveSettings& actual);
+void ExpectSame(const proto::ClusterSetup& expected,
+                const proto::ClusterSetup& actual);
+void ExpectSame(const proto::ClusterCommand& expected,
+                const proto::ClusterCommand& actual);
+void ExpectSame(const proto::IterationCommand& expected,
+                const proto::IterationCommand& actual);
+void ExpectSame(const proto::ClusterReply& expected,
+                const proto::ClusterReply& actual);
+void ExpectSame(const proto::IterationReply& expected,
+                const proto::IterationReply& actual);
+void ExpectSame(const proto::ClusterPoints& expected,
+                const proto::ClusterPoints& actual);
+void ExpectSame(const proto::FinalPoints& expected,
+                const proto::FinalPoints& actual);
 
 }  // namespace test_support
 }  // namespace dpba
