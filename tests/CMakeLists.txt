@@ -62,6 +62,15 @@ add_test(NAME dpba_master_end_to_end
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/master/dpba_master_test.sh"
           "${PROJECT_BINARY_DIR}/bin" "${CMAKE_CURRENT_BINARY_DIR}/dpba_master_test")
 set_tests_properties(dpba_master_end_to_end PROPERTIES TIMEOUT 600)
+
+# The message framing between two ranks in 7-byte chunks, and its errors.
+add_executable(chunked_transfer_test proto/chunked_transfer_test.cc)
+target_link_libraries(chunked_transfer_test PRIVATE dpba_proto_samples)
+add_test(NAME chunked_transfer
+  COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe
+          $<TARGET_FILE:chunked_transfer_test>)
+set_tests_properties(chunked_transfer PROPERTIES TIMEOUT 60 ENVIRONMENT
+  "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
 dpba_add_test(photometric_problem_test common/photometric_problem_test.cc LINK dpba_stages dpba_synth_lib)
 dpba_add_test(pba_test common/pba_test.cc LINK dpba_stages dpba_synth_lib)
 dpba_add_test(pipeline_test master/pipeline_test.cc LINK dpba_master_lib dpba_synth_lib)
