@@ -12,6 +12,11 @@ add_library(dpba_test_support STATIC
   support/tiny_scene.cc)
 target_link_libraries(dpba_test_support PUBLIC dpba_synth_lib GTest::gtest)
 
+# tests/proto/: sample values of what the messages carry, and field by
+# field expectations on them.
+add_library(dpba_proto_samples STATIC proto/samples.cc)
+target_link_libraries(dpba_proto_samples PUBLIC dpba_proto GTest::gtest)
+
 # dpba_add_test(<name> <sources>... LINK <libraries>...): a GoogleTest
 # binary linked with the project libraries it tests and dpba_test_support;
 # its tests are registered with CTest one by one.
@@ -32,7 +37,8 @@ dpba_add_test(evaluation_test common/evaluation_test.cc LINK dpba_map)
 dpba_add_test(dpba_eval_test tools/dpba_eval_test.cc LINK dpba_map)
 add_dependencies(dpba_eval_test dpba_eval)
 dpba_add_test(config_test common/config_test.cc LINK dpba_master_lib)
-dpba_add_test(messages_test proto/messages_test.cc LINK dpba_proto)
+dpba_add_test(messages_test proto/messages_test.cc LINK dpba_proto_samples)
+dpba_add_test(serialize_test proto/serialize_test.cc LINK dpba_proto_samples)
 dpba_add_test(camera_test common/camera_test.cc LINK dpba_geometry)
 dpba_add_test(image_test common/image_test.cc LINK dpba_geometry)
 dpba_add_test(map_io_test common/map_io_test.cc LINK dpba_map)
@@ -56,6 +62,15 @@ add_test(NAME dpba_master_end_to_end
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/master/dpba_master_test.sh"
           "${PROJECT_BINARY_DIR}/bin" "${CMAKE_CURRENT_BINARY_DIR}/dpba_master_test")
 set_tests_properties(dpba_master_end_to_end PROPERTIES TIMEOUT 600)
+
+# The message framing between two ranks in 7-byte chunks, and its errors.
+add_executable(chunked_transfer_test proto/chunked_transfer_test.cc)
+target_link_libraries(chunked_transfer_test PRIVATE dpba_proto_samples)
+add_test(NAME chunked_transfer
+  COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe
+          $<TARGET_FILE:chunked_transfer_test>)
+set_tests_properties(chunked_transfer PROPERTIES TIMEOUT 60 ENVIRONMENT
+  "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
 dpba_add_test(photometric_problem_test common/photometric_problem_test.cc LINK dpba_stages dpba_synth_lib)
 dpba_add_test(pba_test common/pba_test.cc LINK dpba_stages dpba_synth_lib)
 dpba_add_test(pipeline_test master/pipeline_test.cc LINK dpba_master_lib dpba_synth_lib)

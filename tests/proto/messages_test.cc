@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "proto/mpi_comm.h"
+#include "tests/proto/samples.h"
 
 namespace dpba::proto {
 namespace {
@@ -46,12 +47,178 @@ TEST(WorkerReport, RoundTrip) {
   EXPECT_EQ(copy.error, "out of memory");
 }
 
+using test_support::ExpectSame;
+
+// Every message's version is carried, not defaulted: round trips start from
+// another one.
+template <class Message>
+Message WithOtherVersion(Message message) {
+  message.version = kProtocolVersion + 1;
+  return message;
+}
+
+TEST(ClusterSetup, RoundTrip) {
+  const ClusterSetup setup =
+      WithOtherVersion(test_support::SampleClusterSetup(6, 9, 300));
+  ExpectSame(setup, Deserialize<ClusterSetup>(Serialize(setup)));
+  EXPECT_EQ(setup.cluster(), setup.problem.scope.cluster);
+}
+
+TEST(ClusterSetup, DefaultRoundTrip) {
+  const ClusterSetup empty;
+  ExpectSame(empty, Deserialize<ClusterSetup>(Serialize(empty)));
+}
+
+TEST(IterationCommand, RoundTrip) {
+  const IterationCommand command =
+      WithOtherVersion(test_support::SampleIterationCommand());
+  ExpectSame(command, Deserialize<IterationCommand>(Serialize(command)));
+}
+
+TEST(IterationCommand, CarriesEveryAction) {
+  for (IterationAction action :
+       {IterationAction::kIterate, IterationAction::kFinish,
+        IterationAction::kAbort}) {
+    IterationCommand command;
+    command.action = action;
+    EXPECT_EQ(Deserialize<IterationCommand>(Serialize(command)).action, action);
+  }
+}
+
+TEST(IterationReply, RoundTrip) {
+  const IterationReply reply =
+      WithOtherVersion(test_support::SampleIterationReply());
+  ExpectSame(reply, Deserialize<IterationReply>(Serialize(reply)));
+}
+
+TEST(FinalPoints, RoundTrip) {
+  const FinalPoints final_points =
+      WithOtherVersion(test_support::SampleFinalPoints());
+  ExpectSame(final_points, Deserialize<FinalPoints>(Serialize(final_points)));
+}
+
 TEST(Deserialize, TruncatedPayloadThrows) {
   WorkerReport report;
   report.hostname = "a-rather-long-host-name";
   std::string bytes = Serialize(report);
   bytes.resize(bytes.size() / 2);
   EXPECT_THROW(Deserialize<WorkerReport>(bytes), cereal::Exception);
+}
+
+// The MpiError that `decode` throws; fails the test when it throws none.
+template <class Decode>
+std::string MpiErrorOf(const Decode& decode) {
+  try {
+    decode();
+  } catch (const MpiError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no MpiError";
+  return "";
+}
+
+TEST(Tag, NamesEveryTag) {
+  EXPECT_EQ(ToString(Tag::kControl), "control");
+  EXPECT_EQ(ToString(Tag::kWorkerReport), "worker_report");
+  EXPECT_EQ(ToString(Tag::kClusterSetup), "cluster_setup");
+  EXPECT_EQ(ToString(Tag::kIterationCommand), "iteration_command");
+  EXPECT_EQ(ToString(Tag::kIterationReply), "iteration_reply");
+  EXPECT_EQ(ToString(Tag::kFinalPoints), "final_points");
+  EXPECT_EQ(ToString(static_cast<Tag>(99)), "unknown");
+  EXPECT_EQ(DescribeOrigin(3, Tag::kWorkerReport),
+            "worker_report message (tag 2) from rank 3");
+}
+
+TEST(CheckProtocolVersion, NamesTagRankAndBothVersions) {
+  EXPECT_NO_THROW(CheckProtocolVersion(kProtocolVersion, 1, Tag::kControl));
+  const std::string error = MpiErrorOf(
+      [] { CheckProtocolVersion(kProtocolVersion + 5, 4, Tag::kControl); });
+  EXPECT_NE(error.find("control message (tag 1) from rank 4"),
+            std::string::npos)
+      << error;
+  EXPECT_NE(
+      error.find("protocol version " + std::to_string(kProtocolVersion + 5) +
+                 ", expected " + std::to_string(kProtocolVersion)),
+      std::string::npos)
+      << error;
+}
+
+TEST(DecodeMessage, RoundTrip) {
+  const ClusterSetup setup = test_support::SampleClusterSetup(4, 6, 100);
+  ExpectSame(setup, DecodeMessage<ClusterSetup>(Serialize(setup), 1,
+                                                Tag::kClusterSetup));
+}
+
+TEST(DecodeMessage, ReportsAnotherVersionBeforeItsLayout) {
+  ControlMessage message;
+  message.version = kProtocolVersion + 1;
+  // A later version may carry anything after its version.
+  const std::string payload = Serialize(message).substr(0, 5);
+  const std::string error = MpiErrorOf(
+      [&] { DecodeMessage<ControlMessage>(payload, 1, Tag::kControl); });
+  EXPECT_NE(error.find("control message (tag 1) from rank 1"),
+            std::string::npos)
+      << error;
+  EXPECT_NE(
+      error.find("protocol version " + std::to_string(kProtocolVersion + 1)),
+      std::string::npos)
+      << error;
+}
+
+TEST(DecodeMessage, NamesATruncatedPayloadAndItsSize) {
+  WorkerReport report;
+  report.hostname = "a-rather-long-host-name";
+  std::string payload = Serialize(report);
+  payload.resize(payload.size() - 3);
+  const std::string error = MpiErrorOf(
+      [&] { DecodeMessage<WorkerReport>(payload, 6, Tag::kWorkerReport); });
+  EXPECT_NE(error.find("worker_report message (tag 2) from rank 6"),
+            std::string::npos)
+      << error;
+  EXPECT_NE(error.find("the " + std::to_string(payload.size()) +
+                       "-byte payload does not deserialise"),
+            std::string::npos)
+      << error;
+}
+
+TEST(DecodeMessage, NamesAGarbledClusterSetup) {
+  // A camera that its constructor rejects, of width 0: the width follows
+  // the version, the scope and the camera model.
+  const ClusterSetup setup = test_support::SampleClusterSetup(4, 6, 100);
+  std::string payload = Serialize(setup);
+  const size_t width_offset = sizeof(setup.version) +
+                              Serialize(setup.problem.scope).size() +
+                              sizeof(CameraModel);
+  payload.replace(width_offset, sizeof(int), sizeof(int), '\0');
+  const std::string error = MpiErrorOf(
+      [&] { DecodeMessage<ClusterSetup>(payload, 2, Tag::kClusterSetup); });
+  EXPECT_NE(error.find("cluster_setup message (tag 3) from rank 2: the " +
+                       std::to_string(payload.size()) +
+                       "-byte payload does not deserialise"),
+            std::string::npos)
+      << error;
+}
+
+TEST(DecodeMessage, NamesAPayloadTooShortForAVersion) {
+  const std::string error =
+      MpiErrorOf([] { DecodeMessage<ControlMessage>("ab", 2, Tag::kControl); });
+  EXPECT_NE(error.find("control message (tag 1) from rank 2: the 2-byte "
+                       "payload is too short for a protocol version"),
+            std::string::npos)
+      << error;
+}
+
+TEST(DecodeMessage, NamesBytesLeftOverAfterTheMessage) {
+  const std::string control = Serialize(ControlMessage{});
+  const std::string payload = control + "trailing bytes";
+  const std::string error = MpiErrorOf(
+      [&] { DecodeMessage<ControlMessage>(payload, 1, Tag::kControl); });
+  EXPECT_NE(error.find("control message (tag 1) from rank 1: the message "
+                       "ends after " +
+                       std::to_string(control.size()) + " of the payload's " +
+                       std::to_string(payload.size()) + " bytes"),
+            std::string::npos)
+      << error;
 }
 
 }  // namespace

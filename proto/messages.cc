@@ -1,0 +1,23 @@
+#include "proto/messages.h"
+
+namespace dpba::proto {
+
+std::string ToString(Tag tag) {
+  switch (tag) {
+    case Tag::kControl:
+      return "control";
+    case Tag::kWorkerReport:
+      return "worker_report";
+    case Tag::kClusterSetup:
+      return "cluster_setup";
+    case Tag::kIterationCommand:
+      return "iteration_command";
+    case Tag::kIterationReply:
+      return "iteration_reply";
+    case Tag::kFinalPoints:
+      return "final_points";
+  }
+  return "unknown";
+}
+
+}  // namespace dpba::proto
