@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The README demo: installs the dependencies, builds, generates the `small`
-# synthetic scene, runs `mpirun -np 6 dpba_master` on it and plots the
-# convergence and the trajectories.
+# synthetic scene, runs `mpirun -np 6 dpba_master` on it (dpba: 5 workers,
+# one cluster each) and plots the convergence and the trajectories.
 # Usage: deploy/run_demo.sh [NUM_RANKS] [OUT_DIR]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -15,9 +15,13 @@ source "$root/deploy/mpi_env.sh"
 if [ ! -f "$out/map/map.yaml" ]; then
   "$root/build/bin/dpba_synth" --preset small --seed 1 --out "$out/map"
 fi
+# dpba on the workers; 30 outer iterations keep the demo near a minute
+# (Table 4's 250 are the default).
 cat > "$out/config.yaml" <<CONFIG
 map: map
 output: result
+dpba:
+  max_outer_iterations: 30
 CONFIG
 mpirun -np "$ranks" --oversubscribe "$root/build/bin/dpba_master" "$out/config.yaml"
 /usr/bin/python3 "$root/tools/dpba_plot.py" "$out/result"

@@ -18,6 +18,22 @@ bool FromString(const std::string& name, PointsColour* colour) {
                       colour);
 }
 
+std::string ToString(Solver solver) {
+  switch (solver) {
+    case Solver::kPba:
+      return "pba";
+    case Solver::kDpba:
+      return "dpba";
+    default:
+      return "auto";
+  }
+}
+
+bool FromString(const std::string& name, Solver* solver) {
+  return EnumFromName(name, {Solver::kAuto, Solver::kPba, Solver::kDpba},
+                      solver);
+}
+
 bool RunConfig::Check(std::string* why) const {
   if (map.empty()) {
     *why = "'map' (the input map directory) is required";

@@ -13,8 +13,16 @@
 #include "common/stages/pba.h"
 #include "common/stages/pgo.h"
 #include "common/util/logging.h"
+#include "master/dpba.h"
 
 namespace dpba {
+
+// Which solver refines the map: dpba with workers and pba without (kAuto),
+// or one of them.
+enum class Solver { kAuto, kPba, kDpba };
+// "auto" | "pba" | "dpba"; FromString is false on unknown.
+std::string ToString(Solver solver);
+bool FromString(const std::string& name, Solver* solver);
 
 // The colour of each landmark in points.ply.
 enum class PointsColour { kIntensity, kCluster };
@@ -25,6 +33,7 @@ bool FromString(const std::string& name, PointsColour* colour);
 struct RunConfig {
   std::string map;     // input map directory (relative to the config file)
   std::string output;  // output directory (relative to the config file)
+  Solver solver = Solver::kAuto;
   PointsColour points_colour = PointsColour::kIntensity;
   LoggingOptions logging;
   AteOptions evaluation;
@@ -33,11 +42,15 @@ struct RunConfig {
   PhotometricOptions photometric;
   PbaOptions pba;
   ClusteringOptions clustering;
+  DpbaOptions dpba;
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
     v("map", &map, "input map directory (map format version 1)");
     v("output", &output, "output directory, created if missing");
+    v("solver", &solver,
+      "auto | pba | dpba: the central solver or the distributed one; auto: "
+      "dpba with workers (mpirun -np > 1), pba without");
     v("points_colour", &points_colour,
       "intensity | cluster: colour of the landmarks in points.ply (grey "
       "level at the host pixel, or the owning cluster)");
@@ -50,6 +63,7 @@ struct RunConfig {
     v("pba", &pba, "central Levenberg-Marquardt (sec. 3.4)");
     v("clustering", &clustering,
       "partition of the host frames for the workers (sec. 3.3, suppl. A)");
+    v("dpba", &dpba, "the distributed solver (Algorithm 1, suppl. B)");
   }
   bool Check(std::string* why) const;
 };

@@ -56,7 +56,12 @@ void WarnAboutUnusedKeys(const RunConfig& config, int num_workers,
     const auto in = [&](const char* section) {
       return key.rfind(std::string(section) + ".", 0) == 0;
     };
+    const bool distributed =
+        config.solver == Solver::kDpba ||
+        (config.solver == Solver::kAuto && num_workers > 0);
     if (in("clustering") && num_workers == 0) return "the run has no workers";
+    if (in("dpba") && !distributed) return "the solver is pba";
+    if (in("pba") && distributed) return "the solver is dpba (see dpba.local)";
     if (key == "points_colour" &&
         config.points_colour == PointsColour::kCluster && num_workers == 0) {
       return "the run has no workers, so no clusters (intensity is used)";
@@ -121,12 +126,6 @@ int Run(const CommandLine& command_line, proto::Communicator& comm,
   spdlog::info("loaded {} keyframes, {} points, {} observations in {:.2f} s",
                report.map_stats.num_frames, report.map_stats.num_points,
                report.map_stats.num_observations, SecondsSince(load_start));
-  if (num_workers > 0) {
-    spdlog::warn(
-        "the distributed solver is not available yet: rank 0 clusters the "
-        "map for {} worker(s), then runs the central pba",
-        num_workers);
-  }
 
   RunOutputs outputs(config.output);
   WriteFileAtomic(outputs.Path("config.yaml"), RunConfigToYaml(config));
@@ -136,7 +135,7 @@ int Run(const CommandLine& command_line, proto::Communicator& comm,
     std::cout << RunReportToTable(report) << std::flush;
   };
   try {
-    RunPipeline(config, outputs.staging(), num_workers, &map, &report);
+    RunPipeline(config, outputs.staging(), num_workers, &map, &report, &comm);
   } catch (const StageFailure& failure) {
     report.ranks.push_back(proto::DescribeRank(comm));
     finish_report();

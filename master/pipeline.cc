@@ -17,6 +17,7 @@
 #include "common/stages/pgo.h"
 #include "common/util/file_util.h"
 #include "common/util/timer.h"
+#include "master/dpba.h"
 #include "master/outputs.h"
 
 namespace dpba {
@@ -126,11 +127,17 @@ StageReport RunAugmentationStage(const RunConfig& config, Map* map) {
   return stage;
 }
 
+// The host-frame partition and the owner cluster of each point.
+struct Partition {
+  std::vector<int> cluster_of_frame;
+  int num_clusters = 0;
+  std::vector<int> owner_of_point;  // for the colours of points.ply
+};
+
 // Partitions the host frames for num_workers workers and reports the sizes
-// of the cluster problems (suppl. A, Table 6); writes clusters.csv. Returns
-// the owner cluster of each point, for the colours of points.ply.
-std::vector<int> RunClusteringStage(const Context& run, int num_workers,
-                                    const Map& map, StageReport* stage) {
+// of the cluster problems (suppl. A, Table 6); writes clusters.csv.
+Partition RunClusteringStage(const Context& run, int num_workers,
+                             const Map& map, StageReport* stage) {
   const ClusteringResult clustering =
       ClusterFrames(map, run.config.clustering, num_workers);
   const Decomposition decomposition =
@@ -175,7 +182,8 @@ std::vector<int> RunClusteringStage(const Context& run, int num_workers,
       "camera, {} fusion(s)",
       ToString(clustering.strategy), num_clusters, *min_size, *max_size,
       copies_per_camera, clustering.fusions.size());
-  return decomposition.owner_of_point;
+  return {clustering.cluster_of_frame, num_clusters,
+          decomposition.owner_of_point};
 }
 
 std::vector<Image> LoadImages(const Map& map) {
@@ -264,6 +272,54 @@ std::vector<double> RunPbaStage(const Context& run, Map* map,
   return HostIntensities(*map, images);
 }
 
+// Runs dpba; returns the grey level at each point's host pixel.
+std::vector<double> RunDpbaStage(const Context& run, const Partition& partition,
+                                 Map* map, ConvergenceLog* convergence,
+                                 proto::Communicator& comm, RunReport* report) {
+  StageReport stage{"dpba"};
+  const auto start = Clock::now();
+  const auto on_iteration = [&](const DpbaIterationRecord& record,
+                                const Map& current) {
+    ConvergenceLog::Row row;
+    row.stage = "dpba";
+    row.iteration = record.iteration;
+    row.wall_time_s = record.time_seconds;
+    row.global_cost = record.global_cost;
+    row.local_cost = record.local_cost;
+    row.rho = record.rho_rotation;
+    if (const auto ate = StageAte(current, FrameTrajectory(current),
+                                  run.config.evaluation)) {
+      row.ate = ate->rmse;
+    }
+    convergence->Add(row);
+  };
+  const DpbaResult result = RunDpba(
+      run.config.dpba, run.config.photometric, partition.cluster_of_frame,
+      partition.num_clusters, map, comm, on_iteration);
+  stage.time_s = SecondsSince(start);
+  double slowest_local = 0.0, consensus = 0.0;
+  for (const DpbaIterationRecord& record : result.iterations) {
+    slowest_local += record.slowest_local_cpu_seconds;
+    consensus += record.consensus_seconds;
+  }
+  const double n = static_cast<double>(result.iterations.size());
+  stage.figures = {
+      {"clusters", result.num_clusters},
+      {"kappa", result.kappa},
+      {"outer_iterations", n},
+      {"initial_global_cost", result.initial_global_cost},
+      {"final_global_cost", result.final_global_cost},
+      {"final_local_cost", result.final_local_cost},
+      {"slowest_local_update_cpu_s_per_iteration", slowest_local / n},
+      {"consensus_s_per_iteration", consensus / n},
+      {"scale_fallbacks", result.num_scale_fallbacks},
+      {"degenerate_clusters", result.num_degenerate_clusters}};
+  map->applied_stages.push_back("dpba");
+  FinishStage(run, *map, &stage);
+  report->stages.push_back(std::move(stage));
+  return HostIntensities(*map, LoadImages(*map));
+}
+
 // Runs one stage; any error in it ends the run as that stage's failure.
 template <class Body>
 auto RunStage(const std::string& name, RunReport* report, Body body) {
@@ -279,7 +335,8 @@ auto RunStage(const std::string& name, RunReport* report, Body body) {
 }  // namespace
 
 void RunPipeline(const RunConfig& config, const std::string& output_dir,
-                 int num_workers, Map* map, RunReport* report) {
+                 int num_workers, Map* map, RunReport* report,
+                 proto::Communicator* comm) {
   const Context run{config, output_dir};
   report->stages.push_back(RunStage("init", report, [&] {
     StageReport init{"init"};
@@ -290,24 +347,32 @@ void RunPipeline(const RunConfig& config, const std::string& output_dir,
       RunStage("pgo", report, [&] { return RunPgoStage(run, map, report); }));
   report->stages.push_back(RunStage(
       "augment", report, [&] { return RunAugmentationStage(config, map); }));
-  std::vector<int> cluster_of_point;
+  const bool distributed = config.solver == Solver::kDpba ||
+                           (config.solver == Solver::kAuto && num_workers > 0);
+  Partition partition;
   if (num_workers > 0) {
     report->stages.push_back(RunStage("cluster", report, [&] {
       StageReport cluster{"cluster"};
-      cluster_of_point = RunClusteringStage(run, num_workers, *map, &cluster);
+      partition = RunClusteringStage(run, num_workers, *map, &cluster);
       return cluster;
     }));
   }
-  const std::vector<double> intensity = RunStage("pba", report, [&] {
+  const std::string solver = distributed ? "dpba" : "pba";
+  const std::vector<double> intensity = RunStage(solver, report, [&] {
     ConvergenceLog convergence(run.Path("convergence.csv"));
-    return RunPbaStage(run, map, &convergence, report);
+    if (!distributed) return RunPbaStage(run, map, &convergence, report);
+    if (num_workers == 0 || comm == nullptr) {
+      throw std::invalid_argument(
+          "solver: dpba needs workers (mpirun -np 2 or more)");
+    }
+    return RunDpbaStage(run, partition, map, &convergence, *comm, report);
   });
 
   const bool by_cluster = config.points_colour == PointsColour::kCluster &&
-                          !cluster_of_point.empty();
-  WritePointsPly(
-      run.Path("points.ply"), *map,
-      by_cluster ? ClusterColours(cluster_of_point) : GreyColours(intensity));
+                          !partition.owner_of_point.empty();
+  WritePointsPly(run.Path("points.ply"), *map,
+                 by_cluster ? ClusterColours(partition.owner_of_point)
+                            : GreyColours(intensity));
   WriteMap(*map, run.Path("map"));
 }
 

@@ -9,6 +9,7 @@
 #include "common/map/map.h"
 #include "master/config.h"
 #include "master/run_report.h"
+#include "proto/mpi_comm.h"
 
 namespace dpba {
 
@@ -31,7 +32,10 @@ class StageFailure : public std::runtime_error {
 // stage the map's provenance says was applied already (pgo, augment) is
 // skipped with a message. Throws StageFailure when a stage fails; its
 // report, marked failed, is then the last in report->stages.
+// The solver is dpba on the workers of `comm` or pba on rank 0 (config
+// key `solver`).
 void RunPipeline(const RunConfig& config, const std::string& output_dir,
-                 int num_workers, Map* map, RunReport* report);
+                 int num_workers, Map* map, RunReport* report,
+                 proto::Communicator* comm = nullptr);
 
 }  // namespace dpba

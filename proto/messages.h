@@ -25,7 +25,7 @@
 
 namespace dpba::proto {
 
-constexpr uint32_t kProtocolVersion = 3;
+constexpr uint32_t kProtocolVersion = 4;
 
 // MPI tags, one per message type.
 enum class Tag : int {
@@ -45,17 +45,21 @@ enum class Command : uint8_t {
   kFinish = 0,     // report and exit normally
   kAbort = 1,      // the run failed on the master; exit without output
   kConfigure = 2,  // apply `log_level`, then wait for the next command
+  // Receive `num_clusters` ClusterSetup messages, then serve
+  // IterationCommands until kFinish or kAbort; then wait for the next command.
+  kSolve = 3,
 };
 
 struct ControlMessage {
   uint32_t version = kProtocolVersion;
   Command command = Command::kFinish;
-  std::string reason;     // for kAbort: the master's error message
-  std::string log_level;  // for kConfigure: the run's logging.level
+  std::string reason;        // for kAbort: the master's error message
+  std::string log_level;     // for kConfigure: the run's logging.level
+  int32_t num_clusters = 0;  // for kSolve: the clusters dealt to this worker
 
   template <class Archive>
   void serialize(Archive& ar) {
-    ar(version, command, reason, log_level);
+    ar(version, command, reason, log_level, num_clusters);
   }
 };
 
@@ -213,10 +217,11 @@ struct ClusterPoints {
 struct FinalPoints {
   uint32_t version = kProtocolVersion;
   std::vector<ClusterPoints> clusters;  // every cluster the worker holds
+  std::string error;                    // non-empty: the worker failed
 
   template <class Archive>
   void serialize(Archive& ar) {
-    ar(version, clusters);
+    ar(version, clusters, error);
   }
 };
 

@@ -1,2 +1,2 @@
-add_library(dpba_worker STATIC worker.cc)
-target_link_libraries(dpba_worker PUBLIC dpba_proto)
+add_library(dpba_worker STATIC local_solver.cc worker.cc)
+target_link_libraries(dpba_worker PUBLIC dpba_proto dpba_partition)

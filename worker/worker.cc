@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/util/logging.h"
+#include "worker/local_solver.h"
 
 namespace dpba {
 namespace {
@@ -25,6 +26,10 @@ int RunWorker(proto::Communicator& comm) {
         if (!logging.Check(&why)) throw std::invalid_argument(why);
         SetupLogging("worker", comm.rank(), logging);
         spdlog::debug("log level {}", logging.level);
+        continue;
+      }
+      if (control.command == proto::Command::kSolve) {
+        ServeLocalUpdates(comm, control.num_clusters);
         continue;
       }
     } catch (const std::exception& e) {

@@ -59,9 +59,15 @@ TEST(ConfigReference, HelpListsEveryKeyWithItsDefault) {
         "photometric.huber_gamma", "points_colour"}) {
     EXPECT_NE(help.find(line), std::string::npos) << line;
   }
-  EXPECT_NE(help.find("pba.max_iterations               100"),
-            std::string::npos)
-      << help;
+  std::istringstream lines(help);
+  bool found = false;
+  for (std::string line; std::getline(lines, line);) {
+    std::istringstream fields(line);
+    std::string key, value;
+    fields >> key >> value;
+    found = found || (key == "pba.max_iterations" && value == "100");
+  }
+  EXPECT_TRUE(found) << help;
 }
 
 class RunConfigOverrides : public ::testing::Test {

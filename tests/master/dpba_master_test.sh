@@ -34,36 +34,47 @@ mkdir -p "$work"
   exit 1
 }
 
+# -np 1 runs the central pba, -np 3 dpba on 2 workers (20 outer iterations).
 for np in 1 3; do
-  printf 'map: map\noutput: out_np%s\n' "$np" >"$work/config_np$np.yaml"
+  solver=pba
+  [ "$np" -gt 1 ] && solver=dpba
+  printf 'map: map\noutput: out_np%s\ndpba:\n  max_outer_iterations: 20\n' "$np" >"$work/config_np$np.yaml"
   run_master "$np" "$work/config_np$np.yaml" "$work/np$np"
   code=$?
   check "np=$np exits 0 (got $code; $(tail -n 3 "$work/np$np.err" | tr '\n' ' '))" test "$code" -eq 0
   out="$work/out_np$np"
-  for file in config.yaml trajectory_init.tum trajectory_pgo.tum trajectory_pba.tum \
+  for file in config.yaml trajectory_init.tum trajectory_pgo.tum trajectory_$solver.tum \
       convergence.csv points.ply metrics.json map/map.yaml; do
     check "np=$np writes $file" test -s "$out/$file"
   done
-  check "np=$np metrics list every rank and an init ATE" python3 - "$out/metrics.json" "$np" <<'PY'
+  check "np=$np metrics list every rank and an init ATE" python3 - "$out/metrics.json" "$np" "$solver" <<'PY'
 import json, sys
 metrics = json.load(open(sys.argv[1]))
 np = int(sys.argv[2])
+solver = sys.argv[3]
 assert [r["rank"] for r in metrics["ranks"]] == list(range(np)), metrics["ranks"]
 assert all(r["peak_rss_bytes"] > 0 for r in metrics["ranks"])
 assert metrics["map"]["frames"] > 0 and metrics["map"]["observations"] > 0
-for stage in ("init", "pgo", "pba"):
+for stage in ("init", "pgo", solver):
     ate = metrics["ate"][stage]
     assert ate["pairs"] == metrics["map"]["frames"], (stage, ate)
     assert 0.0 < ate["rmse"] < 10.0, (stage, ate)
-pba = metrics["stages"]["pba"]
-assert pba["ran"] and pba["final_cost"] < pba["initial_cost"], pba
-assert pba["termination"] in ("CONVERGENCE", "NO_CONVERGENCE"), pba
-assert pba["message"], pba
+assert metrics["ate"][solver]["rmse"] < metrics["ate"]["pgo"]["rmse"], metrics["ate"]
+if solver == "pba":
+    pba = metrics["stages"]["pba"]
+    assert pba["ran"] and pba["final_cost"] < pba["initial_cost"], pba
+    assert pba["termination"] in ("CONVERGENCE", "NO_CONVERGENCE"), pba
+    assert pba["message"], pba
+else:
+    dpba = metrics["stages"]["dpba"]
+    assert dpba["outer_iterations"] == 20, dpba
+    assert dpba["final_global_cost"] < dpba["initial_global_cost"], dpba
+    assert all(r["bytes_received"] > 0 for r in metrics["ranks"][1:]), metrics["ranks"]
 assert metrics["stages"]["pgo"]["termination"] == "CONVERGENCE", metrics["stages"]["pgo"]
 assert metrics["stages"]["augment"]["observations_added"] > 0
 PY
   check "np=$np records the stages applied in the refined map" \
-    grep -qx 'applied: \[pgo, augment, pba\]' "$out/map/provenance.yaml"
+    grep -qx "applied: \[pgo, augment, $solver\]" "$out/map/provenance.yaml"
   check "np=$np leaves no staging folder" test ! -e "$out/.running" -a ! -e "$out/failed_run"
   check "np=$np prints the result table" contains "$work/np$np.out" "ATE rmse"
   if [ "$np" -gt 1 ]; then
@@ -100,8 +111,32 @@ check "--set pba.max_iterations=2 is applied" python3 -c "
 import json, sys
 assert json.load(open('$work/out_set/metrics.json'))['stages']['pba']['iterations'] <= 2"
 check "a key without effect is a warning" contains "$work/set.err" "clustering.seed has no effect"
-run_master 3 "$work/config_np3.yaml" "$work/debug" --set logging.level=debug --set pba.max_iterations=1
+run_master 3 "$work/config_np3.yaml" "$work/debug" --set logging.level=debug --set dpba.max_outer_iterations=1 --set output="$work/out_debug"
 check "logging.level reaches the workers" contains "$work/debug.err" "worker 2] \[debug\] log level debug"
+
+# dpba against pba on the same map: within 3% of pba's cost and 10% of its
+# ATE after 20 outer iterations; the same clusters on 2 and on 4 workers give
+# the same poses.
+check "dpba is close to pba on the same map" python3 - "$work/out_np1/metrics.json" "$work/out_np3/metrics.json" <<'PY'
+import json, sys
+pba = json.load(open(sys.argv[1]))
+dpba = json.load(open(sys.argv[2]))
+cost = dpba["stages"]["dpba"]["final_global_cost"] / pba["stages"]["pba"]["final_cost"]
+ate = dpba["ate"]["dpba"]["rmse"] / pba["ate"]["pba"]["rmse"]
+print("dpba/pba cost %.4f ATE %.4f" % (cost, ate))
+assert cost < 1.03 and ate < 1.10, (cost, ate)
+PY
+for np in 3 5; do
+  run_master "$np" "$work/config_np3.yaml" "$work/workers$np" --set clustering.num_clusters=4 \
+    --set dpba.max_outer_iterations=3 --set output="$work/out_workers$np"
+  check "4 clusters on $((np - 1)) workers run" test $? -eq 0
+done
+check "the result does not depend on how many workers hold the clusters" \
+  cmp -s "$work/out_workers3/trajectory_dpba.tum" "$work/out_workers5/trajectory_dpba.tum"
+printf 'map: map\noutput: out_solver\nsolver: dpba\n' >"$work/config_solver.yaml"
+run_master 1 "$work/config_solver.yaml" "$work/solver_np1"
+check "solver: dpba without workers exits 1" test $? -eq 1
+check "solver: dpba without workers says why" contains "$work/solver_np1.err" "dpba needs workers"
 
 # A refined map records what was applied: pgo and augment are not applied
 # twice on it.

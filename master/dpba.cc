@@ -1,0 +1,267 @@
+#include "master/dpba.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <stdexcept>
+
+#include <spdlog/spdlog.h>
+
+#include "common/geometry/image.h"
+#include "common/photometric/map_problem.h"
+#include "common/util/error.h"
+#include "common/util/options.h"
+#include "common/util/timer.h"
+
+namespace dpba {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string ReadFileBytes(const std::string& path) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) ThrowInputError(path, 0, "", "cannot open file");
+  return std::string(std::istreambuf_iterator<char>(file), {});
+}
+
+// The local positions of the consensus frames of a scope (eq. 8 applies).
+std::vector<int64_t> ConsensusFrames(const ClusterScope& scope) {
+  std::vector<int64_t> frames;
+  for (size_t k = 0; k < scope.frames.size(); ++k) {
+    if (scope.frame_is_shared[k]) frames.push_back(scope.frames[k]);
+  }
+  return frames;
+}
+
+// Receives one message of type Message from every worker, in rank order,
+// before anything is checked, so that no worker is left blocked in a send.
+template <class Message>
+std::vector<Message> ReceiveFromWorkers(proto::Communicator& comm,
+                                        proto::Tag tag) {
+  std::vector<Message> messages;
+  for (int rank = 1; rank < comm.size(); ++rank) {
+    messages.push_back(comm.Recv<Message>(rank, tag));
+  }
+  return messages;
+}
+
+void SendToWorkers(proto::Communicator& comm,
+                   const std::vector<proto::IterationCommand>& commands) {
+  for (int rank = 1; rank < comm.size(); ++rank) {
+    comm.Send(commands[rank - 1], rank, proto::Tag::kIterationCommand);
+  }
+}
+
+// Ends the exchange on every worker and throws the first worker error.
+[[noreturn]] void AbortWorkers(proto::Communicator& comm, int rank,
+                               const std::string& error) {
+  proto::IterationCommand abort;
+  abort.action = proto::IterationAction::kAbort;
+  abort.reason = error;
+  SendToWorkers(comm, std::vector<proto::IterationCommand>(comm.size() - 1,
+                                                          abort));
+  throw std::runtime_error("worker " + std::to_string(rank) + ": " + error);
+}
+
+}  // namespace
+
+bool DpbaOptions::Check(std::string* why) const {
+  return CheckField(max_outer_iterations >= 1, "max_outer_iterations", ">= 1",
+                    max_outer_iterations, why) &&
+         CheckField(std::isfinite(function_tolerance) &&
+                        function_tolerance >= 0.0,
+                    "function_tolerance", ">= 0", function_tolerance, why) &&
+         consensus.Check(why) && local.Check(why);
+}
+
+DpbaResult RunDpba(const DpbaOptions& options,
+                   const PhotometricOptions& photometric_options,
+                   const std::vector<int>& cluster_of_frame, int num_clusters,
+                   Map* map, proto::Communicator& comm,
+                   const DpbaIterationCallback& on_iteration) {
+  std::string why;
+  if (!options.Check(&why)) throw std::invalid_argument("DpbaOptions: " + why);
+  const int num_workers = comm.size() - 1;
+  if (num_workers < 1) throw std::invalid_argument("dpba needs workers");
+  const auto start = Clock::now();
+  map->RebuildIndex();
+
+  // The whole problem's data (host patches need the host images, which are
+  // released before the solve) and its decomposition (eq. 4-6).
+  PhotometricProblemData data;
+  {
+    std::vector<Image> images;
+    images.reserve(map->frames.size());
+    for (const Frame& frame : map->frames) {
+      images.push_back(LoadImage(map->directory + "/" + frame.image));
+    }
+    data = MakeCentralProblemData(*map, images);
+  }
+  const Decomposition decomposition =
+      Decompose(data, cluster_of_frame, num_clusters);
+  DpbaResult result;
+  result.num_clusters = num_clusters;
+  result.kappa = ConsensusKappa(decomposition);
+  const auto rank_of = [num_workers](int l) { return 1 + l % num_workers; };
+
+  // Setup: each worker gets only its clusters and the images they read.
+  std::vector<std::vector<int>> clusters_of_worker(num_workers);
+  for (int l = 0; l < num_clusters; ++l) {
+    clusters_of_worker[rank_of(l) - 1].push_back(l);
+  }
+  for (int rank = 1; rank <= num_workers; ++rank) {
+    proto::ControlMessage solve;
+    solve.command = proto::Command::kSolve;
+    solve.num_clusters =
+        static_cast<int32_t>(clusters_of_worker[rank - 1].size());
+    comm.Send(solve, rank, proto::Tag::kControl);
+  }
+  proto::LocalSolveSettings settings;
+  settings.max_iterations = options.local.max_iterations;
+  settings.max_successful_iterations = options.local.max_successful_iterations;
+  settings.num_threads = options.local.num_threads;
+  settings.min_inv_dist = options.local.min_inv_dist;
+  settings.huber_gamma = photometric_options.huber_gamma;
+  settings.target_margin_px = photometric_options.target_margin_px;
+  settings.linear_solver = ToString(options.local.linear_solver);
+  std::vector<std::vector<int64_t>> consensus_frames(num_clusters);
+  for (int l = 0; l < num_clusters; ++l) {
+    proto::ClusterSetup setup;
+    setup.problem = MakeClusterProblem(data, decomposition, l);
+    const ClusterScope& scope = setup.problem.scope;
+    consensus_frames[l] = ConsensusFrames(scope);
+    setup.image_files.resize(scope.frames.size());
+    for (size_t k = 0; k < scope.frames.size(); ++k) {
+      if (!scope.frame_needs_image[k]) continue;
+      setup.image_files[k] = ReadFileBytes(
+          map->directory + "/" + map->frames[scope.frames[k]].image);
+    }
+    setup.settings = settings;
+    comm.Send(setup, rank_of(l), proto::Tag::kClusterSetup);
+  }
+  spdlog::info("dpba: {} clusters on {} workers sent in {:.2f} s, kappa {:.3f}",
+               num_clusters, num_workers, SecondsSince(start), result.kappa);
+
+  // The global state of every frame; consensus frames are overwritten by
+  // the global update, single-copy frames by their cluster's local value.
+  std::vector<FrameParameters> state = std::move(data.frames);
+  std::vector<Gauge> gauges(num_clusters, Gauge::Identity());
+  const auto solve_start = Clock::now();
+  for (int k = 0; k < options.max_outer_iterations; ++k) {
+    const PenaltyWeights rho =
+        ConsensusPenaltyWeights(options.consensus, result.kappa, k);
+    std::vector<proto::IterationCommand> commands(num_workers);
+    for (int l = 0; l < num_clusters; ++l) {
+      proto::ClusterCommand command;
+      command.cluster = l;
+      for (int64_t i : consensus_frames[l]) command.globals.push_back(state[i]);
+      command.gauge = gauges[l];
+      command.rho = rho;
+      commands[rank_of(l) - 1].clusters.push_back(std::move(command));
+    }
+    SendToWorkers(comm, commands);
+    const std::vector<proto::IterationReply> replies =
+        ReceiveFromWorkers<proto::IterationReply>(comm,
+                                                  proto::Tag::kIterationReply);
+    DpbaIterationRecord record;
+    record.iteration = k + 1;
+    record.rho_rotation = rho.rotation;
+    std::vector<ClusterCopies> copies(num_clusters);
+    std::vector<const proto::ClusterReply*> reply_of(num_clusters, nullptr);
+    for (size_t w = 0; w < replies.size(); ++w) {
+      double cpu_seconds = 0.0;
+      for (const proto::ClusterReply& reply : replies[w].clusters) {
+        if (!reply.error.empty()) {
+          AbortWorkers(comm, static_cast<int>(w) + 1, reply.error);
+        }
+        reply_of.at(reply.cluster) = &reply;
+        record.global_cost += reply.global_cost_share;
+        record.local_cost += reply.local_cost;
+        cpu_seconds += reply.cpu_seconds;
+        copies[reply.cluster] = {consensus_frames[reply.cluster],
+                                 reply.consensus_frames};
+      }
+      record.slowest_local_cpu_seconds =
+          std::max(record.slowest_local_cpu_seconds, cpu_seconds);
+    }
+    const auto consensus_start = Clock::now();
+    const ConsensusResult consensus = RunConsensus(
+        options.consensus, copies, static_cast<int64_t>(state.size()));
+    for (int l = 0; l < num_clusters; ++l) {
+      for (int64_t i : consensus_frames[l]) state[i] = consensus.globals[i];
+      const proto::ClusterReply& reply = *reply_of[l];
+      for (size_t n = 0; n < reply.partition_frames.size(); ++n) {
+        const int64_t i = reply.partition_frames[n];
+        if (decomposition.copies_of_frame[i] < 2) {
+          state[i] = ApplyGauge(consensus.gauges[l],
+                                reply.partition_frame_values[n]);
+        }
+      }
+    }
+    gauges = consensus.gauges;
+    record.consensus_seconds = SecondsSince(consensus_start);
+    record.num_scale_fallbacks = consensus.num_scale_fallbacks;
+    record.time_seconds = SecondsSince(solve_start);
+    result.num_scale_fallbacks += consensus.num_scale_fallbacks;
+    result.num_degenerate_clusters = consensus.num_degenerate_clusters;
+    if (k == 0) result.initial_global_cost = record.global_cost;
+    result.final_global_cost = record.global_cost;
+    result.final_local_cost = record.local_cost;
+    const double previous_cost =
+        result.iterations.empty() ? 0.0 : result.iterations.back().global_cost;
+    result.iterations.push_back(record);
+    for (size_t i = 0; i < state.size(); ++i) {
+      SetFrameState(state[i], &map->frames[i]);
+    }
+    const double mean = record.time_seconds / record.iteration;
+    spdlog::info("dpba outer {}/{}: global cost {:.6e}, local cost {:.6e}, "
+                 "rho_R {:.3e}, {:.2f} s, at most {:.0f} s left",
+                 record.iteration, options.max_outer_iterations,
+                 record.global_cost, record.local_cost, rho.rotation,
+                 record.time_seconds - (result.iterations.size() > 1
+                                            ? result.iterations.rbegin()[1]
+                                                  .time_seconds
+                                            : 0.0),
+                 mean * (options.max_outer_iterations - record.iteration));
+    if (on_iteration) on_iteration(record, *map);
+    if (options.function_tolerance > 0.0 && previous_cost > 0.0 &&
+        std::abs(previous_cost - record.global_cost) <
+            options.function_tolerance * previous_cost) {
+      spdlog::info("dpba: global cost changed by less than {} relative",
+                   options.function_tolerance);
+      break;
+    }
+  }
+
+  // Finish: the owned points after the last gauge (eq. 12).
+  std::vector<proto::IterationCommand> finish(num_workers);
+  for (int l = 0; l < num_clusters; ++l) {
+    proto::ClusterCommand command;
+    command.cluster = l;
+    command.gauge = gauges[l];
+    finish[rank_of(l) - 1].clusters.push_back(std::move(command));
+  }
+  for (int rank = 1; rank <= num_workers; ++rank) {
+    finish[rank - 1].action = proto::IterationAction::kFinish;
+  }
+  SendToWorkers(comm, finish);
+  const std::vector<proto::FinalPoints> points =
+      ReceiveFromWorkers<proto::FinalPoints>(comm, proto::Tag::kFinalPoints);
+  for (size_t w = 0; w < points.size(); ++w) {
+    if (!points[w].error.empty()) {
+      throw std::runtime_error("worker " + std::to_string(w + 1) + ": " +
+                               points[w].error);
+    }
+    for (const proto::ClusterPoints& cluster : points[w].clusters) {
+      for (size_t n = 0; n < cluster.points.size(); ++n) {
+        map->points.at(cluster.points[n]).inv_dist_host = cluster.inv_dist[n];
+      }
+    }
+  }
+  return result;
+}
+
+}  // namespace dpba

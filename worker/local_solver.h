@@ -1,0 +1,18 @@
+// A worker's side of the distributed solver (Algorithm 1, docs/design.md
+// "Distributed formulation" and "Messages"): the local updates of the
+// clusters the master deals to it.
+#pragma once
+
+#include "proto/mpi_comm.h"
+
+namespace dpba {
+
+// Receives `num_clusters` ClusterSetup messages, builds each cluster's local
+// problem once, then answers every IterationCommand: kIterate with one
+// IterationReply (the local update of each cluster, eq. 9), kFinish with the
+// owned points' inverse distances after the last gauge (FinalPoints), kAbort
+// by returning. A failure is reported in the next reply instead of ending
+// the exchange, so the master never waits for a message that does not come.
+void ServeLocalUpdates(proto::Communicator& comm, int num_clusters);
+
+}  // namespace dpba
