@@ -61,8 +61,8 @@ void SendToWorkers(proto::Communicator& comm,
   proto::IterationCommand abort;
   abort.action = proto::IterationAction::kAbort;
   abort.reason = error;
-  SendToWorkers(comm, std::vector<proto::IterationCommand>(comm.size() - 1,
-                                                          abort));
+  SendToWorkers(comm,
+                std::vector<proto::IterationCommand>(comm.size() - 1, abort));
   throw std::runtime_error("worker " + std::to_string(rank) + ": " + error);
 }
 
@@ -71,9 +71,9 @@ void SendToWorkers(proto::Communicator& comm,
 bool DpbaOptions::Check(std::string* why) const {
   return CheckField(max_outer_iterations >= 1, "max_outer_iterations", ">= 1",
                     max_outer_iterations, why) &&
-         CheckField(std::isfinite(function_tolerance) &&
-                        function_tolerance >= 0.0,
-                    "function_tolerance", ">= 0", function_tolerance, why) &&
+         CheckField(
+             std::isfinite(function_tolerance) && function_tolerance >= 0.0,
+             "function_tolerance", ">= 0", function_tolerance, why) &&
          consensus.Check(why) && local.Check(why);
 }
 
@@ -136,8 +136,8 @@ DpbaResult RunDpba(const DpbaOptions& options,
     setup.image_files.resize(scope.frames.size());
     for (size_t k = 0; k < scope.frames.size(); ++k) {
       if (!scope.frame_needs_image[k]) continue;
-      setup.image_files[k] = ReadFileBytes(
-          map->directory + "/" + map->frames[scope.frames[k]].image);
+      setup.image_files[k] = ReadFileBytes(map->directory + "/" +
+                                           map->frames[scope.frames[k]].image);
     }
     setup.settings = settings;
     comm.Send(setup, rank_of(l), proto::Tag::kClusterSetup);
@@ -196,8 +196,8 @@ DpbaResult RunDpba(const DpbaOptions& options,
       for (size_t n = 0; n < reply.partition_frames.size(); ++n) {
         const int64_t i = reply.partition_frames[n];
         if (decomposition.copies_of_frame[i] < 2) {
-          state[i] = ApplyGauge(consensus.gauges[l],
-                                reply.partition_frame_values[n]);
+          state[i] =
+              ApplyGauge(consensus.gauges[l], reply.partition_frame_values[n]);
         }
       }
     }
@@ -217,15 +217,15 @@ DpbaResult RunDpba(const DpbaOptions& options,
       SetFrameState(state[i], &map->frames[i]);
     }
     const double mean = record.time_seconds / record.iteration;
-    spdlog::info("dpba outer {}/{}: global cost {:.6e}, local cost {:.6e}, "
-                 "rho_R {:.3e}, {:.2f} s, at most {:.0f} s left",
-                 record.iteration, options.max_outer_iterations,
-                 record.global_cost, record.local_cost, rho.rotation,
-                 record.time_seconds - (result.iterations.size() > 1
-                                            ? result.iterations.rbegin()[1]
-                                                  .time_seconds
-                                            : 0.0),
-                 mean * (options.max_outer_iterations - record.iteration));
+    spdlog::info(
+        "dpba outer {}/{}: global cost {:.6e}, local cost {:.6e}, "
+        "rho_R {:.3e}, {:.2f} s, at most {:.0f} s left",
+        record.iteration, options.max_outer_iterations, record.global_cost,
+        record.local_cost, rho.rotation,
+        record.time_seconds - (result.iterations.size() > 1
+                                   ? result.iterations.rbegin()[1].time_seconds
+                                   : 0.0),
+        mean * (options.max_outer_iterations - record.iteration));
     if (on_iteration) on_iteration(record, *map);
     if (options.function_tolerance > 0.0 && previous_cost > 0.0 &&
         std::abs(previous_cost - record.global_cost) <

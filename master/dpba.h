@@ -43,7 +43,7 @@ struct DpbaOptions {
 struct DpbaIterationRecord {
   int iteration = 0;         // 1-based
   double global_cost = 0.0;  // eq. (1) at the globals sent this iteration
-  double local_cost = 0.0;   // Σ_l Σ w F after the local updates (eq. 7 w/o P)
+  double local_cost = 0.0;  // Σ_l Σ w F after the local updates (eq. 7 w/o P)
   double rho_rotation = 0.0;
   double time_seconds = 0.0;  // since the solve started
   // The slowest worker's local update (CPU seconds; ranks share cores) and

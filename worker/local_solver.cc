@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include <opencv2/imgcodecs.hpp>
 #include <spdlog/spdlog.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "common/geometry/image.h"
 #include "common/partition/consensus.h"
@@ -30,10 +30,10 @@ std::unique_ptr<LocalCluster> BuildCluster(proto::ClusterSetup setup) {
   local->cluster = setup.cluster();
   const ClusterScope& scope = setup.problem.scope;
   if (setup.image_files.size() != scope.frames.size()) {
-    throw std::invalid_argument("cluster " + std::to_string(local->cluster) +
-                                ": " + std::to_string(setup.image_files.size()) +
-                                " images for " +
-                                std::to_string(scope.frames.size()) + " frames");
+    throw std::invalid_argument(
+        "cluster " + std::to_string(local->cluster) + ": " +
+        std::to_string(setup.image_files.size()) + " images for " +
+        std::to_string(scope.frames.size()) + " frames");
   }
   std::vector<const Image*> images(scope.frames.size(), nullptr);
   for (size_t k = 0; k < scope.frames.size(); ++k) {
@@ -90,9 +90,9 @@ proto::ClusterReply Iterate(LocalUpdate& update,
   const LocalUpdateResult result =
       update.Step(command.globals, command.gauge, command.rho);
   if (!result.summary.IsSolutionUsable()) {
-    throw std::runtime_error("cluster " + std::to_string(command.cluster) +
-                             ": local update failed: " +
-                             result.summary.message);
+    throw std::runtime_error(
+        "cluster " + std::to_string(command.cluster) +
+        ": local update failed: " + result.summary.message);
   }
   reply.consensus_frames = result.copies.local;
   LocalUpdate::OwnedFrames owned = update.GetOwnedFrames();
