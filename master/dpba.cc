@@ -127,6 +127,9 @@ DpbaResult RunDpba(const DpbaOptions& options,
   settings.huber_gamma = photometric_options.huber_gamma;
   settings.target_margin_px = photometric_options.target_margin_px;
   settings.linear_solver = ToString(options.local.linear_solver);
+  settings.sparse_library = ToString(options.local.sparse_library);
+  settings.max_initial_lambda = options.local.max_initial_lambda;
+  settings.jacobians = ToString(photometric_options.jacobians);
   std::vector<std::vector<int64_t>> consensus_frames(num_clusters);
   for (int l = 0; l < num_clusters; ++l) {
     proto::ClusterSetup setup;

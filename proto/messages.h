@@ -25,7 +25,7 @@
 
 namespace dpba::proto {
 
-constexpr uint32_t kProtocolVersion = 4;
+constexpr uint32_t kProtocolVersion = 5;
 
 // MPI tags, one per message type.
 enum class Tag : int {
@@ -91,11 +91,15 @@ struct LocalSolveSettings {
   double huber_gamma = 5.0;       // grey levels, PhotometricOptions' meaning
   double target_margin_px = 2.0;  // px, PhotometricOptions' meaning
   std::string linear_solver = "sparse_schur";  // ToString(LinearSolver)
+  std::string sparse_library = "eigen";        // ToString(SparseLibrary)
+  double max_initial_lambda = 1e-4;            // λ_max^init, > 0
+  std::string jacobians = "analytic";          // ToString(PhotometricJacobians)
 
   template <class Archive>
   void serialize(Archive& ar) {
     ar(max_iterations, max_successful_iterations, num_threads, min_inv_dist,
-       huber_gamma, target_margin_px, linear_solver);
+       huber_gamma, target_margin_px, linear_solver, sparse_library,
+       max_initial_lambda, jacobians);
   }
 };
 

@@ -119,6 +119,9 @@ proto::LocalSolveSettings SampleLocalSolveSettings() {
   settings.huber_gamma = 9.0;
   settings.target_margin_px = 3.5;
   settings.linear_solver = "iterative_schur";
+  settings.sparse_library = "suite_sparse";
+  settings.max_initial_lambda = 3e-5;
+  settings.jacobians = "autodiff";
   return settings;
 }
 
@@ -289,6 +292,9 @@ void ExpectSame(const proto::LocalSolveSettings& expected,
   EXPECT_EQ(actual.huber_gamma, expected.huber_gamma);
   EXPECT_EQ(actual.target_margin_px, expected.target_margin_px);
   EXPECT_EQ(actual.linear_solver, expected.linear_solver);
+  EXPECT_EQ(actual.sparse_library, expected.sparse_library);
+  EXPECT_EQ(actual.max_initial_lambda, expected.max_initial_lambda);
+  EXPECT_EQ(actual.jacobians, expected.jacobians);
 }
 
 void ExpectSame(const proto::ClusterSetup& expected,
