@@ -81,6 +81,11 @@ RunConfig LoadRunConfig(const std::string& path,
   return config;
 }
 
+bool UsesDpba(const RunConfig& config, int num_workers) {
+  return config.solver == Solver::kDpba ||
+         (config.solver == Solver::kAuto && num_workers > 0);
+}
+
 std::string RunConfigToYaml(RunConfig config) {
   return "# dpba effective configuration\n" + OptionsToYaml(config);
 }

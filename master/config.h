@@ -77,6 +77,9 @@ RunConfig LoadRunConfig(const std::string& path,
                         const std::vector<std::string>& overrides = {},
                         std::vector<std::string>* given_keys = nullptr);
 
+// Whether a run with `num_workers` workers solves by dpba (config.solver).
+bool UsesDpba(const RunConfig& config, int num_workers);
+
 // The effective config as YAML, every default written out.
 std::string RunConfigToYaml(RunConfig config);
 

@@ -10,7 +10,7 @@
 
 #include <spdlog/spdlog.h>
 
-#include "common/geometry/image.h"
+#include "common/map/map_io.h"
 #include "common/photometric/map_problem.h"
 #include "common/util/error.h"
 #include "common/util/options.h"
@@ -91,15 +91,8 @@ DpbaResult RunDpba(const DpbaOptions& options,
 
   // The whole problem's data (host patches need the host images, which are
   // released before the solve) and its decomposition (eq. 4-6).
-  PhotometricProblemData data;
-  {
-    std::vector<Image> images;
-    images.reserve(map->frames.size());
-    for (const Frame& frame : map->frames) {
-      images.push_back(LoadImage(map->directory + "/" + frame.image));
-    }
-    data = MakeCentralProblemData(*map, images);
-  }
+  PhotometricProblemData data =
+      MakeCentralProblemData(*map, LoadFrameImages(*map));
   const Decomposition decomposition =
       Decompose(data, cluster_of_frame, num_clusters);
   DpbaResult result;
@@ -215,6 +208,8 @@ DpbaResult RunDpba(const DpbaOptions& options,
     result.final_local_cost = record.local_cost;
     const double previous_cost =
         result.iterations.empty() ? 0.0 : result.iterations.back().global_cost;
+    const double previous_time =
+        result.iterations.empty() ? 0.0 : result.iterations.back().time_seconds;
     result.iterations.push_back(record);
     for (size_t i = 0; i < state.size(); ++i) {
       SetFrameState(state[i], &map->frames[i]);
@@ -224,10 +219,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
         "dpba outer {}/{}: global cost {:.6e}, local cost {:.6e}, "
         "rho_R {:.3e}, {:.2f} s, at most {:.0f} s left",
         record.iteration, options.max_outer_iterations, record.global_cost,
-        record.local_cost, rho.rotation,
-        record.time_seconds - (result.iterations.size() > 1
-                                   ? result.iterations.rbegin()[1].time_seconds
-                                   : 0.0),
+        record.local_cost, rho.rotation, record.time_seconds - previous_time,
         mean * (options.max_outer_iterations - record.iteration));
     if (on_iteration) on_iteration(record, *map);
     if (options.function_tolerance > 0.0 && previous_cost > 0.0 &&

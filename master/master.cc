@@ -56,9 +56,7 @@ void WarnAboutUnusedKeys(const RunConfig& config, int num_workers,
     const auto in = [&](const char* section) {
       return key.rfind(std::string(section) + ".", 0) == 0;
     };
-    const bool distributed =
-        config.solver == Solver::kDpba ||
-        (config.solver == Solver::kAuto && num_workers > 0);
+    const bool distributed = UsesDpba(config, num_workers);
     if (in("clustering") && num_workers == 0) return "the run has no workers";
     if (in("dpba") && !distributed) return "the solver is pba";
     if (in("pba") && distributed) return "the solver is dpba (see dpba.local)";

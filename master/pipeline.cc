@@ -186,19 +186,6 @@ Partition RunClusteringStage(const Context& run, int num_workers,
           decomposition.owner_of_point};
 }
 
-std::vector<Image> LoadImages(const Map& map) {
-  spdlog::info("loading {} images from {}", map.frames.size(), map.directory);
-  const auto start = Clock::now();
-  std::vector<Image> images;
-  images.reserve(map.frames.size());
-  for (const Frame& frame : map.frames) {
-    images.push_back(LoadImage(map.directory + "/" + frame.image));
-  }
-  spdlog::info("loaded {} images in {:.2f} s", images.size(),
-               SecondsSince(start));
-  return images;
-}
-
 // The grey level at each point's host pixel, for points.ply.
 std::vector<double> HostIntensities(const Map& map,
                                     const std::vector<Image>& images) {
@@ -228,7 +215,7 @@ std::vector<double> RunPbaStage(const Context& run, Map* map,
                                 RunReport* report) {
   StageReport stage{"pba"};
   const auto start = Clock::now();
-  const std::vector<Image> images = LoadImages(*map);
+  const std::vector<Image> images = LoadFrameImages(*map);
   const auto on_iteration = [&](const PhotometricIterationRecord& record,
                                 const PhotometricProblem& problem) {
     ConvergenceLog::Row row;
@@ -317,7 +304,7 @@ std::vector<double> RunDpbaStage(const Context& run, const Partition& partition,
   map->applied_stages.push_back("dpba");
   FinishStage(run, *map, &stage);
   report->stages.push_back(std::move(stage));
-  return HostIntensities(*map, LoadImages(*map));
+  return HostIntensities(*map, LoadFrameImages(*map));
 }
 
 // Runs one stage; any error in it ends the run as that stage's failure.
@@ -347,8 +334,7 @@ void RunPipeline(const RunConfig& config, const std::string& output_dir,
       RunStage("pgo", report, [&] { return RunPgoStage(run, map, report); }));
   report->stages.push_back(RunStage(
       "augment", report, [&] { return RunAugmentationStage(config, map); }));
-  const bool distributed = config.solver == Solver::kDpba ||
-                           (config.solver == Solver::kAuto && num_workers > 0);
+  const bool distributed = UsesDpba(config, num_workers);
   Partition partition;
   if (num_workers > 0) {
     report->stages.push_back(RunStage("cluster", report, [&] {

@@ -1,6 +1,7 @@
 #include "common/map/map_io.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -13,6 +14,7 @@
 #include <system_error>
 #include <utility>
 
+#include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -21,6 +23,7 @@
 #include "common/util/error.h"
 #include "common/util/file_util.h"
 #include "common/util/options.h"
+#include "common/util/timer.h"
 
 namespace dpba {
 namespace {
@@ -688,6 +691,19 @@ std::vector<std::string> ReadProvenance(const std::string& file) {
 std::string ProvenanceYaml(const Map& map) {
   return "# stages dpba applied to this map, in order\napplied: [" +
          Join(map.applied_stages, ", ") + "]\n";
+}
+
+std::vector<Image> LoadFrameImages(const Map& map) {
+  spdlog::info("loading {} images from {}", map.frames.size(), map.directory);
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<Image> images;
+  images.reserve(map.frames.size());
+  for (const Frame& frame : map.frames) {
+    images.push_back(LoadImage(map.directory + "/" + frame.image));
+  }
+  spdlog::info("loaded {} images in {:.2f} s", images.size(),
+               SecondsSince(start));
+  return images;
 }
 
 Map ReadMap(const std::string& directory, const MapReadOptions& options) {

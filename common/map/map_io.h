@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "common/geometry/image.h"
 #include "common/map/map.h"
 
 namespace cv {
@@ -25,6 +26,10 @@ struct MapReadOptions {
 // Reads and validates a map directory. Any violation of the spec throws
 // InputError whose message names the file, the line and the field.
 Map ReadMap(const std::string& directory, const MapReadOptions& options = {});
+
+// The images of map.frames, in map order, from map.directory (logged with
+// the time it took). Throws InputError naming an image that cannot be read.
+std::vector<Image> LoadFrameImages(const Map& map);
 
 // Writes `map` to `directory` atomically: all files go to a temporary
 // sibling directory that replaces `directory` only once complete. Frame i's
