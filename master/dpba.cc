@@ -3,9 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <fstream>
-#include <iterator>
-#include <sstream>
 #include <stdexcept>
 
 #include <spdlog/spdlog.h>
@@ -13,6 +10,7 @@
 #include "common/map/map_io.h"
 #include "common/photometric/map_problem.h"
 #include "common/util/error.h"
+#include "common/util/file_util.h"
 #include "common/util/options.h"
 #include "common/util/timer.h"
 
@@ -20,12 +18,6 @@ namespace dpba {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-std::string ReadFileBytes(const std::string& path) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) ThrowInputError(path, 0, "", "cannot open file");
-  return std::string(std::istreambuf_iterator<char>(file), {});
-}
 
 // The local positions of the consensus frames of a scope (eq. 8 applies).
 std::vector<int64_t> ConsensusFrames(const ClusterScope& scope) {
@@ -63,6 +55,7 @@ void SendToWorkers(proto::Communicator& comm,
   abort.reason = error;
   SendToWorkers(comm,
                 std::vector<proto::IterationCommand>(comm.size() - 1, abort));
+  comm.set_in_exchange(false);
   throw std::runtime_error("worker " + std::to_string(rank) + ": " + error);
 }
 
@@ -89,10 +82,9 @@ DpbaResult RunDpba(const DpbaOptions& options,
   const auto start = Clock::now();
   map->RebuildIndex();
 
-  // The whole problem's data (host patches need the host images, which are
-  // released before the solve) and its decomposition (eq. 4-6).
-  PhotometricProblemData data =
-      MakeCentralProblemData(*map, LoadFrameImages(*map));
+  // The whole problem's data without host patches (the workers make them
+  // from the images) and its decomposition (eq. 4-6).
+  PhotometricProblemData data = MakeMapProblemData(*map);
   const Decomposition decomposition =
       Decompose(data, cluster_of_frame, num_clusters);
   DpbaResult result;
@@ -112,6 +104,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
         static_cast<int32_t>(clusters_of_worker[rank - 1].size());
     comm.Send(solve, rank, proto::Tag::kControl);
   }
+  comm.set_in_exchange(true);
   proto::LocalSolveSettings settings;
   settings.max_iterations = options.local.max_iterations;
   settings.max_successful_iterations = options.local.max_successful_iterations;
@@ -130,10 +123,12 @@ DpbaResult RunDpba(const DpbaOptions& options,
     const ClusterScope& scope = setup.problem.scope;
     consensus_frames[l] = ConsensusFrames(scope);
     setup.image_files.resize(scope.frames.size());
+    setup.image_names.resize(scope.frames.size());
     for (size_t k = 0; k < scope.frames.size(); ++k) {
       if (!scope.frame_needs_image[k]) continue;
-      setup.image_files[k] = ReadFileBytes(map->directory + "/" +
-                                           map->frames[scope.frames[k]].image);
+      setup.image_names[k] = map->frames[scope.frames[k]].image;
+      setup.image_files[k] =
+          ReadFileBytes(map->directory + "/" + setup.image_names[k]);
     }
     setup.settings = settings;
     comm.Send(setup, rank_of(l), proto::Tag::kClusterSetup);
@@ -146,9 +141,8 @@ DpbaResult RunDpba(const DpbaOptions& options,
   std::vector<FrameParameters> state = std::move(data.frames);
   std::vector<Gauge> gauges(num_clusters, Gauge::Identity());
   const auto solve_start = Clock::now();
-  for (int k = 0; k < options.max_outer_iterations; ++k) {
-    const PenaltyWeights rho =
-        ConsensusPenaltyWeights(options.consensus, result.kappa, k);
+  // The cluster commands of the current globals and gauges.
+  const auto cluster_commands = [&](const PenaltyWeights& rho) {
     std::vector<proto::IterationCommand> commands(num_workers);
     for (int l = 0; l < num_clusters; ++l) {
       proto::ClusterCommand command;
@@ -158,13 +152,50 @@ DpbaResult RunDpba(const DpbaOptions& options,
       command.rho = rho;
       commands[rank_of(l) - 1].clusters.push_back(std::move(command));
     }
-    SendToWorkers(comm, commands);
+    return commands;
+  };
+  // The workers evaluate the global cost (eq. 1) at the globals they are
+  // sent, so the cost of iteration k's result arrives with iteration k+1's
+  // replies (or the final points); its record is completed then.
+  bool converged = false;
+  const auto complete_record = [&](double global_cost) {
+    DpbaIterationRecord& record = result.iterations.back();
+    record.global_cost = global_cost;
+    result.final_global_cost = global_cost;
+    const double previous_cost = result.iterations.size() > 1
+                                     ? result.iterations.end()[-2].global_cost
+                                     : result.initial_global_cost;
+    const double previous_time = result.iterations.size() > 1
+                                     ? result.iterations.end()[-2].time_seconds
+                                     : 0.0;
+    spdlog::info(
+        "dpba outer {}/{}: global cost {:.6e}, local cost {:.6e}, "
+        "rho_R {:.3e}, {:.2f} s, at most {:.0f} s left",
+        record.iteration, options.max_outer_iterations, record.global_cost,
+        record.local_cost, record.rho_rotation,
+        record.time_seconds - previous_time,
+        record.time_seconds / record.iteration *
+            (options.max_outer_iterations - record.iteration));
+    if (on_iteration) on_iteration(record, *map);
+    if (options.function_tolerance > 0.0 &&
+        std::abs(previous_cost - global_cost) <
+            options.function_tolerance * previous_cost) {
+      spdlog::info("dpba: global cost changed by less than {} relative",
+                   options.function_tolerance);
+      converged = true;
+    }
+  };
+  for (int k = 0; k < options.max_outer_iterations && !converged; ++k) {
+    const PenaltyWeights rho =
+        ConsensusPenaltyWeights(options.consensus, result.kappa, k);
+    SendToWorkers(comm, cluster_commands(rho));
     const std::vector<proto::IterationReply> replies =
         ReceiveFromWorkers<proto::IterationReply>(comm,
                                                   proto::Tag::kIterationReply);
     DpbaIterationRecord record;
     record.iteration = k + 1;
     record.rho_rotation = rho.rotation;
+    double global_cost = 0.0;
     std::vector<ClusterCopies> copies(num_clusters);
     std::vector<const proto::ClusterReply*> reply_of(num_clusters, nullptr);
     for (size_t w = 0; w < replies.size(); ++w) {
@@ -174,7 +205,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
           AbortWorkers(comm, static_cast<int>(w) + 1, reply.error);
         }
         reply_of.at(reply.cluster) = &reply;
-        record.global_cost += reply.global_cost_share;
+        global_cost += reply.global_cost_share;
         record.local_cost += reply.local_cost;
         cpu_seconds += reply.cpu_seconds;
         copies[reply.cluster] = {consensus_frames[reply.cluster],
@@ -182,6 +213,11 @@ DpbaResult RunDpba(const DpbaOptions& options,
       }
       record.slowest_local_cpu_seconds =
           std::max(record.slowest_local_cpu_seconds, cpu_seconds);
+    }
+    if (k == 0) {
+      result.initial_global_cost = global_cost;
+    } else {
+      complete_record(global_cost);
     }
     const auto consensus_start = Clock::now();
     const ConsensusResult consensus = RunConsensus(
@@ -203,59 +239,51 @@ DpbaResult RunDpba(const DpbaOptions& options,
     record.time_seconds = SecondsSince(solve_start);
     result.num_scale_fallbacks += consensus.num_scale_fallbacks;
     result.num_degenerate_clusters = consensus.num_degenerate_clusters;
-    if (k == 0) result.initial_global_cost = record.global_cost;
-    result.final_global_cost = record.global_cost;
     result.final_local_cost = record.local_cost;
-    const double previous_cost =
-        result.iterations.empty() ? 0.0 : result.iterations.back().global_cost;
-    const double previous_time =
-        result.iterations.empty() ? 0.0 : result.iterations.back().time_seconds;
     result.iterations.push_back(record);
     for (size_t i = 0; i < state.size(); ++i) {
       SetFrameState(state[i], &map->frames[i]);
     }
-    const double mean = record.time_seconds / record.iteration;
-    spdlog::info(
-        "dpba outer {}/{}: global cost {:.6e}, local cost {:.6e}, "
-        "rho_R {:.3e}, {:.2f} s, at most {:.0f} s left",
-        record.iteration, options.max_outer_iterations, record.global_cost,
-        record.local_cost, rho.rotation, record.time_seconds - previous_time,
-        mean * (options.max_outer_iterations - record.iteration));
-    if (on_iteration) on_iteration(record, *map);
-    if (options.function_tolerance > 0.0 && previous_cost > 0.0 &&
-        std::abs(previous_cost - record.global_cost) <
-            options.function_tolerance * previous_cost) {
-      spdlog::info("dpba: global cost changed by less than {} relative",
-                   options.function_tolerance);
-      break;
-    }
   }
 
-  // Finish: the owned points after the last gauge (eq. 12).
-  std::vector<proto::IterationCommand> finish(num_workers);
-  for (int l = 0; l < num_clusters; ++l) {
-    proto::ClusterCommand command;
-    command.cluster = l;
-    command.gauge = gauges[l];
-    finish[rank_of(l) - 1].clusters.push_back(std::move(command));
-  }
-  for (int rank = 1; rank <= num_workers; ++rank) {
-    finish[rank - 1].action = proto::IterationAction::kFinish;
+  // Finish: the global cost at the final globals and the owned points after
+  // the last gauge (eq. 12).
+  std::vector<proto::IterationCommand> finish = cluster_commands({});
+  for (proto::IterationCommand& command : finish) {
+    command.action = proto::IterationAction::kFinish;
   }
   SendToWorkers(comm, finish);
   const std::vector<proto::FinalPoints> points =
       ReceiveFromWorkers<proto::FinalPoints>(comm, proto::Tag::kFinalPoints);
+  comm.set_in_exchange(false);
+  result.host_intensity.assign(map->points.size(), 0.0);
+  double final_global_cost = 0.0;
   for (size_t w = 0; w < points.size(); ++w) {
     if (!points[w].error.empty()) {
       throw std::runtime_error("worker " + std::to_string(w + 1) + ": " +
                                points[w].error);
     }
     for (const proto::ClusterPoints& cluster : points[w].clusters) {
+      final_global_cost += cluster.global_cost_share;
+      if (cluster.inv_dist.size() != cluster.points.size() ||
+          cluster.host_intensity.size() != cluster.points.size()) {
+        throw std::runtime_error(
+            "worker " + std::to_string(w + 1) + ": cluster " +
+            std::to_string(cluster.cluster) + " sent " +
+            std::to_string(cluster.inv_dist.size()) +
+            " inverse distances and " +
+            std::to_string(cluster.host_intensity.size()) +
+            " intensities for " + std::to_string(cluster.points.size()) +
+            " points");
+      }
       for (size_t n = 0; n < cluster.points.size(); ++n) {
-        map->points.at(cluster.points[n]).inv_dist_host = cluster.inv_dist[n];
+        const auto q = static_cast<size_t>(cluster.points[n]);
+        map->points.at(q).inv_dist_host = cluster.inv_dist[n];
+        result.host_intensity[q] = cluster.host_intensity[n];
       }
     }
   }
+  complete_record(final_global_cost);
   return result;
 }
 

@@ -42,7 +42,7 @@ struct DpbaOptions {
 // One outer iteration as the master saw it.
 struct DpbaIterationRecord {
   int iteration = 0;         // 1-based
-  double global_cost = 0.0;  // eq. (1) at the globals sent this iteration
+  double global_cost = 0.0;  // eq. (1) at the globals after this iteration
   double local_cost = 0.0;  // Σ_l Σ w F after the local updates (eq. 7 w/o P)
   double rho_rotation = 0.0;
   double time_seconds = 0.0;  // since the solve started
@@ -55,9 +55,11 @@ struct DpbaIterationRecord {
 
 struct DpbaResult {
   std::vector<DpbaIterationRecord> iterations;
-  double initial_global_cost = 0.0;
-  double final_global_cost = 0.0;  // at the final globals
+  double initial_global_cost = 0.0;  // eq. (1) at the input state
+  double final_global_cost = 0.0;    // at the final globals
   double final_local_cost = 0.0;
+  // Grey level at each point's host pixel (from the workers), for points.ply.
+  std::vector<double> host_intensity;
   int num_clusters = 0;
   int num_scale_fallbacks = 0;
   int num_degenerate_clusters = 0;

@@ -194,6 +194,12 @@ int RunMaster(int argc, char** argv, proto::Communicator& comm) {
     error = e.what();
   }
   std::cerr << "dpba_master: error: " << error << std::endl;
+  if (comm.in_exchange()) {
+    // The workers are inside the solver's exchange, where no control message
+    // reaches them: end the whole job.
+    std::cerr << "dpba_master: aborting every rank" << std::endl;
+    comm.Abort(exit_code);
+  }
   if (!workers_released) {
     try {
       SendToAllWorkers(

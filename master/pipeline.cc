@@ -304,7 +304,7 @@ std::vector<double> RunDpbaStage(const Context& run, const Partition& partition,
   map->applied_stages.push_back("dpba");
   FinishStage(run, *map, &stage);
   report->stages.push_back(std::move(stage));
-  return HostIntensities(*map, LoadFrameImages(*map));
+  return result.host_intensity;
 }
 
 // Runs one stage; any error in it ends the run as that stage's failure.

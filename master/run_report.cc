@@ -65,7 +65,10 @@ std::string RunReportToJson(const RunReport& report) {
                      {"hostname", rank.hostname},
                      {"peak_rss_bytes", rank.peak_rss_bytes},
                      {"bytes_sent", rank.bytes_sent},
-                     {"bytes_received", rank.bytes_received}});
+                     {"bytes_received", rank.bytes_received},
+                     {"local_update_cpu_s", rank.local_update_cpu_seconds},
+                     {"local_update_wall_s", rank.local_update_wall_seconds},
+                     {"wait_s", rank.wait_seconds}});
   }
   root["ranks"] = ranks;
   return root.dump(2) + "\n";
@@ -123,14 +126,18 @@ std::string RunReportToTable(const RunReport& report) {
     }
     out += "\n";
   }
-  out += "\n  rank  role    peak RSS      sent        received\n";
+  out +=
+      "\n  rank  role    peak RSS      sent        received    local CPU [s]  "
+      "waiting [s]\n";
   for (const proto::WorkerReport& rank : report.ranks) {
-    char line[160];
-    std::snprintf(line, sizeof(line), "  %4d  %-6s  %-12s  %-10s  %-10s\n",
+    char line[200];
+    std::snprintf(line, sizeof(line),
+                  "  %4d  %-6s  %-12s  %-10s  %-10s  %13.2f  %11.2f\n",
                   rank.rank, rank.rank == 0 ? "master" : "worker",
                   Megabytes(rank.peak_rss_bytes).c_str(),
                   Megabytes(rank.bytes_sent).c_str(),
-                  Megabytes(rank.bytes_received).c_str());
+                  Megabytes(rank.bytes_received).c_str(),
+                  rank.local_update_cpu_seconds, rank.wait_seconds);
     out += line;
   }
   out += "  total time " + Format("%.2f s", report.total_time_s) + "\n";

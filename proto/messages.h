@@ -25,7 +25,7 @@
 
 namespace dpba::proto {
 
-constexpr uint32_t kProtocolVersion = 5;
+constexpr uint32_t kProtocolVersion = 6;
 
 // MPI tags, one per message type.
 enum class Tag : int {
@@ -72,11 +72,17 @@ struct WorkerReport {
   int64_t peak_rss_bytes = 0;
   int64_t bytes_sent = 0;
   int64_t bytes_received = 0;
+  // dpba, summed over its outer iterations: CPU and wall time in the local
+  // updates, and wall time waiting for the master's next command.
+  double local_update_cpu_seconds = 0.0;
+  double local_update_wall_seconds = 0.0;
+  double wait_seconds = 0.0;
   std::string error;
 
   template <class Archive>
   void serialize(Archive& ar) {
     ar(version, rank, hostname, peak_rss_bytes, bytes_sent, bytes_received,
+       local_update_cpu_seconds, local_update_wall_seconds, wait_seconds,
        error);
   }
 };
@@ -104,21 +110,24 @@ struct LocalSolveSettings {
 };
 
 // Master -> worker, once per cluster the worker holds: the cluster problem
-// and the images its residuals target.
+// and the images its residuals read.
 struct ClusterSetup {
   uint32_t version = kProtocolVersion;
-  ClusterProblem problem;  // scope C^l and local data (MakeClusterProblem)
-  // Per local frame: the frame's image file as read from disk, still
-  // encoded (the worker decodes it), when scope.frame_needs_image; empty
-  // otherwise.
+  // Scope C^l and local data (MakeClusterProblem) with the host pixels but
+  // no host patches: the worker makes them from the images.
+  ClusterProblem problem;
+  // Per local frame, when scope.frame_needs_image (empty otherwise): the
+  // frame's image file as read from disk, still encoded (the worker decodes
+  // it), and its name in the map, for error messages.
   std::vector<std::string> image_files;
+  std::vector<std::string> image_names;
   LocalSolveSettings settings;
 
   int cluster() const { return problem.scope.cluster; }  // l
 
   template <class Archive>
   void serialize(Archive& ar) {
-    ar(version, problem, image_files, settings);
+    ar(version, problem, image_files, image_names, settings);
   }
 };
 
@@ -127,7 +136,8 @@ enum class IterationAction : uint8_t {
   // Per cluster: apply the gauge (eq. 11-12), set the penalties' targets
   // and weights, run the local update, then send an IterationReply.
   kIterate = 0,
-  // Per cluster: apply the gauge, then send FinalPoints.
+  // Per cluster: evaluate the global cost at the globals and the gauge,
+  // apply the gauge to the owned points, then send FinalPoints.
   kFinish = 1,
   // The run failed on the master: stop without a reply.
   kAbort = 2,
@@ -209,15 +219,21 @@ struct ClusterPoints {
   int32_t cluster = 0;           // l
   std::vector<int64_t> points;   // global point indices, ascending
   std::vector<double> inv_dist;  // d_q^l, per entry of `points`
+  // Grey level at each point's host pixel, per entry of `points` (the
+  // master has no images; points.ply is coloured with it).
+  std::vector<float> host_intensity;
+  // The cluster's share of the global cost at the final globals (as in
+  // ClusterReply).
+  double global_cost_share = 0.0;
 
   template <class Archive>
   void serialize(Archive& ar) {
-    ar(cluster, points, inv_dist);
+    ar(cluster, points, inv_dist, host_intensity, global_cost_share);
   }
 };
 
 // Worker -> master, in reply to IterationAction::kFinish: the inverse
-// distances of the refined map.
+// distances of the refined map and the final global cost.
 struct FinalPoints {
   uint32_t version = kProtocolVersion;
   std::vector<ClusterPoints> clusters;  // every cluster the worker holds

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <sstream>
 #include <stdexcept>
 
@@ -80,6 +81,11 @@ void Communicator::set_max_chunk_bytes(int64_t bytes) {
                                 std::to_string(bytes));
   }
   max_chunk_bytes_ = bytes;
+}
+
+void Communicator::Abort(int code) {
+  MPI_Abort(MPI_COMM_WORLD, code);
+  std::_Exit(code);  // MPI_Abort does not return; this is for the compiler
 }
 
 void Communicator::SendBytes(const std::string& bytes, int destination,

@@ -122,6 +122,16 @@ class Communicator {
     return DecodeMessage<Message>(RecvBytes(source, tag), source, tag);
   }
 
+  // True while the ranks are inside the solver's exchange (from the master's
+  // kSolve until the workers' last reply), where a rank that fails cannot
+  // rely on its peers listening for a control message; it then ends the
+  // whole job with Abort instead of leaving them blocked.
+  bool in_exchange() const { return in_exchange_; }
+  void set_in_exchange(bool in_exchange) { in_exchange_ = in_exchange; }
+
+  // MPI_Abort on MPI_COMM_WORLD: every rank of the job ends with `code`.
+  [[noreturn]] void Abort(int code);
+
   // The framing itself, exposed for tests and for pre-serialised payloads.
   // RecvBytes checks the size of every MPI message that arrives
   // (MPI_Get_count) against the framing and throws MpiError naming the
@@ -135,6 +145,7 @@ class Communicator {
   int64_t max_chunk_bytes_ = kMaxChunkBytes;
   int64_t bytes_sent_ = 0;
   int64_t bytes_received_ = 0;
+  bool in_exchange_ = false;
 };
 
 // This process's report: rank, host name, peak RSS and the bytes `comm`

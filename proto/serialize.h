@@ -8,6 +8,7 @@
 #include <array>
 #include <vector>
 
+#include <Eigen/Core>
 #include <cereal/cereal.hpp>
 #include <cereal/types/array.hpp>
 #include <cereal/types/vector.hpp>
@@ -17,6 +18,16 @@
 #include "common/partition/decomposition.h"
 #include "common/photometric/photometric_problem.h"
 #include "common/photometric/photometric_residual.h"
+
+namespace cereal {
+
+// Found by argument-dependent lookup through the archive's namespace.
+template <class Archive>
+void serialize(Archive& ar, Eigen::Vector2d& v) {
+  ar(v.x(), v.y());
+}
+
+}  // namespace cereal
 
 namespace dpba {
 
@@ -66,7 +77,7 @@ void serialize(Archive& ar, FramePenalty& penalty) {
 template <class Archive>
 void serialize(Archive& ar, PhotometricProblemData& data) {
   ar(data.camera, data.frames, data.point_hosts, data.patches, data.inv_dist,
-     data.observations, data.penalties, data.constant_frames);
+     data.host_pixels, data.observations, data.penalties, data.constant_frames);
 }
 
 template <class Archive>

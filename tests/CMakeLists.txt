@@ -62,6 +62,10 @@ add_test(NAME dpba_master_end_to_end
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/master/dpba_master_test.sh"
           "${PROJECT_BINARY_DIR}/bin" "${CMAKE_CURRENT_BINARY_DIR}/dpba_master_test")
 set_tests_properties(dpba_master_end_to_end PROPERTIES TIMEOUT 600)
+add_test(NAME dpba_faults
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/master/dpba_faults_test.sh"
+          "${PROJECT_BINARY_DIR}/bin" "${CMAKE_CURRENT_BINARY_DIR}/dpba_faults_test")
+set_tests_properties(dpba_faults PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 
 # The message framing between two ranks in 7-byte chunks, and its errors.
 add_executable(chunked_transfer_test proto/chunked_transfer_test.cc)

@@ -1,54 +1,136 @@
 #include "worker/local_solver.h"
 
-#include <deque>
+#include <chrono>
+#include <cstdlib>
 #include <memory>
+#include <new>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <spdlog/spdlog.h>
-#include <opencv2/imgcodecs.hpp>
 
 #include "common/geometry/image.h"
 #include "common/partition/consensus.h"
 #include "common/partition/local_update.h"
+#include "common/photometric/map_problem.h"
 #include "common/util/memory.h"
+#include "common/util/timer.h"
 
 namespace dpba {
 namespace {
 
 constexpr int kMasterRank = 0;
+constexpr int kFaultExitCode = 3;
+
+// A fault to inject on this rank, for the fault tests (docs/design.md
+// "Faults"): DPBA_INJECT_FAULT=KIND:RANK[:ITERATION], KIND one of
+// `setup` (an allocation failure while building the local problems),
+// `iterate` (an exception in the local update of outer iteration ITERATION,
+// default 1) and `exit` (the process ends there without a word).
+struct InjectedFault {
+  enum Kind { kNone, kSetup, kIterate, kExit } kind = kNone;
+  int iteration = 0;
+};
+
+InjectedFault InjectedFaultOf(int rank) {
+  const char* text = std::getenv("DPBA_INJECT_FAULT");
+  if (text == nullptr || *text == '\0') return {};
+  std::istringstream fields(text);
+  std::string kind, rank_text, iteration_text;
+  std::getline(fields, kind, ':');
+  std::getline(fields, rank_text, ':');
+  std::getline(fields, iteration_text);
+  InjectedFault fault;
+  try {
+    if (std::stoi(rank_text) != rank) return {};
+    fault.iteration = iteration_text.empty() ? 1 : std::stoi(iteration_text);
+  } catch (const std::exception&) {
+    throw std::invalid_argument("DPBA_INJECT_FAULT '" + std::string(text) +
+                                "' is not KIND:RANK[:ITERATION]");
+  }
+  if (kind == "setup") {
+    fault.kind = InjectedFault::kSetup;
+  } else if (kind == "iterate") {
+    fault.kind = InjectedFault::kIterate;
+  } else if (kind == "exit") {
+    fault.kind = InjectedFault::kExit;
+  } else {
+    throw std::invalid_argument("DPBA_INJECT_FAULT: unknown kind '" + kind +
+                                "' (setup, iterate or exit)");
+  }
+  spdlog::warn("DPBA_INJECT_FAULT: {} fault injected", kind);
+  return fault;
+}
 
 // One cluster's local problem and the images it reads.
 struct LocalCluster {
   int cluster = 0;
-  std::deque<Image> images;  // stable addresses for the problem
+  // Per local frame; sized once (the problem holds pointers), empty for the
+  // frames that are no target of a local residual.
+  std::vector<Image> images;
+  // Grey level at the host pixel of each owned point, in the order of
+  // LocalUpdate::GetOwnedPoints.
+  std::vector<float> owned_host_intensity;
   std::unique_ptr<LocalUpdate> update;
 };
+
+// Decodes the images of `setup`, makes the host patches from them and keeps
+// only the images of target frames.
+void DecodeImages(proto::ClusterSetup* setup, LocalCluster* local) {
+  const ClusterScope& scope = setup->problem.scope;
+  const Camera& camera = setup->problem.data.camera;
+  const std::string where = "cluster " + std::to_string(local->cluster);
+  if (setup->image_files.size() != scope.frames.size() ||
+      setup->image_names.size() != scope.frames.size()) {
+    throw std::invalid_argument(
+        where + ": " + std::to_string(setup->image_files.size()) +
+        " images and " + std::to_string(setup->image_names.size()) +
+        " image names for " + std::to_string(scope.frames.size()) + " frames");
+  }
+  local->images.resize(scope.frames.size());
+  std::vector<const Image*> images(scope.frames.size(), nullptr);
+  for (size_t k = 0; k < scope.frames.size(); ++k) {
+    if (!scope.frame_needs_image[k]) continue;
+    const std::string& name = setup->image_names[k];
+    Image& image = local->images[k] = DecodeImage(setup->image_files[k], name);
+    setup->image_files[k] = std::string();
+    if (image.width() != camera.width() || image.height() != camera.height()) {
+      throw std::invalid_argument(
+          where + ": image '" + name + "' is " + std::to_string(image.width()) +
+          "x" + std::to_string(image.height()) + ", the camera is " +
+          std::to_string(camera.width()) + "x" +
+          std::to_string(camera.height()));
+    }
+    images[k] = &image;
+  }
+  PhotometricProblemData& data = setup->problem.data;
+  MakeHostPatches(images, &data);
+  for (size_t k = 0; k < scope.points.size(); ++k) {
+    if (!scope.point_is_owned[k]) continue;
+    const HostPatch& patch = data.patches[k];
+    local->owned_host_intensity.push_back(
+        (patch.valid_mask >> kPatternCentre) & 1u
+            ? patch.intensity_host[kPatternCentre]
+            : 0.0f);
+  }
+  std::vector<bool> is_target(scope.frames.size(), false);
+  for (const PhotometricObservation& obs : data.observations) {
+    is_target[obs.target] = true;
+  }
+  for (size_t k = 0; k < scope.frames.size(); ++k) {
+    if (!is_target[k]) local->images[k] = Image();
+  }
+}
 
 std::unique_ptr<LocalCluster> BuildCluster(proto::ClusterSetup setup) {
   auto local = std::make_unique<LocalCluster>();
   local->cluster = setup.cluster();
-  const ClusterScope& scope = setup.problem.scope;
-  if (setup.image_files.size() != scope.frames.size()) {
-    throw std::invalid_argument(
-        "cluster " + std::to_string(local->cluster) + ": " +
-        std::to_string(setup.image_files.size()) + " images for " +
-        std::to_string(scope.frames.size()) + " frames");
-  }
-  std::vector<const Image*> images(scope.frames.size(), nullptr);
-  for (size_t k = 0; k < scope.frames.size(); ++k) {
-    const std::string& bytes = setup.image_files[k];
-    if (bytes.empty()) continue;
-    const cv::Mat encoded(1, static_cast<int>(bytes.size()), CV_8U,
-                          const_cast<char*>(bytes.data()));
-    const cv::Mat decoded = cv::imdecode(encoded, cv::IMREAD_UNCHANGED);
-    if (decoded.empty()) {
-      throw std::invalid_argument("cluster " + std::to_string(local->cluster) +
-                                  ": the image of frame " +
-                                  std::to_string(scope.frames[k]) +
-                                  " does not decode");
-    }
-    images[k] = &local->images.emplace_back(decoded);
+  DecodeImages(&setup, local.get());
+  std::vector<const Image*> images(local->images.size(), nullptr);
+  for (size_t k = 0; k < images.size(); ++k) {
+    if (!local->images[k].empty()) images[k] = &local->images[k];
   }
   PhotometricOptions photometric;
   photometric.huber_gamma = setup.settings.huber_gamma;
@@ -72,26 +154,12 @@ std::unique_ptr<LocalCluster> BuildCluster(proto::ClusterSetup setup) {
   return local;
 }
 
-// Eq. (1) over the cluster's own residuals at the globals of `command`: the
-// consensus frames' globals, the other frames' local values after the gauge.
-double GlobalCostShare(const LocalUpdate& update,
-                       const proto::ClusterCommand& command) {
-  const ClusterScope& scope = update.scope();
-  const std::vector<FrameParameters>& local = update.problem().frames();
-  std::vector<FrameParameters> globals(local.size());
-  size_t next = 0;
-  for (size_t k = 0; k < local.size(); ++k) {
-    globals[k] = scope.frame_is_shared[k] ? command.globals.at(next++)
-                                          : ApplyGauge(command.gauge, local[k]);
-  }
-  return update.GlobalCostShare(globals).cost;
-}
-
 proto::ClusterReply Iterate(LocalUpdate& update,
                             const proto::ClusterCommand& command) {
   proto::ClusterReply reply;
   reply.cluster = command.cluster;
-  reply.global_cost_share = GlobalCostShare(update, command);
+  reply.global_cost_share =
+      update.GlobalCostShare(command.globals, command.gauge).cost;
   const LocalUpdateResult result =
       update.Step(command.globals, command.gauge, command.rho);
   if (!result.summary.IsSolutionUsable()) {
@@ -113,27 +181,39 @@ proto::ClusterReply Iterate(LocalUpdate& update,
 }
 
 // The owned points after the last gauge (d ← d / s̃, eq. 12).
-proto::ClusterPoints FinalPointsOf(const LocalUpdate& update,
+proto::ClusterPoints FinalPointsOf(const LocalCluster& local,
                                    const proto::ClusterCommand& command) {
-  LocalUpdate::OwnedPoints owned = update.GetOwnedPoints();
+  LocalUpdate::OwnedPoints owned = local.update->GetOwnedPoints();
   proto::ClusterPoints points;
   points.cluster = command.cluster;
   points.points = std::move(owned.points);
   points.inv_dist = std::move(owned.inv_dist);
   for (double& d : points.inv_dist) d /= command.gauge.s_tilde;
+  points.host_intensity = local.owned_host_intensity;
+  points.global_cost_share =
+      local.update->GlobalCostShare(command.globals, command.gauge).cost;
   return points;
 }
 
 }  // namespace
 
-void ServeLocalUpdates(proto::Communicator& comm, int num_clusters) {
+LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm,
+                                   int num_clusters) {
+  comm.set_in_exchange(true);
   std::vector<std::unique_ptr<LocalCluster>> clusters;
   std::string error;
+  InjectedFault fault;
+  try {
+    fault = InjectedFaultOf(comm.rank());
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
   for (int n = 0; n < num_clusters; ++n) {
     proto::ClusterSetup setup =
         comm.Recv<proto::ClusterSetup>(kMasterRank, proto::Tag::kClusterSetup);
     if (!error.empty()) continue;  // receive the rest, report the first error
     try {
+      if (fault.kind == InjectedFault::kSetup) throw std::bad_alloc();
       clusters.push_back(BuildCluster(std::move(setup)));
       spdlog::debug("cluster {}: {} frames, {} points, {} residuals",
                     clusters.back()->cluster,
@@ -141,20 +221,26 @@ void ServeLocalUpdates(proto::Communicator& comm, int num_clusters) {
                     clusters.back()->update->scope().points.size(),
                     clusters.back()->update->scope().observations.size());
     } catch (const std::exception& e) {
-      error = e.what();
+      error = "building the local problem: " + std::string(e.what());
     }
   }
-  const auto find = [&](int cluster) -> LocalUpdate& {
+  const auto find = [&](int cluster) -> LocalCluster& {
     for (const auto& local : clusters) {
-      if (local->cluster == cluster) return *local->update;
+      if (local->cluster == cluster) return *local;
     }
     throw std::invalid_argument("cluster " + std::to_string(cluster) +
                                 " is not held by this worker");
   };
-  while (true) {
+  LocalSolverTimes times;
+  for (int iteration = 1;; ++iteration) {
+    const auto wait_start = std::chrono::steady_clock::now();
     const proto::IterationCommand command = comm.Recv<proto::IterationCommand>(
         kMasterRank, proto::Tag::kIterationCommand);
-    if (command.action == proto::IterationAction::kAbort) return;
+    times.wait_seconds += SecondsSince(wait_start);
+    if (command.action == proto::IterationAction::kAbort) {
+      comm.set_in_exchange(false);
+      return times;
+    }
     if (command.action == proto::IterationAction::kFinish) {
       proto::FinalPoints final_points;
       if (error.empty()) {
@@ -172,13 +258,24 @@ void ServeLocalUpdates(proto::Communicator& comm, int num_clusters) {
         final_points.error = error;
       }
       comm.Send(final_points, kMasterRank, proto::Tag::kFinalPoints);
-      return;
+      comm.set_in_exchange(false);
+      return times;
     }
     proto::IterationReply reply;
     if (error.empty()) {
       try {
+        if (iteration == fault.iteration) {
+          if (fault.kind == InjectedFault::kExit) std::_Exit(kFaultExitCode);
+          if (fault.kind == InjectedFault::kIterate) {
+            throw std::runtime_error("injected fault in outer iteration " +
+                                     std::to_string(iteration));
+          }
+        }
         for (const proto::ClusterCommand& cluster : command.clusters) {
-          reply.clusters.push_back(Iterate(find(cluster.cluster), cluster));
+          reply.clusters.push_back(
+              Iterate(*find(cluster.cluster).update, cluster));
+          times.local_update_cpu_seconds += reply.clusters.back().cpu_seconds;
+          times.local_update_wall_seconds += reply.clusters.back().wall_seconds;
         }
       } catch (const std::exception& e) {
         error = e.what();

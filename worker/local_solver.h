@@ -13,6 +13,12 @@ namespace dpba {
 // owned points' inverse distances after the last gauge (FinalPoints), kAbort
 // by returning. A failure is reported in the next reply instead of ending
 // the exchange, so the master never waits for a message that does not come.
-void ServeLocalUpdates(proto::Communicator& comm, int num_clusters);
+// Returns the time spent in the local updates and waiting for the master.
+struct LocalSolverTimes {
+  double local_update_cpu_seconds = 0.0;
+  double local_update_wall_seconds = 0.0;
+  double wait_seconds = 0.0;  // in receiving the master's commands
+};
+LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm, int num_clusters);
 
 }  // namespace dpba

@@ -14,6 +14,14 @@ constexpr int kMasterRank = 0;
 
 int RunWorker(proto::Communicator& comm) {
   SetupLogging("worker", comm.rank(), LoggingOptions{});
+  LocalSolverTimes times;
+  const auto describe = [&] {
+    proto::WorkerReport report = proto::DescribeRank(comm);
+    report.local_update_cpu_seconds = times.local_update_cpu_seconds;
+    report.local_update_wall_seconds = times.local_update_wall_seconds;
+    report.wait_seconds = times.wait_seconds;
+    return report;
+  };
   while (true) {
     proto::ControlMessage control;
     try {
@@ -29,13 +37,23 @@ int RunWorker(proto::Communicator& comm) {
         continue;
       }
       if (control.command == proto::Command::kSolve) {
-        ServeLocalUpdates(comm, control.num_clusters);
+        const LocalSolverTimes solve =
+            ServeLocalUpdates(comm, control.num_clusters);
+        times.local_update_cpu_seconds += solve.local_update_cpu_seconds;
+        times.local_update_wall_seconds += solve.local_update_wall_seconds;
+        times.wait_seconds += solve.wait_seconds;
         continue;
       }
     } catch (const std::exception& e) {
+      if (comm.in_exchange()) {
+        // Inside the solver's exchange the master waits for another message
+        // (or is blocked sending one): end the whole job.
+        spdlog::critical("{}; aborting every rank", e.what());
+        comm.Abort(1);
+      }
       // The master cannot be trusted to listen after a broken message, but
       // it is still waiting for a report: tell it what went wrong.
-      proto::WorkerReport report = proto::DescribeRank(comm);
+      proto::WorkerReport report = describe();
       report.error = e.what();
       spdlog::error("{}", report.error);
       comm.Send(report, kMasterRank, proto::Tag::kWorkerReport);
@@ -45,8 +63,7 @@ int RunWorker(proto::Communicator& comm) {
       spdlog::debug("master aborted the run: {}", control.reason);
       return 1;
     }
-    comm.Send(proto::DescribeRank(comm), kMasterRank,
-              proto::Tag::kWorkerReport);
+    comm.Send(describe(), kMasterRank, proto::Tag::kWorkerReport);
     return 0;
   }
 }

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
-#include <filesystem>
 #include <stdexcept>
 
 #include <opencv2/core.hpp>
@@ -11,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/util/error.h"
+#include "common/util/file_util.h"
 
 namespace dpba {
 namespace {
@@ -152,18 +152,21 @@ size_t Image::NumBytes() const {
          pixels16_.size() * sizeof(uint16_t);
 }
 
-Image LoadImage(const std::string& path) {
-  std::error_code error;
-  if (!std::filesystem::is_regular_file(path, error)) {
-    ThrowInputError(path, 0, "", "image file does not exist");
+Image DecodeImage(const std::string& bytes, const std::string& name) {
+  cv::Mat mat;
+  if (!bytes.empty()) {
+    const cv::Mat encoded(1, static_cast<int>(bytes.size()), CV_8U,
+                          const_cast<char*>(bytes.data()));
+    mat = cv::imdecode(encoded, cv::IMREAD_UNCHANGED);
   }
-  const cv::Mat mat = cv::imread(path, cv::IMREAD_UNCHANGED);
-  if (mat.empty()) {
-    ThrowInputError(path, 0, "", "cannot read or decode the image");
-  }
+  if (mat.empty()) ThrowInputError(name, 0, "", "cannot decode the image");
   std::string why;
-  if (!IsSupportedType(mat, &why)) ThrowInputError(path, 0, "", why);
+  if (!IsSupportedType(mat, &why)) ThrowInputError(name, 0, "", why);
   return Image(mat);
+}
+
+Image LoadImage(const std::string& path) {
+  return DecodeImage(ReadFileBytes(path), path);
 }
 
 }  // namespace dpba

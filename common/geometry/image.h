@@ -73,8 +73,12 @@ class Image {
   float grey_per_unit_ = 1.0f;  // 1 for 8-bit, 255 / 65535 for 16-bit
 };
 
-// Reads an image file with OpenCV (8/16-bit grey or colour). Throws
-// InputError naming the path when it is missing or unreadable.
+// Decodes an encoded image file (PNG etc.; 8/16-bit grey or colour) with
+// OpenCV. Throws InputError naming `name` when it does not decode.
+Image DecodeImage(const std::string& bytes, const std::string& name);
+
+// Reads and decodes an image file. Throws InputError naming the path when it
+// is missing or unreadable.
 Image LoadImage(const std::string& path);
 
 }  // namespace dpba

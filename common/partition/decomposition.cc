@@ -97,6 +97,7 @@ Decomposition DecomposeStructure(
       scope.points.push_back(obs.point);
       scope.weights.push_back(1.0 / decomposition.copies_of_observation[n]);
       scope.frame_needs_image[LocalIndex(scope.frames, obs.target)] = true;
+      scope.frame_needs_image[LocalIndex(scope.frames, obs.host)] = true;
     }
     std::sort(scope.points.begin(), scope.points.end());
     scope.points.erase(std::unique(scope.points.begin(), scope.points.end()),
@@ -142,7 +143,10 @@ ClusterProblem MakeClusterProblem(const PhotometricProblemData& problem,
   }
   if (problem.frames.size() != decomposition.copies_of_frame.size() ||
       problem.inv_dist.size() != decomposition.owner_of_point.size() ||
-      problem.patches.size() != problem.inv_dist.size() ||
+      (!problem.patches.empty() &&
+       problem.patches.size() != problem.inv_dist.size()) ||
+      (!problem.host_pixels.empty() &&
+       problem.host_pixels.size() != problem.inv_dist.size()) ||
       problem.observations.size() !=
           decomposition.copies_of_observation.size()) {
     throw std::invalid_argument(
@@ -165,13 +169,15 @@ ClusterProblem MakeClusterProblem(const PhotometricProblemData& problem,
     }
   }
   data.point_hosts.reserve(scope.points.size());
-  data.patches.reserve(scope.points.size());
   data.inv_dist.reserve(scope.points.size());
   for (int64_t q : scope.points) {
     data.point_hosts.push_back(
         LocalIndex(scope.frames, problem.point_hosts[q]));
-    data.patches.push_back(problem.patches[q]);
     data.inv_dist.push_back(problem.inv_dist[q]);
+    if (!problem.patches.empty()) data.patches.push_back(problem.patches[q]);
+    if (!problem.host_pixels.empty()) {
+      data.host_pixels.push_back(problem.host_pixels[q]);
+    }
   }
   data.observations.reserve(scope.observations.size());
   for (size_t k = 0; k < scope.observations.size(); ++k) {

@@ -36,8 +36,8 @@ struct ClusterScope {
   std::vector<int64_t> frames;           // C^l (eq. 4), ascending
   std::vector<bool> frame_is_shared;     // per local frame: in >= 2 scopes
   std::vector<bool> frame_in_partition;  // per local frame: i ∈ F^l
-  // Per local frame: a target of a local residual, so its image is needed
-  // (host intensities travel in the host patches).
+  // Per local frame: its image is needed, as the target or the host of a
+  // local residual (the worker makes the host patches, MakeHostPatches).
   std::vector<bool> frame_needs_image;
   std::vector<int64_t> points;       // ∪_{i ∈ C^l} P_i^l (eq. 5), ascending
   std::vector<bool> point_is_owned;  // per local point: host in F^l
@@ -72,7 +72,9 @@ Decomposition Decompose(const PhotometricProblemData& problem,
 struct ClusterProblem {
   ClusterScope scope;
   // Local data in scope order: frames θ_i^l and d_q^l from the whole
-  // problem's state, host patches copied, observations weighted by the
+  // problem's state, host pixels and host patches copied when the whole
+  // problem has them (MakeMapProblemData has no patches: the worker makes
+  // them from its images), observations weighted by the
   // whole problem's weight (1 in eq. 1) times 1/n_iqj,
   // one penalty per shared frame with Θ_i = the whole problem's state and
   // ρ = 0 (the consensus sets ρ = κ α ρ0), none for single-copy frames, no

@@ -144,14 +144,23 @@ LocalUpdateResult LocalUpdate::Step(
 }
 
 PhotometricCostSummary LocalUpdate::GlobalCostShare(
-    const std::vector<FrameParameters>& globals_by_local_frame) const {
-  if (globals_by_local_frame.size() != scope_.frames.size()) {
-    Invalid("GlobalCostShare: need one frame per local frame");
+    const std::vector<FrameParameters>& consensus_globals,
+    const Gauge& gauge) const {
+  if (consensus_globals.size() != consensus_frames_.size()) {
+    Invalid("GlobalCostShare: " + std::to_string(consensus_globals.size()) +
+            " globals for " + std::to_string(consensus_frames_.size()) +
+            " consensus frames");
+  }
+  std::vector<FrameParameters> frames = problem_.frames();
+  std::vector<double> inv_dist = problem_.inv_dist();
+  ApplyGauge(gauge, &frames, &inv_dist);
+  size_t next = 0;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    if (scope_.frame_is_shared[k]) frames[k] = consensus_globals[next++];
   }
   const PhotometricProblemData& data = problem_.data();
-  return EvaluatePhotometricCost(data.camera, problem_.images(),
-                                 globals_by_local_frame, data.patches,
-                                 problem_.inv_dist(), owned_observations_,
+  return EvaluatePhotometricCost(data.camera, problem_.images(), frames,
+                                 data.patches, inv_dist, owned_observations_,
                                  photometric_options_, options_.num_threads);
 }
 

@@ -100,13 +100,15 @@ class LocalUpdate {
 
   // This cluster's share of eq. (1): the residuals of the points it owns
   // (point_is_owned; all their targets are in its scope, eq. 4) with the
-  // whole problem's weight (1 in eq. 1), at the local inverse distances and
-  // the frame variables globals_by_local_frame (one per local frame: Θ_i
-  // for consensus frames, the local θ_i^l for single-copy ones). Summed
-  // over clusters, eq. (1) at the global variables. The state is left
-  // alone. Throws std::invalid_argument on a size mismatch.
+  // whole problem's weight (1 in eq. 1), at the global variables: Θ_i of
+  // `consensus_globals` (one per consensus frame, in scope order) for the
+  // consensus frames, and the local variables after `gauge` (eq. 11-12:
+  // single-copy frames, inverse distances d / s̃) for the rest. Summed over
+  // clusters, eq. (1) at the global variables. The state is left alone.
+  // Throws std::invalid_argument on a size mismatch.
   PhotometricCostSummary GlobalCostShare(
-      const std::vector<FrameParameters>& globals_by_local_frame) const;
+      const std::vector<FrameParameters>& consensus_globals,
+      const Gauge& gauge) const;
 
   // The frames of F^l (frame_in_partition) and their local values, in whole
   // problem indices: each frame is in exactly one F^l.

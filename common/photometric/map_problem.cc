@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <string>
 #include <utility>
 
 namespace dpba {
@@ -34,13 +35,7 @@ ProblemStructure MakeProblemStructure(const ObservationGraph& graph) {
   return structure;
 }
 
-PhotometricProblemData MakeCentralProblemData(
-    const Map& map, const std::vector<Image>& images) {
-  if (images.size() != map.frames.size()) {
-    throw std::invalid_argument(
-        "MakeCentralProblemData: need one image per "
-        "frame");
-  }
+PhotometricProblemData MakeMapProblemData(const Map& map) {
   PhotometricProblemData data;
   data.camera = map.camera;
   data.frames.reserve(map.frames.size());
@@ -50,15 +45,50 @@ PhotometricProblemData MakeCentralProblemData(
   ProblemStructure structure = MakeProblemStructure(ObservationGraph(map));
   data.point_hosts = std::move(structure.point_hosts);
   data.observations = std::move(structure.observations);
-  const size_t num_points = map.points.size();
-  data.patches.resize(num_points);
-  data.inv_dist.resize(num_points);
-  for (size_t q = 0; q < num_points; ++q) {
-    const Point& point = map.points[q];
-    data.patches[q] =
-        MakeHostPatch(map.camera, images[data.point_hosts[q]], point.uv_host);
-    data.inv_dist[q] = point.inv_dist_host;
+  data.inv_dist.reserve(map.points.size());
+  data.host_pixels.reserve(map.points.size());
+  for (const Point& point : map.points) {
+    data.inv_dist.push_back(point.inv_dist_host);
+    data.host_pixels.push_back(point.uv_host);
   }
+  return data;
+}
+
+void MakeHostPatches(const std::vector<const Image*>& images,
+                     PhotometricProblemData* data) {
+  const size_t num_points = data->point_hosts.size();
+  if (images.size() != data->frames.size() ||
+      data->host_pixels.size() != num_points) {
+    throw std::invalid_argument(
+        "MakeHostPatches: " + std::to_string(images.size()) + " images for " +
+        std::to_string(data->frames.size()) + " frames, " +
+        std::to_string(data->host_pixels.size()) + " host pixels for " +
+        std::to_string(num_points) + " points");
+  }
+  data->patches.resize(num_points);
+  for (size_t q = 0; q < num_points; ++q) {
+    const Image* host_image = images[data->point_hosts[q]];
+    if (host_image == nullptr) {
+      throw std::invalid_argument("MakeHostPatches: no image for host frame " +
+                                  std::to_string(data->point_hosts[q]));
+    }
+    data->patches[q] =
+        MakeHostPatch(data->camera, *host_image, data->host_pixels[q]);
+  }
+}
+
+PhotometricProblemData MakeCentralProblemData(
+    const Map& map, const std::vector<Image>& images) {
+  if (images.size() != map.frames.size()) {
+    throw std::invalid_argument(
+        "MakeCentralProblemData: " + std::to_string(images.size()) +
+        " images for " + std::to_string(map.frames.size()) + " frames");
+  }
+  PhotometricProblemData data = MakeMapProblemData(map);
+  std::vector<const Image*> image_of_frame;
+  image_of_frame.reserve(images.size());
+  for (const Image& image : images) image_of_frame.push_back(&image);
+  MakeHostPatches(image_of_frame, &data);
   return data;
 }
 

@@ -30,10 +30,19 @@ struct ProblemStructure {
 // (no images needed), with weight 1 per observation.
 ProblemStructure MakeProblemStructure(const ObservationGraph& graph);
 
-// The problem data of the whole map with weight 1 and no penalties. Host
-// patches are built from the host images (images[k] belongs to
-// map.frames[k]). Throws std::invalid_argument on an image count mismatch or
-// an observation naming an unknown point or frame.
+// The problem data of the whole map with weight 1 and no penalties, with
+// the points' host pixels but no host patches (no images needed). Throws
+// std::invalid_argument on an observation naming an unknown point or frame.
+PhotometricProblemData MakeMapProblemData(const Map& map);
+
+// Makes data->patches from data->host_pixels and the host images
+// (images[k] belongs to frame k; only the hosts are read). Throws
+// std::invalid_argument when a host's image is missing or the sizes differ.
+void MakeHostPatches(const std::vector<const Image*>& images,
+                     PhotometricProblemData* data);
+
+// MakeMapProblemData with the host patches (images[k] belongs to
+// map.frames[k]). Throws std::invalid_argument on an image count mismatch.
 PhotometricProblemData MakeCentralProblemData(const Map& map,
                                               const std::vector<Image>& images);
 

@@ -87,6 +87,9 @@ struct PhotometricProblemData {
   std::vector<int64_t> point_hosts;
   std::vector<HostPatch> patches;
   std::vector<double> inv_dist;
+  // Per point: the host pixel the patch is made from (MakeHostPatches in
+  // map_problem.h); may be left empty when the patches are given.
+  std::vector<Eigen::Vector2d> host_pixels;
   // host must equal point_hosts[point]; weight is 1/n_iqj (eq. 6). Residual
   // blocks are added in this order: keep them grouped by host frame, then
   // by point, as a map lists them (a shuffled order is much slower).

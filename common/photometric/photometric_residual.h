@@ -85,6 +85,10 @@ struct PhotometricOptions {
 constexpr int kPatternSize = 8;
 constexpr std::array<std::array<int, 2>, kPatternSize> kPattern = {
     {{0, -2}, {-1, -1}, {1, -1}, {-2, 0}, {0, 0}, {2, 0}, {-1, 1}, {0, 2}}};
+// The pattern pixel at the point's own host pixel.
+constexpr int kPatternCentre = 4;
+static_assert(kPattern[kPatternCentre][0] == 0 &&
+              kPattern[kPatternCentre][1] == 0);
 
 // ρ(r) of the file comment (the paper's ||r||_γ).
 inline double HuberNorm(double r, double gamma) {

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <iterator>
 #include <system_error>
 
 #include "common/util/error.h"
@@ -96,6 +97,18 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
     ThrowInputError(path, 0, "",
                     std::string("cannot write: ") + std::strerror(error));
   }
+}
+
+std::string ReadFileBytes(const std::string& path) {
+  std::error_code error;
+  if (!fs::is_regular_file(path, error)) {
+    ThrowInputError(path, 0, "", "file does not exist");
+  }
+  std::ifstream file(path, std::ios::binary);
+  std::string bytes;
+  if (file) bytes.assign(std::istreambuf_iterator<char>(file), {});
+  if (!file && !file.eof()) ThrowInputError(path, 0, "", "cannot read file");
+  return bytes;
 }
 
 void CreateDirectories(const std::string& path) {

@@ -16,6 +16,10 @@ namespace dpba {
 // the path on failure.
 void WriteFileAtomic(const std::string& path, const std::string& content);
 
+// The whole content of the file `path`; throws InputError naming the path
+// when it is missing or cannot be read.
+std::string ReadFileBytes(const std::string& path);
+
 // Creates a directory and its parents; throws InputError naming the path.
 void CreateDirectories(const std::string& path);
 

@@ -73,7 +73,7 @@ TEST(Decompose, Figure4ScopesCopiesAndMultiplicities) {
   EXPECT_EQ(c1.weights, (std::vector<double>{1.0, 0.5, 1.0, 0.5}));
   EXPECT_EQ(c2.weights, (std::vector<double>{0.5, 1.0, 0.5, 1.0}));
 
-  // Images: targets only; frame 4 is in no residual.
+  // Images: the targets and hosts of local residuals; frame 4 is in none.
   EXPECT_EQ(c1.frame_needs_image, (std::vector<bool>{true, true, true}));
   EXPECT_EQ(c2.frame_needs_image, (std::vector<bool>{true, true, true, false}));
   // κ = 2 |residuals| / |C^l|.
@@ -271,8 +271,44 @@ TEST_F(DecomposeTinyScene, PenaltiesExactlyOnSharedFrames) {
     for (const PhotometricObservation& obs : cluster.data.observations) {
       EXPECT_EQ(cluster.data.point_hosts[obs.point], obs.host);
       EXPECT_TRUE(cluster.scope.frame_needs_image[obs.target]);
+      EXPECT_TRUE(cluster.scope.frame_needs_image[obs.host]);
     }
   }
+}
+
+// What a worker does: the cluster problem of the map's data without patches,
+// patches made from the cluster's own images, equal to the central ones.
+TEST_F(DecomposeTinyScene, PatchesMadeFromTheClusterImagesEqualTheCentralOnes) {
+  const PhotometricProblemData without_patches =
+      MakeMapProblemData(scene_->synthetic.map);
+  EXPECT_TRUE(without_patches.patches.empty());
+  const int num_clusters = 3;
+  const ClusteringResult clustering =
+      Cluster(ClusteringStrategy::kKMeans, num_clusters);
+  const Decomposition d =
+      Decompose(without_patches, clustering.cluster_of_frame, num_clusters);
+  for (int l = 0; l < num_clusters; ++l) {
+    ClusterProblem cluster = MakeClusterProblem(without_patches, d, l);
+    const ClusterProblem expected = MakeClusterProblem(*central_, d, l);
+    MakeHostPatches(ClusterImages(cluster.scope, scene_->images),
+                    &cluster.data);
+    ASSERT_EQ(cluster.data.patches.size(), expected.data.patches.size());
+    for (size_t q = 0; q < cluster.data.patches.size(); ++q) {
+      const HostPatch& made = cluster.data.patches[q];
+      const HostPatch& central = expected.data.patches[q];
+      EXPECT_EQ(made.valid_mask, central.valid_mask);
+      for (int k = 0; k < kPatternSize; ++k) {
+        EXPECT_EQ(made.intensity_host[k], central.intensity_host[k]);
+        for (int c = 0; c < 3; ++c) {
+          EXPECT_EQ(made.bearing_host[k][c], central.bearing_host[k][c]);
+        }
+      }
+    }
+  }
+  // A host without its image is an error naming the frame.
+  ClusterProblem cluster = MakeClusterProblem(without_patches, d, 0);
+  std::vector<const Image*> images(cluster.scope.frames.size(), nullptr);
+  EXPECT_THROW(MakeHostPatches(images, &cluster.data), std::invalid_argument);
 }
 
 }  // namespace

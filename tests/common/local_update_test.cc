@@ -391,21 +391,32 @@ TEST_F(LocalUpdateTinyScene, GlobalCostSharesSumToTheCentralCost) {
                                    1e-6);
   const PhotometricCost central_cost = central.EvaluateCost();
   ASSERT_GT(central_cost.photometric, 0.0);
-  double sum = 0.0;
-  int64_t num_valid = 0;
-  for (int l = 0; l < kNumClusters; ++l) {
-    const auto update = MakeUpdate(Cluster(l));
-    std::vector<FrameParameters> frames;
-    for (int64_t i : update->scope().frames)
-      frames.push_back(central_->frames[i]);
-    const std::vector<FrameParameters> state = update->problem().frames();
-    const PhotometricCostSummary share = update->GlobalCostShare(frames);
-    EXPECT_EQ(update->problem().frames(), state);
-    sum += share.cost;
-    num_valid += share.num_valid;
+  // At the identity gauge, and at a gauge applied to the globals too (the
+  // whole map moved by ξ: every residual is unchanged, eq. 11-12).
+  std::mt19937 rng(11);
+  for (const Gauge& gauge : {Gauge::Identity(), RandomGauge(&rng)}) {
+    SCOPED_TRACE("gauge scale " + std::to_string(gauge.s_tilde));
+    double sum = 0.0;
+    int64_t num_valid = 0;
+    for (int l = 0; l < kNumClusters; ++l) {
+      const auto update = MakeUpdate(Cluster(l));
+      std::vector<FrameParameters> globals;
+      for (const FrameParameters& global :
+           ConsensusGlobals(*update, central_->frames)) {
+        globals.push_back(ApplyGauge(gauge, global));
+      }
+      const std::vector<FrameParameters> state = update->problem().frames();
+      const std::vector<double> inv_dist = update->problem().inv_dist();
+      const PhotometricCostSummary share =
+          update->GlobalCostShare(globals, gauge);
+      EXPECT_EQ(update->problem().frames(), state);
+      EXPECT_EQ(update->problem().inv_dist(), inv_dist);
+      sum += share.cost;
+      num_valid += share.num_valid;
+    }
+    ExpectRelNear(sum, central_cost.photometric, kCostRelTol);
+    EXPECT_EQ(num_valid, central_cost.num_valid);
   }
-  ExpectRelNear(sum, central_cost.photometric, kCostRelTol);
-  EXPECT_EQ(num_valid, central_cost.num_valid);
 }
 
 TEST_F(LocalUpdateTinyScene, OwnedVariablesCoverTheMapOnce) {
@@ -459,7 +470,8 @@ TEST_F(LocalUpdateTinyScene, RejectsInconsistentInput) {
   targets.pop_back();
   EXPECT_THROW(update->Step(targets, Gauge::Identity(), Rho(0)),
                std::invalid_argument);
-  EXPECT_THROW(update->GlobalCostShare({}), std::invalid_argument);
+  EXPECT_THROW(update->GlobalCostShare({}, Gauge::Identity()),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -36,6 +36,9 @@ TEST(WorkerReport, RoundTrip) {
   report.peak_rss_bytes = int64_t{5} << 33;
   report.bytes_sent = 123456789012;
   report.bytes_received = 42;
+  report.local_update_cpu_seconds = 12.5;
+  report.local_update_wall_seconds = 13.25;
+  report.wait_seconds = 0.75;
   report.error = "out of memory";
   const WorkerReport copy = Deserialize<WorkerReport>(Serialize(report));
   EXPECT_EQ(copy.version, kProtocolVersion + 1);
@@ -44,6 +47,9 @@ TEST(WorkerReport, RoundTrip) {
   EXPECT_EQ(copy.peak_rss_bytes, report.peak_rss_bytes);
   EXPECT_EQ(copy.bytes_sent, report.bytes_sent);
   EXPECT_EQ(copy.bytes_received, 42);
+  EXPECT_EQ(copy.local_update_cpu_seconds, 12.5);
+  EXPECT_EQ(copy.local_update_wall_seconds, 13.25);
+  EXPECT_EQ(copy.wait_seconds, 0.75);
   EXPECT_EQ(copy.error, "out of memory");
 }
 

@@ -64,6 +64,7 @@ PhotometricProblemData SampleProblemData(int num_frames, int num_points) {
     data.point_hosts.push_back(host);
     data.patches.push_back(SampleHostPatch(q));
     data.inv_dist.push_back(0.25 + 0.001 * q);
+    data.host_pixels.emplace_back(3.25 + q, 7.5 + 0.5 * q);
     for (int j : {(host + 1) % num_frames, (host + 2) % num_frames}) {
       data.observations.push_back({host, q, j, 1.0 / (1 + j % 3)});
     }
@@ -138,6 +139,8 @@ proto::ClusterSetup SampleClusterSetup(int num_frames, int num_points,
       }
     }
     setup.image_files.push_back(file);
+    setup.image_names.push_back(
+        file.empty() ? std::string() : "images/" + std::to_string(i) + ".png");
   }
   setup.settings = SampleLocalSolveSettings();
   return setup;
@@ -195,7 +198,9 @@ proto::FinalPoints SampleFinalPoints() {
     for (int k = 0; k < 5; ++k) {
       cluster.points.push_back(100 * l + 3 * k);
       cluster.inv_dist.push_back(0.125 * (k + 1) + l);
+      cluster.host_intensity.push_back(17.5f * k + l);
     }
+    cluster.global_cost_share = 1234.5 * l;
     final_points.clusters.push_back(cluster);
   }
   return final_points;
@@ -252,6 +257,7 @@ void ExpectSame(const PhotometricProblemData& expected,
   EXPECT_EQ(actual.point_hosts, expected.point_hosts);
   ExpectSameElements(expected.patches, actual.patches);
   EXPECT_EQ(actual.inv_dist, expected.inv_dist);
+  EXPECT_EQ(actual.host_pixels, expected.host_pixels);
   ExpectSameElements(expected.observations, actual.observations);
   ExpectSameElements(expected.penalties, actual.penalties);
   EXPECT_EQ(actual.constant_frames, expected.constant_frames);
@@ -302,6 +308,7 @@ void ExpectSame(const proto::ClusterSetup& expected,
   EXPECT_EQ(actual.version, expected.version);
   ExpectSame(expected.problem, actual.problem);
   EXPECT_EQ(actual.image_files, expected.image_files);
+  EXPECT_EQ(actual.image_names, expected.image_names);
   ExpectSame(expected.settings, actual.settings);
 }
 
@@ -350,6 +357,8 @@ void ExpectSame(const proto::ClusterPoints& expected,
   EXPECT_EQ(actual.cluster, expected.cluster);
   EXPECT_EQ(actual.points, expected.points);
   EXPECT_EQ(actual.inv_dist, expected.inv_dist);
+  EXPECT_EQ(actual.host_intensity, expected.host_intensity);
+  EXPECT_EQ(actual.global_cost_share, expected.global_cost_share);
 }
 
 void ExpectSame(const proto::FinalPoints& expected,
