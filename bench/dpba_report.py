@@ -115,8 +115,8 @@ def memory(out, table_path):
     except (OSError, KeyError, ValueError) as e:
         raise InputError("%s: %s" % (table_path, e))
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    for preset in sorted({r["preset"] for r in rows}):
-        mine = sorted((r for r in rows if r["preset"] == preset), key=lambda r: r["clusters"])
+    for preset in sorted({r["map"] for r in rows}):
+        mine = sorted((r for r in rows if r["map"] == preset), key=lambda r: r["clusters"])
         central = [r for r in mine if r["clusters"] == 1]
         dist = [r for r in mine if r["clusters"] > 1]
         L = [r["clusters"] for r in dist]

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The README demo: installs the dependencies, builds, generates the `small`
 # synthetic scene, runs `mpirun -np 6 dpba_master` on it (dpba: 5 workers,
-# one cluster each) and plots the convergence and the trajectories.
+# one cluster each), then the central pba on the same map, prints the two
+# solvers' rows side by side and plots dpba's convergence and trajectories.
 # Usage: deploy/run_demo.sh [NUM_RANKS] [OUT_DIR]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -16,13 +17,25 @@ if [ ! -f "$out/map/map.yaml" ]; then
   "$root/build/bin/dpba_synth" --preset small --seed 1 --out "$out/map"
 fi
 # dpba on the workers; 30 outer iterations keep the demo near a minute
-# (Table 4's 250 are the default).
+# (Table 4's 250 are the default). Then the central pba on the same map,
+# for the comparison.
 cat > "$out/config.yaml" <<CONFIG
 map: map
 output: result
 dpba:
   max_outer_iterations: 30
 CONFIG
+cat > "$out/config_pba.yaml" <<CONFIG
+map: map
+output: result_pba
+solver: pba
+CONFIG
 mpirun -np "$ranks" --oversubscribe "$root/build/bin/dpba_master" "$out/config.yaml"
+mpirun -np 1 "$root/build/bin/dpba_master" "$out/config_pba.yaml" >"$out/pba.log" 2>&1 || {
+  echo "run_demo: the central pba failed, see $out/pba.log" >&2
+  exit 1
+}
+echo "dpba next to the central pba on the same map:"
+/usr/bin/python3 "$root/tools/dpba_compare.py" "$out/result" "$out/result_pba"
 /usr/bin/python3 "$root/tools/dpba_plot.py" "$out/result"
-echo "run_demo: outputs in $out/result; plots: $out/result/convergence.png, $out/result/trajectory.png"
+echo "run_demo: outputs in $out/result and $out/result_pba; plots: $out/result/convergence.png, $out/result/trajectory.png"

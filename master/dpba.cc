@@ -208,6 +208,8 @@ DpbaResult RunDpba(const DpbaOptions& options,
         global_cost += reply.global_cost_share;
         record.local_cost += reply.local_cost;
         cpu_seconds += reply.cpu_seconds;
+        record.local_wall_seconds += reply.wall_seconds;
+        record.preprocessor_seconds += reply.preprocessor_seconds;
         copies[reply.cluster] = {consensus_frames[reply.cluster],
                                  reply.consensus_frames};
       }

@@ -50,6 +50,9 @@ struct DpbaIterationRecord {
   // the master's consensus, wall seconds.
   double slowest_local_cpu_seconds = 0.0;
   double consensus_seconds = 0.0;
+  // All local updates' wall time and Ceres' preprocessing within it.
+  double local_wall_seconds = 0.0;
+  double preprocessor_seconds = 0.0;
   int num_scale_fallbacks = 0;
 };
 

@@ -284,10 +284,13 @@ std::vector<double> RunDpbaStage(const Context& run, const Partition& partition,
       run.config.dpba, run.config.photometric, partition.cluster_of_frame,
       partition.num_clusters, map, comm, on_iteration);
   stage.time_s = SecondsSince(start);
-  double slowest_local = 0.0, consensus = 0.0;
+  double slowest_local = 0.0, consensus = 0.0, local_wall = 0.0,
+         preprocessor = 0.0;
   for (const DpbaIterationRecord& record : result.iterations) {
     slowest_local += record.slowest_local_cpu_seconds;
     consensus += record.consensus_seconds;
+    local_wall += record.local_wall_seconds;
+    preprocessor += record.preprocessor_seconds;
   }
   const double n = static_cast<double>(result.iterations.size());
   stage.figures = {
@@ -299,6 +302,8 @@ std::vector<double> RunDpbaStage(const Context& run, const Partition& partition,
       {"final_local_cost", result.final_local_cost},
       {"slowest_local_update_cpu_s_per_iteration", slowest_local / n},
       {"consensus_s_per_iteration", consensus / n},
+      {"ceres_preprocessor_share",
+       local_wall > 0.0 ? preprocessor / local_wall : 0.0},
       {"scale_fallbacks", result.num_scale_fallbacks},
       {"degenerate_clusters", result.num_degenerate_clusters}};
   map->applied_stages.push_back("dpba");

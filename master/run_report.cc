@@ -68,7 +68,8 @@ std::string RunReportToJson(const RunReport& report) {
                      {"bytes_received", rank.bytes_received},
                      {"local_update_cpu_s", rank.local_update_cpu_seconds},
                      {"local_update_wall_s", rank.local_update_wall_seconds},
-                     {"wait_s", rank.wait_seconds}});
+                     {"wait_s", rank.wait_seconds},
+                     {"observations", rank.num_observations}});
   }
   root["ranks"] = ranks;
   return root.dump(2) + "\n";

@@ -77,13 +77,14 @@ struct WorkerReport {
   double local_update_cpu_seconds = 0.0;
   double local_update_wall_seconds = 0.0;
   double wait_seconds = 0.0;
+  int64_t num_observations = 0;  // residuals of the clusters it held
   std::string error;
 
   template <class Archive>
   void serialize(Archive& ar) {
     ar(version, rank, hostname, peak_rss_bytes, bytes_sent, bytes_received,
        local_update_cpu_seconds, local_update_wall_seconds, wait_seconds,
-       error);
+       num_observations, error);
   }
 };
 
@@ -192,13 +193,16 @@ struct ClusterReply {
   double min_successful_lambda = 0.0;  // 0: no successful step
   double cpu_seconds = 0.0;            // in the local update
   double wall_seconds = 0.0;
+  // Of wall_seconds: Ceres' preprocessing of the problem (once per Solve).
+  double preprocessor_seconds = 0.0;
   std::string error;  // non-empty: the worker failed on this cluster
 
   template <class Archive>
   void serialize(Archive& ar) {
     ar(cluster, consensus_frames, partition_frames, partition_frame_values,
        local_cost, global_cost_share, num_iterations, num_successful_iterations,
-       min_successful_lambda, cpu_seconds, wall_seconds, error);
+       min_successful_lambda, cpu_seconds, wall_seconds, preprocessor_seconds,
+       error);
   }
 };
 

@@ -177,6 +177,7 @@ proto::ClusterReply Iterate(LocalUpdate& update,
   reply.min_successful_lambda = result.summary.min_successful_lambda;
   reply.cpu_seconds = result.cpu_seconds;
   reply.wall_seconds = result.wall_seconds;
+  reply.preprocessor_seconds = result.summary.preprocessor_seconds;
   return reply;
 }
 
@@ -232,6 +233,10 @@ LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm,
                                 " is not held by this worker");
   };
   LocalSolverTimes times;
+  for (const auto& local : clusters) {
+    times.num_observations +=
+        static_cast<int64_t>(local->update->scope().observations.size());
+  }
   for (int iteration = 1;; ++iteration) {
     const auto wait_start = std::chrono::steady_clock::now();
     const proto::IterationCommand command = comm.Recv<proto::IterationCommand>(

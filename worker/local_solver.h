@@ -17,7 +17,8 @@ namespace dpba {
 struct LocalSolverTimes {
   double local_update_cpu_seconds = 0.0;
   double local_update_wall_seconds = 0.0;
-  double wait_seconds = 0.0;  // in receiving the master's commands
+  double wait_seconds = 0.0;     // in receiving the master's commands
+  int64_t num_observations = 0;  // residuals of the clusters held
 };
 LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm, int num_clusters);
 

@@ -20,6 +20,7 @@ int RunWorker(proto::Communicator& comm) {
     report.local_update_cpu_seconds = times.local_update_cpu_seconds;
     report.local_update_wall_seconds = times.local_update_wall_seconds;
     report.wait_seconds = times.wait_seconds;
+    report.num_observations = times.num_observations;
     return report;
   };
   while (true) {
@@ -42,6 +43,7 @@ int RunWorker(proto::Communicator& comm) {
         times.local_update_cpu_seconds += solve.local_update_cpu_seconds;
         times.local_update_wall_seconds += solve.local_update_wall_seconds;
         times.wait_seconds += solve.wait_seconds;
+        times.num_observations = solve.num_observations;
         continue;
       }
     } catch (const std::exception& e) {

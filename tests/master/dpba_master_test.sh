@@ -114,9 +114,10 @@ check "a key without effect is a warning" contains "$work/set.err" "clustering.s
 run_master 3 "$work/config_np3.yaml" "$work/debug" --set logging.level=debug --set dpba.max_outer_iterations=1 --set output="$work/out_debug"
 check "logging.level reaches the workers" contains "$work/debug.err" "worker 2] \[debug\] log level debug"
 
-# dpba against pba on the same map: within 3% of pba's cost and 10% of its
-# ATE after 20 outer iterations; the same clusters on 2 and on 4 workers give
-# the same poses.
+# dpba against pba on the same map: within 1% of pba's cost and 5% of its
+# ATE after 20 outer iterations; side by side in dpba_compare; below the
+# nogauge baseline's global cost after as many iterations; the same clusters
+# on 2 and on 4 workers give the same poses.
 check "dpba is close to pba on the same map" python3 - "$work/out_np1/metrics.json" "$work/out_np3/metrics.json" <<'PY'
 import json, sys
 pba = json.load(open(sys.argv[1]))
@@ -124,7 +125,42 @@ dpba = json.load(open(sys.argv[2]))
 cost = dpba["stages"]["dpba"]["final_global_cost"] / pba["stages"]["pba"]["final_cost"]
 ate = dpba["ate"]["dpba"]["rmse"] / pba["ate"]["pba"]["rmse"]
 print("dpba/pba cost %.4f ATE %.4f" % (cost, ate))
-assert cost < 1.03 and ate < 1.10, (cost, ate)
+assert cost < 1.01 and ate < 1.05, (cost, ate)
+PY
+python3 "$here/../../tools/dpba_compare.py" "$work/out_np3" "$work/out_np1" >"$work/compare.out" 2>&1
+check "dpba_compare exits 0 (got $?)" test $? -eq 0
+check "dpba_compare prints the dpba row" grep -q "^  dpba " "$work/compare.out"
+check "dpba_compare prints the pba row" grep -q "^  pba " "$work/compare.out"
+# Gauge-aware against nogauge: 4 clusters on 2 workers, 20 outer iterations
+# (with 2 clusters the gauge has too little to do: both end within 2e-5).
+for gauge in true false; do
+  run_master 3 "$work/config_np3.yaml" "$work/gauge_$gauge" --set clustering.num_clusters=4 \
+    --set dpba.consensus.gauge=$gauge --set output="$work/out_gauge_$gauge"
+  check "4 clusters with gauge: $gauge run" test $? -eq 0
+done
+check "gauge-aware consensus ends below nogauge" python3 - "$work/out_gauge_true/metrics.json" "$work/out_gauge_false/metrics.json" <<'PY'
+import json, sys
+gauge, nogauge = (json.load(open(p))["stages"]["dpba"] for p in sys.argv[1:])
+assert gauge["outer_iterations"] == nogauge["outer_iterations"] == 20
+print("global cost gauge %.6e nogauge %.6e" % (gauge["final_global_cost"], nogauge["final_global_cost"]))
+assert gauge["final_global_cost"] < nogauge["final_global_cost"]
+PY
+# 6 ranks: 5 clusters of 8 host frames on this 40-frame scene share most of
+# their frames; dpba then levels off about 1.2% above pba's cost and 10-17%
+# above its ATE (measured over 100 and 250 outer iterations), so the bounds
+# here are 2% and 20% after 60.
+run_master 6 "$work/config_np3.yaml" "$work/np6" --set dpba.max_outer_iterations=60 \
+  --set output="$work/out_np6"
+check "np=6 runs dpba on 5 workers" test $? -eq 0
+check "np=6 dpba is close to pba" python3 - "$work/out_np1/metrics.json" "$work/out_np6/metrics.json" <<'PY'
+import json, sys
+pba = json.load(open(sys.argv[1]))
+dpba = json.load(open(sys.argv[2]))
+assert len(dpba["ranks"]) == 6 and dpba["stages"]["dpba"]["clusters"] == 5
+cost = dpba["stages"]["dpba"]["final_global_cost"] / pba["stages"]["pba"]["final_cost"]
+ate = dpba["ate"]["dpba"]["rmse"] / pba["ate"]["pba"]["rmse"]
+print("np=6 dpba/pba cost %.4f ATE %.4f" % (cost, ate))
+assert cost < 1.02 and ate < 1.20, (cost, ate)
 PY
 for np in 3 5; do
   run_master "$np" "$work/config_np3.yaml" "$work/workers$np" --set clustering.num_clusters=4 \

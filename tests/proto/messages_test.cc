@@ -39,6 +39,7 @@ TEST(WorkerReport, RoundTrip) {
   report.local_update_cpu_seconds = 12.5;
   report.local_update_wall_seconds = 13.25;
   report.wait_seconds = 0.75;
+  report.num_observations = int64_t{3} << 31;
   report.error = "out of memory";
   const WorkerReport copy = Deserialize<WorkerReport>(Serialize(report));
   EXPECT_EQ(copy.version, kProtocolVersion + 1);
@@ -50,6 +51,7 @@ TEST(WorkerReport, RoundTrip) {
   EXPECT_EQ(copy.local_update_cpu_seconds, 12.5);
   EXPECT_EQ(copy.local_update_wall_seconds, 13.25);
   EXPECT_EQ(copy.wait_seconds, 0.75);
+  EXPECT_EQ(copy.num_observations, report.num_observations);
   EXPECT_EQ(copy.error, "out of memory");
 }
 

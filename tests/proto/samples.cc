@@ -183,6 +183,7 @@ proto::IterationReply SampleIterationReply() {
     cluster.min_successful_lambda = 1.5e-5;
     cluster.cpu_seconds = 3.75;
     cluster.wall_seconds = 1.125;
+    cluster.preprocessor_seconds = 0.375;
     cluster.error = l == 3 ? "cluster 3: Ceres failed" : "";
     reply.clusters.push_back(cluster);
   }
@@ -342,6 +343,7 @@ void ExpectSame(const proto::ClusterReply& expected,
   EXPECT_EQ(actual.min_successful_lambda, expected.min_successful_lambda);
   EXPECT_EQ(actual.cpu_seconds, expected.cpu_seconds);
   EXPECT_EQ(actual.wall_seconds, expected.wall_seconds);
+  EXPECT_EQ(actual.preprocessor_seconds, expected.preprocessor_seconds);
   EXPECT_EQ(actual.error, expected.error);
 }
 

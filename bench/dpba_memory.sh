@@ -1,0 +1,114 @@
+#!/usr/bin/env bash
+# Memory per rank against the number of clusters L (the paper's Fig. 2 and
+# Table 3): on each map, the central pba (L = 1, one rank) and dpba with L
+# clusters on L workers, L in {3, 5, 10, 15, 30}. Peak RSS of the master and
+# of every worker as each process measures it (metrics.json), checked once
+# per map from outside with GNU time (the L = 5 run), residuals per worker,
+# and the time per outer iteration (slowest worker's local update, CPU, plus
+# the consensus) against one central LM iteration.
+# All runs start from the same map, refined once by pgo and augment (and one
+# pba iteration), so that they all skip those stages.
+# Usage: bench/dpba_memory.sh [OUT_DIR] [NAME=MAP_DIR | PRESET]...
+#   default: small euroc (generated when missing; euroc takes minutes).
+#   DPBA_BIN_DIR overrides build/bin; DPBA_MEMORY_CLUSTERS the list of L;
+#   DPBA_MEMORY_OUTER the outer iterations per dpba run (2), DPBA_MEMORY_PBA
+#   the central run's LM iterations (3).
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+bin=${DPBA_BIN_DIR:-$root/build/bin}
+out=$(realpath -m "${1:-$root/out/bench/dpba_memory}")
+shift || true
+maps=("$@")
+[ ${#maps[@]} -gt 0 ] || maps=(small euroc)
+clusters=(${DPBA_MEMORY_CLUSTERS:-3 5 10 15 30})
+outer=${DPBA_MEMORY_OUTER:-2}
+pba_iterations=${DPBA_MEMORY_PBA:-3}
+source "$root/deploy/mpi_env.sh"
+mkdir -p "$out"
+[ -x /usr/bin/time ] || { echo "dpba_memory: GNU time (/usr/bin/time) is missing" >&2; exit 1; }
+
+run() {  # run DIR RANKS WRAPPER... : dpba_master on DIR/config.yaml
+  local dir=$1 ranks=$2
+  shift 2
+  local start=$SECONDS
+  if ! mpirun -np "$ranks" "$@" "$bin/dpba_master" "$dir/config.yaml" >"$dir/run.log" 2>&1; then
+    echo "dpba_memory: $dir failed, see $dir/run.log" >&2
+    exit 1
+  fi
+  echo "dpba_memory: $dir ($ranks ranks) done in $((SECONDS - start)) s" >&2
+}
+
+table="$out/memory.csv"
+echo "map,clusters,workers,master_peak_rss_mb,worker_mean_peak_rss_mb,worker_max_peak_rss_mb,worker_mean_observations,master_over_central,worker_mean_over_central,worker_max_over_central,s_per_iteration,iteration_over_central,ceres_preprocessor_share,gnu_time_max_rel_diff" >"$table.tmp"
+for spec in "${maps[@]}"; do
+  name=${spec%%=*}
+  map=$out/$name/input
+  if [ "$spec" != "$name" ]; then
+    map=$(realpath "${spec#*=}")
+  elif [ ! -f "$map/map.yaml" ]; then
+    "$bin/dpba_synth" --preset "$name" --seed 1 --out "$map"
+  fi
+  # pgo and augment once: every measured run reads the refined map.
+  prepare=$out/$name/prepare
+  mkdir -p "$prepare"
+  printf 'map: %s\noutput: result\nsolver: pba\npba:\n  max_iterations: 1\n' "$map" >"$prepare/config.yaml"
+  [ -f "$prepare/result/map/map.yaml" ] || run "$prepare" 1
+  refined=$prepare/result/map
+
+  central=$out/$name/L1
+  mkdir -p "$central"
+  printf 'map: %s\noutput: result\nsolver: pba\npba:\n  max_iterations: %s\n' "$refined" "$pba_iterations" >"$central/config.yaml"
+  run "$central" 1
+  for L in "${clusters[@]}"; do
+    dir=$out/$name/L$L
+    mkdir -p "$dir"
+    printf 'map: %s\noutput: result\nclustering:\n  num_clusters: %s\ndpba:\n  max_outer_iterations: %s\n' \
+      "$refined" "$L" "$outer" >"$dir/config.yaml"
+    if [ "$L" = 5 ]; then
+      # GNU time's maximum resident set size (KiB) of every rank.
+      run "$dir" $((L + 1)) sh -c 'exec /usr/bin/time -f %M -o "$0.$OMPI_COMM_WORLD_RANK" "$@"' "$dir/gnu_time"
+    else
+      run "$dir" $((L + 1))
+    fi
+  done
+  /usr/bin/python3 - "$out/$name" "$name" "${clusters[@]}" >>"$table.tmp" <<'PY'
+import glob, json, os, sys
+base, name, clusters = sys.argv[1], sys.argv[2], sys.argv[3:]
+def metrics(L):
+    return json.load(open(os.path.join(base, "L%s" % L, "result", "metrics.json")))
+mb = 1e6
+central = metrics(1)
+central_rss = central["ranks"][0]["peak_rss_bytes"]
+pba = central["stages"]["pba"]
+central_iteration = pba["time_per_iteration_s"]
+print("%s,1,0,%.1f,,,%d,1,,,%.4g,1,," % (name, central_rss / mb, central["map"]["observations"],
+                                     central_iteration))
+for L in clusters:
+    m = metrics(L)
+    master = m["ranks"][0]["peak_rss_bytes"]
+    workers = [r for r in m["ranks"] if r["role"] == "worker"]
+    rss = [r["peak_rss_bytes"] for r in workers]
+    mean = sum(rss) / len(rss)
+    observations = sum(r["observations"] for r in workers) / len(workers)
+    dpba = m["stages"]["dpba"]
+    iteration = dpba["slowest_local_update_cpu_s_per_iteration"] + dpba["consensus_s_per_iteration"]
+    check = ""
+    files = glob.glob(os.path.join(base, "L%s" % L, "gnu_time.*"))
+    if files:
+        diffs = []
+        for path in files:
+            rank = int(path.rsplit(".", 1)[1])
+            outside = int(open(path).read().split()[-1]) * 1024
+            inside = m["ranks"][rank]["peak_rss_bytes"]
+            diffs.append(abs(outside - inside) / outside)
+        check = "%.4f" % max(diffs)
+    print("%s,%s,%d,%.1f,%.1f,%.1f,%.0f,%.3f,%.3f,%.3f,%.4g,%.3f,%.3f,%s" % (
+        name, L, len(workers), master / mb, mean / mb, max(rss) / mb, observations,
+        master / central_rss, mean / central_rss, max(rss) / central_rss, iteration,
+        iteration / central_iteration, dpba["ceres_preprocessor_share"], check))
+PY
+done
+mv "$table.tmp" "$table"
+cat "$table"
+/usr/bin/python3 "$root/bench/dpba_report.py" memory "$out" "$table"
+echo "dpba_memory: $table, $out/memory.png" >&2
