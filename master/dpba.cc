@@ -168,15 +168,16 @@ DpbaResult RunDpba(const DpbaOptions& options,
     const double previous_time = result.iterations.size() > 1
                                      ? result.iterations.end()[-2].time_seconds
                                      : 0.0;
+    if (on_iteration) on_iteration(&record, *map);
     spdlog::info(
         "dpba outer {}/{}: global cost {:.6e}, local cost {:.6e}, "
-        "rho_R {:.3e}, {:.2f} s, at most {:.0f} s left",
+        "rho_R {:.3e}{}, {:.2f} s, at most {:.0f} s left",
         record.iteration, options.max_outer_iterations, record.global_cost,
         record.local_cost, record.rho_rotation,
+        record.ate_rmse ? fmt::format(", ATE {:.6f} m", *record.ate_rmse) : "",
         record.time_seconds - previous_time,
         record.time_seconds / record.iteration *
             (options.max_outer_iterations - record.iteration));
-    if (on_iteration) on_iteration(record, *map);
     if (options.function_tolerance > 0.0 &&
         std::abs(previous_cost - global_cost) <
             options.function_tolerance * previous_cost) {

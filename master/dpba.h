@@ -5,6 +5,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,8 @@ struct DpbaIterationRecord {
   double local_wall_seconds = 0.0;
   double preprocessor_seconds = 0.0;
   int num_scale_fallbacks = 0;
+  // ATE RMSE at this iteration's globals [m], when the callback measures it.
+  std::optional<double> ate_rmse;
 };
 
 struct DpbaResult {
@@ -70,9 +73,10 @@ struct DpbaResult {
 };
 
 // Called after every outer iteration with its record and the map at the
-// current globals (frames; points keep their input values until the end).
+// current globals (frames; points keep their input values until the end),
+// before the iteration is logged; it may set record->ate_rmse.
 using DpbaIterationCallback =
-    std::function<void(const DpbaIterationRecord& record, const Map& map)>;
+    std::function<void(DpbaIterationRecord* record, const Map& map)>;
 
 // Runs dpba on `map` (frames of cluster cluster_of_frame[i]) with the
 // workers of `comm` (ranks 1..size-1; cluster l goes to rank 1 + l % workers)

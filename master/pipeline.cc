@@ -265,18 +265,18 @@ std::vector<double> RunDpbaStage(const Context& run, const Partition& partition,
                                  proto::Communicator& comm, RunReport* report) {
   StageReport stage{"dpba"};
   const auto start = Clock::now();
-  const auto on_iteration = [&](const DpbaIterationRecord& record,
+  const auto on_iteration = [&](DpbaIterationRecord* record,
                                 const Map& current) {
     ConvergenceLog::Row row;
     row.stage = "dpba";
-    row.iteration = record.iteration;
-    row.wall_time_s = record.time_seconds;
-    row.global_cost = record.global_cost;
-    row.local_cost = record.local_cost;
-    row.rho = record.rho_rotation;
+    row.iteration = record->iteration;
+    row.wall_time_s = record->time_seconds;
+    row.global_cost = record->global_cost;
+    row.local_cost = record->local_cost;
+    row.rho = record->rho_rotation;
     if (const auto ate = StageAte(current, FrameTrajectory(current),
                                   run.config.evaluation)) {
-      row.ate = ate->rmse;
+      row.ate = record->ate_rmse = ate->rmse;
     }
     convergence->Add(row);
   };
