@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <sstream>
 #include <string>
 #include <type_traits>
@@ -304,6 +305,32 @@ bool CheckField(bool ok, const std::string& key, const std::string& rule,
   if (ok) return true;
   *why =
       key + " must be " + rule + ", got " + options_internal::FieldText(value);
+  return false;
+}
+
+// A key and its value as CheckFields reports them: "<key> <value>".
+struct FieldValue {
+  template <class T>
+  FieldValue(const std::string& key, const T& value)
+      : text(key + " " + options_internal::FieldText(value)) {}
+  std::string text;
+};
+
+// For Check() of a rule that relates several fields: true when `ok`;
+// otherwise false, with "<key> <value>, ... and <key> <value>: need <rule>"
+// in *why, e.g. CheckFields(min <= max, {{"min", min}, {"max", max}},
+// "min <= max", why).
+inline bool CheckFields(bool ok, std::initializer_list<FieldValue> fields,
+                        const std::string& rule, std::string* why) {
+  if (ok) return true;
+  std::string named;
+  size_t i = 0;
+  for (const FieldValue& field : fields) {
+    if (i > 0) named += i + 1 == fields.size() ? " and " : ", ";
+    named += field.text;
+    ++i;
+  }
+  *why = named + ": need " + rule;
   return false;
 }
 

@@ -352,15 +352,17 @@ std::string OverrideError(const std::vector<std::string>& overrides) {
 }
 
 TEST(SceneGeneratorOptions, RejectsBadInput) {
-  // Check() rejections. The messages name the field but not the rejected
-  // value; the distortion's reports the number of coefficients, and the
-  // room's names neither the field (radii) nor its value.
-  EXPECT_TRUE(
-      NamesField(OverrideError({"path.num_keyframes=1"}), "num_keyframes"));
+  // Check() rejections name the field and the rejected value; the
+  // distortion's is the camera's and reports the number of coefficients.
+  EXPECT_TRUE(NamesFieldAndValue(OverrideError({"path.num_keyframes=1"}),
+                                 "num_keyframes", 1));
   EXPECT_TRUE(NamesFieldAndValue(OverrideError({"camera.distortion=[0.1]"}),
                                  "distortion", 1));
   const std::string outside = OverrideError({"path.radii=[5, 5]"});
-  EXPECT_NE(outside.find("path leaves the room along x"), std::string::npos)
+  EXPECT_NE(outside.find("path.center [0, -1.2], path.radii [5, 5] and "
+                         "scene.room_size [6, 6, 3]: need |path.center| + "
+                         "path.radii + 0.3 m <= scene.room_size / 2 along x"),
+            std::string::npos)
       << outside;
   EXPECT_TRUE(
       NamesField(OverrideError({"path.no_such_key=1"}), "path.no_such_key"));
@@ -368,6 +370,48 @@ TEST(SceneGeneratorOptions, RejectsBadInput) {
   for (const std::string& name : PresetNames()) {
     std::string why;
     EXPECT_TRUE(PresetOptions(name).Check(&why)) << name << ": " << why;
+  }
+}
+
+TEST(SceneGeneratorOptions, CheckRejectionsNameFieldsAndValues) {
+  struct Case {
+    void (*set)(SceneGeneratorOptions*);
+    std::string message;
+  };
+  const Case cases[] = {
+      {[](SceneGeneratorOptions* o) { o->seed = -3; },
+       "seed must be >= 0, got -3"},
+      {[](SceneGeneratorOptions* o) { o->camera.width = 8; },
+       "width must be in [16, 8192], got 8"},
+      {[](SceneGeneratorOptions* o) { o->points.num_points = 0; },
+       "num_points must be > 0, got 0"},
+      {[](SceneGeneratorOptions* o) { o->drift.a_sigma = -0.5; },
+       "a_sigma must be >= 0, got -0.5"},
+      {[](SceneGeneratorOptions* o) {
+         o->scene.room_size = {6.0, 6.0};
+       },
+       "room_size must be a list of 3 entries (x, y, z), got [6, 6]"},
+      {[](SceneGeneratorOptions* o) {
+         o->scene.texture.min_wavelength = 3.0;
+         o->scene.texture.max_wavelength = 2.0;
+       },
+       "min_wavelength 3 and max_wavelength 2: need 0 < min_wavelength <= "
+       "max_wavelength"},
+      {[](SceneGeneratorOptions* o) { o->path.lap_radius_change = 0.3; },
+       "lap_radius_change 0.3 and num_laps 2: need lap_radius_change * "
+       "num_laps <= 0.5"},
+      {[](SceneGeneratorOptions* o) { o->path.height_amplitude = 2.0; },
+       "path.height 1.4, path.height_amplitude 2, path.lap_height_change "
+       "0.15, path.num_laps 2 and scene.room_size [8, 6, 3]: need the camera "
+       "height (path.height +- path.height_amplitude, plus "
+       "path.lap_height_change per lap) within [0.3 m, room height - 0.3 m]"},
+  };
+  for (const Case& c : cases) {
+    SceneGeneratorOptions options;
+    c.set(&options);
+    std::string why;
+    EXPECT_FALSE(options.Check(&why)) << c.message;
+    EXPECT_EQ(why, c.message);
   }
 }
 

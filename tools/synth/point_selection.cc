@@ -6,6 +6,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "common/util/options.h"
 #include "tools/synth/random.h"
 
 namespace dpba {
@@ -19,23 +20,13 @@ constexpr double kAcceptedSurplus = 1.25;
 }  // namespace
 
 bool PointSelectionOptions::Check(std::string* why) const {
-  if (num_points <= 0) {
-    *why = "num_points must be > 0";
-    return false;
-  }
-  if (border < 3) {
-    *why = "border must be >= 3 (pattern radius 2 plus the gradient)";
-    return false;
-  }
-  if (region_size < 4) {
-    *why = "region_size must be >= 4";
-    return false;
-  }
-  if (!(gradient_offset >= 0.0)) {
-    *why = "gradient_offset must be >= 0";
-    return false;
-  }
-  return true;
+  return CheckField(num_points > 0, "num_points", "> 0", num_points, why) &&
+         CheckField(border >= 3, "border",
+                    ">= 3 (pattern radius 2 plus the gradient)", border, why) &&
+         CheckField(region_size >= 4, "region_size", ">= 4", region_size,
+                    why) &&
+         CheckField(gradient_offset >= 0.0, "gradient_offset", ">= 0",
+                    gradient_offset, why);
 }
 
 std::vector<Eigen::Vector2i> SelectPoints(const cv::Mat& image,

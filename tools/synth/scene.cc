@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "common/util/error.h"
+#include "common/util/options.h"
 #include "tools/synth/random.h"
 
 namespace dpba {
@@ -125,73 +126,57 @@ double SegmentDistance(const Vec2& p, const Vec2& a, const Vec2& b) {
 }  // namespace
 
 bool TextureOptions::Check(std::string* why) const {
-  if (!(min_wavelength > 0.0) || !(max_wavelength >= min_wavelength)) {
-    *why = "need 0 < min_wavelength <= max_wavelength";
-    return false;
-  }
-  if (max_wavelength / min_wavelength > 1e4) {
-    *why = "max_wavelength / min_wavelength must be at most 1e4";
-    return false;
-  }
-  if (!(persistence > 0.0 && persistence <= 1.0)) {
-    *why = "persistence must be in (0, 1]";
-    return false;
-  }
-  if (!(noise_contrast >= 0.0) || !(feature_contrast >= 0.0)) {
-    *why = "noise_contrast and feature_contrast must be >= 0";
-    return false;
-  }
-  if (!(blob_cell > 0.0) || !(detail_cell > 0.0)) {
-    *why = "blob_cell and detail_cell must be > 0";
-    return false;
-  }
-  if (!(blob_density >= 0.0 && blob_density <= 1.0) ||
-      !(detail_density >= 0.0 && detail_density <= 1.0)) {
-    *why = "blob_density and detail_density must be in [0, 1]";
-    return false;
-  }
-  if (!(edge_width > 0.0) || !(line_width > 0.0) || !(tile_size >= 0.0) ||
-      !(seam_width >= 0.0)) {
-    *why =
-        "edge_width and line_width must be > 0, tile_size and seam_width >= 0";
-    return false;
-  }
-  if (!(radiance_min >= 0.0 && radiance_min < radiance_max &&
-        radiance_max <= 255.0)) {
-    *why = "need 0 <= radiance_min < radiance_max <= 255";
-    return false;
-  }
-  return true;
+  const auto in_unit_interval = [](double x) { return x >= 0.0 && x <= 1.0; };
+  return CheckFields(min_wavelength > 0.0 && max_wavelength >= min_wavelength,
+                     {{"min_wavelength", min_wavelength},
+                      {"max_wavelength", max_wavelength}},
+                     "0 < min_wavelength <= max_wavelength", why) &&
+         CheckFields(!(max_wavelength / min_wavelength > 1e4),
+                     {{"min_wavelength", min_wavelength},
+                      {"max_wavelength", max_wavelength}},
+                     "max_wavelength / min_wavelength <= 1e4", why) &&
+         CheckField(persistence > 0.0 && persistence <= 1.0, "persistence",
+                    "in (0, 1]", persistence, why) &&
+         CheckField(noise_contrast >= 0.0, "noise_contrast", ">= 0",
+                    noise_contrast, why) &&
+         CheckField(feature_contrast >= 0.0, "feature_contrast", ">= 0",
+                    feature_contrast, why) &&
+         CheckField(blob_cell > 0.0, "blob_cell", "> 0", blob_cell, why) &&
+         CheckField(detail_cell > 0.0, "detail_cell", "> 0", detail_cell,
+                    why) &&
+         CheckField(in_unit_interval(blob_density), "blob_density", "in [0, 1]",
+                    blob_density, why) &&
+         CheckField(in_unit_interval(detail_density), "detail_density",
+                    "in [0, 1]", detail_density, why) &&
+         CheckField(edge_width > 0.0, "edge_width", "> 0", edge_width, why) &&
+         CheckField(line_width > 0.0, "line_width", "> 0", line_width, why) &&
+         CheckField(tile_size >= 0.0, "tile_size", ">= 0", tile_size, why) &&
+         CheckField(seam_width >= 0.0, "seam_width", ">= 0", seam_width, why) &&
+         CheckFields(
+             radiance_min >= 0.0 && radiance_min < radiance_max &&
+                 radiance_max <= 255.0,
+             {{"radiance_min", radiance_min}, {"radiance_max", radiance_max}},
+             "0 <= radiance_min < radiance_max <= 255", why);
 }
 
 bool SceneOptions::Check(std::string* why) const {
-  if (room_size.size() != 3) {
-    *why = "room_size must have 3 entries (x, y, z)";
-    return false;
-  }
-  for (double s : room_size) {
-    if (!(s > 0.5)) {
-      *why = "room_size entries must be > 0.5 m";
-      return false;
-    }
-  }
-  if (num_boxes < 0 || num_boxes > 1000) {
-    *why = "num_boxes must be in [0, 1000]";
-    return false;
-  }
-  if (!(box_size_min > 0.0 && box_size_min <= box_size_max)) {
-    *why = "need 0 < box_size_min <= box_size_max";
-    return false;
-  }
-  if (!(box_height_min > 0.0 && box_height_min <= box_height_max)) {
-    *why = "need 0 < box_height_min <= box_height_max";
-    return false;
-  }
-  if (!(clearance >= 0.0)) {
-    *why = "clearance must be >= 0";
-    return false;
-  }
-  return texture.Check(why);
+  return CheckField(room_size.size() == 3, "room_size",
+                    "a list of 3 entries (x, y, z)", room_size, why) &&
+         CheckField(std::all_of(room_size.begin(), room_size.end(),
+                                [](double s) { return s > 0.5; }),
+                    "room_size", "> 0.5 m in every entry", room_size, why) &&
+         CheckField(num_boxes >= 0 && num_boxes <= 1000, "num_boxes",
+                    "in [0, 1000]", num_boxes, why) &&
+         CheckFields(
+             box_size_min > 0.0 && box_size_min <= box_size_max,
+             {{"box_size_min", box_size_min}, {"box_size_max", box_size_max}},
+             "0 < box_size_min <= box_size_max", why) &&
+         CheckFields(box_height_min > 0.0 && box_height_min <= box_height_max,
+                     {{"box_height_min", box_height_min},
+                      {"box_height_max", box_height_max}},
+                     "0 < box_height_min <= box_height_max", why) &&
+         CheckField(clearance >= 0.0, "clearance", ">= 0", clearance, why) &&
+         texture.Check(why);
 }
 
 Scene::Scene(const SceneOptions& options, uint64_t seed,

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "common/util/error.h"
+#include "common/util/options.h"
 #include "tools/synth/scene_generator.h"
 
 namespace dpba {
@@ -13,24 +14,22 @@ namespace {
 // The path keeps this distance to the walls, floor and ceiling, m.
 constexpr double kWallMargin = 0.3;
 
-bool Fail(std::string* why, const std::string& message) {
-  *why = message;
-  return false;
-}
-
 }  // namespace
 
 bool SynthCameraOptions::Check(std::string* why) const {
-  if (width < 16 || height < 16 || width > 8192 || height > 8192) {
-    return Fail(why, "width and height must be in [16, 8192]");
-  }
-  if (intrinsics.size() != 4) {
-    return Fail(why, "intrinsics must have 4 entries (fx, fy, cx, cy)");
+  if (!CheckField(width >= 16 && width <= 8192, "width", "in [16, 8192]", width,
+                  why) ||
+      !CheckField(height >= 16 && height <= 8192, "height", "in [16, 8192]",
+                  height, why) ||
+      !CheckField(intrinsics.size() == 4, "intrinsics",
+                  "a list of 4 entries (fx, fy, cx, cy)", intrinsics, why)) {
+    return false;
   }
   try {
     ToCamera();
   } catch (const std::invalid_argument& e) {
-    return Fail(why, e.what());
+    *why = e.what();
+    return false;
   }
   return true;
 }
@@ -45,128 +44,137 @@ Camera SynthCameraOptions::ToCamera() const {
 }
 
 bool PathOptions::Check(std::string* why) const {
-  if (num_keyframes < 2 || num_keyframes > 1000000) {
-    return Fail(why, "num_keyframes must be in [2, 1e6]");
-  }
-  if (num_laps < 1 || num_laps > 100)
-    return Fail(why, "num_laps must be in [1, 100]");
-  if (center.size() != 2 || radii.size() != 2) {
-    return Fail(why, "center and radii must have 2 entries (x, y)");
-  }
-  if (!(radii[0] > 0.0) || !(radii[1] > 0.0))
-    return Fail(why, "radii must be > 0");
-  if (height_cycles < 0 || yaw_cycles < 0) {
-    return Fail(why, "height_cycles and yaw_cycles must be >= 0");
-  }
-  if (yaw_turns != 0 && yaw_turns != 1)
-    return Fail(why, "yaw_turns must be 0 or 1");
-  if (!(lap_radius_change >= 0.0 && lap_radius_change * num_laps <= 0.5)) {
-    return Fail(why, "lap_radius_change must be >= 0, at most 0.5 / num_laps");
-  }
-  if (!(rotation_weight >= 0.0))
-    return Fail(why, "rotation_weight must be >= 0");
-  if (!(keyframe_interval > 0.02)) {
-    return Fail(why,
-                "keyframe_interval must be > 0.02 s (ground-truth pairing)");
-  }
-  if (!(start_time >= 0.0)) return Fail(why, "start_time must be >= 0");
-  return true;
+  return CheckField(num_keyframes >= 2 && num_keyframes <= 1000000,
+                    "num_keyframes", "in [2, 1e6]", num_keyframes, why) &&
+         CheckField(num_laps >= 1 && num_laps <= 100, "num_laps", "in [1, 100]",
+                    num_laps, why) &&
+         CheckField(center.size() == 2, "center", "a list of 2 entries (x, y)",
+                    center, why) &&
+         CheckField(radii.size() == 2, "radii", "a list of 2 entries (x, y)",
+                    radii, why) &&
+         CheckField(radii[0] > 0.0 && radii[1] > 0.0, "radii",
+                    "> 0 in both entries", radii, why) &&
+         CheckField(height_cycles >= 0, "height_cycles", ">= 0", height_cycles,
+                    why) &&
+         CheckField(yaw_cycles >= 0, "yaw_cycles", ">= 0", yaw_cycles, why) &&
+         CheckField(yaw_turns == 0 || yaw_turns == 1, "yaw_turns", "0 or 1",
+                    yaw_turns, why) &&
+         CheckField(lap_radius_change >= 0.0, "lap_radius_change", ">= 0",
+                    lap_radius_change, why) &&
+         CheckFields(
+             lap_radius_change * num_laps <= 0.5,
+             {{"lap_radius_change", lap_radius_change}, {"num_laps", num_laps}},
+             "lap_radius_change * num_laps <= 0.5", why) &&
+         CheckField(rotation_weight >= 0.0, "rotation_weight", ">= 0",
+                    rotation_weight, why) &&
+         CheckField(keyframe_interval > 0.02, "keyframe_interval",
+                    "> 0.02 s (ground-truth pairing)", keyframe_interval,
+                    why) &&
+         CheckField(start_time >= 0.0, "start_time", ">= 0", start_time, why);
 }
 
 bool ImagingOptions::Check(std::string* why) const {
-  if (supersampling < 1 || supersampling > 8) {
-    return Fail(why, "supersampling must be in [1, 8]");
-  }
-  if (!(noise_sigma >= 0.0)) return Fail(why, "noise_sigma must be >= 0");
-  if (!(blur >= 0.0 && blur <= 10.0))
-    return Fail(why, "blur must be in [0, 10]");
-  if (!(exposure_amplitude >= 0.0 && exposure_amplitude <= 1.0)) {
-    return Fail(why, "exposure_amplitude must be in [0, 1]");
-  }
-  if (!(offset_amplitude >= 0.0 && offset_amplitude <= 50.0)) {
-    return Fail(why, "offset_amplitude must be in [0, 50]");
-  }
-  if (!(exposure_period > 0.0) || !(offset_period > 0.0)) {
-    return Fail(why, "exposure_period and offset_period must be > 0");
-  }
-  return true;
+  return CheckField(supersampling >= 1 && supersampling <= 8, "supersampling",
+                    "in [1, 8]", supersampling, why) &&
+         CheckField(noise_sigma >= 0.0, "noise_sigma", ">= 0", noise_sigma,
+                    why) &&
+         CheckField(blur >= 0.0 && blur <= 10.0, "blur", "in [0, 10]", blur,
+                    why) &&
+         CheckField(exposure_amplitude >= 0.0 && exposure_amplitude <= 1.0,
+                    "exposure_amplitude", "in [0, 1]", exposure_amplitude,
+                    why) &&
+         CheckField(offset_amplitude >= 0.0 && offset_amplitude <= 50.0,
+                    "offset_amplitude", "in [0, 50]", offset_amplitude, why) &&
+         CheckField(exposure_period > 0.0, "exposure_period", "> 0",
+                    exposure_period, why) &&
+         CheckField(offset_period > 0.0, "offset_period", "> 0", offset_period,
+                    why);
 }
 
 bool ObservationOptions::Check(std::string* why) const {
-  if (window_size < 2 || window_size > 1000) {
-    return Fail(why, "window_size must be in [2, 1000]");
-  }
-  if (!(margin >= 1.0)) return Fail(why, "margin must be >= 1");
-  if (!(occlusion_tolerance > 0.0 && occlusion_tolerance < 0.5)) {
-    return Fail(why, "occlusion_tolerance must be in (0, 0.5)");
-  }
-  if (!(max_scale_change >= 1.0))
-    return Fail(why, "max_scale_change must be >= 1");
-  if (!(max_view_angle_deg > 0.0 && max_view_angle_deg <= 180.0)) {
-    return Fail(why, "max_view_angle_deg must be in (0, 180]");
-  }
-  if (!(pattern_depth_tolerance > 0.0)) {
-    return Fail(why, "pattern_depth_tolerance must be > 0");
-  }
-  if (!(max_pattern_error_px > 0.0)) {
-    return Fail(why, "max_pattern_error_px must be > 0");
-  }
-  if (!(max_residual_rms > 0.0))
-    return Fail(why, "max_residual_rms must be > 0");
-  return true;
+  return CheckField(window_size >= 2 && window_size <= 1000, "window_size",
+                    "in [2, 1000]", window_size, why) &&
+         CheckField(margin >= 1.0, "margin", ">= 1", margin, why) &&
+         CheckField(occlusion_tolerance > 0.0 && occlusion_tolerance < 0.5,
+                    "occlusion_tolerance", "in (0, 0.5)", occlusion_tolerance,
+                    why) &&
+         CheckField(max_scale_change >= 1.0, "max_scale_change", ">= 1",
+                    max_scale_change, why) &&
+         CheckField(max_view_angle_deg > 0.0 && max_view_angle_deg <= 180.0,
+                    "max_view_angle_deg", "in (0, 180]", max_view_angle_deg,
+                    why) &&
+         CheckField(pattern_depth_tolerance > 0.0, "pattern_depth_tolerance",
+                    "> 0", pattern_depth_tolerance, why) &&
+         CheckField(max_pattern_error_px > 0.0, "max_pattern_error_px", "> 0",
+                    max_pattern_error_px, why) &&
+         CheckField(max_residual_rms > 0.0, "max_residual_rms", "> 0",
+                    max_residual_rms, why);
 }
 
 bool DriftOptions::Check(std::string* why) const {
-  for (double sigma : {rotation_sigma_deg, translation_sigma, scale_sigma,
-                       inv_dist_sigma, a_sigma, b_sigma}) {
-    if (!(sigma >= 0.0)) return Fail(why, "every drift sigma must be >= 0");
-  }
-  if (rotation_sigma_deg > 10.0 || translation_sigma > 1.0 ||
-      scale_sigma > 0.5 || inv_dist_sigma > 1.0) {
-    return Fail(why,
-                "drift sigmas too large (rotation <= 10 deg, translation <= 1, "
-                "scale <= 0.5, inv_dist <= 1)");
-  }
-  return true;
+  return CheckField(rotation_sigma_deg >= 0.0 && rotation_sigma_deg <= 10.0,
+                    "rotation_sigma_deg", "in [0, 10]", rotation_sigma_deg,
+                    why) &&
+         CheckField(translation_sigma >= 0.0 && translation_sigma <= 1.0,
+                    "translation_sigma", "in [0, 1]", translation_sigma, why) &&
+         CheckField(scale_sigma >= 0.0 && scale_sigma <= 0.5, "scale_sigma",
+                    "in [0, 0.5]", scale_sigma, why) &&
+         CheckField(inv_dist_sigma >= 0.0 && inv_dist_sigma <= 1.0,
+                    "inv_dist_sigma", "in [0, 1]", inv_dist_sigma, why) &&
+         CheckField(a_sigma >= 0.0, "a_sigma", ">= 0", a_sigma, why) &&
+         CheckField(b_sigma >= 0.0, "b_sigma", ">= 0", b_sigma, why);
 }
 
 bool LoopOptions::Check(std::string* why) const {
-  if (!(max_distance > 0.0)) return Fail(why, "max_distance must be > 0");
-  if (!(max_angle_deg > 0.0 && max_angle_deg <= 180.0)) {
-    return Fail(why, "max_angle_deg must be in (0, 180]");
-  }
-  if (min_separation < 1) return Fail(why, "min_separation must be >= 1");
-  if (!(rotation_sigma_deg >= 0.0) || !(translation_sigma >= 0.0) ||
-      !(scale_sigma >= 0.0)) {
-    return Fail(why, "loop noise sigmas must be >= 0");
-  }
-  return true;
+  return CheckField(max_distance > 0.0, "max_distance", "> 0", max_distance,
+                    why) &&
+         CheckField(max_angle_deg > 0.0 && max_angle_deg <= 180.0,
+                    "max_angle_deg", "in (0, 180]", max_angle_deg, why) &&
+         CheckField(min_separation >= 1, "min_separation", ">= 1",
+                    min_separation, why) &&
+         CheckField(rotation_sigma_deg >= 0.0, "rotation_sigma_deg", ">= 0",
+                    rotation_sigma_deg, why) &&
+         CheckField(translation_sigma >= 0.0, "translation_sigma", ">= 0",
+                    translation_sigma, why) &&
+         CheckField(scale_sigma >= 0.0, "scale_sigma", ">= 0", scale_sigma,
+                    why);
 }
 
 bool SceneGeneratorOptions::Check(std::string* why) const {
-  if (seed < 0) return Fail(why, "seed must be >= 0");
-  if (!camera.Check(why) || !scene.Check(why) || !path.Check(why) ||
-      !imaging.Check(why) || !points.Check(why) || !observations.Check(why) ||
-      !drift.Check(why) || !loops.Check(why)) {
+  if (!CheckField(seed >= 0, "seed", ">= 0", seed, why) || !camera.Check(why) ||
+      !scene.Check(why) || !path.Check(why) || !imaging.Check(why) ||
+      !points.Check(why) || !observations.Check(why) || !drift.Check(why) ||
+      !loops.Check(why)) {
     return false;
   }
   // The path must stay inside the room.
   for (int i = 0; i < 2; ++i) {
-    if (std::abs(path.center[i]) + path.radii[i] + kWallMargin >
-        0.5 * scene.room_size[i]) {
-      return Fail(why, std::string("path leaves the room along ") +
-                           (i == 0 ? "x" : "y") +
-                           ": need |center| + radius + 0.3 m <= room_size / 2");
+    if (!CheckFields(!(std::abs(path.center[i]) + path.radii[i] + kWallMargin >
+                       0.5 * scene.room_size[i]),
+                     {{"path.center", path.center},
+                      {"path.radii", path.radii},
+                      {"scene.room_size", scene.room_size}},
+                     std::string("|path.center| + path.radii + 0.3 m <= "
+                                 "scene.room_size / 2 along ") +
+                         (i == 0 ? "x" : "y") + " (the path inside the room)",
+                     why)) {
+      return false;
     }
   }
   const double z_lo = path.height - std::abs(path.height_amplitude) -
                       std::max(0.0, -path.lap_height_change * path.num_laps);
   const double z_hi = path.height + std::abs(path.height_amplitude) +
                       std::max(0.0, path.lap_height_change * path.num_laps);
-  if (z_lo < kWallMargin || z_hi > scene.room_size[2] - kWallMargin) {
-    return Fail(why, "camera height leaves [0.3 m, room height - 0.3 m]");
-  }
-  return true;
+  return CheckFields(
+      !(z_lo < kWallMargin || z_hi > scene.room_size[2] - kWallMargin),
+      {{"path.height", path.height},
+       {"path.height_amplitude", path.height_amplitude},
+       {"path.lap_height_change", path.lap_height_change},
+       {"path.num_laps", path.num_laps},
+       {"scene.room_size", scene.room_size}},
+      "the camera height (path.height +- path.height_amplitude, plus "
+      "path.lap_height_change per lap) within [0.3 m, room height - 0.3 m]",
+      why);
 }
 
 std::vector<std::string> PresetNames() { return {"tiny", "small", "euroc"}; }
