@@ -38,10 +38,10 @@ run() {  # run DIR RANKS WRAPPER... : dpba_master on DIR/config.yaml
   echo "dpba_memory: $dir ($ranks ranks) done in $((SECONDS - start)) s" >&2
 }
 
-table="$out/memory.csv"
-echo "map,clusters,workers,master_peak_rss_mb,worker_mean_peak_rss_mb,worker_max_peak_rss_mb,worker_mean_observations,master_over_central,worker_mean_over_central,worker_max_over_central,s_per_iteration,iteration_over_central,ceres_preprocessor_share,gnu_time_max_rel_diff" >"$table.tmp"
+names=()
 for spec in "${maps[@]}"; do
   name=${spec%%=*}
+  names+=("$name")
   map=$out/$name/input
   if [ "$spec" != "$name" ]; then
     map=$(realpath "${spec#*=}")
@@ -71,44 +71,6 @@ for spec in "${maps[@]}"; do
       run "$dir" $((L + 1))
     fi
   done
-  /usr/bin/python3 - "$out/$name" "$name" "${clusters[@]}" >>"$table.tmp" <<'PY'
-import glob, json, os, sys
-base, name, clusters = sys.argv[1], sys.argv[2], sys.argv[3:]
-def metrics(L):
-    return json.load(open(os.path.join(base, "L%s" % L, "result", "metrics.json")))
-mb = 1e6
-central = metrics(1)
-central_rss = central["ranks"][0]["peak_rss_bytes"]
-pba = central["stages"]["pba"]
-central_iteration = pba["time_per_iteration_s"]
-print("%s,1,0,%.1f,,,%d,1,,,%.4g,1,," % (name, central_rss / mb, central["map"]["observations"],
-                                     central_iteration))
-for L in clusters:
-    m = metrics(L)
-    master = m["ranks"][0]["peak_rss_bytes"]
-    workers = [r for r in m["ranks"] if r["role"] == "worker"]
-    rss = [r["peak_rss_bytes"] for r in workers]
-    mean = sum(rss) / len(rss)
-    observations = sum(r["observations"] for r in workers) / len(workers)
-    dpba = m["stages"]["dpba"]
-    iteration = dpba["slowest_local_update_cpu_s_per_iteration"] + dpba["consensus_s_per_iteration"]
-    check = ""
-    files = glob.glob(os.path.join(base, "L%s" % L, "gnu_time.*"))
-    if files:
-        diffs = []
-        for path in files:
-            rank = int(path.rsplit(".", 1)[1])
-            outside = int(open(path).read().split()[-1]) * 1024
-            inside = m["ranks"][rank]["peak_rss_bytes"]
-            diffs.append(abs(outside - inside) / outside)
-        check = "%.4f" % max(diffs)
-    print("%s,%s,%d,%.1f,%.1f,%.1f,%.0f,%.3f,%.3f,%.3f,%.4g,%.3f,%.3f,%s" % (
-        name, L, len(workers), master / mb, mean / mb, max(rss) / mb, observations,
-        master / central_rss, mean / central_rss, max(rss) / central_rss, iteration,
-        iteration / central_iteration, dpba["ceres_preprocessor_share"], check))
-PY
 done
-mv "$table.tmp" "$table"
-cat "$table"
-/usr/bin/python3 "$root/bench/dpba_report.py" memory "$out" "$table"
-echo "dpba_memory: $table, $out/memory.png" >&2
+/usr/bin/python3 "$root/bench/dpba_report.py" memory "$out" "${names[@]}"
+echo "dpba_memory: $out/memory.csv, $out/memory.png" >&2

@@ -10,15 +10,21 @@ Usage:
         cost, time per outer iteration) and OUT/convergence.png (global and
         local cost over pba's final cost per outer iteration, as the paper's
         Fig. 5), and prints the CSV.
-    dpba_report.py memory OUT CSV
-        CSV is the table written by bench/dpba_memory.sh. Writes
-        OUT/memory.png (peak RSS of the master, mean and largest worker
-        against the number of clusters, with the central run's, as the
-        paper's Fig. 2).
+    dpba_report.py memory OUT NAME...
+        OUT/NAME/L1/result is the central run on map NAME, OUT/NAME/L<k>/result
+        dpba with k clusters (bench/dpba_memory.sh). Writes OUT/memory.csv
+        (per map and L: peak RSS of the master, mean and largest worker, as
+        ratios to the central run too, residuals per worker, time per outer
+        iteration against one central LM iteration (both CPU time, Ceres'
+        preprocessing left out of the central one), Ceres' preprocessing
+        share, and GNU time's check where OUT/NAME/L<k>/gnu_time.<rank>
+        exist) and OUT/memory.png (peak RSS against L, as the paper's
+        Fig. 2), and prints the CSV.
 
 Exit status: 0 success, 1 bad input, 2 usage error.
 """
 import csv
+import glob
 import json
 import os
 import sys
@@ -104,31 +110,66 @@ def convergence(out, specs):
     write_csv(os.path.join(out, "convergence.csv"), table)
 
 
-def memory(out, table_path):
-    try:
-        with open(table_path, newline="") as f:
-            rows = list(csv.DictReader(f))
-        for row in rows:
-            for key in ("clusters", "master_peak_rss_mb", "worker_mean_peak_rss_mb",
-                        "worker_max_peak_rss_mb"):
-                row[key] = float(row[key] or "nan")
-    except (OSError, KeyError, ValueError) as e:
-        raise InputError("%s: %s" % (table_path, e))
+def gnu_time_check(run_dir, metrics):
+    """Largest relative difference between GNU time's maximum RSS and the
+    process's own peak RSS over the ranks; "" without GNU time's files."""
+    diffs = []
+    for path in glob.glob(os.path.join(run_dir, "gnu_time.*")):
+        try:
+            rank = int(path.rsplit(".", 1)[1])
+            outside = int(open(path).read().split()[-1]) * 1024  # KiB
+        except (OSError, ValueError, IndexError) as e:
+            raise InputError("%s: %s" % (path, e))
+        inside = metrics["ranks"][rank]["peak_rss_bytes"]
+        diffs.append(abs(outside - inside) / outside)
+    return max(diffs) if diffs else ""
+
+
+def memory(out, names):
+    mb = 1e6
+    header = ["map", "clusters", "workers", "master_peak_rss_mb", "worker_mean_peak_rss_mb",
+              "worker_max_peak_rss_mb", "worker_mean_observations", "master_over_central",
+              "worker_mean_over_central", "worker_max_over_central", "s_per_iteration",
+              "iteration_over_central", "ceres_preprocessor_share", "gnu_time_max_rel_diff"]
+    table = [header]
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    for preset in sorted({r["map"] for r in rows}):
-        mine = sorted((r for r in rows if r["map"] == preset), key=lambda r: r["clusters"])
-        central = [r for r in mine if r["clusters"] == 1]
-        dist = [r for r in mine if r["clusters"] > 1]
-        L = [r["clusters"] for r in dist]
-        line, = ax.plot(L, [r["worker_mean_peak_rss_mb"] for r in dist], "o-",
-                        label="%s: mean worker" % preset)
-        ax.plot(L, [r["worker_max_peak_rss_mb"] for r in dist], "^:", color=line.get_color(),
-                label="%s: largest worker" % preset)
-        ax.plot(L, [r["master_peak_rss_mb"] for r in dist], "s--", color=line.get_color(),
-                label="%s: master" % preset)
-        if central:
-            ax.axhline(central[0]["master_peak_rss_mb"], color=line.get_color(), lw=0.8,
-                       label="%s: central pba" % preset)
+    for name in names:
+        central_dir = os.path.join(out, name, "L1")
+        central = load_metrics(central_dir)
+        central_rss = central["ranks"][0]["peak_rss_bytes"]
+        # CPU time, as the workers' (ranks may share cores).
+        central_iteration = central["stages"]["pba"]["cpu_s_per_iteration"]
+        table.append([name, 1, 0, central_rss / mb, "", "", central["map"]["observations"],
+                      1.0, "", "", central_iteration, 1.0, "",
+                      gnu_time_check(central_dir, central)])
+        runs = []
+        for run_dir in glob.glob(os.path.join(out, name, "L*")):
+            L = int(os.path.basename(run_dir)[1:])
+            if L > 1:
+                runs.append((L, run_dir))
+        rows = []
+        for L, run_dir in sorted(runs):
+            m = load_metrics(run_dir)
+            workers = [r for r in m["ranks"] if r["role"] == "worker"]
+            rss = [r["peak_rss_bytes"] for r in workers]
+            mean = sum(rss) / len(rss)
+            dpba = m["stages"]["dpba"]
+            iteration = (dpba["slowest_local_update_cpu_s_per_iteration"] +
+                         dpba["consensus_s_per_iteration"])
+            row = [name, L, len(workers), m["ranks"][0]["peak_rss_bytes"] / mb, mean / mb,
+                   max(rss) / mb, sum(r["observations"] for r in workers) / len(workers),
+                   m["ranks"][0]["peak_rss_bytes"] / central_rss, mean / central_rss,
+                   max(rss) / central_rss, iteration, iteration / central_iteration,
+                   dpba["ceres_preprocessor_share"], gnu_time_check(run_dir, m)]
+            rows.append(row)
+            table.append(row)
+        L = [r[1] for r in rows]
+        line, = ax.plot(L, [r[4] for r in rows], "o-", label="%s: mean worker" % name)
+        ax.plot(L, [r[5] for r in rows], "^:", color=line.get_color(),
+                label="%s: largest worker" % name)
+        ax.plot(L, [r[3] for r in rows], "s--", color=line.get_color(), label="%s: master" % name)
+        ax.axhline(central_rss / mb, color=line.get_color(), lw=0.8,
+                   label="%s: central pba" % name)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("clusters L")
@@ -137,6 +178,7 @@ def memory(out, table_path):
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "memory.png"), dpi=120)
+    write_csv(os.path.join(out, "memory.csv"), table)
 
 
 def write_csv(path, table):
@@ -153,8 +195,8 @@ def write_csv(path, table):
 def main(argv):
     if len(argv) >= 3 and argv[1] == "convergence":
         convergence(argv[2], argv[3:])
-    elif len(argv) == 4 and argv[1] == "memory":
-        memory(argv[2], argv[3])
+    elif len(argv) >= 4 and argv[1] == "memory":
+        memory(argv[2], argv[3:])
     else:
         sys.stderr.write(__doc__)
         return 2

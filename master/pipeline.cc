@@ -240,12 +240,20 @@ std::vector<double> RunPbaStage(const Context& run, Map* map,
   stage.message = s.message;
   const double per_iteration =
       s.num_iterations > 0 ? s.total_seconds / s.num_iterations : 0.0;
+  // One LM iteration's CPU time, the preprocessing and the initial
+  // evaluation (before iteration 1's record) left out.
+  const double cpu_per_iteration =
+      s.iterations.size() > 1
+          ? (s.iterations.back().cpu_seconds - s.iterations[0].cpu_seconds) /
+                s.iterations.back().iteration
+          : 0.0;
   stage.figures = {
       {"initial_cost", s.initial_photometric_cost},
       {"final_cost", s.final_photometric_cost},
       {"iterations", s.num_iterations},
       {"successful_iterations", s.num_successful_iterations},
       {"time_per_iteration_s", per_iteration},
+      {"cpu_s_per_iteration", cpu_per_iteration},
       {"evaluation_s", s.evaluation_seconds},
       {"jacobian_evaluation_s", s.jacobian_evaluation_seconds},
       {"linear_solver_s", s.linear_solver_seconds},

@@ -55,6 +55,11 @@ dpba_add_test(photometric_cost_test common/photometric_cost_test.cc LINK dpba_ph
 add_test(NAME bench_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_cli_test.sh"
           "${PROJECT_BINARY_DIR}/bin")
+# bench/dpba_memory.sh and bench/dpba_convergence.sh on the tiny scene.
+add_test(NAME dpba_bench_scripts
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/bench/dpba_bench_scripts_test.sh"
+          "${PROJECT_BINARY_DIR}/bin" "${CMAKE_CURRENT_BINARY_DIR}/dpba_bench_scripts_test")
+set_tests_properties(dpba_bench_scripts PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
 
 # End-to-end: mpirun -np 1 and 3 dpba_master on a generated scene, and clean
 # failures on bad input.

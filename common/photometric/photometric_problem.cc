@@ -16,6 +16,7 @@
 #include "common/geometry/geometry.h"
 #include "common/util/enum_names.h"
 #include "common/util/options.h"
+#include "common/util/timer.h"
 
 namespace dpba {
 namespace {
@@ -122,13 +123,15 @@ class SolveMonitor final : public ceres::IterationCallback {
         max_successful_(max_successful),
         fixed_cost_(fixed_cost),
         on_iteration_(on_iteration),
-        summary_(summary) {}
+        summary_(summary),
+        cpu_start_(ProcessCpuSeconds()) {}
 
   ceres::CallbackReturnType operator()(
       const ceres::IterationSummary& iteration) override {
     PhotometricIterationRecord record;
     record.iteration = iteration.iteration;
     record.time_seconds = iteration.cumulative_time_in_seconds;
+    record.cpu_seconds = ProcessCpuSeconds() - cpu_start_;
     record.step_norm = iteration.step_norm;
     record.successful = iteration.iteration > 0 && iteration.step_is_successful;
     // Ceres reports the rejected candidate's cost for a rejected step; the
@@ -165,6 +168,7 @@ class SolveMonitor final : public ceres::IterationCallback {
   const double fixed_cost_;
   const PhotometricIterationCallback& on_iteration_;
   PhotometricSolveSummary* summary_;
+  double cpu_start_;
   double previous_radius_ = 0.0;
   double current_cost_ = 0.0;  // eq. (9) at the current state
 };

@@ -124,7 +124,10 @@ struct PhotometricSolveOptions {
 struct PhotometricIterationRecord {
   int iteration = 0;          // 0: the initial state
   double time_seconds = 0.0;  // wall time since the minimiser started
-  double cost = 0.0;          // eq. (9) at the current state (2 × Ceres')
+  // Process CPU time (all threads) since the solve started; with ranks or
+  // jobs sharing cores, the measure of the work done.
+  double cpu_seconds = 0.0;
+  double cost = 0.0;  // eq. (9) at the current state (2 × Ceres')
   // Eq. (9) at this iteration's candidate point: cost for an accepted step
   // and iteration 0, the rejected point's cost otherwise (the current one
   // for a step Ceres found invalid before evaluating it).
