@@ -15,7 +15,7 @@ std::string Format(const char* format, double value) {
 }
 
 std::string Megabytes(int64_t bytes) {
-  return Format("%.1f MB", static_cast<double>(bytes) / (1024.0 * 1024.0));
+  return Format("%.1f MB", static_cast<double>(bytes) / 1e6);
 }
 
 }  // namespace
