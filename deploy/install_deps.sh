@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libcli11-dev clang-format
   liblemon-dev libmetis-dev
   python3 python3-matplotlib
+  time procps
 )
 
 missing=()
