@@ -1,5 +1,5 @@
-# The photometric residual (eq. 2-3), the frame manifold, the Ceres problem
-# and the whole map as a problem.
+# The photometric residual (eq. 2-3), the frame manifold, the Ceres problem,
+# the whole map as a problem and the native LM solver.
 add_library(dpba_photometric STATIC frame_manifold.cc map_problem.cc
-  photometric_problem.cc photometric_residual.cc)
+  native_solver.cc photometric_problem.cc photometric_residual.cc)
 target_link_libraries(dpba_photometric PUBLIC dpba_map Ceres::ceres)

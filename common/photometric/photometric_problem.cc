@@ -111,6 +111,19 @@ void NormaliseQuaternion(FrameParameters* frame) {
   throw std::invalid_argument("PhotometricProblem: " + what);
 }
 
+// inv_dist of point q, raised to min_inv_dist (counted in *num_raised);
+// throws std::invalid_argument naming q when it is not positive and finite.
+double CheckedInvDist(size_t q, double inv_dist, double min_inv_dist,
+                      int64_t* num_raised) {
+  if (!(std::isfinite(inv_dist) && inv_dist > 0.0)) {
+    Invalid("point " + std::to_string(q) + ": inverse distance " +
+            std::to_string(inv_dist) + " is not a positive finite number");
+  }
+  if (inv_dist >= min_inv_dist) return inv_dist;
+  ++*num_raised;
+  return min_inv_dist;
+}
+
 // Records the iterations, counts successful steps and stops after
 // max_successful of them; forwards each record to the caller.
 class SolveMonitor final : public ceres::IterationCallback {
@@ -232,6 +245,57 @@ bool PhotometricSolveOptions::Check(std::string* why) const {
          CheckField(num_threads >= 1, "num_threads", ">= 1", num_threads, why);
 }
 
+int64_t PreparePhotometricProblemData(PhotometricProblemData* data,
+                                      const std::vector<const Image*>& images,
+                                      double min_inv_dist) {
+  if (!(std::isfinite(min_inv_dist) && min_inv_dist > 0.0)) {
+    Invalid("min_inv_dist must be > 0");
+  }
+  const auto num_frames = static_cast<int64_t>(data->frames.size());
+  const auto num_points = static_cast<int64_t>(data->inv_dist.size());
+  if (images.size() != data->frames.size()) {
+    Invalid("need one image pointer per frame");
+  }
+  if (data->point_hosts.size() != data->inv_dist.size() ||
+      data->patches.size() != data->inv_dist.size()) {
+    Invalid("point_hosts, patches and inv_dist differ in size");
+  }
+  for (int64_t host : data->point_hosts) {
+    if (host < 0 || host >= num_frames) Invalid("point host out of range");
+  }
+  for (size_t n = 0; n < data->observations.size(); ++n) {
+    const PhotometricObservation& obs = data->observations[n];
+    if (obs.point < 0 || obs.point >= num_points || obs.target < 0 ||
+        obs.target >= num_frames || obs.host != data->point_hosts[obs.point] ||
+        obs.host == obs.target || images[obs.target] == nullptr ||
+        !(std::isfinite(obs.weight) && obs.weight > 0.0)) {
+      Invalid("observation " + std::to_string(n) +
+              ": index out of range, host mismatch, host == target, no "
+              "target image or weight <= 0");
+    }
+  }
+  std::vector<bool> has_penalty(data->frames.size(), false);
+  for (FramePenalty& penalty : data->penalties) {
+    if (penalty.frame < 0 || penalty.frame >= num_frames ||
+        has_penalty[penalty.frame] || !ValidWeights(penalty.rho)) {
+      Invalid("penalty frame out of range or repeated, or a weight < 0");
+    }
+    has_penalty[penalty.frame] = true;
+    NormaliseQuaternion(&penalty.global);
+  }
+  for (int64_t frame : data->constant_frames) {
+    if (frame < 0 || frame >= num_frames)
+      Invalid("constant frame out of range");
+  }
+  for (FrameParameters& frame : data->frames) NormaliseQuaternion(&frame);
+  int64_t num_raised = 0;
+  for (size_t q = 0; q < data->inv_dist.size(); ++q) {
+    data->inv_dist[q] =
+        CheckedInvDist(q, data->inv_dist[q], min_inv_dist, &num_raised);
+  }
+  return num_raised;
+}
+
 PhotometricProblem::PhotometricProblem(PhotometricProblemData data,
                                        std::vector<const Image*> images,
                                        const PhotometricOptions& options,
@@ -244,52 +308,11 @@ PhotometricProblem::PhotometricProblem(PhotometricProblemData data,
       manifold_(CreateFrameManifold(options.jacobians)) {
   std::string why;
   if (!options_.Check(&why)) Invalid("PhotometricOptions: " + why);
-  if (!(std::isfinite(min_inv_dist_) && min_inv_dist_ > 0.0)) {
-    Invalid("min_inv_dist must be > 0");
-  }
   if (make_cost && options_.jacobians != PhotometricJacobians::kAnalytic) {
     Invalid("a replacement cost function needs the analytic frame manifold");
   }
-  const auto num_frames = static_cast<int64_t>(data_.frames.size());
-  const auto num_points = static_cast<int64_t>(data_.inv_dist.size());
-  if (images_.size() != data_.frames.size()) {
-    Invalid("need one image pointer per frame");
-  }
-  if (data_.point_hosts.size() != data_.inv_dist.size() ||
-      data_.patches.size() != data_.inv_dist.size()) {
-    Invalid("point_hosts, patches and inv_dist differ in size");
-  }
-  for (int64_t host : data_.point_hosts) {
-    if (host < 0 || host >= num_frames) Invalid("point host out of range");
-  }
-  for (size_t n = 0; n < data_.observations.size(); ++n) {
-    const PhotometricObservation& obs = data_.observations[n];
-    if (obs.point < 0 || obs.point >= num_points || obs.target < 0 ||
-        obs.target >= num_frames || obs.host != data_.point_hosts[obs.point] ||
-        obs.host == obs.target || images_[obs.target] == nullptr ||
-        !(std::isfinite(obs.weight) && obs.weight > 0.0)) {
-      Invalid("observation " + std::to_string(n) +
-              ": index out of range, host mismatch, host == target, no "
-              "target image or weight <= 0");
-    }
-  }
-  std::vector<bool> has_penalty(data_.frames.size(), false);
-  for (FramePenalty& penalty : data_.penalties) {
-    if (penalty.frame < 0 || penalty.frame >= num_frames ||
-        has_penalty[penalty.frame] || !ValidWeights(penalty.rho)) {
-      Invalid("penalty frame out of range or repeated, or a weight < 0");
-    }
-    has_penalty[penalty.frame] = true;
-    NormaliseQuaternion(&penalty.global);
-  }
-  for (int64_t frame : data_.constant_frames) {
-    if (frame < 0 || frame >= num_frames)
-      Invalid("constant frame out of range");
-  }
-  for (FrameParameters& frame : data_.frames) NormaliseQuaternion(&frame);
-  for (size_t q = 0; q < data_.inv_dist.size(); ++q) {
-    data_.inv_dist[q] = CheckedInvDist(q, data_.inv_dist[q]);
-  }
+  num_inv_dist_raised_ =
+      PreparePhotometricProblemData(&data_, images_, min_inv_dist_);
 
   targets_.reserve(images_.size());
   for (const Image* image : images_) {
@@ -510,23 +533,14 @@ void PhotometricProblem::SetState(const std::vector<FrameParameters>& frames,
   // Checked before anything changes: a rejected state leaves the old one.
   std::vector<double> checked(inv_dist.size());
   for (size_t q = 0; q < inv_dist.size(); ++q) {
-    checked[q] = CheckedInvDist(q, inv_dist[q]);
+    checked[q] =
+        CheckedInvDist(q, inv_dist[q], min_inv_dist_, &num_inv_dist_raised_);
   }
   for (size_t i = 0; i < frames.size(); ++i) {
     data_.frames[i] = frames[i];
     NormaliseQuaternion(&data_.frames[i]);
   }
   std::copy(checked.begin(), checked.end(), data_.inv_dist.begin());
-}
-
-double PhotometricProblem::CheckedInvDist(size_t q, double inv_dist) {
-  if (!(std::isfinite(inv_dist) && inv_dist > 0.0)) {
-    Invalid("point " + std::to_string(q) + ": inverse distance " +
-            std::to_string(inv_dist) + " is not a positive finite number");
-  }
-  if (inv_dist >= min_inv_dist_) return inv_dist;
-  ++num_inv_dist_raised_;
-  return min_inv_dist_;
 }
 
 void PhotometricProblem::SetPenalty(size_t k, const FrameParameters& global,

@@ -98,6 +98,14 @@ struct PhotometricProblemData {
   std::vector<int64_t> constant_frames;  // frames held fixed
 };
 
+// The checks PhotometricProblem's constructor makes on its data (indices,
+// sizes, weights, one image per target, min_inv_dist > 0; throws
+// std::invalid_argument), then normalises the quaternions and raises
+// inverse distances below min_inv_dist to it; returns how many it raised.
+int64_t PreparePhotometricProblemData(PhotometricProblemData* data,
+                                      const std::vector<const Image*>& images,
+                                      double min_inv_dist);
+
 struct PhotometricSolveOptions {
   int max_iterations = 10;  // LM iterations, >= 1
   // Stop after this many successful LM steps (suppl. B: 2); 0: no limit.
@@ -266,10 +274,6 @@ class PhotometricProblem {
   std::vector<bool> point_in_problem_;
   std::unique_ptr<ceres::Problem> problem_;  // destroyed first
   int64_t num_inv_dist_raised_ = 0;
-
-  // inv_dist of local point q, raised to min_inv_dist_ (counted); throws
-  // std::invalid_argument naming q when it is not positive and finite.
-  double CheckedInvDist(size_t q, double inv_dist);
 };
 
 }  // namespace dpba

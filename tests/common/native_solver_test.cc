@@ -1,0 +1,230 @@
+#include "common/photometric/native_solver.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include <ceres/cost_function.h>
+#include <gtest/gtest.h>
+#include <Eigen/Dense>
+
+#include "common/photometric/frame_manifold.h"
+#include "common/photometric/map_problem.h"
+#include "common/photometric/photometric_problem.h"
+#include "common/photometric/photometric_residual.h"
+#include "tests/support/photometric_test_scene.h"
+#include "tests/support/tiny_scene.h"
+
+namespace dpba {
+namespace {
+
+using photometric_test::Scientific;
+using test_support::TinyScene;
+
+// The native and the dense reference assemble the same products in a
+// different order; the solves differ by the system's conditioning.
+constexpr double kSystemRelTol = 1e-8;
+constexpr double kStepRelTol = 1e-8;
+// Native and Ceres LM from the same start (issue 12).
+constexpr double kFirstIterationRelTol = 1e-6;
+constexpr double kFinalCostRelTol = 1e-3;
+constexpr double kMinInvDist = 1e-6;
+
+const TinyScene& Tiny() {
+  static const TinyScene* scene = new TinyScene(test_support::MakeTinyScene(3));
+  return *scene;
+}
+
+std::vector<const Image*> ImagePointers(const TinyScene& scene) {
+  std::vector<const Image*> images;
+  for (const Image& image : scene.images) images.push_back(&image);
+  return images;
+}
+
+// The tiny map at its odometry init; with `penalised`, frame 0 constant and
+// penalties on every third frame towards targets moved in the tangent.
+PhotometricProblemData MakeData(bool penalised) {
+  PhotometricProblemData data =
+      MakeCentralProblemData(Tiny().synthetic.map, Tiny().images);
+  if (!penalised) return data;
+  data.constant_frames.push_back(0);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const FrameManifold manifold;
+  for (int64_t i = 0; i < static_cast<int64_t>(data.frames.size()); i += 3) {
+    FramePenalty penalty;
+    penalty.frame = i;
+    double delta[kFrameTangentSize];
+    for (int k = 0; k < kFrameTangentSize; ++k) {
+      delta[k] = (k < 3 ? 1e-3 : k < 6 ? 5e-3 : 0.1) * normal(rng);
+    }
+    manifold.Plus(data.frames[i].data(), delta, penalty.global.data());
+    penalty.rho = {1e4, 2e4, 3e3, 10.0};
+    data.penalties.push_back(penalty);
+  }
+  return data;
+}
+
+// JᵀJ and Jᵀf of all variable terms, dense, straight from the blocks'
+// Jacobians: columns 8 b.. for frame block b, then one per problem point.
+struct DenseNormalEquations {
+  Eigen::MatrixXd H;
+  Eigen::VectorXd g;
+  int64_t num_frame_columns = 0;
+};
+
+DenseNormalEquations BuildDense(const NativeSolver& solver) {
+  const PhotometricProblemData& data = solver.data();
+  const int64_t num_frame_columns =
+      kFrameTangentSize * solver.num_frame_blocks();
+  std::vector<int64_t> point_column(data.inv_dist.size(), -1);
+  for (size_t p = 0; p < solver.problem_points().size(); ++p) {
+    point_column[solver.problem_points()[p]] =
+        num_frame_columns + static_cast<int64_t>(p);
+  }
+  const int64_t n =
+      num_frame_columns + static_cast<int64_t>(solver.problem_points().size());
+  DenseNormalEquations dense;
+  dense.num_frame_columns = num_frame_columns;
+  dense.H = Eigen::MatrixXd::Zero(n, n);
+  dense.g = Eigen::VectorXd::Zero(n);
+  // Adds one block's rows: J (rows x columns.size()), columns < 0 dropped.
+  auto add = [&](const Eigen::MatrixXd& J, const Eigen::VectorXd& f,
+                 const std::vector<int64_t>& columns) {
+    for (size_t a = 0; a < columns.size(); ++a) {
+      if (columns[a] < 0) continue;
+      dense.g[columns[a]] += J.col(a).dot(f);
+      for (size_t b = 0; b < columns.size(); ++b) {
+        if (columns[b] >= 0) {
+          dense.H(columns[a], columns[b]) += J.col(a).dot(J.col(b));
+        }
+      }
+    }
+  };
+  auto frame_columns = [&](int64_t frame, std::vector<int64_t>* columns) {
+    const int64_t block = solver.frame_block(frame);
+    for (int k = 0; k < kFrameTangentSize; ++k) {
+      columns->push_back(block < 0 ? -1 : kFrameTangentSize * block + k);
+    }
+  };
+  std::vector<PhotometricTarget> targets;
+  for (const Image& image : Tiny().images) {
+    targets.emplace_back(&data.camera, &image, PhotometricOptions());
+  }
+  for (const PhotometricObservation& obs : data.observations) {
+    const std::unique_ptr<ceres::CostFunction> cost(
+        CreatePhotometricCostFunction(&data.patches[obs.point],
+                                      &targets[obs.target], obs.weight,
+                                      PhotometricJacobians::kAnalytic));
+    Eigen::Matrix<double, kPatternSize, kFrameAmbientSize, Eigen::RowMajor>
+        J_host, J_target;
+    Eigen::Matrix<double, kPatternSize, 1> J_inv_dist, f;
+    const double* parameters[3] = {data.frames[obs.host].data(),
+                                   data.frames[obs.target].data(),
+                                   &data.inv_dist[obs.point]};
+    double* jacobians[3] = {J_host.data(), J_target.data(), J_inv_dist.data()};
+    cost->Evaluate(parameters, f.data(), jacobians);
+    Eigen::MatrixXd J(kPatternSize, 2 * kFrameTangentSize + 1);
+    J << J_host.leftCols<kFrameTangentSize>(),
+        J_target.leftCols<kFrameTangentSize>(), J_inv_dist;
+    std::vector<int64_t> columns;
+    frame_columns(obs.host, &columns);
+    frame_columns(obs.target, &columns);
+    columns.push_back(point_column[obs.point]);
+    add(J, f, columns);
+  }
+  for (const FramePenalty& penalty : data.penalties) {
+    if (solver.frame_block(penalty.frame) < 0) continue;
+    const std::unique_ptr<ceres::CostFunction> cost(
+        CreateFramePenaltyCostFunction(&penalty,
+                                       PhotometricJacobians::kAnalytic));
+    Eigen::Matrix<double, kPenaltyResiduals, kFrameAmbientSize, Eigen::RowMajor>
+        J_frame;
+    Eigen::Matrix<double, kPenaltyResiduals, 1> f;
+    const double* parameters[1] = {data.frames[penalty.frame].data()};
+    double* jacobians[1] = {J_frame.data()};
+    cost->Evaluate(parameters, f.data(), jacobians);
+    std::vector<int64_t> columns;
+    frame_columns(penalty.frame, &columns);
+    add(J_frame.leftCols<kFrameTangentSize>(), f, columns);
+  }
+  return dense;
+}
+
+// H + λ D with Ceres' D = diag(H) clamped to [1e-6, 1e32].
+Eigen::MatrixXd Damped(const Eigen::MatrixXd& H, double lambda) {
+  Eigen::MatrixXd damped = H;
+  const NativeLmOptions lm;
+  for (Eigen::Index k = 0; k < H.rows(); ++k) {
+    damped(k, k) +=
+        lambda * std::clamp(H(k, k), lm.min_lm_diagonal, lm.max_lm_diagonal);
+  }
+  return damped;
+}
+
+double RelativeError(const Eigen::MatrixXd& actual,
+                     const Eigen::MatrixXd& expected) {
+  return (actual - expected).norm() / expected.norm();
+}
+
+class NativeSolverSystem : public ::testing::TestWithParam<bool> {};
+
+TEST_P(NativeSolverSystem, ReducedSystemIsSchurComplementOfDense) {
+  NativeSolver solver(MakeData(GetParam()), ImagePointers(Tiny()),
+                      PhotometricOptions(), kMinInvDist);
+  EXPECT_EQ(
+      solver.num_frame_blocks(),
+      static_cast<int64_t>(solver.frames().size()) - (GetParam() ? 1 : 0));
+  solver.Linearize();
+  const double lambda = 1e-4;
+  solver.Reduce(lambda);
+  const DenseNormalEquations dense = BuildDense(solver);
+  const int64_t nf = dense.num_frame_columns;
+  const int64_t np = dense.H.rows() - nf;
+  ASSERT_GT(np, 100);
+  const Eigen::MatrixXd N = Damped(dense.H, lambda);
+  // The points' block of N is diagonal: each point is one unknown.
+  const Eigen::VectorXd inv_C =
+      N.bottomRightCorner(np, np).diagonal().cwiseInverse();
+  const Eigen::MatrixXd B = N.topRightCorner(nf, np);
+  const Eigen::MatrixXd S =
+      N.topLeftCorner(nf, nf) - B * inv_C.asDiagonal() * B.transpose();
+  const Eigen::VectorXd b =
+      -dense.g.head(nf) + B * inv_C.asDiagonal() * dense.g.tail(np);
+
+  const Eigen::MatrixXd S_native =
+      Eigen::MatrixXd(solver.reduced_matrix()).selfadjointView<Eigen::Lower>();
+  const double matrix_error = RelativeError(S_native, S);
+  const double rhs_error = RelativeError(solver.reduced_rhs(), b);
+  RecordProperty("matrix_rel_error", Scientific(matrix_error));
+  RecordProperty("rhs_rel_error", Scientific(rhs_error));
+  EXPECT_LT(matrix_error, kSystemRelTol);
+  EXPECT_LT(rhs_error, kSystemRelTol);
+}
+
+TEST_P(NativeSolverSystem, StepEqualsDenseDampedSolve) {
+  NativeSolver solver(MakeData(GetParam()), ImagePointers(Tiny()),
+                      PhotometricOptions(), kMinInvDist);
+  solver.Linearize();
+  const double lambda = 1e-4;
+  Eigen::VectorXd frame_step, point_step;
+  ASSERT_TRUE(solver.ComputeStep(lambda, &frame_step, &point_step));
+  const DenseNormalEquations dense = BuildDense(solver);
+  const Eigen::VectorXd step = Damped(dense.H, lambda).ldlt().solve(-dense.g);
+  const int64_t nf = dense.num_frame_columns;
+  const double frame_error = RelativeError(frame_step, step.head(nf));
+  const double point_error =
+      RelativeError(point_step, step.tail(step.size() - nf));
+  RecordProperty("frame_step_rel_error", Scientific(frame_error));
+  RecordProperty("point_step_rel_error", Scientific(point_error));
+  EXPECT_LT(frame_error, kStepRelTol);
+  EXPECT_LT(point_error, kStepRelTol);
+}
+
+INSTANTIATE_TEST_SUITE_P(CentralAndPenalised, NativeSolverSystem,
+                         ::testing::Bool());
+
+}  // namespace
+}  // namespace dpba
