@@ -129,12 +129,10 @@ double CheckedInvDist(size_t q, double inv_dist, double min_inv_dist,
 class SolveMonitor final : public ceres::IterationCallback {
  public:
   SolveMonitor(const PhotometricProblem& problem, int max_successful,
-               double fixed_cost,
                const PhotometricIterationCallback& on_iteration,
                PhotometricSolveSummary* summary)
       : problem_(problem),
         max_successful_(max_successful),
-        fixed_cost_(fixed_cost),
         on_iteration_(on_iteration),
         summary_(summary),
         cpu_start_(ProcessCpuSeconds()) {}
@@ -148,8 +146,9 @@ class SolveMonitor final : public ceres::IterationCallback {
     record.step_norm = iteration.step_norm;
     record.successful = iteration.iteration > 0 && iteration.step_is_successful;
     // Ceres reports the rejected candidate's cost for a rejected step; the
-    // state, and so its cost, is the last accepted one.
-    record.candidate_cost = 2.0 * iteration.cost + fixed_cost_;
+    // state, and so its cost, is the last accepted one. Ceres' cost includes
+    // its fixed cost (the penalties of constant frames, constant blocks).
+    record.candidate_cost = 2.0 * iteration.cost;
     if (iteration.iteration == 0 || record.successful) {
       current_cost_ = record.candidate_cost;
     }
@@ -178,7 +177,6 @@ class SolveMonitor final : public ceres::IterationCallback {
  private:
   const PhotometricProblem& problem_;
   const int max_successful_;
-  const double fixed_cost_;
   const PhotometricIterationCallback& on_iteration_;
   PhotometricSolveSummary* summary_;
   double cpu_start_;
@@ -439,21 +437,14 @@ PhotometricSolveSummary PhotometricProblem::Solve(
   }
   solver_options.linear_solver_ordering = ordering;
 
-  // Penalties of constant frames are constant blocks, which Ceres leaves out
-  // of the minimiser's per-iteration cost.
-  std::vector<bool> is_constant(data_.frames.size(), false);
-  for (int64_t frame : data_.constant_frames) is_constant[frame] = true;
-  double fixed_penalty = 0.0;
   double initial_penalty = 0.0;
   for (const FramePenalty& penalty : data_.penalties) {
-    const double cost = FramePenaltyCost(penalty, data_.frames[penalty.frame]);
-    initial_penalty += cost;
-    if (is_constant[penalty.frame]) fixed_penalty += cost;
+    initial_penalty += FramePenaltyCost(penalty, data_.frames[penalty.frame]);
   }
 
   PhotometricSolveSummary summary;
-  SolveMonitor monitor(*this, options.max_successful_iterations, fixed_penalty,
-                       on_iteration, &summary);
+  SolveMonitor monitor(*this, options.max_successful_iterations, on_iteration,
+                       &summary);
   solver_options.callbacks.push_back(&monitor);
   ceres::Solver::Summary ceres_summary;
   ceres::Solve(solver_options, problem_.get(), &ceres_summary);

@@ -370,6 +370,24 @@ TEST(PhotometricProblem, AnalyticAndAutodiffReachTheSameCost) {
   ExpectRelNear(final_cost[1], final_cost[0], kPathCostRelTol);
 }
 
+TEST(PhotometricProblem, RecordsCountPenaltiesOfConstantFramesOnce) {
+  Subset subset = MakeSubset(12, 8);
+  MakeLocalProblem(&subset, 6);
+  subset.data.constant_frames = {0, 3};  // frame 0 has a penalty
+  PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
+                             1e-6);
+  const PhotometricCost initial = problem.EvaluateCost();
+  PhotometricSolveOptions options;
+  options.max_iterations = 3;
+  const PhotometricSolveSummary summary = problem.Solve(options);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+  ExpectRelNear(summary.iterations.front().cost, initial.Total(), kCostRelTol);
+  ExpectRelNear(summary.initial_photometric_cost, initial.photometric,
+                kCostRelTol);
+  ExpectRelNear(summary.iterations.back().cost, problem.EvaluateCost().Total(),
+                1e-7);
+}
+
 TEST(PhotometricProblem, SetStateRewritesVariablesAndConstantFramesStay) {
   Subset subset = MakeSubset(12, 8);
   const std::vector<FrameParameters> truth = subset.data.frames;
