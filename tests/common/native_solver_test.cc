@@ -4,6 +4,9 @@
 #include <cmath>
 #include <memory>
 #include <random>
+#include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include <ceres/cost_function.h>
@@ -27,9 +30,13 @@ using test_support::TinyScene;
 // different order; the solves differ by the system's conditioning.
 constexpr double kSystemRelTol = 1e-8;
 constexpr double kStepRelTol = 1e-8;
+// Costs of the same terms summed in a different order.
+constexpr double kCostRelTol = 1e-12;
 // Native and Ceres LM from the same start (issue 12).
 constexpr double kFirstIterationRelTol = 1e-6;
 constexpr double kFinalCostRelTol = 1e-3;
+constexpr double kRadiusRelTol = 1e-6;
+constexpr size_t kComparedIterations = 6;
 constexpr double kMinInvDist = 1e-6;
 
 const TinyScene& Tiny() {
@@ -171,6 +178,11 @@ double RelativeError(const Eigen::MatrixXd& actual,
 
 class NativeSolverSystem : public ::testing::TestWithParam<bool> {};
 
+// Central or penalised, and the initial radius 1/λ (1e12: nearly
+// Gauss-Newton).
+class NativeSolverVsCeres
+    : public ::testing::TestWithParam<std::tuple<bool, double>> {};
+
 TEST_P(NativeSolverSystem, ReducedSystemIsSchurComplementOfDense) {
   NativeSolver solver(MakeData(GetParam()), ImagePointers(Tiny()),
                       PhotometricOptions(), kMinInvDist);
@@ -223,8 +235,88 @@ TEST_P(NativeSolverSystem, StepEqualsDenseDampedSolve) {
   EXPECT_LT(point_error, kStepRelTol);
 }
 
+TEST_P(NativeSolverVsCeres, SolveMatchesCeresPath) {
+  PhotometricProblemData data = MakeData(std::get<0>(GetParam()));
+  PhotometricProblem ceres_problem(data, ImagePointers(Tiny()),
+                                   PhotometricOptions(), kMinInvDist);
+  NativeSolver native(std::move(data), ImagePointers(Tiny()),
+                      PhotometricOptions(), kMinInvDist);
+  PhotometricSolveOptions options;
+  options.line_search = false;
+  options.initial_trust_region_radius = std::get<1>(GetParam());
+  const PhotometricSolveSummary expected = ceres_problem.Solve(options);
+  const PhotometricSolveSummary actual = native.Solve(options);
+  ASSERT_TRUE(expected.IsSolutionUsable()) << expected.message;
+  ASSERT_TRUE(actual.IsSolutionUsable()) << actual.message;
+  ASSERT_GE(expected.iterations.size(), 2u);
+  ASSERT_GE(actual.iterations.size(), 2u);
+  std::string costs;
+  for (size_t k = 0;
+       k < std::max(expected.iterations.size(), actual.iterations.size());
+       ++k) {
+    auto cost = [k](const PhotometricSolveSummary& summary) {
+      return k < summary.iterations.size()
+                 ? Scientific(summary.iterations[k].candidate_cost)
+                 : std::string("-");
+    };
+    costs += cost(expected) + "/" + cost(actual) + " ";
+  }
+  RecordProperty("ceres_native_candidate_costs", costs);
+  EXPECT_EQ(actual.termination_type, expected.termination_type);
+  EXPECT_NEAR(actual.initial_photometric_cost,
+              expected.initial_photometric_cost,
+              kCostRelTol * expected.initial_photometric_cost);
+  EXPECT_NEAR(actual.iterations[0].cost, expected.iterations[0].cost,
+              kCostRelTol * expected.iterations[0].cost);
+  const double first = expected.iterations[1].candidate_cost;
+  const double first_error =
+      std::abs(actual.iterations[1].candidate_cost - first) / first;
+  RecordProperty("first_iteration_cost_rel_error", Scientific(first_error));
+  EXPECT_LT(first_error, kFirstIterationRelTol);
+  const double final_cost = expected.iterations.back().cost;
+  const double final_error =
+      std::abs(actual.iterations.back().cost - final_cost) / final_cost;
+  RecordProperty("final_cost_rel_error", Scientific(final_error));
+  EXPECT_LT(final_error, kFinalCostRelTol);
+  EXPECT_NEAR(actual.final_photometric_cost + actual.final_penalty_cost,
+              actual.iterations.back().cost,
+              kCostRelTol * actual.iterations.back().cost);
+  auto accepted = [](const PhotometricSolveSummary& summary) {
+    std::string flags;
+    for (size_t k = 1; k < summary.iterations.size(); ++k) {
+      flags += summary.iterations[k].successful ? "+" : "-";
+    }
+    return flags;
+  };
+  RecordProperty("ceres_steps_accepted", accepted(expected));
+  EXPECT_EQ(accepted(actual), accepted(expected));
+  // The same accepted and rejected steps while the cost changes are far
+  // above round-off; the same radii and step norms unless the gauge is free
+  // (no constant frame) and barely damped, where steps along it are
+  // determined by round-off only (the costs still agree).
+  const bool well_conditioned =
+      std::get<0>(GetParam()) || options.initial_trust_region_radius <= 1e4;
+  for (size_t k = 1;
+       k < std::min<size_t>(kComparedIterations, expected.iterations.size());
+       ++k) {
+    ASSERT_LT(k, actual.iterations.size());
+    const PhotometricIterationRecord& e = expected.iterations[k];
+    const PhotometricIterationRecord& a = actual.iterations[k];
+    EXPECT_EQ(a.successful, e.successful) << "iteration " << k;
+    if (!well_conditioned) continue;
+    EXPECT_NEAR(a.trust_region_radius, e.trust_region_radius,
+                kRadiusRelTol * e.trust_region_radius)
+        << "iteration " << k;
+    EXPECT_NEAR(a.step_norm, e.step_norm, kStepRelTol * e.step_norm)
+        << "iteration " << k;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(CentralAndPenalised, NativeSolverSystem,
                          ::testing::Bool());
+INSTANTIATE_TEST_SUITE_P(CentralAndPenalised, NativeSolverVsCeres,
+                         ::testing::Combine(::testing::Bool(),
+                                            ::testing::Values(1e4, 1e12)));
 
 }  // namespace
 }  // namespace dpba
