@@ -37,6 +37,9 @@ constexpr double kFirstIterationRelTol = 1e-6;
 constexpr double kFinalCostRelTol = 1e-3;
 constexpr double kRadiusRelTol = 1e-6;
 constexpr size_t kComparedIterations = 6;
+// The lambdas of the last steps: near convergence the step quality is the
+// ratio of cost changes a few digits above round-off.
+constexpr double kLambdaRelTol = 1e-3;
 constexpr double kMinInvDist = 1e-6;
 
 const TinyScene& Tiny() {
@@ -235,15 +238,19 @@ TEST_P(NativeSolverSystem, StepEqualsDenseDampedSolve) {
   EXPECT_LT(point_error, kStepRelTol);
 }
 
-TEST_P(NativeSolverVsCeres, SolveMatchesCeresPath) {
-  PhotometricProblemData data = MakeData(std::get<0>(GetParam()));
+// Native and Ceres LM (line search off) from the same start: the same
+// accepted and rejected steps, first-iteration and final costs; with
+// `well_conditioned`, the same radii, step norms and lambdas too (with a free
+// gauge barely damped, steps along it are determined by round-off only, and
+// the costs still agree).
+void ExpectSameSolve(PhotometricProblemData data, double min_inv_dist,
+                     const PhotometricSolveOptions& options,
+                     bool well_conditioned) {
   PhotometricProblem ceres_problem(data, ImagePointers(Tiny()),
-                                   PhotometricOptions(), kMinInvDist);
+                                   PhotometricOptions(), min_inv_dist);
   NativeSolver native(std::move(data), ImagePointers(Tiny()),
-                      PhotometricOptions(), kMinInvDist);
-  PhotometricSolveOptions options;
-  options.line_search = false;
-  options.initial_trust_region_radius = std::get<1>(GetParam());
+                      PhotometricOptions(), min_inv_dist);
+  ASSERT_FALSE(options.line_search);
   const PhotometricSolveSummary expected = ceres_problem.Solve(options);
   const PhotometricSolveSummary actual = native.Solve(options);
   ASSERT_TRUE(expected.IsSolutionUsable()) << expected.message;
@@ -261,7 +268,7 @@ TEST_P(NativeSolverVsCeres, SolveMatchesCeresPath) {
     };
     costs += cost(expected) + "/" + cost(actual) + " ";
   }
-  RecordProperty("ceres_native_candidate_costs", costs);
+  ::testing::Test::RecordProperty("ceres_native_candidate_costs", costs);
   EXPECT_EQ(actual.termination_type, expected.termination_type);
   EXPECT_NEAR(actual.initial_photometric_cost,
               expected.initial_photometric_cost,
@@ -271,12 +278,14 @@ TEST_P(NativeSolverVsCeres, SolveMatchesCeresPath) {
   const double first = expected.iterations[1].candidate_cost;
   const double first_error =
       std::abs(actual.iterations[1].candidate_cost - first) / first;
-  RecordProperty("first_iteration_cost_rel_error", Scientific(first_error));
+  ::testing::Test::RecordProperty("first_iteration_cost_rel_error",
+                                  Scientific(first_error));
   EXPECT_LT(first_error, kFirstIterationRelTol);
   const double final_cost = expected.iterations.back().cost;
   const double final_error =
       std::abs(actual.iterations.back().cost - final_cost) / final_cost;
-  RecordProperty("final_cost_rel_error", Scientific(final_error));
+  ::testing::Test::RecordProperty("final_cost_rel_error",
+                                  Scientific(final_error));
   EXPECT_LT(final_error, kFinalCostRelTol);
   EXPECT_NEAR(actual.final_photometric_cost + actual.final_penalty_cost,
               actual.iterations.back().cost,
@@ -288,14 +297,10 @@ TEST_P(NativeSolverVsCeres, SolveMatchesCeresPath) {
     }
     return flags;
   };
-  RecordProperty("ceres_steps_accepted", accepted(expected));
+  ::testing::Test::RecordProperty("ceres_steps_accepted", accepted(expected));
   EXPECT_EQ(accepted(actual), accepted(expected));
-  // The same accepted and rejected steps while the cost changes are far
-  // above round-off; the same radii and step norms unless the gauge is free
-  // (no constant frame) and barely damped, where steps along it are
-  // determined by round-off only (the costs still agree).
-  const bool well_conditioned =
-      std::get<0>(GetParam()) || options.initial_trust_region_radius <= 1e4;
+  EXPECT_EQ(actual.num_successful_iterations,
+            expected.num_successful_iterations);
   for (size_t k = 1;
        k < std::min<size_t>(kComparedIterations, expected.iterations.size());
        ++k) {
@@ -310,6 +315,40 @@ TEST_P(NativeSolverVsCeres, SolveMatchesCeresPath) {
     EXPECT_NEAR(a.step_norm, e.step_norm, kStepRelTol * e.step_norm)
         << "iteration " << k;
   }
+  if (!well_conditioned) return;
+  EXPECT_NEAR(actual.last_successful_lambda, expected.last_successful_lambda,
+              kLambdaRelTol * expected.last_successful_lambda);
+  EXPECT_NEAR(actual.min_successful_lambda, expected.min_successful_lambda,
+              kLambdaRelTol * expected.min_successful_lambda);
+}
+
+TEST_P(NativeSolverVsCeres, SolveMatchesCeresPath) {
+  const bool penalised = std::get<0>(GetParam());
+  PhotometricSolveOptions options;
+  options.line_search = false;
+  options.initial_trust_region_radius = std::get<1>(GetParam());
+  ExpectSameSolve(MakeData(penalised), kMinInvDist, options,
+                  penalised || options.initial_trust_region_radius <= 1e4);
+}
+
+// The local update's solve (suppl. B): stop after 2 successful steps.
+TEST(NativeSolver, StopsAfterMaxSuccessfulIterationsAsCeres) {
+  PhotometricSolveOptions options;
+  options.line_search = false;
+  options.max_successful_iterations = 2;
+  ExpectSameSolve(MakeData(true), kMinInvDist, options, true);
+}
+
+// A lower bound above many inverse distances: raised at the start, and
+// steps below it clipped, as Ceres clips them.
+TEST(NativeSolver, ClipsInverseDistancesAsCeres) {
+  PhotometricProblemData data = MakeData(true);
+  std::vector<double> sorted = data.inv_dist;
+  std::sort(sorted.begin(), sorted.end());
+  const double min_inv_dist = sorted[sorted.size() / 3];
+  PhotometricSolveOptions options;
+  options.line_search = false;
+  ExpectSameSolve(std::move(data), min_inv_dist, options, true);
 }
 
 INSTANTIATE_TEST_SUITE_P(CentralAndPenalised, NativeSolverSystem,
