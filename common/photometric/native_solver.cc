@@ -19,6 +19,7 @@ using RowJacobian =
 using PenaltyJacobian = Eigen::Matrix<double, kPenaltyResiduals,
                                       kFrameAmbientSize, Eigen::RowMajor>;
 using Vec8 = Eigen::Matrix<double, kTangent, 1>;
+using PatternVector = Eigen::Matrix<double, kPatternSize, 1>;
 
 }  // namespace
 
@@ -193,9 +194,8 @@ double NativeSolver::Linearize() {
   g_f_.setZero();
   std::fill(H_pf_.begin(), H_pf_.end(), 0.0);
   double cost = 0.0;
-  double residuals[kPatternSize];
+  PatternVector f, J_inv_dist;
   RowJacobian J_host, J_target;
-  Vec8 J_inv_dist;  // kPatternSize == kTangent == 8
   for (size_t p = 0; p < points_.size(); ++p) {
     const int64_t q = points_[p];
     const int64_t host = data_.point_hosts[q];
@@ -219,8 +219,7 @@ double NativeSolver::Linearize() {
                                      &data_.inv_dist[q]};
       double* jacobians[3] = {J_host.data(), J_target.data(),
                               J_inv_dist.data()};
-      cost_function.Evaluate(parameters, residuals, jacobians);
-      const Eigen::Map<const Vec8> f(residuals);
+      cost_function.Evaluate(parameters, f.data(), jacobians);
       cost += f.squaredNorm();
       H_pp += J_inv_dist.squaredNorm();
       g_p += J_inv_dist.dot(f);
@@ -229,16 +228,14 @@ double NativeSolver::Linearize() {
       const auto J_j = J_target.leftCols<kTangent>();
       const int64_t target_block = frame_block_[obs.target];
       if (host_block >= 0) {
-        H_ff_[PairIndex(host_block, host_block)].noalias() +=
-            J_i.transpose() * J_i;
+        H_ff_[pair_begin_[host_block]].noalias() += J_i.transpose() * J_i;
         g_f_.segment<kTangent>(kTangent * host_block).noalias() +=
             J_i.transpose() * f;
         Eigen::Map<Vec8>(&H_pf_[kTangent * slot_of(host_block)]).noalias() +=
             J_i.transpose() * J_inv_dist;
       }
       if (target_block >= 0) {
-        H_ff_[PairIndex(target_block, target_block)].noalias() +=
-            J_j.transpose() * J_j;
+        H_ff_[pair_begin_[target_block]].noalias() += J_j.transpose() * J_j;
         g_f_.segment<kTangent>(kTangent * target_block).noalias() +=
             J_j.transpose() * f;
         Eigen::Map<Vec8>(&H_pf_[kTangent * slot_of(target_block)]).noalias() +=
@@ -273,7 +270,7 @@ double NativeSolver::Linearize() {
         penalty_residuals);
     cost += f.squaredNorm();
     const auto J = J_penalty.leftCols<kTangent>();
-    H_ff_[PairIndex(block, block)].noalias() += J.transpose() * J;
+    H_ff_[pair_begin_[block]].noalias() += J.transpose() * J;
     g_f_.segment<kTangent>(kTangent * block).noalias() += J.transpose() * f;
   }
   return cost;
@@ -400,7 +397,7 @@ double NativeSolver::EvaluateCost(const std::vector<FrameParameters>& frames,
       const double* parameters[3] = {frames[host].data(),
                                      frames[obs.target].data(), &inv_dist[q]};
       cost_function.Evaluate(parameters, residuals, nullptr);
-      cost += Eigen::Map<const Vec8>(residuals).squaredNorm();
+      cost += Eigen::Map<const PatternVector>(residuals).squaredNorm();
     }
   }
   for (const FramePenalty& penalty : data_.penalties) {
