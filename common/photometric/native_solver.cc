@@ -5,6 +5,7 @@
 #include <cmath>
 #include <memory>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 
 #include "common/util/options.h"
@@ -20,6 +21,27 @@ using PenaltyJacobian = Eigen::Matrix<double, kPenaltyResiduals,
                                       kFrameAmbientSize, Eigen::RowMajor>;
 using Vec8 = Eigen::Matrix<double, kTangent, 1>;
 using PatternVector = Eigen::Matrix<double, kPatternSize, 1>;
+
+// Contiguous chunks of [0, n) for num_threads threads: at least one, and
+// none empty unless n is 0.
+size_t NumChunks(size_t n, int num_threads) {
+  return std::max<size_t>(1, std::min(n, static_cast<size_t>(num_threads)));
+}
+
+// Runs body(chunk, begin, end) for the num_chunks contiguous chunks of
+// [0, n), chunk 0 on the calling thread.
+template <class Body>
+void ForEachChunk(size_t n, size_t num_chunks, const Body& body) {
+  auto run = [&](size_t chunk) {
+    body(chunk, n * chunk / num_chunks, n * (chunk + 1) / num_chunks);
+  };
+  std::vector<std::thread> workers;
+  for (size_t chunk = 1; chunk < num_chunks; ++chunk) {
+    workers.emplace_back(run, chunk);
+  }
+  run(0);
+  for (std::thread& worker : workers) worker.join();
+}
 
 }  // namespace
 
@@ -138,6 +160,8 @@ NativeSolver::NativeSolver(PhotometricProblemData data,
     }
     point_obs_begin_.push_back(static_cast<int64_t>(point_obs_.size()));
     point_block_begin_.push_back(static_cast<int64_t>(point_blocks_.size()));
+    slot_point_.resize(point_blocks_.size(),
+                       static_cast<int64_t>(point_obs_begin_.size()) - 2);
     // Eliminating the point couples all its frames pairwise.
     for (auto a = point_blocks_.begin() + first_block; a != point_blocks_.end();
          ++a) {
@@ -145,6 +169,18 @@ NativeSolver::NativeSolver(PhotometricProblemData data,
         rows_of_col[std::min(*a, *b)].push_back(std::max(*a, *b));
       }
     }
+  }
+  // The slots of each block, in point order.
+  block_slot_begin_.assign(num_blocks + 1, 0);
+  for (int64_t block : point_blocks_) ++block_slot_begin_[block + 1];
+  for (int64_t b = 0; b < num_blocks; ++b) {
+    block_slot_begin_[b + 1] += block_slot_begin_[b];
+  }
+  block_slots_.resize(point_blocks_.size());
+  std::vector<int64_t> next(block_slot_begin_.begin(),
+                            block_slot_begin_.end() - 1);
+  for (size_t slot = 0; slot < point_blocks_.size(); ++slot) {
+    block_slots_[next[point_blocks_[slot]]++] = static_cast<int64_t>(slot);
   }
   pair_begin_.push_back(0);
   for (std::vector<int64_t>& rows : rows_of_col) {
@@ -189,14 +225,12 @@ int64_t NativeSolver::PairIndex(int64_t row_block, int64_t col_block) const {
   return std::lower_bound(first, last, row_block) - pair_rows_.begin();
 }
 
-double NativeSolver::Linearize() {
-  for (Mat8& block : H_ff_) block.setZero();
-  g_f_.setZero();
-  std::fill(H_pf_.begin(), H_pf_.end(), 0.0);
+double NativeSolver::AccumulatePoints(size_t begin, size_t end, Mat8* H_ff,
+                                      Eigen::VectorXd* g_f) {
   double cost = 0.0;
   PatternVector f, J_inv_dist;
   RowJacobian J_host, J_target;
-  for (size_t p = 0; p < points_.size(); ++p) {
+  for (size_t p = begin; p < end; ++p) {
     const int64_t q = points_[p];
     const int64_t host = data_.point_hosts[q];
     const int64_t host_block = frame_block_[host];
@@ -228,15 +262,15 @@ double NativeSolver::Linearize() {
       const auto J_j = J_target.leftCols<kTangent>();
       const int64_t target_block = frame_block_[obs.target];
       if (host_block >= 0) {
-        H_ff_[pair_begin_[host_block]].noalias() += J_i.transpose() * J_i;
-        g_f_.segment<kTangent>(kTangent * host_block).noalias() +=
+        H_ff[pair_begin_[host_block]].noalias() += J_i.transpose() * J_i;
+        g_f->segment<kTangent>(kTangent * host_block).noalias() +=
             J_i.transpose() * f;
         Eigen::Map<Vec8>(&H_pf_[kTangent * slot_of(host_block)]).noalias() +=
             J_i.transpose() * J_inv_dist;
       }
       if (target_block >= 0) {
-        H_ff_[pair_begin_[target_block]].noalias() += J_j.transpose() * J_j;
-        g_f_.segment<kTangent>(kTangent * target_block).noalias() +=
+        H_ff[pair_begin_[target_block]].noalias() += J_j.transpose() * J_j;
+        g_f->segment<kTangent>(kTangent * target_block).noalias() +=
             J_j.transpose() * f;
         Eigen::Map<Vec8>(&H_pf_[kTangent * slot_of(target_block)]).noalias() +=
             J_j.transpose() * J_inv_dist;
@@ -244,16 +278,51 @@ double NativeSolver::Linearize() {
       if (host_block >= 0 && target_block >= 0) {
         // Lower block (row >= column).
         if (target_block > host_block) {
-          H_ff_[PairIndex(target_block, host_block)].noalias() +=
+          H_ff[PairIndex(target_block, host_block)].noalias() +=
               J_j.transpose() * J_i;
         } else {
-          H_ff_[PairIndex(host_block, target_block)].noalias() +=
+          H_ff[PairIndex(host_block, target_block)].noalias() +=
               J_i.transpose() * J_j;
         }
       }
     }
     H_pp_[p] = H_pp;
     g_p_[p] = g_p;
+  }
+  return cost;
+}
+
+double NativeSolver::Linearize(int num_threads) {
+  for (Mat8& block : H_ff_) block.setZero();
+  g_f_.setZero();
+  std::fill(H_pf_.begin(), H_pf_.end(), 0.0);
+  // Per-point sums are disjoint; the frame blocks are summed per chunk
+  // (chunk 0 in place), then in chunk order.
+  const size_t num_chunks = NumChunks(points_.size(), num_threads);
+  struct FrameSums {
+    std::vector<Mat8, Eigen::aligned_allocator<Mat8>> H_ff;
+    Eigen::VectorXd g_f;
+    double cost = 0.0;
+  };
+  std::vector<FrameSums> sums(num_chunks);
+  ForEachChunk(
+      points_.size(), num_chunks, [&](size_t chunk, size_t begin, size_t end) {
+        FrameSums& sum = sums[chunk];
+        if (chunk == 0) {
+          sum.cost = AccumulatePoints(begin, end, H_ff_.data(), &g_f_);
+          return;
+        }
+        sum.H_ff.assign(H_ff_.size(), Mat8::Zero());
+        sum.g_f = Eigen::VectorXd::Zero(g_f_.size());
+        sum.cost = AccumulatePoints(begin, end, sum.H_ff.data(), &sum.g_f);
+      });
+  double cost = sums[0].cost;
+  for (size_t chunk = 1; chunk < num_chunks; ++chunk) {
+    for (size_t pair = 0; pair < H_ff_.size(); ++pair) {
+      H_ff_[pair] += sums[chunk].H_ff[pair];
+    }
+    g_f_ += sums[chunk].g_f;
+    cost += sums[chunk].cost;
   }
 
   // Eq. (8) on the variable frames.
@@ -276,12 +345,15 @@ double NativeSolver::Linearize() {
   return cost;
 }
 
-void NativeSolver::Reduce(double lambda) {
+void NativeSolver::Reduce(double lambda, int num_threads) {
   const double min_diagonal = lm_options_.min_lm_diagonal;
   const double max_diagonal = lm_options_.max_lm_diagonal;
   auto damping = [&](double diagonal) {
     return lambda * std::clamp(diagonal, min_diagonal, max_diagonal);
   };
+  for (size_t p = 0; p < points_.size(); ++p) {
+    H_pp_damped_[p] = H_pp_[p] + damping(H_pp_[p]);
+  }
   const int* outer = S_.outerIndexPtr();
   double* values = S_.valuePtr();
   // S(8 r + i, 8 c + k) for the pair (r, c): pair (r, c) is the rank-th
@@ -290,8 +362,9 @@ void NativeSolver::Reduce(double lambda) {
     return values[outer[kTangent * c + k] + kTangent * (pair - pair_begin_[c]) +
                   i];
   };
-  const int64_t num_blocks = num_frame_blocks();
-  for (int64_t c = 0; c < num_blocks; ++c) {
+  // Each block column is written by one thread, its points in a fixed
+  // order: S and b do not depend on the thread count.
+  auto reduce_column = [&](int64_t c) {
     for (int64_t pair = pair_begin_[c]; pair < pair_begin_[c + 1]; ++pair) {
       const Mat8& H = H_ff_[pair];
       for (int k = 0; k < kTangent; ++k) {
@@ -302,53 +375,58 @@ void NativeSolver::Reduce(double lambda) {
     for (int k = 0; k < kTangent; ++k) {
       value_of(diagonal_pair, c, k, k) += damping(H_ff_[diagonal_pair](k, k));
     }
-  }
-  b_ = -g_f_;
-
-  for (size_t p = 0; p < points_.size(); ++p) {
-    const double H_pp = H_pp_[p] + damping(H_pp_[p]);
-    H_pp_damped_[p] = H_pp;
-    const double inv_H_pp = 1.0 / H_pp;
-    const int64_t first = point_block_begin_[p];
-    const int64_t last = point_block_begin_[p + 1];
-    for (int64_t a = first; a < last; ++a) {
-      const Eigen::Map<const Vec8> H_fp_a(&H_pf_[kTangent * a]);
-      b_.segment<kTangent>(kTangent * point_blocks_[a]) +=
-          H_fp_a * (inv_H_pp * g_p_[p]);
-      for (int64_t b = first; b < last; ++b) {
-        const int64_t row = point_blocks_[a];
-        const int64_t col = point_blocks_[b];
-        if (row < col) continue;
-        const Eigen::Map<const Vec8> H_fp_b(&H_pf_[kTangent * b]);
-        const int64_t pair = PairIndex(row, col);
+    auto b_c = b_.segment<kTangent>(kTangent * c);
+    b_c = -g_f_.segment<kTangent>(kTangent * c);
+    for (int64_t s = block_slot_begin_[c]; s < block_slot_begin_[c + 1]; ++s) {
+      const int64_t col_slot = block_slots_[s];
+      const int64_t p = slot_point_[col_slot];
+      const double inv_H_pp = 1.0 / H_pp_damped_[p];
+      const Eigen::Map<const Vec8> H_fp_col(&H_pf_[kTangent * col_slot]);
+      b_c += H_fp_col * (inv_H_pp * g_p_[p]);
+      for (int64_t row_slot = point_block_begin_[p];
+           row_slot < point_block_begin_[p + 1]; ++row_slot) {
+        const int64_t row = point_blocks_[row_slot];
+        if (row < c) continue;
+        const Eigen::Map<const Vec8> H_fp_row(&H_pf_[kTangent * row_slot]);
+        const int64_t pair = PairIndex(row, c);
         for (int k = 0; k < kTangent; ++k) {
-          const double scale = inv_H_pp * H_fp_b[k];
+          const double scale = inv_H_pp * H_fp_col[k];
           for (int i = 0; i < kTangent; ++i) {
-            value_of(pair, col, i, k) -= scale * H_fp_a[i];
+            value_of(pair, c, i, k) -= scale * H_fp_row[i];
           }
         }
       }
     }
-  }
+  };
+  const auto num_blocks = static_cast<size_t>(num_frame_blocks());
+  ForEachChunk(num_blocks, NumChunks(num_blocks, num_threads),
+               [&](size_t, size_t begin, size_t end) {
+                 for (size_t c = begin; c < end; ++c) {
+                   reduce_column(static_cast<int64_t>(c));
+                 }
+               });
 }
 
 bool NativeSolver::ComputeStep(double lambda, Eigen::VectorXd* frame_step,
-                               Eigen::VectorXd* point_step) {
-  Reduce(lambda);
+                               Eigen::VectorXd* point_step, int num_threads) {
+  Reduce(lambda, num_threads);
   if (!factorization_.Factorize(S_)) return false;
   *frame_step = factorization_.Solve(b_);
   point_step->resize(static_cast<Eigen::Index>(points_.size()));
   // δ_q = −(g_q + H_pf δ_f) / (H_pp + λ D_p).
-  for (size_t p = 0; p < points_.size(); ++p) {
-    double rhs = g_p_[p];
-    for (int64_t a = point_block_begin_[p]; a < point_block_begin_[p + 1];
-         ++a) {
-      rhs +=
-          Eigen::Map<const Vec8>(&H_pf_[kTangent * a])
-              .dot(frame_step->segment<kTangent>(kTangent * point_blocks_[a]));
-    }
-    (*point_step)[p] = -rhs / H_pp_damped_[p];
-  }
+  ForEachChunk(points_.size(), NumChunks(points_.size(), num_threads),
+               [&](size_t, size_t begin, size_t end) {
+                 for (size_t p = begin; p < end; ++p) {
+                   double rhs = g_p_[p];
+                   for (int64_t a = point_block_begin_[p];
+                        a < point_block_begin_[p + 1]; ++a) {
+                     rhs += Eigen::Map<const Vec8>(&H_pf_[kTangent * a])
+                                .dot(frame_step->segment<kTangent>(
+                                    kTangent * point_blocks_[a]));
+                   }
+                   (*point_step)[p] = -rhs / H_pp_damped_[p];
+                 }
+               });
   return frame_step->allFinite() && point_step->allFinite();
 }
 
@@ -384,22 +462,32 @@ double NativeSolver::ModelCostChange(const Eigen::VectorXd& frame_step,
 }
 
 double NativeSolver::EvaluateCost(const std::vector<FrameParameters>& frames,
-                                  const std::vector<double>& inv_dist) const {
+                                  const std::vector<double>& inv_dist,
+                                  int num_threads) const {
+  const size_t num_chunks = NumChunks(points_.size(), num_threads);
+  std::vector<double> partial(num_chunks, 0.0);
+  ForEachChunk(
+      points_.size(), num_chunks, [&](size_t chunk, size_t begin, size_t end) {
+        double residuals[kPatternSize];
+        for (size_t p = begin; p < end; ++p) {
+          const int64_t q = points_[p];
+          const int64_t host = data_.point_hosts[q];
+          for (int64_t k = point_obs_begin_[p]; k < point_obs_begin_[p + 1];
+               ++k) {
+            const PhotometricObservation& obs =
+                data_.observations[point_obs_[k]];
+            const PhotometricCostFunction cost_function(
+                &data_.patches[q], &targets_[obs.target], obs.weight);
+            const double* parameters[3] = {
+                frames[host].data(), frames[obs.target].data(), &inv_dist[q]};
+            cost_function.Evaluate(parameters, residuals, nullptr);
+            partial[chunk] +=
+                Eigen::Map<const PatternVector>(residuals).squaredNorm();
+          }
+        }
+      });
   double cost = 0.0;
-  double residuals[kPatternSize];
-  for (size_t p = 0; p < points_.size(); ++p) {
-    const int64_t q = points_[p];
-    const int64_t host = data_.point_hosts[q];
-    for (int64_t k = point_obs_begin_[p]; k < point_obs_begin_[p + 1]; ++k) {
-      const PhotometricObservation& obs = data_.observations[point_obs_[k]];
-      const PhotometricCostFunction cost_function(
-          &data_.patches[q], &targets_[obs.target], obs.weight);
-      const double* parameters[3] = {frames[host].data(),
-                                     frames[obs.target].data(), &inv_dist[q]};
-      cost_function.Evaluate(parameters, residuals, nullptr);
-      cost += Eigen::Map<const PatternVector>(residuals).squaredNorm();
-    }
-  }
+  for (double sum : partial) cost += sum;
   for (const FramePenalty& penalty : data_.penalties) {
     if (frame_block_[penalty.frame] >= 0) {
       cost += FramePenaltyCost(penalty, frames[penalty.frame]);
@@ -499,7 +587,7 @@ PhotometricSolveSummary NativeSolver::Solve(
 
   auto timed_linearize = [&] {
     const auto t = std::chrono::steady_clock::now();
-    const double cost = Linearize();
+    const double cost = Linearize(options.num_threads);
     const double seconds = SecondsSince(t);
     summary.evaluation_seconds += seconds;
     summary.jacobian_evaluation_seconds += seconds;
@@ -556,7 +644,8 @@ PhotometricSolveSummary NativeSolver::Solve(
     record = PhotometricIterationRecord();
     successful = false;
     const auto solve_start = std::chrono::steady_clock::now();
-    const bool solved = ComputeStep(lambda, &frame_step, &point_step);
+    const bool solved =
+        ComputeStep(lambda, &frame_step, &point_step, options.num_threads);
     summary.linear_solver_seconds += SecondsSince(solve_start);
     const double model_cost_change =
         solved ? ModelCostChange(frame_step, point_step) : 0.0;
@@ -579,7 +668,7 @@ PhotometricSolveSummary NativeSolver::Solve(
     Plus(frame_step, point_step, &candidate_frames, &candidate_inv_dist);
     const auto evaluation_start = std::chrono::steady_clock::now();
     const double candidate_cost =
-        EvaluateCost(candidate_frames, candidate_inv_dist);
+        EvaluateCost(candidate_frames, candidate_inv_dist, options.num_threads);
     summary.evaluation_seconds += SecondsSince(evaluation_start);
     ++summary.num_residual_evaluations;
     record.step_norm = StateDistance(candidate_frames, candidate_inv_dist);
@@ -638,7 +727,7 @@ PhotometricSolveSummary NativeSolver::Solve(
   if (options.count_invalid_pixels) {
     const PhotometricCostSummary final_cost = EvaluatePhotometricCost(
         data_.camera, images_, data_.frames, data_.patches, data_.inv_dist,
-        data_.observations, options_);
+        data_.observations, options_, options.num_threads);
     summary.num_out_of_image = final_cost.num_out_of_image;
     summary.num_behind_camera = final_cost.num_behind_camera;
   }

@@ -16,6 +16,11 @@
 // only H_pp, g_p and H_pf are kept (8 doubles per frame of the point), so
 // a rejected step re-reduces at the new λ without evaluating again.
 //
+// Threads: the point pass runs on contiguous chunks of the points, each
+// with its own frame sums (H_ff, g_f), added in chunk order; the Schur
+// elimination runs by block column of S, each written by one thread with
+// its points in a fixed order, so S does not depend on the thread count.
+//
 // The objective is Ceres' one, the same residual blocks: f are the
 // Huber-reformulated residuals of photometric_residual.h (no loss
 // function), and costs are Σ f², i.e. 2 × Ceres' cost (eq. 1 / eq. 9).
@@ -84,7 +89,9 @@ class NativeSolver {
 
   // Runs LM from the current state, which it updates; the summary as the
   // Ceres path fills it (step_norm in the records is Ceres' ambient one).
-  // Uses one thread. Throws std::invalid_argument on failed options.
+  // options.num_threads threads share the point passes; the result depends
+  // on their number only by round-off. Throws std::invalid_argument on
+  // failed options.
   PhotometricSolveSummary Solve(const PhotometricSolveOptions& options);
 
   const std::vector<FrameParameters>& frames() const { return data_.frames; }
@@ -100,24 +107,24 @@ class NativeSolver {
   }
   const std::vector<int64_t>& problem_points() const { return points_; }
 
-  // The steps of one LM iteration, public for the tests.
+  // The steps of one LM iteration, public for the tests; num_threads >= 1.
   //
   // Evaluates and accumulates at the current state; returns Σ f² of the
   // terms over variable blocks (Ceres' reduced program: every photometric
   // term and the penalties of non-constant frames).
-  double Linearize();
+  double Linearize(int num_threads = 1);
   // The reduced camera system S δ_f = b of the last Linearize at λ:
   // S = H_ff + λ D_f − Σ_q H_fp (H_pp + λ D_p)⁻¹ H_pf,
   // b = −g_f + Σ_q H_fp (H_pp + λ D_p)⁻¹ g_p. S holds the lower triangle
-  // and full diagonal blocks.
-  void Reduce(double lambda);
+  // and full diagonal blocks. Independent of num_threads.
+  void Reduce(double lambda, int num_threads = 1);
   const Eigen::SparseMatrix<double>& reduced_matrix() const { return S_; }
   const Eigen::VectorXd& reduced_rhs() const { return b_; }
   // Reduce, factor, solve and back-substitute: δ of (JᵀJ + λ D) δ = −Jᵀf,
   // frame steps by frame block, point steps in problem_points() order;
   // false when the factorisation fails or the step is not finite.
   bool ComputeStep(double lambda, Eigen::VectorXd* frame_step,
-                   Eigen::VectorXd* point_step);
+                   Eigen::VectorXd* point_step, int num_threads = 1);
 
  private:
   PhotometricProblemData data_;
@@ -138,6 +145,10 @@ class NativeSolver {
   // point_blocks_[point_block_begin_[p] .. point_block_begin_[p + 1]).
   std::vector<int64_t> point_obs_begin_, point_obs_;
   std::vector<int64_t> point_block_begin_, point_blocks_;
+  // Per point_blocks_ entry (a slot), its problem point; per frame block b,
+  // its slots block_slots_[block_slot_begin_[b] .. block_slot_begin_[b + 1]).
+  std::vector<int64_t> slot_point_;
+  std::vector<int64_t> block_slot_begin_, block_slots_;
   // Lower block pattern of S by block column c: row blocks
   // pair_rows_[pair_begin_[c] .. pair_begin_[c + 1]), sorted, first c.
   std::vector<int64_t> pair_begin_, pair_rows_;
@@ -155,10 +166,16 @@ class NativeSolver {
   std::vector<double> H_pp_damped_;
 
   double fixed_penalty_cost() const;
+  // The point pass of Linearize over problem points [begin, end): writes
+  // their H_pp, g_p, H_pf and adds to the frame sums H_ff (per pair) and
+  // g_f; returns their Σ f².
+  double AccumulatePoints(size_t begin, size_t end, Mat8* H_ff,
+                          Eigen::VectorXd* g_f);
   int64_t PairIndex(int64_t row_block, int64_t col_block) const;
   // Σ f² of the variable terms at a state (no Jacobians).
   double EvaluateCost(const std::vector<FrameParameters>& frames,
-                      const std::vector<double>& inv_dist) const;
+                      const std::vector<double>& inv_dist,
+                      int num_threads) const;
   // Ceres' model decrease −2 gᵀδ − δᵀ JᵀJ δ (in Σ f² units).
   double ModelCostChange(const Eigen::VectorXd& frame_step,
                          const Eigen::VectorXd& point_step) const;

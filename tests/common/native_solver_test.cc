@@ -41,6 +41,8 @@ constexpr size_t kComparedIterations = 6;
 // ratio of cost changes a few digits above round-off.
 constexpr double kLambdaRelTol = 1e-3;
 constexpr double kMinInvDist = 1e-6;
+// Poses (ambient values) and relative inverse distances after a solve.
+constexpr double kThreadPoseTol = 1e-9;
 
 const TinyScene& Tiny() {
   static const TinyScene* scene = new TinyScene(test_support::MakeTinyScene(3));
@@ -349,6 +351,50 @@ TEST(NativeSolver, ClipsInverseDistancesAsCeres) {
   PhotometricSolveOptions options;
   options.line_search = false;
   ExpectSameSolve(std::move(data), min_inv_dist, options, true);
+}
+
+// Issue 12: thread counts change the sums' order only. A pattern pixel
+// crossing the target margin makes the objective discontinuous; on this
+// scene one crosses at iteration 6 for some thread counts and not others
+// (a cost jump of 8e-10 relative), after which the states differ by 2e-6,
+// so the comparison stops before it.
+TEST(NativeSolver, ThreadCountsGiveTheSamePoses) {
+  PhotometricSolveOptions options;
+  options.line_search = false;
+  options.max_iterations = 5;
+  std::vector<FrameParameters> frames_one_thread;
+  std::vector<double> inv_dist_one_thread;
+  for (int num_threads : {1, 2, 3, 4}) {
+    NativeSolver solver(MakeData(true), ImagePointers(Tiny()),
+                        PhotometricOptions(), kMinInvDist);
+    options.num_threads = num_threads;
+    const PhotometricSolveSummary summary = solver.Solve(options);
+    ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+    if (frames_one_thread.empty()) {
+      frames_one_thread = solver.frames();
+      inv_dist_one_thread = solver.inv_dist();
+      continue;
+    }
+    double max_difference = 0.0;
+    for (size_t i = 0; i < frames_one_thread.size(); ++i) {
+      for (int k = 0; k < kFrameAmbientSize; ++k) {
+        max_difference =
+            std::max(max_difference,
+                     std::abs(solver.frames()[i][k] - frames_one_thread[i][k]));
+      }
+    }
+    RecordProperty("max_pose_difference_" + std::to_string(num_threads),
+                   Scientific(max_difference));
+    EXPECT_LT(max_difference, kThreadPoseTol) << num_threads << " threads";
+    double max_inv_dist_rel = 0.0;
+    for (size_t q = 0; q < inv_dist_one_thread.size(); ++q) {
+      max_inv_dist_rel =
+          std::max(max_inv_dist_rel,
+                   std::abs(solver.inv_dist()[q] - inv_dist_one_thread[q]) /
+                       inv_dist_one_thread[q]);
+    }
+    EXPECT_LT(max_inv_dist_rel, kThreadPoseTol) << num_threads << " threads";
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(CentralAndPenalised, NativeSolverSystem,
