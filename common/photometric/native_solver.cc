@@ -89,6 +89,7 @@ NativeSolver::NativeSolver(PhotometricProblemData data,
       options_(options),
       min_inv_dist_(min_inv_dist),
       lm_options_(lm_options) {
+  const auto start = std::chrono::steady_clock::now();
   std::string why;
   if (!options_.Check(&why)) {
     throw std::invalid_argument("NativeSolver: PhotometricOptions: " + why);
@@ -217,6 +218,7 @@ NativeSolver::NativeSolver(PhotometricProblemData data,
   g_p_.resize(points_.size());
   H_pp_damped_.resize(points_.size());
   H_pf_.resize(kTangent * point_blocks_.size());
+  structure_seconds_ = SecondsSince(start);
 }
 
 int64_t NativeSolver::PairIndex(int64_t row_block, int64_t col_block) const {

@@ -97,6 +97,8 @@ class NativeSolver {
   const std::vector<FrameParameters>& frames() const { return data_.frames; }
   const std::vector<double>& inv_dist() const { return data_.inv_dist; }
   const PhotometricProblemData& data() const { return data_; }
+  // Wall time the constructor took to build the structure and analyse S.
+  double structure_seconds() const { return structure_seconds_; }
 
   // The unknowns: frame i's block (columns 8 b .. 8 b + 7 of the reduced
   // system), -1 for a constant frame or one in no term; the points in some
@@ -132,6 +134,7 @@ class NativeSolver {
   PhotometricOptions options_;
   double min_inv_dist_;
   NativeLmOptions lm_options_;
+  double structure_seconds_ = 0.0;
   std::vector<PhotometricTarget> targets_;  // per frame
   // Per penalty, reading data_.penalties in place (analytic Jacobians).
   std::vector<std::unique_ptr<ceres::CostFunction>> penalty_costs_;
