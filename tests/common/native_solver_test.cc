@@ -353,11 +353,12 @@ TEST(NativeSolver, ClipsInverseDistancesAsCeres) {
   ExpectSameSolve(std::move(data), min_inv_dist, options, true);
 }
 
-// Issue 12: thread counts change the sums' order only. A pattern pixel
-// crossing the target margin makes the objective discontinuous; on this
-// scene one crosses at iteration 6 for some thread counts and not others
-// (a cost jump of 8e-10 relative), after which the states differ by 2e-6,
-// so the comparison stops before it.
+// Issue 12: thread counts change the sums' order only. Compared over five
+// LM iterations: on this problem the runs with 1 and 3 threads and those
+// with 2 and 4 part from iteration 6 on (candidate costs 8e-10 apart
+// relative, the same pattern pixels valid) and end 2e-6 apart after ten;
+// with frame 1 or 3 constant instead of frame 0, ten iterations agree to
+// 1e-13.
 TEST(NativeSolver, ThreadCountsGiveTheSamePoses) {
   PhotometricSolveOptions options;
   options.line_search = false;
