@@ -4,6 +4,7 @@
 #include <cmath>
 #include <memory>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -17,6 +18,7 @@
 #include "common/photometric/map_problem.h"
 #include "common/photometric/photometric_problem.h"
 #include "common/photometric/photometric_residual.h"
+#include "tests/support/check_message.h"
 #include "tests/support/photometric_test_scene.h"
 #include "tests/support/tiny_scene.h"
 
@@ -396,6 +398,46 @@ TEST(NativeSolver, ThreadCountsGiveTheSamePoses) {
     }
     EXPECT_LT(max_inv_dist_rel, kThreadPoseTol) << num_threads << " threads";
   }
+}
+
+TEST(NativeLmOptions, CheckNamesTheRejectedField) {
+  std::string why;
+  EXPECT_TRUE(NativeLmOptions().Check(&why)) << why;
+  NativeLmOptions options;
+  options.min_lm_diagonal = 0.0;
+  EXPECT_TRUE(test_support::CheckRejects(options, "min_lm_diagonal", 0.0));
+  options = NativeLmOptions();
+  options.max_lm_diagonal = 1e-7;
+  EXPECT_TRUE(test_support::CheckRejects(options, "max_lm_diagonal"));
+  options = NativeLmOptions();
+  options.min_relative_decrease = -1.0;
+  EXPECT_TRUE(
+      test_support::CheckRejects(options, "min_relative_decrease", -1.0));
+  options = NativeLmOptions();
+  options.max_num_consecutive_invalid_steps = 0;
+  EXPECT_TRUE(test_support::CheckRejects(
+      options, "max_num_consecutive_invalid_steps", 0));
+}
+
+TEST(NativeSolver, RejectsInconsistentDataAndOptions) {
+  PhotometricProblemData data = MakeData(false);
+  data.observations[3].host = data.observations[3].target;
+  EXPECT_THROW(NativeSolver(data, ImagePointers(Tiny()), PhotometricOptions(),
+                            kMinInvDist),
+               std::invalid_argument);
+  EXPECT_THROW(NativeSolver(MakeData(false), ImagePointers(Tiny()),
+                            PhotometricOptions(), 0.0),
+               std::invalid_argument);
+  NativeLmOptions lm_options;
+  lm_options.min_trust_region_radius = 0.0;
+  EXPECT_THROW(NativeSolver(MakeData(false), ImagePointers(Tiny()),
+                            PhotometricOptions(), kMinInvDist, lm_options),
+               std::invalid_argument);
+  NativeSolver solver(MakeData(false), ImagePointers(Tiny()),
+                      PhotometricOptions(), kMinInvDist);
+  PhotometricSolveOptions options;
+  options.max_iterations = 0;
+  EXPECT_THROW(solver.Solve(options), std::invalid_argument);
 }
 
 INSTANTIATE_TEST_SUITE_P(CentralAndPenalised, NativeSolverSystem,
