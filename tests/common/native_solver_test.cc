@@ -400,6 +400,33 @@ TEST(NativeSolver, ThreadCountsGiveTheSamePoses) {
   }
 }
 
+// The local update's pattern: the structure is built once, each Solve
+// starts from the state the last one left, with its own initial radius.
+TEST(NativeSolver, RepeatedSolvesMatchCeres) {
+  PhotometricProblemData data = MakeData(true);
+  PhotometricProblem ceres_problem(data, ImagePointers(Tiny()),
+                                   PhotometricOptions(), kMinInvDist);
+  NativeSolver native(std::move(data), ImagePointers(Tiny()),
+                      PhotometricOptions(), kMinInvDist);
+  PhotometricSolveOptions options;
+  options.line_search = false;
+  options.max_iterations = 10;
+  options.max_successful_iterations = 2;
+  for (int solve = 0; solve < 3; ++solve) {
+    const PhotometricSolveSummary expected = ceres_problem.Solve(options);
+    const PhotometricSolveSummary actual = native.Solve(options);
+    ASSERT_EQ(actual.iterations.size(), expected.iterations.size());
+    for (size_t k = 0; k < expected.iterations.size(); ++k) {
+      EXPECT_NEAR(actual.iterations[k].candidate_cost,
+                  expected.iterations[k].candidate_cost,
+                  kFirstIterationRelTol * expected.iterations[k].candidate_cost)
+          << "solve " << solve << " iteration " << k;
+    }
+    options.initial_trust_region_radius =
+        1.0 / std::min(1e-4, actual.min_successful_lambda);
+  }
+}
+
 TEST(NativeLmOptions, CheckNamesTheRejectedField) {
   std::string why;
   EXPECT_TRUE(NativeLmOptions().Check(&why)) << why;
