@@ -90,8 +90,10 @@ class NativeSolver {
   // Runs LM from the current state, which it updates; the summary as the
   // Ceres path fills it (step_norm in the records is Ceres' ambient one).
   // options.num_threads threads share the point passes; the result depends
-  // on their number only by round-off. Throws std::invalid_argument on
-  // failed options.
+  // on their number only by round-off. linear_solver and sparse_library
+  // do not apply (always ReducedCameraFactorization); preprocessor_seconds
+  // stays 0, the structure being the constructor's (structure_seconds).
+  // Throws std::invalid_argument on failed options.
   PhotometricSolveSummary Solve(const PhotometricSolveOptions& options);
 
   const std::vector<FrameParameters>& frames() const { return data_.frames; }
