@@ -1,0 +1,477 @@
+#include "common/photometric/native_solver.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+#include <ceres/cost_function.h>
+#include <gtest/gtest.h>
+#include <Eigen/Dense>
+
+#include "common/photometric/frame_manifold.h"
+#include "common/photometric/map_problem.h"
+#include "common/photometric/photometric_problem.h"
+#include "common/photometric/photometric_residual.h"
+#include "tests/support/check_message.h"
+#include "tests/support/photometric_test_scene.h"
+#include "tests/support/tiny_scene.h"
+
+namespace dpba {
+namespace {
+
+using photometric_test::Scientific;
+using test_support::TinyScene;
+
+// The native and the dense reference assemble the same products in a
+// different order; the solves differ by the system's conditioning.
+constexpr double kSystemRelTol = 1e-8;
+constexpr double kStepRelTol = 1e-8;
+// Costs of the same terms summed in a different order.
+constexpr double kCostRelTol = 1e-12;
+// Native and Ceres LM from the same start (issue 12).
+constexpr double kFirstIterationRelTol = 1e-6;
+constexpr double kFinalCostRelTol = 1e-3;
+constexpr double kRadiusRelTol = 1e-6;
+constexpr size_t kComparedIterations = 6;
+// The lambdas of the last steps: near convergence the step quality is the
+// ratio of cost changes a few digits above round-off.
+constexpr double kLambdaRelTol = 1e-3;
+constexpr double kMinInvDist = 1e-6;
+// Poses (ambient values) and relative inverse distances after a solve.
+constexpr double kThreadPoseTol = 1e-9;
+
+const TinyScene& Tiny() {
+  static const TinyScene* scene = new TinyScene(test_support::MakeTinyScene(3));
+  return *scene;
+}
+
+std::vector<const Image*> ImagePointers(const TinyScene& scene) {
+  std::vector<const Image*> images;
+  for (const Image& image : scene.images) images.push_back(&image);
+  return images;
+}
+
+// The tiny map at its odometry init; with `penalised`, frame 0 constant and
+// penalties on every third frame towards targets moved in the tangent.
+PhotometricProblemData MakeData(bool penalised) {
+  PhotometricProblemData data =
+      MakeCentralProblemData(Tiny().synthetic.map, Tiny().images);
+  if (!penalised) return data;
+  data.constant_frames.push_back(0);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const FrameManifold manifold;
+  for (int64_t i = 0; i < static_cast<int64_t>(data.frames.size()); i += 3) {
+    FramePenalty penalty;
+    penalty.frame = i;
+    double delta[kFrameTangentSize];
+    for (int k = 0; k < kFrameTangentSize; ++k) {
+      delta[k] = (k < 3 ? 1e-3 : k < 6 ? 5e-3 : 0.1) * normal(rng);
+    }
+    manifold.Plus(data.frames[i].data(), delta, penalty.global.data());
+    penalty.rho = {1e4, 2e4, 3e3, 10.0};
+    data.penalties.push_back(penalty);
+  }
+  return data;
+}
+
+// JᵀJ and Jᵀf of all variable terms, dense, straight from the blocks'
+// Jacobians: columns 8 b.. for frame block b, then one per problem point.
+struct DenseNormalEquations {
+  Eigen::MatrixXd H;
+  Eigen::VectorXd g;
+  int64_t num_frame_columns = 0;
+};
+
+DenseNormalEquations BuildDense(const NativeSolver& solver) {
+  const PhotometricProblemData& data = solver.data();
+  const int64_t num_frame_columns =
+      kFrameTangentSize * solver.num_frame_blocks();
+  std::vector<int64_t> point_column(data.inv_dist.size(), -1);
+  for (size_t p = 0; p < solver.problem_points().size(); ++p) {
+    point_column[solver.problem_points()[p]] =
+        num_frame_columns + static_cast<int64_t>(p);
+  }
+  const int64_t n =
+      num_frame_columns + static_cast<int64_t>(solver.problem_points().size());
+  DenseNormalEquations dense;
+  dense.num_frame_columns = num_frame_columns;
+  dense.H = Eigen::MatrixXd::Zero(n, n);
+  dense.g = Eigen::VectorXd::Zero(n);
+  // Adds one block's rows: J (rows x columns.size()), columns < 0 dropped.
+  auto add = [&](const Eigen::MatrixXd& J, const Eigen::VectorXd& f,
+                 const std::vector<int64_t>& columns) {
+    for (size_t a = 0; a < columns.size(); ++a) {
+      if (columns[a] < 0) continue;
+      dense.g[columns[a]] += J.col(a).dot(f);
+      for (size_t b = 0; b < columns.size(); ++b) {
+        if (columns[b] >= 0) {
+          dense.H(columns[a], columns[b]) += J.col(a).dot(J.col(b));
+        }
+      }
+    }
+  };
+  auto frame_columns = [&](int64_t frame, std::vector<int64_t>* columns) {
+    const int64_t block = solver.frame_block(frame);
+    for (int k = 0; k < kFrameTangentSize; ++k) {
+      columns->push_back(block < 0 ? -1 : kFrameTangentSize * block + k);
+    }
+  };
+  std::vector<PhotometricTarget> targets;
+  for (const Image& image : Tiny().images) {
+    targets.emplace_back(&data.camera, &image, PhotometricOptions());
+  }
+  for (const PhotometricObservation& obs : data.observations) {
+    const std::unique_ptr<ceres::CostFunction> cost(
+        CreatePhotometricCostFunction(&data.patches[obs.point],
+                                      &targets[obs.target], obs.weight,
+                                      PhotometricJacobians::kAnalytic));
+    Eigen::Matrix<double, kPatternSize, kFrameAmbientSize, Eigen::RowMajor>
+        J_host, J_target;
+    Eigen::Matrix<double, kPatternSize, 1> J_inv_dist, f;
+    const double* parameters[3] = {data.frames[obs.host].data(),
+                                   data.frames[obs.target].data(),
+                                   &data.inv_dist[obs.point]};
+    double* jacobians[3] = {J_host.data(), J_target.data(), J_inv_dist.data()};
+    cost->Evaluate(parameters, f.data(), jacobians);
+    Eigen::MatrixXd J(kPatternSize, 2 * kFrameTangentSize + 1);
+    J << J_host.leftCols<kFrameTangentSize>(),
+        J_target.leftCols<kFrameTangentSize>(), J_inv_dist;
+    std::vector<int64_t> columns;
+    frame_columns(obs.host, &columns);
+    frame_columns(obs.target, &columns);
+    columns.push_back(point_column[obs.point]);
+    add(J, f, columns);
+  }
+  for (const FramePenalty& penalty : data.penalties) {
+    if (solver.frame_block(penalty.frame) < 0) continue;
+    const std::unique_ptr<ceres::CostFunction> cost(
+        CreateFramePenaltyCostFunction(&penalty,
+                                       PhotometricJacobians::kAnalytic));
+    Eigen::Matrix<double, kPenaltyResiduals, kFrameAmbientSize, Eigen::RowMajor>
+        J_frame;
+    Eigen::Matrix<double, kPenaltyResiduals, 1> f;
+    const double* parameters[1] = {data.frames[penalty.frame].data()};
+    double* jacobians[1] = {J_frame.data()};
+    cost->Evaluate(parameters, f.data(), jacobians);
+    std::vector<int64_t> columns;
+    frame_columns(penalty.frame, &columns);
+    add(J_frame.leftCols<kFrameTangentSize>(), f, columns);
+  }
+  return dense;
+}
+
+// H + λ D with Ceres' D = diag(H) clamped to [1e-6, 1e32].
+Eigen::MatrixXd Damped(const Eigen::MatrixXd& H, double lambda) {
+  Eigen::MatrixXd damped = H;
+  const NativeLmOptions lm;
+  for (Eigen::Index k = 0; k < H.rows(); ++k) {
+    damped(k, k) +=
+        lambda * std::clamp(H(k, k), lm.min_lm_diagonal, lm.max_lm_diagonal);
+  }
+  return damped;
+}
+
+double RelativeError(const Eigen::MatrixXd& actual,
+                     const Eigen::MatrixXd& expected) {
+  return (actual - expected).norm() / expected.norm();
+}
+
+class NativeSolverSystem : public ::testing::TestWithParam<bool> {};
+
+// Central or penalised, and the initial radius 1/λ (1e12: nearly
+// Gauss-Newton).
+class NativeSolverVsCeres
+    : public ::testing::TestWithParam<std::tuple<bool, double>> {};
+
+TEST_P(NativeSolverSystem, ReducedSystemIsSchurComplementOfDense) {
+  NativeSolver solver(MakeData(GetParam()), ImagePointers(Tiny()),
+                      PhotometricOptions(), kMinInvDist);
+  EXPECT_EQ(
+      solver.num_frame_blocks(),
+      static_cast<int64_t>(solver.frames().size()) - (GetParam() ? 1 : 0));
+  solver.Linearize();
+  const double lambda = 1e-4;
+  solver.Reduce(lambda);
+  const DenseNormalEquations dense = BuildDense(solver);
+  const int64_t nf = dense.num_frame_columns;
+  const int64_t np = dense.H.rows() - nf;
+  ASSERT_GT(np, 100);
+  const Eigen::MatrixXd N = Damped(dense.H, lambda);
+  // The points' block of N is diagonal: each point is one unknown.
+  const Eigen::VectorXd inv_C =
+      N.bottomRightCorner(np, np).diagonal().cwiseInverse();
+  const Eigen::MatrixXd B = N.topRightCorner(nf, np);
+  const Eigen::MatrixXd S =
+      N.topLeftCorner(nf, nf) - B * inv_C.asDiagonal() * B.transpose();
+  const Eigen::VectorXd b =
+      -dense.g.head(nf) + B * inv_C.asDiagonal() * dense.g.tail(np);
+
+  const Eigen::MatrixXd S_native =
+      Eigen::MatrixXd(solver.reduced_matrix()).selfadjointView<Eigen::Lower>();
+  const double matrix_error = RelativeError(S_native, S);
+  const double rhs_error = RelativeError(solver.reduced_rhs(), b);
+  RecordProperty("matrix_rel_error", Scientific(matrix_error));
+  RecordProperty("rhs_rel_error", Scientific(rhs_error));
+  EXPECT_LT(matrix_error, kSystemRelTol);
+  EXPECT_LT(rhs_error, kSystemRelTol);
+}
+
+TEST_P(NativeSolverSystem, StepEqualsDenseDampedSolve) {
+  NativeSolver solver(MakeData(GetParam()), ImagePointers(Tiny()),
+                      PhotometricOptions(), kMinInvDist);
+  solver.Linearize();
+  const double lambda = 1e-4;
+  Eigen::VectorXd frame_step, point_step;
+  ASSERT_TRUE(solver.ComputeStep(lambda, &frame_step, &point_step));
+  const DenseNormalEquations dense = BuildDense(solver);
+  const Eigen::VectorXd step = Damped(dense.H, lambda).ldlt().solve(-dense.g);
+  const int64_t nf = dense.num_frame_columns;
+  const double frame_error = RelativeError(frame_step, step.head(nf));
+  const double point_error =
+      RelativeError(point_step, step.tail(step.size() - nf));
+  RecordProperty("frame_step_rel_error", Scientific(frame_error));
+  RecordProperty("point_step_rel_error", Scientific(point_error));
+  EXPECT_LT(frame_error, kStepRelTol);
+  EXPECT_LT(point_error, kStepRelTol);
+}
+
+// Native and Ceres LM (line search off) from the same start: the same
+// accepted and rejected steps, first-iteration and final costs; with
+// `well_conditioned`, the same radii, step norms and lambdas too (with a free
+// gauge barely damped, steps along it are determined by round-off only, and
+// the costs still agree).
+void ExpectSameSolve(PhotometricProblemData data, double min_inv_dist,
+                     const PhotometricSolveOptions& options,
+                     bool well_conditioned) {
+  PhotometricProblem ceres_problem(data, ImagePointers(Tiny()),
+                                   PhotometricOptions(), min_inv_dist);
+  NativeSolver native(std::move(data), ImagePointers(Tiny()),
+                      PhotometricOptions(), min_inv_dist);
+  ASSERT_FALSE(options.line_search);
+  const PhotometricSolveSummary expected = ceres_problem.Solve(options);
+  const PhotometricSolveSummary actual = native.Solve(options);
+  ASSERT_TRUE(expected.IsSolutionUsable()) << expected.message;
+  ASSERT_TRUE(actual.IsSolutionUsable()) << actual.message;
+  ASSERT_GE(expected.iterations.size(), 2u);
+  ASSERT_GE(actual.iterations.size(), 2u);
+  std::string costs;
+  for (size_t k = 0;
+       k < std::max(expected.iterations.size(), actual.iterations.size());
+       ++k) {
+    auto cost = [k](const PhotometricSolveSummary& summary) {
+      return k < summary.iterations.size()
+                 ? Scientific(summary.iterations[k].candidate_cost)
+                 : std::string("-");
+    };
+    costs += cost(expected) + "/" + cost(actual) + " ";
+  }
+  ::testing::Test::RecordProperty("ceres_native_candidate_costs", costs);
+  EXPECT_EQ(actual.termination_type, expected.termination_type);
+  EXPECT_NEAR(actual.initial_photometric_cost,
+              expected.initial_photometric_cost,
+              kCostRelTol * expected.initial_photometric_cost);
+  EXPECT_NEAR(actual.iterations[0].cost, expected.iterations[0].cost,
+              kCostRelTol * expected.iterations[0].cost);
+  const double first = expected.iterations[1].candidate_cost;
+  const double first_error =
+      std::abs(actual.iterations[1].candidate_cost - first) / first;
+  ::testing::Test::RecordProperty("first_iteration_cost_rel_error",
+                                  Scientific(first_error));
+  EXPECT_LT(first_error, kFirstIterationRelTol);
+  const double final_cost = expected.iterations.back().cost;
+  const double final_error =
+      std::abs(actual.iterations.back().cost - final_cost) / final_cost;
+  ::testing::Test::RecordProperty("final_cost_rel_error",
+                                  Scientific(final_error));
+  EXPECT_LT(final_error, kFinalCostRelTol);
+  EXPECT_NEAR(actual.final_photometric_cost + actual.final_penalty_cost,
+              actual.iterations.back().cost,
+              kCostRelTol * actual.iterations.back().cost);
+  auto accepted = [](const PhotometricSolveSummary& summary) {
+    std::string flags;
+    for (size_t k = 1; k < summary.iterations.size(); ++k) {
+      flags += summary.iterations[k].successful ? "+" : "-";
+    }
+    return flags;
+  };
+  ::testing::Test::RecordProperty("ceres_steps_accepted", accepted(expected));
+  EXPECT_EQ(accepted(actual), accepted(expected));
+  EXPECT_EQ(actual.num_successful_iterations,
+            expected.num_successful_iterations);
+  for (size_t k = 1;
+       k < std::min<size_t>(kComparedIterations, expected.iterations.size());
+       ++k) {
+    ASSERT_LT(k, actual.iterations.size());
+    const PhotometricIterationRecord& e = expected.iterations[k];
+    const PhotometricIterationRecord& a = actual.iterations[k];
+    EXPECT_EQ(a.successful, e.successful) << "iteration " << k;
+    if (!well_conditioned) continue;
+    EXPECT_NEAR(a.trust_region_radius, e.trust_region_radius,
+                kRadiusRelTol * e.trust_region_radius)
+        << "iteration " << k;
+    EXPECT_NEAR(a.step_norm, e.step_norm, kStepRelTol * e.step_norm)
+        << "iteration " << k;
+  }
+  if (!well_conditioned) return;
+  EXPECT_NEAR(actual.last_successful_lambda, expected.last_successful_lambda,
+              kLambdaRelTol * expected.last_successful_lambda);
+  EXPECT_NEAR(actual.min_successful_lambda, expected.min_successful_lambda,
+              kLambdaRelTol * expected.min_successful_lambda);
+}
+
+TEST_P(NativeSolverVsCeres, SolveMatchesCeresPath) {
+  const bool penalised = std::get<0>(GetParam());
+  PhotometricSolveOptions options;
+  options.line_search = false;
+  options.initial_trust_region_radius = std::get<1>(GetParam());
+  ExpectSameSolve(MakeData(penalised), kMinInvDist, options,
+                  penalised || options.initial_trust_region_radius <= 1e4);
+}
+
+// The local update's solve (suppl. B): stop after 2 successful steps.
+TEST(NativeSolver, StopsAfterMaxSuccessfulIterationsAsCeres) {
+  PhotometricSolveOptions options;
+  options.line_search = false;
+  options.max_successful_iterations = 2;
+  ExpectSameSolve(MakeData(true), kMinInvDist, options, true);
+}
+
+// A lower bound above many inverse distances: raised at the start, and
+// steps below it clipped, as Ceres clips them.
+TEST(NativeSolver, ClipsInverseDistancesAsCeres) {
+  PhotometricProblemData data = MakeData(true);
+  std::vector<double> sorted = data.inv_dist;
+  std::sort(sorted.begin(), sorted.end());
+  const double min_inv_dist = sorted[sorted.size() / 3];
+  PhotometricSolveOptions options;
+  options.line_search = false;
+  ExpectSameSolve(std::move(data), min_inv_dist, options, true);
+}
+
+// Issue 12: thread counts change the sums' order only. Compared over five
+// LM iterations: on this problem the runs with 1 and 3 threads and those
+// with 2 and 4 part from iteration 6 on (candidate costs 8e-10 apart
+// relative, the same pattern pixels valid) and end 2e-6 apart after ten;
+// with frame 1 or 3 constant instead of frame 0, ten iterations agree to
+// 1e-13.
+TEST(NativeSolver, ThreadCountsGiveTheSamePoses) {
+  PhotometricSolveOptions options;
+  options.line_search = false;
+  options.max_iterations = 5;
+  std::vector<FrameParameters> frames_one_thread;
+  std::vector<double> inv_dist_one_thread;
+  for (int num_threads : {1, 2, 3, 4}) {
+    NativeSolver solver(MakeData(true), ImagePointers(Tiny()),
+                        PhotometricOptions(), kMinInvDist);
+    options.num_threads = num_threads;
+    const PhotometricSolveSummary summary = solver.Solve(options);
+    ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+    if (frames_one_thread.empty()) {
+      frames_one_thread = solver.frames();
+      inv_dist_one_thread = solver.inv_dist();
+      continue;
+    }
+    double max_difference = 0.0;
+    for (size_t i = 0; i < frames_one_thread.size(); ++i) {
+      for (int k = 0; k < kFrameAmbientSize; ++k) {
+        max_difference =
+            std::max(max_difference,
+                     std::abs(solver.frames()[i][k] - frames_one_thread[i][k]));
+      }
+    }
+    RecordProperty("max_pose_difference_" + std::to_string(num_threads),
+                   Scientific(max_difference));
+    EXPECT_LT(max_difference, kThreadPoseTol) << num_threads << " threads";
+    double max_inv_dist_rel = 0.0;
+    for (size_t q = 0; q < inv_dist_one_thread.size(); ++q) {
+      max_inv_dist_rel =
+          std::max(max_inv_dist_rel,
+                   std::abs(solver.inv_dist()[q] - inv_dist_one_thread[q]) /
+                       inv_dist_one_thread[q]);
+    }
+    EXPECT_LT(max_inv_dist_rel, kThreadPoseTol) << num_threads << " threads";
+  }
+}
+
+// The local update's pattern: the structure is built once, each Solve
+// starts from the state the last one left, with its own initial radius.
+TEST(NativeSolver, RepeatedSolvesMatchCeres) {
+  PhotometricProblemData data = MakeData(true);
+  PhotometricProblem ceres_problem(data, ImagePointers(Tiny()),
+                                   PhotometricOptions(), kMinInvDist);
+  NativeSolver native(std::move(data), ImagePointers(Tiny()),
+                      PhotometricOptions(), kMinInvDist);
+  PhotometricSolveOptions options;
+  options.line_search = false;
+  options.max_iterations = 10;
+  options.max_successful_iterations = 2;
+  for (int solve = 0; solve < 3; ++solve) {
+    const PhotometricSolveSummary expected = ceres_problem.Solve(options);
+    const PhotometricSolveSummary actual = native.Solve(options);
+    ASSERT_EQ(actual.iterations.size(), expected.iterations.size());
+    for (size_t k = 0; k < expected.iterations.size(); ++k) {
+      EXPECT_NEAR(actual.iterations[k].candidate_cost,
+                  expected.iterations[k].candidate_cost,
+                  kFirstIterationRelTol * expected.iterations[k].candidate_cost)
+          << "solve " << solve << " iteration " << k;
+    }
+    options.initial_trust_region_radius =
+        1.0 / std::min(1e-4, actual.min_successful_lambda);
+  }
+}
+
+TEST(NativeLmOptions, CheckNamesTheRejectedField) {
+  std::string why;
+  EXPECT_TRUE(NativeLmOptions().Check(&why)) << why;
+  NativeLmOptions options;
+  options.min_lm_diagonal = 0.0;
+  EXPECT_TRUE(test_support::CheckRejects(options, "min_lm_diagonal", 0.0));
+  options = NativeLmOptions();
+  options.max_lm_diagonal = 1e-7;
+  EXPECT_TRUE(test_support::CheckRejects(options, "max_lm_diagonal"));
+  options = NativeLmOptions();
+  options.min_relative_decrease = -1.0;
+  EXPECT_TRUE(
+      test_support::CheckRejects(options, "min_relative_decrease", -1.0));
+  options = NativeLmOptions();
+  options.max_num_consecutive_invalid_steps = 0;
+  EXPECT_TRUE(test_support::CheckRejects(
+      options, "max_num_consecutive_invalid_steps", 0));
+}
+
+TEST(NativeSolver, RejectsInconsistentDataAndOptions) {
+  PhotometricProblemData data = MakeData(false);
+  data.observations[3].host = data.observations[3].target;
+  EXPECT_THROW(NativeSolver(data, ImagePointers(Tiny()), PhotometricOptions(),
+                            kMinInvDist),
+               std::invalid_argument);
+  EXPECT_THROW(NativeSolver(MakeData(false), ImagePointers(Tiny()),
+                            PhotometricOptions(), 0.0),
+               std::invalid_argument);
+  NativeLmOptions lm_options;
+  lm_options.min_trust_region_radius = 0.0;
+  EXPECT_THROW(NativeSolver(MakeData(false), ImagePointers(Tiny()),
+                            PhotometricOptions(), kMinInvDist, lm_options),
+               std::invalid_argument);
+  NativeSolver solver(MakeData(false), ImagePointers(Tiny()),
+                      PhotometricOptions(), kMinInvDist);
+  PhotometricSolveOptions options;
+  options.max_iterations = 0;
+  EXPECT_THROW(solver.Solve(options), std::invalid_argument);
+}
+
+INSTANTIATE_TEST_SUITE_P(CentralAndPenalised, NativeSolverSystem,
+                         ::testing::Bool());
+INSTANTIATE_TEST_SUITE_P(CentralAndPenalised, NativeSolverVsCeres,
+                         ::testing::Combine(::testing::Bool(),
+                                            ::testing::Values(1e4, 1e12)));
+
+}  // namespace
+}  // namespace dpba
