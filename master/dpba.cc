@@ -7,9 +7,7 @@
 
 #include <spdlog/spdlog.h>
 
-#include "common/map/map_io.h"
 #include "common/photometric/map_problem.h"
-#include "common/util/error.h"
 #include "common/util/file_util.h"
 #include "common/util/options.h"
 #include "common/util/timer.h"

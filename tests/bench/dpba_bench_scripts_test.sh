@@ -11,15 +11,7 @@ work=$2
 root=$(cd "$(dirname "$0")/../.." && pwd)
 export DPBA_BIN_DIR=$bin
 
-failures=0
-check() {  # check NAME CONDITION...
-  local name=$1
-  shift
-  if ! "$@"; then
-    echo "FAIL: $name" >&2
-    failures=$((failures + 1))
-  fi
-}
+source "$root/tests/support/checks.sh"
 
 rm -rf "$work"
 mkdir -p "$work"
@@ -59,5 +51,4 @@ for r in rows[1:]:
     assert 0.0 < float(r["ate_over_pgo"]) < 10.0, r
 PY
 
-echo "dpba_bench_scripts_test: $failures failed"
-[ "$failures" -eq 0 ]
+finish_checks dpba_bench_scripts_test

@@ -11,19 +11,7 @@ work=$2
 here=$(cd "$(dirname "$0")" && pwd)
 source "$here/../../deploy/mpi_env.sh"
 
-failures=0
-passes=0
-check() {  # check NAME CONDITION...
-  local name=$1
-  shift
-  if "$@"; then
-    passes=$((passes + 1))
-  else
-    echo "FAIL: $name" >&2
-    failures=$((failures + 1))
-  fi
-}
-contains() { grep -q -- "$2" "$1"; }
+source "$here/../support/checks.sh"
 # run_master NAME FAULT: 4 ranks on config.yaml with DPBA_INJECT_FAULT=FAULT;
 # sets `code` (124: it hung) and `seconds`.
 run_master() {
@@ -79,5 +67,4 @@ run_master good_again ""
 check "a run after the faults exits 0 (got $code)" test "$code" -eq 0
 check "a run after the faults leaves no staging folder" test ! -e "$work/out/.running"
 
-echo "dpba_faults_test: $passes passed, $failures failed"
-[ "$failures" -eq 0 ]
+finish_checks dpba_faults_test

@@ -8,24 +8,12 @@ work=$2
 here=$(cd "$(dirname "$0")" && pwd)
 source "$here/../../deploy/mpi_env.sh"
 
-failures=0
-passes=0
-check() {  # check NAME CONDITION...
-  local name=$1
-  shift
-  if "$@"; then
-    passes=$((passes + 1))
-  else
-    echo "FAIL: $name" >&2
-    failures=$((failures + 1))
-  fi
-}
+source "$here/../support/checks.sh"
 run_master() {  # run_master NP CONFIG LOG [ARGS...] -> exit code of mpirun
   local np=$1 config=$2 log=$3
   shift 3
   timeout 120 mpirun -np "$np" --oversubscribe "$bin/dpba_master" "$config" "$@" >"$log.out" 2>"$log.err"
 }
-contains() { grep -q -- "$2" "$1"; }
 
 rm -rf "$work"
 mkdir -p "$work"
@@ -233,5 +221,4 @@ printf 'map: bad_map\noutput: o_bad\n' >"$work/bad_map.yaml"
 expect_failure "unknown_host_np3" 3 "$work/bad_map.yaml" "points.csv:3" "host"
 check "failed run writes no metrics" test ! -e "$work/o_bad/metrics.json"
 
-echo "$passes passed, $failures failed"
-test "$failures" -eq 0
+finish_checks dpba_master_test
