@@ -7,10 +7,11 @@ add_library(dpba_test_support STATIC
   support/cameras.cc
   support/check_message.cc
   support/photometric_test_scene.cc
+  support/random_gauge.cc
   support/sphere_scene.cc
   support/temp_dir.cc
   support/tiny_scene.cc)
-target_link_libraries(dpba_test_support PUBLIC dpba_synth_lib GTest::gtest)
+target_link_libraries(dpba_test_support PUBLIC dpba_synth_lib dpba_partition GTest::gtest)
 
 # tests/proto/: sample values of what the messages carry, and field by
 # field expectations on them.

@@ -18,9 +18,13 @@
 #include "common/photometric/map_problem.h"
 #include "common/photometric/photometric_problem.h"
 #include "common/photometric/photometric_residual.h"
+#include "tests/support/random_gauge.h"
 
 namespace dpba {
 namespace {
+
+using test_support::RandomGauge;
+using test_support::RandomVector;
 
 // A minimum against a perturbation of it: the same sums in double
 // precision, so only their rounding separates equal values.
@@ -41,11 +45,6 @@ Vec3 Translation(const FrameParameters& frame) {
   return CamFromWorld(frame).translation;
 }
 
-Vec3 RandomVector(double sigma, std::mt19937* rng) {
-  std::normal_distribution<double> normal(0.0, sigma);
-  return Vec3(normal(*rng), normal(*rng), normal(*rng));
-}
-
 FrameParameters RandomFrame(std::mt19937* rng) {
   std::normal_distribution<double> normal(0.0, 1.0);
   return ToFrameParameters(
@@ -63,17 +62,6 @@ FrameParameters Perturb(const FrameParameters& frame, double rotation_rad,
       SE3(ExpSO3(RandomVector(rotation_rad, rng)) * pose.rotation,
           pose.translation + RandomVector(translation, rng)),
       frame[7] + a * normal(*rng), frame[8] + b * normal(*rng));
-}
-
-Gauge RandomGauge(std::mt19937* rng) {
-  std::uniform_real_distribution<double> log_scale(-0.7, 0.7);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  Gauge gauge;
-  gauge.R_tilde = ExpSO3(RandomVector(0.5, rng)).toRotationMatrix();
-  gauge.t_tilde = RandomVector(1.0, rng);
-  gauge.s_tilde = std::exp(log_scale(*rng));
-  gauge.a_tilde = 0.2 * normal(*rng);
-  return gauge;
 }
 
 TEST(ConsensusOptions, DefaultsAreTable4) {

@@ -20,12 +20,15 @@
 #include "common/photometric/photometric_problem.h"
 #include "common/photometric/photometric_residual.h"
 #include "tests/support/check_message.h"
+#include "tests/support/random_gauge.h"
 #include "tests/support/tiny_scene.h"
 
 namespace dpba {
 namespace {
 
 using test_support::CheckRejects;
+using test_support::RandomGauge;
+using test_support::RandomVector;
 using test_support::TinyScene;
 
 constexpr int kNumClusters = 3;
@@ -50,25 +53,6 @@ void ExpectFrameNear(const FrameParameters& actual,
   for (size_t c = 0; c < actual.size(); ++c) {
     EXPECT_NEAR(actual[c], expected[c], tol) << "coordinate " << c;
   }
-}
-
-Vec3 RandomVector(double sigma, std::mt19937* rng) {
-  std::normal_distribution<double> normal(0.0, sigma);
-  const double x = normal(*rng);
-  const double y = normal(*rng);
-  const double z = normal(*rng);
-  return Vec3(x, y, z);
-}
-
-Gauge RandomGauge(std::mt19937* rng) {
-  std::uniform_real_distribution<double> log_scale(-0.7, 0.7);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  Gauge gauge;
-  gauge.R_tilde = ExpSO3(RandomVector(0.5, rng)).toRotationMatrix();
-  gauge.t_tilde = RandomVector(1.0, rng);
-  gauge.s_tilde = std::exp(log_scale(*rng));
-  gauge.a_tilde = 0.2 * normal(*rng);
-  return gauge;
 }
 
 // Every frame rotated by ~rotation_rad and moved by ~10 rotation_rad.
