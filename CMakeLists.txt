@@ -19,6 +19,9 @@ find_package(cereal REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(GTest REQUIRED)
+# CHOLMOD (SuiteSparse), one of the native solver's factorisations.
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
 
 # Real data beside the project (EuRoC, evo references); tests skip without it.
 set(DPBA_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH

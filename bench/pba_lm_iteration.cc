@@ -1,15 +1,18 @@
 // Time and memory of the central pba problem (eq. 1) per LM iteration and
-// observation: builds the problem of a generated (or read) map, runs a fixed
-// number of single-threaded LM iterations with the analytic Jacobians, then
-// the same problem with a trivial reference residual (Ceres' own share of an
-// iteration, measured in the same run as the figure to compare it with),
-// then a subset of the map with analytic and autodiff Jacobians for their
-// ratio, and times the analytic cost functions alone over the whole map
-// (the residual's share of an iteration).
-// Writes one JSON object to stdout.
+// observation: builds the problem of a generated (or read) map and runs a
+// fixed number of LM iterations with the analytic Jacobians, first on the
+// native solver (1 thread, then --threads, then 1 thread factoring with
+// CHOLMOD instead of Eigen), then on the Ceres path (1 thread), then the Ceres
+// path with a trivial reference residual (Ceres' own share of an iteration,
+// measured in the same run as the figures to compare it with), then a subset of
+// the map with analytic and autodiff Jacobians on the Ceres path for their
+// ratio, and times the analytic cost functions alone over the whole map (the
+// residual's share of an iteration). Each solver's peak RSS counts from the
+// same base (map and images loaded). Writes one JSON object to stdout.
 //
 // Usage: dpba_bench_pba [--preset tiny|small|euroc] [--seed S] [--map DIR]
 //                       [--iterations N] [--autodiff_observations M]
+//                       [--threads T]
 //                       [--linear_solver sparse_schur|iterative_schur]
 //                       [--sparse_library eigen|suite_sparse]
 // Exit codes: 0 success, 1 an unreadable map or a failed LM run, 2 bad
@@ -57,6 +60,7 @@ struct BenchOptions {
   std::string map_directory;  // read instead of generating when set
   int iterations = 5;
   int64_t autodiff_observations = 300000;
+  int threads = 2;  // the native solver's second run
   LinearSolver linear_solver = LinearSolver::kSparseSchur;
   SparseLibrary sparse_library = SparseLibrary::kEigen;
 };
@@ -137,7 +141,10 @@ CostFunctionFigures TimeCostFunctions(const PhotometricProblemData& data,
 struct LmFigures {
   int64_t observations = 0;
   int iterations = 0;
+  int threads = 1;
   double build_seconds = 0.0;
+  // The native solver's structure, once per problem (in build_seconds).
+  double structure_seconds = 0.0;
   // Heap allocated by building the problem: Ceres' parameter and residual
   // blocks, the cost functions and the targets (the data is moved in).
   int64_t build_heap_bytes = 0;
@@ -149,6 +156,17 @@ struct LmFigures {
   double cpu_us_per_observation_iteration = 0.0;  // the same in CPU time
   double evaluation_us = 0.0;
   double linear_solver_us = 0.0;
+  // The native solver's split of an iteration: Jacobian evaluation with the
+  // accumulation of the normal equations, the points' elimination, the
+  // reduced camera system's factorisation and solve, back-substitution,
+  // the cost-only evaluation of the step.
+  double linearize_us = 0.0;
+  double schur_us = 0.0;
+  double factorization_us = 0.0;
+  double back_substitution_us = 0.0;
+  double step_evaluation_us = 0.0;
+  // Peak RSS over the bench's base while this solver ran, per observation.
+  double peak_rss_over_base_per_observation = 0.0;
   // Per observation and evaluation, and evaluations per iteration.
   double residual_evaluation_us = 0.0;
   double jacobian_evaluation_us = 0.0;
@@ -206,30 +224,43 @@ class ReferenceCostFunction final
 // from the optimum of the linear problem.
 constexpr double kReferenceTrustRegionRadius = 1e-6;
 
-// make_cost: the reference residual in place of the photometric one.
+// Which solver a run uses, on how many threads, with which factorisation.
+struct SolverChoice {
+  PhotometricSolver solver = PhotometricSolver::kNative;
+  int threads = 1;
+  SparseLibrary library = SparseLibrary::kEigen;
+};
+
+// make_cost: the reference residual in place of the photometric one (Ceres
+// path). base_rss: the RSS the peak is taken over (the peak is reset here).
 LmFigures RunLm(PhotometricProblemData data,
                 const std::vector<const Image*>& images,
-                PhotometricJacobians jacobians, const BenchOptions& options,
+                PhotometricJacobians jacobians, const SolverChoice& choice,
+                const BenchOptions& options, int64_t base_rss,
                 const PhotometricCostFactory& make_cost = {}) {
+  malloc_trim(0);
+  ResetPeakRss();
   PhotometricOptions photometric;
   photometric.jacobians = jacobians;
   LmFigures figures;
   figures.observations = static_cast<int64_t>(data.observations.size());
+  figures.threads = choice.threads;
   const auto start = std::chrono::steady_clock::now();
   const int64_t heap_before = HeapBytesInUse();
   PhotometricProblem problem(std::move(data), images, photometric,
-                             PbaOptions().min_inv_dist, make_cost);
+                             PbaOptions().min_inv_dist, choice.solver,
+                             make_cost);
   figures.build_heap_bytes = HeapBytesInUse() - heap_before;
-  figures.build_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-          .count();
+  figures.build_seconds = SecondsSince(start);
+  figures.structure_seconds = problem.structure_seconds();
   PhotometricSolveOptions solve;
+  solve.num_threads = choice.threads;
   solve.max_iterations = options.iterations;
   solve.function_tolerance = 0.0;
   solve.gradient_tolerance = 0.0;
   solve.parameter_tolerance = 0.0;
   solve.linear_solver = options.linear_solver;
-  solve.sparse_library = options.sparse_library;
+  solve.sparse_library = choice.library;
   solve.count_invalid_pixels = false;
   if (make_cost)
     solve.initial_trust_region_radius = kReferenceTrustRegionRadius;
@@ -272,28 +303,52 @@ LmFigures RunLm(PhotometricProblemData data,
       figures.iterations;
   figures.evaluation_us = (summary.evaluation_seconds - initial_seconds) * per;
   figures.linear_solver_us = summary.linear_solver_seconds * per;
+  // Iteration 0 evaluates with Jacobians only (the native solver: one
+  // linearisation); the residual-only evaluations are the steps'.
+  figures.step_evaluation_us = residual_seconds * per;
+  figures.linearize_us = figures.evaluation_us - figures.step_evaluation_us;
+  figures.schur_us = summary.schur_seconds * per;
+  figures.factorization_us = summary.factorization_seconds * per;
+  figures.back_substitution_us = summary.back_substitution_seconds * per;
+  figures.peak_rss_over_base_per_observation =
+      static_cast<double>(PeakRssBytes() - base_rss) / n;
   figures.initial_cost = summary.initial_photometric_cost;
   figures.final_cost = summary.final_photometric_cost;
+  std::fprintf(stderr,
+               "dpba_bench_pba: %s solver, %d thread(s), %s: %d iterations "
+               "of %lld observations in %.1f s\n",
+               ToString(choice.solver).c_str(), choice.threads,
+               ToString(choice.library).c_str(), figures.iterations,
+               static_cast<long long>(figures.observations),
+               SecondsSince(start));
   return figures;
 }
 
 void PrintLm(const char* name, const LmFigures& f, bool last) {
   std::printf(
       "  \"%s\": {\"observations\": %lld, \"iterations\": %d, "
-      "\"build_seconds\": %.2f, \"preprocess_seconds\": %.2f, "
+      "\"threads\": %d, \"build_seconds\": %.2f, "
+      "\"structure_seconds\": %.2f, \"preprocess_seconds\": %.2f, "
       "\"initial_evaluation_us\": %.3f, "
       "\"us_per_observation_iteration\": %.3f, "
       "\"cpu_us_per_observation_iteration\": %.3f, \"evaluation_us\": %.3f, "
       "\"linear_solver_us\": %.3f, \"residual_evaluation_us\": %.3f, "
       "\"jacobian_evaluation_us\": %.3f, "
       "\"residual_evaluations_per_iteration\": %.2f, "
+      "\"linearize_us\": %.3f, \"schur_us\": %.3f, "
+      "\"factorization_us\": %.3f, \"back_substitution_us\": %.3f, "
+      "\"step_evaluation_us\": %.3f, "
+      "\"peak_rss_over_base_per_observation\": %.0f, "
       "\"initial_cost\": %.6e, \"final_cost\": %.6e}%s\n",
-      name, static_cast<long long>(f.observations), f.iterations,
-      f.build_seconds, f.preprocess_seconds, f.initial_evaluation_us,
-      f.us_per_observation_iteration, f.cpu_us_per_observation_iteration,
-      f.evaluation_us, f.linear_solver_us, f.residual_evaluation_us,
-      f.jacobian_evaluation_us, f.residual_evaluations_per_iteration,
-      f.initial_cost, f.final_cost, last ? "" : ",");
+      name, static_cast<long long>(f.observations), f.iterations, f.threads,
+      f.build_seconds, f.structure_seconds, f.preprocess_seconds,
+      f.initial_evaluation_us, f.us_per_observation_iteration,
+      f.cpu_us_per_observation_iteration, f.evaluation_us, f.linear_solver_us,
+      f.residual_evaluation_us, f.jacobian_evaluation_us,
+      f.residual_evaluations_per_iteration, f.linearize_us, f.schur_us,
+      f.factorization_us, f.back_substitution_us, f.step_evaluation_us,
+      f.peak_rss_over_base_per_observation, f.initial_cost, f.final_cost,
+      last ? "" : ",");
 }
 
 int Run(const BenchOptions& options) {
@@ -333,7 +388,7 @@ int Run(const BenchOptions& options) {
   }
 
   // Memory of the central problem from here on: map, images and problem.
-  ResetPeakRss();
+  malloc_trim(0);
   const int64_t base_rss = CurrentRssBytes();
   PhotometricProblemData data = MakeCentralProblemData(map, images);
   const auto num_observations = static_cast<int64_t>(data.observations.size());
@@ -342,9 +397,25 @@ int Run(const BenchOptions& options) {
           (sizeof(HostPatch) + sizeof(double) + sizeof(int64_t)) +
       data.observations.size() * sizeof(PhotometricObservation) +
       data.frames.size() * sizeof(FrameParameters));
-  const LmFigures full = RunLm(std::move(data), image_pointers,
-                               PhotometricJacobians::kAnalytic, options);
-  const int64_t peak_rss = PeakRssBytes();
+  const SolverChoice ceres{PhotometricSolver::kCeres, 1,
+                           options.sparse_library};
+  const LmFigures native =
+      RunLm(std::move(data), image_pointers, PhotometricJacobians::kAnalytic,
+            {PhotometricSolver::kNative, 1, SparseLibrary::kEigen}, options,
+            base_rss);
+  const LmFigures native_threads = RunLm(
+      MakeCentralProblemData(map, images), image_pointers,
+      PhotometricJacobians::kAnalytic,
+      {PhotometricSolver::kNative, options.threads, SparseLibrary::kEigen},
+      options, base_rss);
+  const LmFigures native_suite_sparse =
+      RunLm(MakeCentralProblemData(map, images), image_pointers,
+            PhotometricJacobians::kAnalytic,
+            {PhotometricSolver::kNative, 1, SparseLibrary::kSuiteSparse},
+            options, base_rss);
+  const LmFigures full =
+      RunLm(MakeCentralProblemData(map, images), image_pointers,
+            PhotometricJacobians::kAnalytic, ceres, options, base_rss);
   data = MakeCentralProblemData(map, images);
   std::vector<ReferenceCostFunction::Coefficients> reference_table(256);
   std::mt19937 rng(1);
@@ -353,8 +424,8 @@ int Run(const BenchOptions& options) {
     for (double& c : coefficients) c = coefficient(rng);
   }
   const LmFigures reference = RunLm(
-      data, image_pointers, PhotometricJacobians::kAnalytic, options,
-      [&reference_table](const PhotometricObservation& observation) {
+      data, image_pointers, PhotometricJacobians::kAnalytic, ceres, options,
+      base_rss, [&reference_table](const PhotometricObservation& observation) {
         const auto entry =
             static_cast<size_t>(observation.point * 31 + observation.target) %
             reference_table.size();
@@ -372,9 +443,11 @@ int Run(const BenchOptions& options) {
   const std::vector<const Image*> subset_images(
       image_pointers.begin(), image_pointers.begin() + num_frames);
   const LmFigures subset_analytic =
-      RunLm(subset, subset_images, PhotometricJacobians::kAnalytic, options);
+      RunLm(subset, subset_images, PhotometricJacobians::kAnalytic, ceres,
+            options, base_rss);
   const LmFigures subset_autodiff =
-      RunLm(subset, subset_images, PhotometricJacobians::kAutodiff, options);
+      RunLm(subset, subset_images, PhotometricJacobians::kAutodiff, ceres,
+            options, base_rss);
   const CostFunctionFigures cost_functions =
       TimeCostFunctions(data, image_pointers);
   // The cost functions' share of an LM iteration, at the evaluation counts
@@ -394,15 +467,35 @@ int Run(const BenchOptions& options) {
       map.frames.size(), map.points.size(),
       static_cast<long long>(num_observations));
   std::printf(
-      "  \"setup_seconds\": %.1f,\n  \"threads\": 1,\n"
+      "  \"setup_seconds\": %.1f,\n"
       "  \"linear_solver\": \"%s\",\n  \"sparse_library\": \"%s\",\n",
       setup_seconds, ToString(options.linear_solver).c_str(),
       ToString(options.sparse_library).c_str());
+  PrintLm("native", native, false);
+  PrintLm("native_threads", native_threads, false);
+  PrintLm("native_suite_sparse", native_suite_sparse, false);
   PrintLm("analytic", full, false);
   PrintLm("ceres_reference", reference, false);
-  std::printf("  \"analytic_over_reference\": %.3f,\n",
-              full.us_per_observation_iteration /
-                  reference.us_per_observation_iteration);
+  // Same-run ratios: the native solver against the Ceres path and Ceres'
+  // floor, its structure against one of its iterations, its speed-up on
+  // --threads threads.
+  const double native_iteration_seconds =
+      native.us_per_observation_iteration * n * 1e-6;
+  std::printf(
+      "  \"native_over_ceres\": %.3f,\n  \"native_over_reference\": %.3f,\n"
+      "  \"native_structure_over_iteration\": %.3f,\n"
+      "  \"native_threads_speedup\": %.3f,\n"
+      "  \"native_factorization_eigen_over_suite_sparse\": %.3f,\n"
+      "  \"analytic_over_reference\": %.3f,\n",
+      native.us_per_observation_iteration / full.us_per_observation_iteration,
+      native.us_per_observation_iteration /
+          reference.us_per_observation_iteration,
+      native.structure_seconds / native_iteration_seconds,
+      native.us_per_observation_iteration /
+          native_threads.us_per_observation_iteration,
+      native.factorization_us / native_suite_sparse.factorization_us,
+      full.us_per_observation_iteration /
+          reference.us_per_observation_iteration);
   PrintLm("subset_analytic", subset_analytic, false);
   PrintLm("subset_autodiff", subset_autodiff, false);
   std::printf(
@@ -414,16 +507,25 @@ int Run(const BenchOptions& options) {
   std::printf("  \"autodiff_over_analytic\": %.2f,\n",
               subset_autodiff.us_per_observation_iteration /
                   subset_analytic.us_per_observation_iteration);
+  // Whole-process peak RSS per observation of each solver's run: the base
+  // (map, images) plus the run's peak over it.
+  const double base_per_observation = static_cast<double>(base_rss) / n;
   std::printf(
-      "  \"memory\": {\"peak_rss_bytes\": %lld, \"base_rss_bytes\": %lld, "
+      "  \"memory\": {\"base_rss_bytes\": %lld, "
+      "\"native_peak_rss_per_observation\": %.0f, "
       "\"peak_rss_per_observation\": %.0f, "
+      "\"native_problem_peak_per_observation\": %.0f, "
       "\"problem_peak_per_observation\": %.0f,\n"
       "    \"estimate_per_observation\": {\"images\": %.0f, "
-      "\"problem_data\": %.0f, \"problem_blocks_heap\": %.0f, "
-      "\"jacobian\": %.0f}}\n}\n",
-      static_cast<long long>(peak_rss), static_cast<long long>(base_rss),
-      peak_rss / n, (peak_rss - base_rss) / n, image_bytes / n, data_bytes / n,
-      full.build_heap_bytes / n, kJacobianBytesPerObservation * 1.0);
+      "\"problem_data\": %.0f, \"native_build_heap\": %.0f, "
+      "\"problem_blocks_heap\": %.0f, \"jacobian\": %.0f}}\n}\n",
+      static_cast<long long>(base_rss),
+      base_per_observation + native.peak_rss_over_base_per_observation,
+      base_per_observation + full.peak_rss_over_base_per_observation,
+      native.peak_rss_over_base_per_observation,
+      full.peak_rss_over_base_per_observation, image_bytes / n, data_bytes / n,
+      native.build_heap_bytes / n, full.build_heap_bytes / n,
+      kJacobianBytesPerObservation * 1.0);
   return 0;
 }
 
@@ -448,6 +550,10 @@ int Main(int argc, char** argv) {
   app.add_option("--autodiff_observations", options.autodiff_observations,
                  "about this many observations in the analytic vs autodiff "
                  "subset, >= 1")
+      ->capture_default_str()
+      ->check(AtLeast(1));
+  app.add_option("--threads", options.threads,
+                 "threads of the native solver's second run, >= 1")
       ->capture_default_str()
       ->check(AtLeast(1));
   AddEnumOption(&app, "--linear_solver", &options.linear_solver,

@@ -43,6 +43,14 @@ bool RunConfig::Check(std::string* why) const {
     *why = "'output' (the output directory) is required";
     return false;
   }
+  if (photometric.jacobians != PhotometricJacobians::kAnalytic &&
+      (pba.solver != PhotometricSolver::kCeres ||
+       dpba.local.solver != PhotometricSolver::kCeres)) {
+    *why = "'photometric.jacobians: " + ToString(photometric.jacobians) +
+           "' needs the Ceres solver: set 'pba.solver' and "
+           "'dpba.local.solver' to ceres";
+    return false;
+  }
   return true;
 }
 

@@ -114,6 +114,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
   settings.sparse_library = ToString(options.local.sparse_library);
   settings.max_initial_lambda = options.local.max_initial_lambda;
   settings.jacobians = ToString(photometric_options.jacobians);
+  settings.solver = ToString(options.local.solver);
   std::vector<std::vector<int64_t>> consensus_frames(num_clusters);
   for (int l = 0; l < num_clusters; ++l) {
     proto::ClusterSetup setup;

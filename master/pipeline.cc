@@ -235,7 +235,10 @@ std::vector<double> RunPbaStage(const Context& run, Map* map,
   const PhotometricSolveSummary& s = result.summary;
   stage.termination = ceres::TerminationTypeToString(s.termination_type);
   if (!s.IsSolutionUsable()) {
-    Fail(stage, "Ceres found no usable solution: " + s.message, report);
+    Fail(stage,
+         "the " + ToString(run.config.pba.solver) +
+             " solver found no usable solution: " + s.message,
+         report);
   }
   stage.message = s.message;
   const double per_iteration =
@@ -257,6 +260,11 @@ std::vector<double> RunPbaStage(const Context& run, Map* map,
       {"evaluation_s", s.evaluation_seconds},
       {"jacobian_evaluation_s", s.jacobian_evaluation_seconds},
       {"linear_solver_s", s.linear_solver_seconds},
+      {"schur_s", s.schur_seconds},
+      {"factorization_s", s.factorization_seconds},
+      {"back_substitution_s", s.back_substitution_seconds},
+      {"preprocessor_s", s.preprocessor_seconds},
+      {"structure_s", result.structure_seconds},
       {"out_of_image_pixels", static_cast<double>(s.num_out_of_image)},
       {"behind_camera_pixels", static_cast<double>(s.num_behind_camera)},
       {"inv_dist_raised_to_bound",

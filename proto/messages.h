@@ -25,7 +25,7 @@
 
 namespace dpba::proto {
 
-constexpr uint32_t kProtocolVersion = 6;
+constexpr uint32_t kProtocolVersion = 7;
 
 // MPI tags, one per message type.
 enum class Tag : int {
@@ -101,12 +101,13 @@ struct LocalSolveSettings {
   std::string sparse_library = "eigen";        // ToString(SparseLibrary)
   double max_initial_lambda = 1e-4;            // λ_max^init, > 0
   std::string jacobians = "analytic";          // ToString(PhotometricJacobians)
+  std::string solver = "native";               // ToString(PhotometricSolver)
 
   template <class Archive>
   void serialize(Archive& ar) {
     ar(max_iterations, max_successful_iterations, num_threads, min_inv_dist,
        huber_gamma, target_margin_px, linear_solver, sparse_library,
-       max_initial_lambda, jacobians);
+       max_initial_lambda, jacobians, solver);
   }
 };
 

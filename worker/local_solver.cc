@@ -141,13 +141,15 @@ std::unique_ptr<LocalCluster> BuildCluster(proto::ClusterSetup setup) {
   options.num_threads = setup.settings.num_threads;
   options.min_inv_dist = setup.settings.min_inv_dist;
   options.max_initial_lambda = setup.settings.max_initial_lambda;
-  if (!FromString(setup.settings.linear_solver, &options.linear_solver) ||
+  if (!FromString(setup.settings.solver, &options.solver) ||
+      !FromString(setup.settings.linear_solver, &options.linear_solver) ||
       !FromString(setup.settings.sparse_library, &options.sparse_library) ||
       !FromString(setup.settings.jacobians, &photometric.jacobians)) {
     throw std::invalid_argument(
-        "unknown linear solver '" + setup.settings.linear_solver +
-        "', sparse library '" + setup.settings.sparse_library +
-        "' or Jacobians '" + setup.settings.jacobians + "'");
+        "unknown solver '" + setup.settings.solver + "', linear solver '" +
+        setup.settings.linear_solver + "', sparse library '" +
+        setup.settings.sparse_library + "' or Jacobians '" +
+        setup.settings.jacobians + "'");
   }
   local->update = std::make_unique<LocalUpdate>(
       std::move(setup.problem), std::move(images), photometric, options);

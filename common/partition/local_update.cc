@@ -101,7 +101,7 @@ LocalUpdate::LocalUpdate(ClusterProblem cluster,
       owned_observations_(OwnedObservations(scope_, cluster.data)),
       photometric_options_(photometric_options),
       problem_(std::move(cluster.data), std::move(images), photometric_options,
-               options.min_inv_dist),
+               options.min_inv_dist, options.solver),
       initial_lambda_(options.max_initial_lambda) {}
 
 LocalUpdateResult LocalUpdate::Step(

@@ -32,9 +32,10 @@ struct LocalUpdateOptions {
   int max_iterations = 10;            // N_max^local: LM iterations, >= 1
   int max_successful_iterations = 2;  // N_max^local success; 0: no limit
   double max_initial_lambda = 1e-4;   // λ_max^init, > 0
-  int num_threads = 1;                // Jacobian evaluation threads, >= 1
-  LinearSolver linear_solver = LinearSolver::kSparseSchur;
-  SparseLibrary sparse_library = SparseLibrary::kEigen;  // for sparse_schur
+  int num_threads = 1;                // >= 1
+  PhotometricSolver solver = PhotometricSolver::kNative;
+  LinearSolver linear_solver = LinearSolver::kSparseSchur;  // solver kCeres
+  SparseLibrary sparse_library = SparseLibrary::kEigen;
   double min_inv_dist = 1e-6;  // 1/m, lower bound of d_q, > 0
 
   template <class Visitor>
@@ -46,10 +47,14 @@ struct LocalUpdateOptions {
       "limit)");
     v("max_initial_lambda", &max_initial_lambda,
       "largest initial LM damping lambda of a local update, > 0");
-    v("num_threads", &num_threads, "threads for the Jacobian evaluation, >= 1");
-    v("linear_solver", &linear_solver, "sparse_schur | iterative_schur");
+    v("num_threads", &num_threads, "threads of the LM solver, >= 1");
+    v("solver", &solver,
+      "native | ceres: the LM solver (ceres: the reference)");
+    v("linear_solver", &linear_solver,
+      "sparse_schur | iterative_schur: Ceres' linear solver (solver: ceres)");
     v("sparse_library", &sparse_library,
-      "eigen | suite_sparse: factors sparse_schur's reduced camera system");
+      "eigen | suite_sparse: factors the reduced camera system (Eigen's "
+      "simplicial LDLT or CHOLMOD; for ceres, with sparse_schur)");
     v("min_inv_dist", &min_inv_dist,
       "1/m, lower bound of the inverse distances, > 0");
   }

@@ -2,4 +2,6 @@
 # the whole map as a problem and the native LM solver.
 add_library(dpba_photometric STATIC frame_manifold.cc map_problem.cc
   native_solver.cc photometric_problem.cc photometric_residual.cc)
-target_link_libraries(dpba_photometric PUBLIC dpba_map Ceres::ceres)
+target_include_directories(dpba_photometric PRIVATE "${CHOLMOD_INCLUDE_DIR}")
+target_link_libraries(dpba_photometric PUBLIC dpba_map Ceres::ceres
+  PRIVATE "${CHOLMOD_LIBRARY}")

@@ -5,10 +5,12 @@
 #include <cmath>
 #include <memory>
 #include <stdexcept>
-#include <thread>
 #include <utility>
 
+#include <Eigen/CholmodSupport>
+
 #include "common/util/options.h"
+#include "common/util/parallel.h"
 #include "common/util/timer.h"
 
 namespace dpba {
@@ -19,28 +21,60 @@ using RowJacobian =
     Eigen::Matrix<double, kPatternSize, kFrameAmbientSize, Eigen::RowMajor>;
 using PenaltyJacobian = Eigen::Matrix<double, kPenaltyResiduals,
                                       kFrameAmbientSize, Eigen::RowMajor>;
-using Vec8 = Eigen::Matrix<double, kTangent, 1>;
 using PatternVector = Eigen::Matrix<double, kPatternSize, 1>;
 
-// Contiguous chunks of [0, n) for num_threads threads: at least one, and
-// none empty unless n is 0.
-size_t NumChunks(size_t n, int num_threads) {
-  return std::max<size_t>(1, std::min(n, static_cast<size_t>(num_threads)));
-}
+// Points per task of the per-point loops.
+constexpr size_t kPointGrain = 4096;
 
-// Runs body(chunk, begin, end) for the num_chunks contiguous chunks of
-// [0, n), chunk 0 on the calling thread.
-template <class Body>
-void ForEachChunk(size_t n, size_t num_chunks, const Body& body) {
-  auto run = [&](size_t chunk) {
-    body(chunk, n * chunk / num_chunks, n * (chunk + 1) / num_chunks);
-  };
-  std::vector<std::thread> workers;
-  for (size_t chunk = 1; chunk < num_chunks; ++chunk) {
-    workers.emplace_back(run, chunk);
+// The minimiser over [low, high] of the polynomial with value phi_0 and
+// slope at 0 and value phi at alpha (a quadratic), and also previous_phi
+// at previous_alpha when previous_alpha > 0 (a cubic): Ceres' line-search
+// interpolation, comparing the ends of the interval and the stationary
+// points inside it.
+double MinimizeInterpolatingPolynomial(double phi_0, double slope, double alpha,
+                                       double phi, double previous_alpha,
+                                       double previous_phi, double low,
+                                       double high) {
+  // p(t) = phi_0 + slope t + c2 t² + c3 t³.
+  double c2 = 0.0;
+  double c3 = 0.0;
+  const double r = phi - phi_0 - slope * alpha;
+  if (previous_alpha > 0.0) {
+    const double a = alpha;
+    const double b = previous_alpha;
+    const double s = previous_phi - phi_0 - slope * b;
+    const double determinant = a * a * b * b * (b - a);
+    c2 = (r * b * b * b - s * a * a * a) / determinant;
+    c3 = (s * a * a - r * b * b) / determinant;
+  } else {
+    c2 = r / (alpha * alpha);
   }
-  run(0);
-  for (std::thread& worker : workers) worker.join();
+  auto value = [&](double t) {
+    return phi_0 + t * (slope + t * (c2 + t * c3));
+  };
+  double best = low;
+  double best_value = value(low);
+  auto consider = [&](double t) {
+    if (!(t >= low && t <= high)) return;
+    const double v = value(t);
+    if (v < best_value) {
+      best = t;
+      best_value = v;
+    }
+  };
+  consider(high);
+  // Roots of p'(t) = slope + 2 c2 t + 3 c3 t².
+  if (c3 == 0.0) {
+    if (c2 != 0.0) consider(-slope / (2.0 * c2));
+  } else {
+    const double discriminant = 4.0 * c2 * c2 - 12.0 * c3 * slope;
+    if (discriminant >= 0.0) {
+      const double root = std::sqrt(discriminant);
+      consider((-2.0 * c2 + root) / (6.0 * c3));
+      consider((-2.0 * c2 - root) / (6.0 * c3));
+    }
+  }
+  return best;
 }
 
 }  // namespace
@@ -63,44 +97,59 @@ bool NativeLmOptions::Check(std::string* why) const {
                     max_num_consecutive_invalid_steps, why);
 }
 
+struct ReducedCameraFactorization::Cholmod {
+  Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> llt;
+};
+
+ReducedCameraFactorization::ReducedCameraFactorization(SparseLibrary library)
+    : library_(library) {
+  if (library_ == SparseLibrary::kSuiteSparse) {
+    cholmod_ = std::make_unique<Cholmod>();
+  }
+}
+
+ReducedCameraFactorization::~ReducedCameraFactorization() = default;
+
 void ReducedCameraFactorization::AnalyzePattern(
     const Eigen::SparseMatrix<double>& S) {
-  ldlt_.analyzePattern(S);
+  if (cholmod_) {
+    cholmod_->llt.analyzePattern(S);
+  } else {
+    ldlt_.analyzePattern(S);
+  }
 }
 
 bool ReducedCameraFactorization::Factorize(
     const Eigen::SparseMatrix<double>& S) {
+  if (cholmod_) {
+    cholmod_->llt.factorize(S);
+    return cholmod_->llt.info() == Eigen::Success;
+  }
   ldlt_.factorize(S);
   return ldlt_.info() == Eigen::Success;
 }
 
 Eigen::VectorXd ReducedCameraFactorization::Solve(
     const Eigen::VectorXd& rhs) const {
+  if (cholmod_) return cholmod_->llt.solve(rhs);
   return ldlt_.solve(rhs);
 }
 
-NativeSolver::NativeSolver(PhotometricProblemData data,
-                           std::vector<const Image*> images,
-                           const PhotometricOptions& options,
+NativeSolver::NativeSolver(PhotometricProblemData* data,
+                           const std::vector<PhotometricTarget>* targets,
                            double min_inv_dist,
                            const NativeLmOptions& lm_options)
-    : data_(std::move(data)),
-      images_(std::move(images)),
-      options_(options),
+    : data_(*data),
+      targets_(*targets),
       min_inv_dist_(min_inv_dist),
       lm_options_(lm_options) {
   const auto start = std::chrono::steady_clock::now();
   std::string why;
-  if (!options_.Check(&why)) {
-    throw std::invalid_argument("NativeSolver: PhotometricOptions: " + why);
-  }
   if (!lm_options_.Check(&why)) {
     throw std::invalid_argument("NativeSolver: NativeLmOptions: " + why);
   }
-  PreparePhotometricProblemData(&data_, images_, min_inv_dist_);
-  targets_.reserve(images_.size());
-  for (const Image* image : images_) {
-    targets_.emplace_back(&data_.camera, image, options_);
+  if (targets_.size() != data_.frames.size()) {
+    throw std::invalid_argument("NativeSolver: need one target per frame");
   }
   for (const FramePenalty& penalty : data_.penalties) {
     penalty_costs_.emplace_back(CreateFramePenaltyCostFunction(
@@ -125,26 +174,48 @@ NativeSolver::NativeSolver(PhotometricProblemData data,
     block_frames_.push_back(static_cast<int64_t>(i));
   }
 
-  // Points grouped by host (stable in point index), their observations.
+  // Each point's observations, in observation order (counting sort).
   const size_t num_all_points = data_.inv_dist.size();
-  std::vector<std::vector<int64_t>> obs_of_point(num_all_points);
-  for (size_t n = 0; n < data_.observations.size(); ++n) {
-    obs_of_point[data_.observations[n].point].push_back(
-        static_cast<int64_t>(n));
+  std::vector<int64_t> obs_begin(num_all_points + 1, 0);
+  for (const PhotometricObservation& obs : data_.observations) {
+    ++obs_begin[obs.point + 1];
   }
+  for (size_t q = 0; q < num_all_points; ++q) obs_begin[q + 1] += obs_begin[q];
+  std::vector<int64_t> obs_of_point(data_.observations.size());
+  {
+    std::vector<int64_t> next(obs_begin.begin(), obs_begin.end() - 1);
+    for (size_t n = 0; n < data_.observations.size(); ++n) {
+      obs_of_point[next[data_.observations[n].point]++] =
+          static_cast<int64_t>(n);
+    }
+  }
+  // The points in some observation, grouped by host (stable in index).
   for (size_t q = 0; q < num_all_points; ++q) {
-    if (!obs_of_point[q].empty()) points_.push_back(static_cast<int64_t>(q));
+    if (obs_begin[q + 1] > obs_begin[q]) {
+      points_.push_back(static_cast<int64_t>(q));
+    }
   }
   std::stable_sort(points_.begin(), points_.end(),
                    [this](int64_t p, int64_t q) {
                      return data_.point_hosts[p] < data_.point_hosts[q];
                    });
+
   const int64_t num_blocks = num_frame_blocks();
-  std::vector<std::vector<int64_t>> rows_of_col(num_blocks);
-  for (int64_t b = 0; b < num_blocks; ++b) rows_of_col[b].push_back(b);
+  // Block pairs (row >= column) as row * num_blocks + column; deduplicated
+  // per host group, then over all.
+  std::vector<int64_t> pairs, group_pairs;
+  for (int64_t b = 0; b < num_blocks; ++b) pairs.push_back(b * num_blocks + b);
   point_obs_begin_.push_back(0);
   point_block_begin_.push_back(0);
-  for (int64_t q : points_) {
+  for (size_t p = 0; p < points_.size(); ++p) {
+    const int64_t q = points_[p];
+    const int64_t host = data_.point_hosts[q];
+    if (p == 0 || data_.point_hosts[points_[p - 1]] != host) {
+      group_host_.push_back(host);
+      group_point_begin_.push_back(static_cast<int64_t>(p));
+      group_target_begin_.push_back(
+          static_cast<int64_t>(group_targets_.size()));
+    }
     const auto first_block = static_cast<int64_t>(point_blocks_.size());
     auto add_block = [&](int64_t frame) {
       const int64_t block = frame_block_[frame];
@@ -154,23 +225,54 @@ NativeSolver::NativeSolver(PhotometricProblemData data,
         point_blocks_.push_back(block);
       }
     };
-    add_block(data_.point_hosts[q]);
-    for (int64_t n : obs_of_point[q]) {
+    add_block(host);
+    for (int64_t k = obs_begin[q]; k < obs_begin[q + 1]; ++k) {
+      const int64_t n = obs_of_point[k];
       point_obs_.push_back(n);
       add_block(data_.observations[n].target);
+      const int64_t target_block = frame_block_[data_.observations[n].target];
+      if (target_block >= 0) group_targets_.push_back(target_block);
     }
     point_obs_begin_.push_back(static_cast<int64_t>(point_obs_.size()));
     point_block_begin_.push_back(static_cast<int64_t>(point_blocks_.size()));
-    slot_point_.resize(point_blocks_.size(),
-                       static_cast<int64_t>(point_obs_begin_.size()) - 2);
+    slot_point_.resize(point_blocks_.size(), static_cast<int64_t>(p));
     // Eliminating the point couples all its frames pairwise.
     for (auto a = point_blocks_.begin() + first_block; a != point_blocks_.end();
          ++a) {
       for (auto b = a + 1; b != point_blocks_.end(); ++b) {
-        rows_of_col[std::min(*a, *b)].push_back(std::max(*a, *b));
+        group_pairs.push_back(std::max(*a, *b) * num_blocks + std::min(*a, *b));
       }
     }
+    const bool group_ends =
+        p + 1 == points_.size() || data_.point_hosts[points_[p + 1]] != host;
+    if (!group_ends) continue;
+    std::sort(group_pairs.begin(), group_pairs.end());
+    group_pairs.erase(std::unique(group_pairs.begin(), group_pairs.end()),
+                      group_pairs.end());
+    pairs.insert(pairs.end(), group_pairs.begin(), group_pairs.end());
+    group_pairs.clear();
+    const auto targets_begin =
+        group_targets_.begin() + group_target_begin_.back();
+    std::sort(targets_begin, group_targets_.end());
+    group_targets_.erase(std::unique(targets_begin, group_targets_.end()),
+                         group_targets_.end());
   }
+  group_point_begin_.push_back(static_cast<int64_t>(points_.size()));
+  group_target_begin_.push_back(static_cast<int64_t>(group_targets_.size()));
+  std::vector<int64_t>().swap(obs_of_point);
+  std::sort(pairs.begin(), pairs.end(), [num_blocks](int64_t x, int64_t y) {
+    // By column, then row.
+    return std::make_pair(x % num_blocks, x / num_blocks) <
+           std::make_pair(y % num_blocks, y / num_blocks);
+  });
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  pair_begin_.assign(num_blocks + 1, 0);
+  for (int64_t pair : pairs) {
+    ++pair_begin_[pair % num_blocks + 1];
+    pair_rows_.push_back(pair / num_blocks);
+  }
+  for (int64_t c = 0; c < num_blocks; ++c) pair_begin_[c + 1] += pair_begin_[c];
+
   // The slots of each block, in point order.
   block_slot_begin_.assign(num_blocks + 1, 0);
   for (int64_t block : point_blocks_) ++block_slot_begin_[block + 1];
@@ -183,33 +285,34 @@ NativeSolver::NativeSolver(PhotometricProblemData data,
   for (size_t slot = 0; slot < point_blocks_.size(); ++slot) {
     block_slots_[next[point_blocks_[slot]]++] = static_cast<int64_t>(slot);
   }
-  pair_begin_.push_back(0);
-  for (std::vector<int64_t>& rows : rows_of_col) {
-    std::sort(rows.begin(), rows.end());
-    rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
-    pair_rows_.insert(pair_rows_.end(), rows.begin(), rows.end());
-    pair_begin_.push_back(static_cast<int64_t>(pair_rows_.size()));
-  }
 
   // S's pattern: per pair an 8x8 block (full on the diagonal), column-major
   // so that block column c's pairs are consecutive in every column.
   const int64_t size = kTangent * num_blocks;
   S_.resize(size, size);
-  std::vector<Eigen::Triplet<double>> pattern;
-  pattern.reserve(static_cast<size_t>(kTangent * kTangent) * pair_rows_.size());
-  for (int64_t c = 0; c < num_blocks; ++c) {
-    for (int64_t k = pair_begin_[c]; k < pair_begin_[c + 1]; ++k) {
+  {
+    std::vector<int> column_sizes(static_cast<size_t>(size));
+    for (int64_t c = 0; c < num_blocks; ++c) {
       for (int col = 0; col < kTangent; ++col) {
-        for (int row = 0; row < kTangent; ++row) {
-          pattern.emplace_back(kTangent * pair_rows_[k] + row,
-                               kTangent * c + col, 0.0);
+        column_sizes[kTangent * c + col] =
+            static_cast<int>(kTangent * (pair_begin_[c + 1] - pair_begin_[c]));
+      }
+    }
+    S_.reserve(column_sizes);
+    for (int64_t c = 0; c < num_blocks; ++c) {
+      for (int col = 0; col < kTangent; ++col) {
+        for (int64_t k = pair_begin_[c]; k < pair_begin_[c + 1]; ++k) {
+          for (int row = 0; row < kTangent; ++row) {
+            S_.insert(kTangent * pair_rows_[k] + row, kTangent * c + col) = 0.0;
+          }
         }
       }
     }
   }
-  S_.setFromTriplets(pattern.begin(), pattern.end());
   S_.makeCompressed();
-  factorization_.AnalyzePattern(S_);
+  factorization_ =
+      std::make_unique<ReducedCameraFactorization>(SparseLibrary::kEigen);
+  factorization_->AnalyzePattern(S_);
 
   H_ff_.resize(pair_rows_.size());
   g_f_.resize(size);
@@ -218,6 +321,9 @@ NativeSolver::NativeSolver(PhotometricProblemData data,
   g_p_.resize(points_.size());
   H_pp_damped_.resize(points_.size());
   H_pf_.resize(kTangent * point_blocks_.size());
+  host_sums_.resize(group_host_.size());
+  target_sums_.resize(group_targets_.size());
+  group_cost_.resize(group_host_.size());
   structure_seconds_ = SecondsSince(start);
 }
 
@@ -227,23 +333,36 @@ int64_t NativeSolver::PairIndex(int64_t row_block, int64_t col_block) const {
   return std::lower_bound(first, last, row_block) - pair_rows_.begin();
 }
 
-double NativeSolver::AccumulatePoints(size_t begin, size_t end, Mat8* H_ff,
-                                      Eigen::VectorXd* g_f) {
+double NativeSolver::AccumulateGroup(size_t g,
+                                     std::vector<int64_t>* target_entry) {
+  const int64_t host = group_host_[g];
+  const int64_t host_block = frame_block_[host];
+  HostSums& host_sums = host_sums_[g];
+  host_sums.H_host.setZero();
+  host_sums.g_host.setZero();
+  for (int64_t e = group_target_begin_[g]; e < group_target_begin_[g + 1];
+       ++e) {
+    (*target_entry)[group_targets_[e]] = e;
+    target_sums_[e].H_target.setZero();
+    target_sums_[e].H_target_host.setZero();
+    target_sums_[e].g_target.setZero();
+  }
   double cost = 0.0;
   PatternVector f, J_inv_dist;
   RowJacobian J_host, J_target;
-  for (size_t p = begin; p < end; ++p) {
+  for (int64_t p = group_point_begin_[g]; p < group_point_begin_[g + 1]; ++p) {
     const int64_t q = points_[p];
-    const int64_t host = data_.point_hosts[q];
-    const int64_t host_block = frame_block_[host];
-    const int64_t first_block = point_block_begin_[p];
-    const int64_t num_point_blocks = point_block_begin_[p + 1] - first_block;
-    auto slot_of = [&](int64_t block) {
-      return std::find(point_blocks_.begin() + first_block,
-                       point_blocks_.begin() + first_block + num_point_blocks,
-                       block) -
-             point_blocks_.begin();
+    const auto first_slot = point_blocks_.begin() + point_block_begin_[p];
+    const auto last_slot = point_blocks_.begin() + point_block_begin_[p + 1];
+    auto H_pf_of = [&](int64_t block) {
+      const auto slot =
+          std::find(first_slot, last_slot, block) - point_blocks_.begin();
+      return Eigen::Map<Vec8>(&H_pf_[kTangent * slot]);
     };
+    for (auto slot = first_slot; slot != last_slot; ++slot) {
+      Eigen::Map<Vec8>(&H_pf_[kTangent * (slot - point_blocks_.begin())])
+          .setZero();
+    }
     double H_pp = 0.0;
     double g_p = 0.0;
     for (int64_t k = point_obs_begin_[p]; k < point_obs_begin_[p + 1]; ++k) {
@@ -262,30 +381,19 @@ double NativeSolver::AccumulatePoints(size_t begin, size_t end, Mat8* H_ff,
       // Frame columns: the first 8 of 9 (FrameManifold's tangent).
       const auto J_i = J_host.leftCols<kTangent>();
       const auto J_j = J_target.leftCols<kTangent>();
-      const int64_t target_block = frame_block_[obs.target];
       if (host_block >= 0) {
-        H_ff[pair_begin_[host_block]].noalias() += J_i.transpose() * J_i;
-        g_f->segment<kTangent>(kTangent * host_block).noalias() +=
-            J_i.transpose() * f;
-        Eigen::Map<Vec8>(&H_pf_[kTangent * slot_of(host_block)]).noalias() +=
-            J_i.transpose() * J_inv_dist;
+        host_sums.H_host.noalias() += J_i.transpose() * J_i;
+        host_sums.g_host.noalias() += J_i.transpose() * f;
+        H_pf_of(host_block).noalias() += J_i.transpose() * J_inv_dist;
       }
-      if (target_block >= 0) {
-        H_ff[pair_begin_[target_block]].noalias() += J_j.transpose() * J_j;
-        g_f->segment<kTangent>(kTangent * target_block).noalias() +=
-            J_j.transpose() * f;
-        Eigen::Map<Vec8>(&H_pf_[kTangent * slot_of(target_block)]).noalias() +=
-            J_j.transpose() * J_inv_dist;
-      }
-      if (host_block >= 0 && target_block >= 0) {
-        // Lower block (row >= column).
-        if (target_block > host_block) {
-          H_ff[PairIndex(target_block, host_block)].noalias() +=
-              J_j.transpose() * J_i;
-        } else {
-          H_ff[PairIndex(host_block, target_block)].noalias() +=
-              J_i.transpose() * J_j;
-        }
+      const int64_t target_block = frame_block_[obs.target];
+      if (target_block < 0) continue;
+      TargetSums& target_sums = target_sums_[(*target_entry)[target_block]];
+      target_sums.H_target.noalias() += J_j.transpose() * J_j;
+      target_sums.g_target.noalias() += J_j.transpose() * f;
+      H_pf_of(target_block).noalias() += J_j.transpose() * J_inv_dist;
+      if (host_block >= 0) {
+        target_sums.H_target_host.noalias() += J_j.transpose() * J_i;
       }
     }
     H_pp_[p] = H_pp;
@@ -295,36 +403,39 @@ double NativeSolver::AccumulatePoints(size_t begin, size_t end, Mat8* H_ff,
 }
 
 double NativeSolver::Linearize(int num_threads) {
+  std::vector<std::vector<int64_t>> target_entry(
+      static_cast<size_t>(num_threads),
+      std::vector<int64_t>(static_cast<size_t>(num_frame_blocks())));
+  ParallelFor(group_host_.size(), num_threads, [&](size_t g, size_t thread) {
+    group_cost_[g] = AccumulateGroup(g, &target_entry[thread]);
+  });
+
+  // The hosts' frame sums, in host order.
   for (Mat8& block : H_ff_) block.setZero();
   g_f_.setZero();
-  std::fill(H_pf_.begin(), H_pf_.end(), 0.0);
-  // Per-point sums are disjoint; the frame blocks are summed per chunk
-  // (chunk 0 in place), then in chunk order.
-  const size_t num_chunks = NumChunks(points_.size(), num_threads);
-  struct FrameSums {
-    std::vector<Mat8, Eigen::aligned_allocator<Mat8>> H_ff;
-    Eigen::VectorXd g_f;
-    double cost = 0.0;
-  };
-  std::vector<FrameSums> sums(num_chunks);
-  ForEachChunk(
-      points_.size(), num_chunks, [&](size_t chunk, size_t begin, size_t end) {
-        FrameSums& sum = sums[chunk];
-        if (chunk == 0) {
-          sum.cost = AccumulatePoints(begin, end, H_ff_.data(), &g_f_);
-          return;
-        }
-        sum.H_ff.assign(H_ff_.size(), Mat8::Zero());
-        sum.g_f = Eigen::VectorXd::Zero(g_f_.size());
-        sum.cost = AccumulatePoints(begin, end, sum.H_ff.data(), &sum.g_f);
-      });
-  double cost = sums[0].cost;
-  for (size_t chunk = 1; chunk < num_chunks; ++chunk) {
-    for (size_t pair = 0; pair < H_ff_.size(); ++pair) {
-      H_ff_[pair] += sums[chunk].H_ff[pair];
+  double cost = 0.0;
+  for (size_t g = 0; g < group_host_.size(); ++g) {
+    cost += group_cost_[g];
+    const int64_t host_block = frame_block_[group_host_[g]];
+    if (host_block >= 0) {
+      H_ff_[pair_begin_[host_block]] += host_sums_[g].H_host;
+      g_f_.segment<kTangent>(kTangent * host_block) += host_sums_[g].g_host;
     }
-    g_f_ += sums[chunk].g_f;
-    cost += sums[chunk].cost;
+    for (int64_t e = group_target_begin_[g]; e < group_target_begin_[g + 1];
+         ++e) {
+      const int64_t target_block = group_targets_[e];
+      const TargetSums& sums = target_sums_[e];
+      H_ff_[pair_begin_[target_block]] += sums.H_target;
+      g_f_.segment<kTangent>(kTangent * target_block) += sums.g_target;
+      if (host_block < 0) continue;
+      // Lower block (row >= column).
+      if (target_block > host_block) {
+        H_ff_[PairIndex(target_block, host_block)] += sums.H_target_host;
+      } else {
+        H_ff_[PairIndex(host_block, target_block)] +=
+            sums.H_target_host.transpose();
+      }
+    }
   }
 
   // Eq. (8) on the variable frames.
@@ -358,77 +469,81 @@ void NativeSolver::Reduce(double lambda, int num_threads) {
   }
   const int* outer = S_.outerIndexPtr();
   double* values = S_.valuePtr();
-  // S(8 r + i, 8 c + k) for the pair (r, c): pair (r, c) is the rank-th
-  // block of column c, 8 values per block in each column.
-  auto value_of = [&](int64_t pair, int64_t c, int i, int k) -> double& {
-    return values[outer[kTangent * c + k] + kTangent * (pair - pair_begin_[c]) +
-                  i];
-  };
-  // Each block column is written by one thread, its points in a fixed
-  // order: S and b do not depend on the thread count.
+  // Block column c of S holds its pairs' 8x8 blocks stacked: the block of
+  // its rank-th pair starts 8 rank values into the column, each of the 8
+  // columns 8 × (pairs of c) values long.
+  using BlockMap = Eigen::Map<Mat8, Eigen::Unaligned, Eigen::OuterStride<>>;
+  // Each block column is one task, its points in a fixed order.
   auto reduce_column = [&](int64_t c) {
+    double* column = values + outer[kTangent * c];
+    const Eigen::OuterStride<> stride(outer[kTangent * c + 1] -
+                                      outer[kTangent * c]);
+    auto block = [&](int64_t pair) {
+      return BlockMap(column + kTangent * (pair - pair_begin_[c]), stride);
+    };
     for (int64_t pair = pair_begin_[c]; pair < pair_begin_[c + 1]; ++pair) {
-      const Mat8& H = H_ff_[pair];
-      for (int k = 0; k < kTangent; ++k) {
-        for (int i = 0; i < kTangent; ++i) value_of(pair, c, i, k) = H(i, k);
-      }
+      block(pair) = H_ff_[pair];
     }
-    const int64_t diagonal_pair = pair_begin_[c];
+    BlockMap diagonal = block(pair_begin_[c]);
     for (int k = 0; k < kTangent; ++k) {
-      value_of(diagonal_pair, c, k, k) += damping(H_ff_[diagonal_pair](k, k));
+      diagonal(k, k) += damping(H_ff_[pair_begin_[c]](k, k));
     }
-    auto b_c = b_.segment<kTangent>(kTangent * c);
-    b_c = -g_f_.segment<kTangent>(kTangent * c);
+    // Summed locally: neighbouring columns' entries of b share cache lines.
+    Vec8 b_c = -g_f_.segment<kTangent>(kTangent * c);
     for (int64_t s = block_slot_begin_[c]; s < block_slot_begin_[c + 1]; ++s) {
       const int64_t col_slot = block_slots_[s];
       const int64_t p = slot_point_[col_slot];
-      const double inv_H_pp = 1.0 / H_pp_damped_[p];
-      const Eigen::Map<const Vec8> H_fp_col(&H_pf_[kTangent * col_slot]);
-      b_c += H_fp_col * (inv_H_pp * g_p_[p]);
+      const Vec8 scaled_col =
+          Eigen::Map<const Vec8>(&H_pf_[kTangent * col_slot]) / H_pp_damped_[p];
+      b_c += scaled_col * g_p_[p];
       for (int64_t row_slot = point_block_begin_[p];
            row_slot < point_block_begin_[p + 1]; ++row_slot) {
         const int64_t row = point_blocks_[row_slot];
         if (row < c) continue;
-        const Eigen::Map<const Vec8> H_fp_row(&H_pf_[kTangent * row_slot]);
-        const int64_t pair = PairIndex(row, c);
-        for (int k = 0; k < kTangent; ++k) {
-          const double scale = inv_H_pp * H_fp_col[k];
-          for (int i = 0; i < kTangent; ++i) {
-            value_of(pair, c, i, k) -= scale * H_fp_row[i];
-          }
-        }
+        block(PairIndex(row, c)).noalias() -=
+            Eigen::Map<const Vec8>(&H_pf_[kTangent * row_slot]) *
+            scaled_col.transpose();
       }
     }
+    b_.segment<kTangent>(kTangent * c) = b_c;
   };
-  const auto num_blocks = static_cast<size_t>(num_frame_blocks());
-  ForEachChunk(num_blocks, NumChunks(num_blocks, num_threads),
-               [&](size_t, size_t begin, size_t end) {
-                 for (size_t c = begin; c < end; ++c) {
-                   reduce_column(static_cast<int64_t>(c));
-                 }
-               });
+  ParallelFor(
+      static_cast<size_t>(num_frame_blocks()), num_threads,
+      [&](size_t c, size_t) { reduce_column(static_cast<int64_t>(c)); });
 }
 
 bool NativeSolver::ComputeStep(double lambda, Eigen::VectorXd* frame_step,
-                               Eigen::VectorXd* point_step, int num_threads) {
+                               Eigen::VectorXd* point_step, int num_threads,
+                               PhotometricSolveSummary* timings) {
+  auto start = std::chrono::steady_clock::now();
+  auto lap = [&start, timings](double PhotometricSolveSummary::*seconds) {
+    if (timings != nullptr) timings->*seconds += SecondsSince(start);
+    start = std::chrono::steady_clock::now();
+  };
   Reduce(lambda, num_threads);
-  if (!factorization_.Factorize(S_)) return false;
-  *frame_step = factorization_.Solve(b_);
+  lap(&PhotometricSolveSummary::schur_seconds);
+  const bool factored = factorization_->Factorize(S_);
+  if (factored) *frame_step = factorization_->Solve(b_);
+  lap(&PhotometricSolveSummary::factorization_seconds);
+  if (!factored) return false;
   point_step->resize(static_cast<Eigen::Index>(points_.size()));
   // δ_q = −(g_q + H_pf δ_f) / (H_pp + λ D_p).
-  ForEachChunk(points_.size(), NumChunks(points_.size(), num_threads),
-               [&](size_t, size_t begin, size_t end) {
-                 for (size_t p = begin; p < end; ++p) {
-                   double rhs = g_p_[p];
-                   for (int64_t a = point_block_begin_[p];
-                        a < point_block_begin_[p + 1]; ++a) {
-                     rhs += Eigen::Map<const Vec8>(&H_pf_[kTangent * a])
-                                .dot(frame_step->segment<kTangent>(
-                                    kTangent * point_blocks_[a]));
-                   }
-                   (*point_step)[p] = -rhs / H_pp_damped_[p];
-                 }
-               });
+  ParallelFor(NumGrains(points_.size(), kPointGrain), num_threads,
+              [&](size_t grain, size_t) {
+                const size_t end =
+                    std::min(points_.size(), (grain + 1) * kPointGrain);
+                for (size_t p = grain * kPointGrain; p < end; ++p) {
+                  double rhs = g_p_[p];
+                  for (int64_t a = point_block_begin_[p];
+                       a < point_block_begin_[p + 1]; ++a) {
+                    rhs += Eigen::Map<const Vec8>(&H_pf_[kTangent * a])
+                               .dot(frame_step->segment<kTangent>(
+                                   kTangent * point_blocks_[a]));
+                  }
+                  (*point_step)[p] = -rhs / H_pp_damped_[p];
+                }
+              });
+  lap(&PhotometricSolveSummary::back_substitution_seconds);
   return frame_step->allFinite() && point_step->allFinite();
 }
 
@@ -465,31 +580,28 @@ double NativeSolver::ModelCostChange(const Eigen::VectorXd& frame_step,
 
 double NativeSolver::EvaluateCost(const std::vector<FrameParameters>& frames,
                                   const std::vector<double>& inv_dist,
-                                  int num_threads) const {
-  const size_t num_chunks = NumChunks(points_.size(), num_threads);
-  std::vector<double> partial(num_chunks, 0.0);
-  ForEachChunk(
-      points_.size(), num_chunks, [&](size_t chunk, size_t begin, size_t end) {
-        double residuals[kPatternSize];
-        for (size_t p = begin; p < end; ++p) {
-          const int64_t q = points_[p];
-          const int64_t host = data_.point_hosts[q];
-          for (int64_t k = point_obs_begin_[p]; k < point_obs_begin_[p + 1];
-               ++k) {
-            const PhotometricObservation& obs =
-                data_.observations[point_obs_[k]];
-            const PhotometricCostFunction cost_function(
-                &data_.patches[q], &targets_[obs.target], obs.weight);
-            const double* parameters[3] = {
-                frames[host].data(), frames[obs.target].data(), &inv_dist[q]};
-            cost_function.Evaluate(parameters, residuals, nullptr);
-            partial[chunk] +=
-                Eigen::Map<const PatternVector>(residuals).squaredNorm();
-          }
-        }
-      });
+                                  int num_threads) {
+  ParallelFor(group_host_.size(), num_threads, [&](size_t g, size_t) {
+    const int64_t host = group_host_[g];
+    double cost = 0.0;
+    double residuals[kPatternSize];
+    for (int64_t p = group_point_begin_[g]; p < group_point_begin_[g + 1];
+         ++p) {
+      const int64_t q = points_[p];
+      for (int64_t k = point_obs_begin_[p]; k < point_obs_begin_[p + 1]; ++k) {
+        const PhotometricObservation& obs = data_.observations[point_obs_[k]];
+        const PhotometricCostFunction cost_function(
+            &data_.patches[q], &targets_[obs.target], obs.weight);
+        const double* parameters[3] = {frames[host].data(),
+                                       frames[obs.target].data(), &inv_dist[q]};
+        cost_function.Evaluate(parameters, residuals, nullptr);
+        cost += Eigen::Map<const PatternVector>(residuals).squaredNorm();
+      }
+    }
+    group_cost_[g] = cost;
+  });
   double cost = 0.0;
-  for (double sum : partial) cost += sum;
+  for (double group_cost : group_cost_) cost += group_cost;
   for (const FramePenalty& penalty : data_.penalties) {
     if (frame_block_[penalty.frame] >= 0) {
       cost += FramePenaltyCost(penalty, frames[penalty.frame]);
@@ -571,8 +683,75 @@ double NativeSolver::GradientMaxNorm() const {
   return max_norm;
 }
 
+double NativeSolver::EvaluateCandidate(const Eigen::VectorXd& frame_step,
+                                       const Eigen::VectorXd& point_step,
+                                       double cost,
+                                       const PhotometricSolveOptions& options,
+                                       std::vector<FrameParameters>* frames,
+                                       std::vector<double>* inv_dist,
+                                       PhotometricSolveSummary* summary) {
+  // Σ f² at x ⊞ α δ, into *frames and *inv_dist.
+  auto evaluate = [&](double alpha) {
+    Plus(alpha * frame_step, alpha * point_step, frames, inv_dist);
+    const auto start = std::chrono::steady_clock::now();
+    const double value = EvaluateCost(*frames, *inv_dist, options.num_threads);
+    summary->evaluation_seconds += SecondsSince(start);
+    ++summary->num_residual_evaluations;
+    return value;
+  };
+  const double full_step_cost = evaluate(1.0);
+  if (!options.line_search) return full_step_cost;
+
+  // Ceres' projected Armijo search on φ(α) = ½ Σ f²(x ⊞ α δ) (Ceres'
+  // units), φ'(0) = gᵀδ: while φ(α) > φ(0) + c α φ'(0), α becomes the
+  // minimiser over [1e-3 α, 0.6 α] of the polynomial through φ(0), φ'(0),
+  // φ(α) and, after the first contraction, the previous φ (quadratic, then
+  // cubic); a search that fails keeps the full step.
+  constexpr double kSufficientDecrease = 1e-4;
+  constexpr double kMaxContraction = 1e-3;
+  constexpr double kMinContraction = 0.6;
+  constexpr double kMinStepSize = 1e-9;
+  constexpr int kMaxIterations = 20;
+  double direction_max_norm = 0.0;
+  double slope = g_f_.dot(frame_step);
+  for (size_t p = 0; p < points_.size(); ++p) slope += g_p_[p] * point_step[p];
+  if (frame_step.size() > 0) {
+    direction_max_norm = frame_step.lpNorm<Eigen::Infinity>();
+  }
+  if (point_step.size() > 0) {
+    direction_max_norm =
+        std::max(direction_max_norm, point_step.lpNorm<Eigen::Infinity>());
+  }
+  const double phi_0 = 0.5 * cost;
+  double alpha = 1.0;
+  double phi = 0.5 * full_step_cost;
+  double previous_alpha = 0.0;
+  double previous_phi = 0.0;
+  for (int iteration = 1; phi > phi_0 + kSufficientDecrease * alpha * slope;
+       ++iteration) {
+    if (iteration >= kMaxIterations) break;
+    const double next = MinimizeInterpolatingPolynomial(
+        phi_0, slope, alpha, phi, previous_alpha, previous_phi,
+        kMaxContraction * alpha, kMinContraction * alpha);
+    if (next * direction_max_norm < kMinStepSize) break;
+    previous_alpha = alpha;
+    previous_phi = phi;
+    alpha = next;
+    phi = 0.5 * evaluate(alpha);
+    if (!(phi > phi_0 + kSufficientDecrease * alpha * slope)) {
+      return 2.0 * phi;  // *frames, *inv_dist are x ⊞ α δ
+    }
+  }
+  if (alpha == 1.0) return full_step_cost;
+  // The search failed: the full step, evaluated before.
+  Plus(frame_step, point_step, frames, inv_dist);
+  return full_step_cost;
+}
+
 PhotometricSolveSummary NativeSolver::Solve(
-    const PhotometricSolveOptions& options) {
+    const PhotometricSolveOptions& options,
+    const std::function<void(const PhotometricIterationRecord&)>&
+        on_iteration) {
   std::string why;
   if (!options.Check(&why)) {
     throw std::invalid_argument("PhotometricSolveOptions: " + why);
@@ -580,6 +759,12 @@ PhotometricSolveSummary NativeSolver::Solve(
   const auto start = std::chrono::steady_clock::now();
   const double cpu_start = ProcessCpuSeconds();
   PhotometricSolveSummary summary;
+  if (factorization_->library() != options.sparse_library) {
+    factorization_ =
+        std::make_unique<ReducedCameraFactorization>(options.sparse_library);
+    factorization_->AnalyzePattern(S_);
+    summary.preprocessor_seconds = SecondsSince(start);
+  }
   const double fixed_cost = fixed_penalty_cost();
   double total_penalty = 0.0;
   for (const FramePenalty& penalty : data_.penalties) {
@@ -619,6 +804,7 @@ PhotometricSolveSummary NativeSolver::Solve(
     record.time_seconds = SecondsSince(start);
     record.cpu_seconds = ProcessCpuSeconds() - cpu_start;
     summary.iterations.push_back(record);
+    if (on_iteration) on_iteration(record);
     // Ceres' FinalizeIterationAndCheckIfMinimizerCanContinue, in order.
     if (options.max_successful_iterations > 0 &&
         summary.num_successful_iterations >=
@@ -646,8 +832,8 @@ PhotometricSolveSummary NativeSolver::Solve(
     record = PhotometricIterationRecord();
     successful = false;
     const auto solve_start = std::chrono::steady_clock::now();
-    const bool solved =
-        ComputeStep(lambda, &frame_step, &point_step, options.num_threads);
+    const bool solved = ComputeStep(lambda, &frame_step, &point_step,
+                                    options.num_threads, &summary);
     summary.linear_solver_seconds += SecondsSince(solve_start);
     const double model_cost_change =
         solved ? ModelCostChange(frame_step, point_step) : 0.0;
@@ -667,12 +853,9 @@ PhotometricSolveSummary NativeSolver::Solve(
     }
     num_consecutive_invalid = 0;
 
-    Plus(frame_step, point_step, &candidate_frames, &candidate_inv_dist);
-    const auto evaluation_start = std::chrono::steady_clock::now();
     const double candidate_cost =
-        EvaluateCost(candidate_frames, candidate_inv_dist, options.num_threads);
-    summary.evaluation_seconds += SecondsSince(evaluation_start);
-    ++summary.num_residual_evaluations;
+        EvaluateCandidate(frame_step, point_step, cost, options,
+                          &candidate_frames, &candidate_inv_dist, &summary);
     record.step_norm = StateDistance(candidate_frames, candidate_inv_dist);
     // Ceres returns on these two without recording the iteration.
     if (record.step_norm <= options.parameter_tolerance *
@@ -726,13 +909,6 @@ PhotometricSolveSummary NativeSolver::Solve(
   }
   summary.final_photometric_cost =
       cost + fixed_cost - summary.final_penalty_cost;
-  if (options.count_invalid_pixels) {
-    const PhotometricCostSummary final_cost = EvaluatePhotometricCost(
-        data_.camera, images_, data_.frames, data_.patches, data_.inv_dist,
-        data_.observations, options_, options.num_threads);
-    summary.num_out_of_image = final_cost.num_out_of_image;
-    summary.num_behind_camera = final_cost.num_behind_camera;
-  }
   return summary;
 }
 

@@ -2,11 +2,13 @@
 // (eq. 9, or eq. 1 centrally), built for its shape: 8-dof frames
 // (FrameManifold's tangent) and 1-dof points d_q, the points eliminated by
 // the Schur complement onto the reduced camera system of the frames.
+// PhotometricProblem runs it (PhotometricSolver::kNative).
 //
 // Structure, computed once: the variable frame blocks (in some term and not
-// constant), the points grouped by host, the block pattern of the reduced
-// camera system (every pair of frames that see a common point, host-target
-// and target-target) and its symbolic factorisation.
+// constant), the points grouped by host frame, the block pattern of the
+// reduced camera system (every pair of frames that see a common point,
+// host-target and target-target) and its symbolic factorisation. State and
+// penalties change in place between solves; the structure stays.
 //
 // Per LM iteration (Linearize): one pass over the points evaluates each
 // observation's residuals and Jacobians with PhotometricCostFunction and
@@ -16,24 +18,30 @@
 // only H_pp, g_p and H_pf are kept (8 doubles per frame of the point), so
 // a rejected step re-reduces at the new λ without evaluating again.
 //
-// Threads: the point pass runs on contiguous chunks of the points, each
-// with its own frame sums (H_ff, g_f), added in chunk order; the Schur
-// elimination runs by block column of S, each written by one thread with
-// its points in a fixed order, so S does not depend on the thread count.
+// Threads share the work by task: the point pass by host frame, each host's
+// frame sums (its own block, and per target frame the target's block, the
+// host-target block and the target's gradient) in a buffer of its own,
+// added into H_ff and g_f in host order; the Schur elimination by block
+// column of S, each column's points in a fixed order. Every sum is taken in
+// an order fixed by the problem, so the results do not depend on the number
+// of threads at all.
 //
 // The objective is Ceres' one, the same residual blocks: f are the
 // Huber-reformulated residuals of photometric_residual.h (no loss
 // function), and costs are Σ f², i.e. 2 × Ceres' cost (eq. 1 / eq. 9).
 //
-// LM as Ceres' TrustRegionMinimizer with LevenbergMarquardtStrategy, no
-// Jacobi scaling and no line search (PhotometricSolveOptions::line_search
-// false): (JᵀJ + λ D) δ = −Jᵀf with λ = 1/radius and D = diag(JᵀJ)
+// LM as Ceres' TrustRegionMinimizer with LevenbergMarquardtStrategy and no
+// Jacobi scaling, plain (PhotometricSolveOptions::line_search false, the
+// local update) or with Ceres' projected Armijo line search along each step
+// (line_search true, the central pba, as Ceres runs it with the bounds on
+// d_q): (JᵀJ + λ D) δ = −Jᵀf with λ = 1/radius and D = diag(JᵀJ)
 // clamped to [min_lm_diagonal, max_lm_diagonal], for the frames and the
 // points alike; step quality ρ = actual / model decrease; the same
 // radius update, tolerances and iteration records.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -43,7 +51,6 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
-#include "common/geometry/image.h"
 #include "common/photometric/frame_manifold.h"
 #include "common/photometric/photometric_problem.h"
 #include "common/photometric/photometric_residual.h"
@@ -63,43 +70,62 @@ struct NativeLmOptions {
   bool Check(std::string* why) const;
 };
 
-// The sparse Cholesky (LDLᵀ) of the reduced camera system: the pattern is
-// analysed once, each LM step only factors numerically. The matrix holds
-// the lower triangle; entries above the diagonal are ignored.
+// The sparse Cholesky of the reduced camera system: the pattern is analysed
+// once (fill-reducing ordering and symbolic factorisation), each LM step
+// only factors numerically. kEigen: Eigen's simplicial LDLᵀ (AMD
+// ordering); kSuiteSparse: CHOLMOD's supernodal LLᵀ. The matrix holds the
+// lower triangle; entries above the diagonal are ignored.
 class ReducedCameraFactorization {
  public:
+  explicit ReducedCameraFactorization(SparseLibrary library);
+  ~ReducedCameraFactorization();
+  ReducedCameraFactorization(const ReducedCameraFactorization&) = delete;
+  ReducedCameraFactorization& operator=(const ReducedCameraFactorization&) =
+      delete;
+
+  SparseLibrary library() const { return library_; }
   void AnalyzePattern(const Eigen::SparseMatrix<double>& S);
   // false when the factorisation fails (not positive definite).
   bool Factorize(const Eigen::SparseMatrix<double>& S);
   Eigen::VectorXd Solve(const Eigen::VectorXd& rhs) const;
 
  private:
+  struct Cholmod;
+  SparseLibrary library_;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt_;
+  std::unique_ptr<Cholmod> cholmod_;
 };
 
 class NativeSolver {
  public:
-  // The data as PhotometricProblem takes it (same checks on indices and
-  // sizes); inverse distances below min_inv_dist are raised to it and
-  // quaternions normalised. images are not owned and must outlive the
-  // solver. Throws std::invalid_argument on inconsistent data or options.
-  NativeSolver(PhotometricProblemData data, std::vector<const Image*> images,
-               const PhotometricOptions& options, double min_inv_dist,
-               const NativeLmOptions& lm_options = {});
+  // Solves over *data in place, the data checked and prepared by
+  // PreparePhotometricProblemData; targets[j] is frame j's target. Neither
+  // is owned; both must outlive the solver, with the observations, the
+  // penalised and the constant frames unchanged (state and penalty values
+  // may change between solves). Throws std::invalid_argument on failed
+  // lm_options.
+  NativeSolver(PhotometricProblemData* data,
+               const std::vector<PhotometricTarget>* targets,
+               double min_inv_dist, const NativeLmOptions& lm_options = {});
 
-  // Runs LM from the current state, which it updates; the summary as the
-  // Ceres path fills it (step_norm in the records is Ceres' ambient one).
-  // options.num_threads threads share the point passes; the result depends
-  // on their number only by round-off. linear_solver and sparse_library
-  // do not apply (always ReducedCameraFactorization); preprocessor_seconds
-  // stays 0, the structure being the constructor's (structure_seconds).
+  // Runs LM from the current state, which it updates, calling on_iteration
+  // (when set) after every iteration at its state; the summary as the
+  // Ceres path fills it (step_norm in the records is Ceres' ambient one),
+  // without the invalid-pixel counts. options.num_threads threads share
+  // the work; sparse_library picks the factorisation (analysed once per
+  // library); line_search adds Ceres' projected Armijo search along each
+  // step; linear_solver does not apply (always the reduced camera
+  // system). The structure is the constructor's
+  // (structure_seconds); preprocessor_seconds is 0 but for the analysis of
+  // a sparse library first used in this solve.
   // Throws std::invalid_argument on failed options.
-  PhotometricSolveSummary Solve(const PhotometricSolveOptions& options);
+  PhotometricSolveSummary Solve(
+      const PhotometricSolveOptions& options,
+      const std::function<void(const PhotometricIterationRecord&)>&
+          on_iteration = {});
 
-  const std::vector<FrameParameters>& frames() const { return data_.frames; }
-  const std::vector<double>& inv_dist() const { return data_.inv_dist; }
-  const PhotometricProblemData& data() const { return data_; }
-  // Wall time the constructor took to build the structure and analyse S.
+  // Wall time the constructor took to build the structure and analyse S
+  // (for SparseLibrary::kEigen).
   double structure_seconds() const { return structure_seconds_; }
 
   // The unknowns: frame i's block (columns 8 b .. 8 b + 7 of the reduced
@@ -120,24 +146,41 @@ class NativeSolver {
   // The reduced camera system S δ_f = b of the last Linearize at λ:
   // S = H_ff + λ D_f − Σ_q H_fp (H_pp + λ D_p)⁻¹ H_pf,
   // b = −g_f + Σ_q H_fp (H_pp + λ D_p)⁻¹ g_p. S holds the lower triangle
-  // and full diagonal blocks. Independent of num_threads.
+  // and full diagonal blocks.
   void Reduce(double lambda, int num_threads = 1);
   const Eigen::SparseMatrix<double>& reduced_matrix() const { return S_; }
   const Eigen::VectorXd& reduced_rhs() const { return b_; }
   // Reduce, factor, solve and back-substitute: δ of (JᵀJ + λ D) δ = −Jᵀf,
   // frame steps by frame block, point steps in problem_points() order;
-  // false when the factorisation fails or the step is not finite.
+  // false when the factorisation fails or the step is not finite. Adds
+  // the three parts' wall times to *timings when given.
   bool ComputeStep(double lambda, Eigen::VectorXd* frame_step,
-                   Eigen::VectorXd* point_step, int num_threads = 1);
+                   Eigen::VectorXd* point_step, int num_threads = 1,
+                   PhotometricSolveSummary* timings = nullptr);
 
  private:
-  PhotometricProblemData data_;
-  std::vector<const Image*> images_;
-  PhotometricOptions options_;
+  using Mat8 = Eigen::Matrix<double, kFrameTangentSize, kFrameTangentSize>;
+  using Vec8 = Eigen::Matrix<double, kFrameTangentSize, 1>;
+  template <class T>
+  using AlignedVector = std::vector<T, Eigen::aligned_allocator<T>>;
+  // One host's share of the frame sums: J_iᵀJ_i and J_iᵀf of its own block
+  // (zero for a constant host), and per variable target frame j of its
+  // points J_jᵀJ_j, J_jᵀJ_i (zero for a constant host) and J_jᵀf.
+  struct HostSums {
+    Mat8 H_host;
+    Vec8 g_host;
+  };
+  struct TargetSums {
+    Mat8 H_target;
+    Mat8 H_target_host;
+    Vec8 g_target;
+  };
+
+  PhotometricProblemData& data_;
+  const std::vector<PhotometricTarget>& targets_;
   double min_inv_dist_;
   NativeLmOptions lm_options_;
   double structure_seconds_ = 0.0;
-  std::vector<PhotometricTarget> targets_;  // per frame
   // Per penalty, reading data_.penalties in place (analytic Jacobians).
   std::vector<std::unique_ptr<ceres::CostFunction>> penalty_costs_;
 
@@ -154,33 +197,49 @@ class NativeSolver {
   // its slots block_slots_[block_slot_begin_[b] .. block_slot_begin_[b + 1]).
   std::vector<int64_t> slot_point_;
   std::vector<int64_t> block_slot_begin_, block_slots_;
+  // Per host group g (the problem points of one host frame): its host
+  // frame, points points_[group_point_begin_[g] .. group_point_begin_[g +
+  // 1]) and the distinct variable target blocks of their observations,
+  // group_targets_[group_target_begin_[g] .. group_target_begin_[g + 1]),
+  // sorted.
+  std::vector<int64_t> group_host_, group_point_begin_;
+  std::vector<int64_t> group_target_begin_, group_targets_;
   // Lower block pattern of S by block column c: row blocks
   // pair_rows_[pair_begin_[c] .. pair_begin_[c + 1]), sorted, first c.
   std::vector<int64_t> pair_begin_, pair_rows_;
   Eigen::SparseMatrix<double> S_;
-  ReducedCameraFactorization factorization_;
+  std::unique_ptr<ReducedCameraFactorization> factorization_;
 
   // The last linearisation.
-  using Mat8 = Eigen::Matrix<double, kFrameTangentSize, kFrameTangentSize>;
-  std::vector<Mat8, Eigen::aligned_allocator<Mat8>> H_ff_;  // per pair
-  Eigen::VectorXd g_f_;             // per frame block, 8 each
-  std::vector<double> H_pp_, g_p_;  // per problem point
-  std::vector<double> H_pf_;        // 8 per point_blocks_ entry
+  AlignedVector<Mat8> H_ff_;               // per pair
+  Eigen::VectorXd g_f_;                    // per frame block, 8 each
+  std::vector<double> H_pp_, g_p_;         // per problem point
+  std::vector<double> H_pf_;               // 8 per point_blocks_ entry
+  AlignedVector<HostSums> host_sums_;      // per host group
+  AlignedVector<TargetSums> target_sums_;  // per group_targets_ entry
+  std::vector<double> group_cost_;         // per host group
   Eigen::VectorXd b_;
   // Damped H_pp + λ D_p of the last Reduce, per problem point.
   std::vector<double> H_pp_damped_;
 
   double fixed_penalty_cost() const;
-  // The point pass of Linearize over problem points [begin, end): writes
-  // their H_pp, g_p, H_pf and adds to the frame sums H_ff (per pair) and
-  // g_f; returns their Σ f².
-  double AccumulatePoints(size_t begin, size_t end, Mat8* H_ff,
-                          Eigen::VectorXd* g_f);
+  // The point pass of Linearize for host group g: writes its points' H_pp,
+  // g_p, H_pf, its HostSums and TargetSums; returns its points' Σ f².
+  // target_entry is scratch of num_frame_blocks() entries.
+  double AccumulateGroup(size_t g, std::vector<int64_t>* target_entry);
   int64_t PairIndex(int64_t row_block, int64_t col_block) const;
   // Σ f² of the variable terms at a state (no Jacobians).
   double EvaluateCost(const std::vector<FrameParameters>& frames,
-                      const std::vector<double>& inv_dist,
-                      int num_threads) const;
+                      const std::vector<double>& inv_dist, int num_threads);
+  // Σ f² of the variable terms at the candidate x ⊞ δ, or with
+  // options.line_search at x ⊞ α δ from Ceres' projected Armijo search
+  // along δ (cost: Σ f² at x); the candidate into *frames, *inv_dist.
+  double EvaluateCandidate(const Eigen::VectorXd& frame_step,
+                           const Eigen::VectorXd& point_step, double cost,
+                           const PhotometricSolveOptions& options,
+                           std::vector<FrameParameters>* frames,
+                           std::vector<double>* inv_dist,
+                           PhotometricSolveSummary* summary);
   // Ceres' model decrease −2 gᵀδ − δᵀ JᵀJ δ (in Σ f² units).
   double ModelCostChange(const Eigen::VectorXd& frame_step,
                          const Eigen::VectorXd& point_step) const;

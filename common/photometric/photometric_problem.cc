@@ -14,6 +14,7 @@
 #include <Eigen/Geometry>
 
 #include "common/geometry/geometry.h"
+#include "common/photometric/native_solver.h"
 #include "common/util/enum_names.h"
 #include "common/util/options.h"
 #include "common/util/timer.h"
@@ -186,6 +187,15 @@ class SolveMonitor final : public ceres::IterationCallback {
 
 }  // namespace
 
+std::string ToString(PhotometricSolver solver) {
+  return solver == PhotometricSolver::kNative ? "native" : "ceres";
+}
+
+bool FromString(const std::string& name, PhotometricSolver* solver) {
+  return EnumFromName(
+      name, {PhotometricSolver::kNative, PhotometricSolver::kCeres}, solver);
+}
+
 std::string ToString(LinearSolver solver) {
   return solver == LinearSolver::kSparseSchur ? "sparse_schur"
                                               : "iterative_schur";
@@ -298,16 +308,24 @@ PhotometricProblem::PhotometricProblem(PhotometricProblemData data,
                                        std::vector<const Image*> images,
                                        const PhotometricOptions& options,
                                        double min_inv_dist,
+                                       PhotometricSolver solver,
                                        const PhotometricCostFactory& make_cost)
     : data_(std::move(data)),
       images_(std::move(images)),
       options_(options),
       min_inv_dist_(min_inv_dist),
-      manifold_(CreateFrameManifold(options.jacobians)) {
+      solver_(solver) {
   std::string why;
   if (!options_.Check(&why)) Invalid("PhotometricOptions: " + why);
-  if (make_cost && options_.jacobians != PhotometricJacobians::kAnalytic) {
-    Invalid("a replacement cost function needs the analytic frame manifold");
+  if (make_cost && (solver_ != PhotometricSolver::kCeres ||
+                    options_.jacobians != PhotometricJacobians::kAnalytic)) {
+    Invalid(
+        "a replacement cost function needs the Ceres solver and the analytic "
+        "frame manifold");
+  }
+  if (solver_ == PhotometricSolver::kNative &&
+      options_.jacobians != PhotometricJacobians::kAnalytic) {
+    Invalid("the native solver needs the analytic Jacobians");
   }
   num_inv_dist_raised_ =
       PreparePhotometricProblemData(&data_, images_, min_inv_dist_);
@@ -316,6 +334,11 @@ PhotometricProblem::PhotometricProblem(PhotometricProblemData data,
   for (const Image* image : images_) {
     targets_.emplace_back(&data_.camera, image, options_);
   }
+  if (solver_ == PhotometricSolver::kNative) {
+    native_ = std::make_unique<NativeSolver>(&data_, &targets_, min_inv_dist_);
+    return;
+  }
+  manifold_.reset(CreateFrameManifold(options_.jacobians));
 
   // The problem owns the cost functions: Ceres' ownership would keep a map
   // entry per block.
@@ -387,6 +410,18 @@ PhotometricSolveSummary PhotometricProblem::Solve(
   std::string why;
   if (!options.Check(&why)) {
     throw std::invalid_argument("PhotometricSolveOptions: " + why);
+  }
+  if (native_) {
+    PhotometricSolveSummary summary =
+        native_->Solve(options, [&](const PhotometricIterationRecord& record) {
+          if (on_iteration) on_iteration(record, *this);
+        });
+    if (options.count_invalid_pixels) {
+      const PhotometricCost final_cost = EvaluateCost(options.num_threads);
+      summary.num_out_of_image = final_cost.num_out_of_image;
+      summary.num_behind_camera = final_cost.num_behind_camera;
+    }
+    return summary;
   }
   ceres::Solver::Options solver_options;
   solver_options.minimizer_type = ceres::TRUST_REGION;
@@ -508,11 +543,18 @@ PhotometricCost PhotometricProblem::EvaluateCost(int num_threads) const {
 }
 
 double PhotometricProblem::EvaluateCeresCost(int num_threads) {
+  if (!problem_) {
+    throw std::logic_error("EvaluateCeresCost: the problem is not Ceres'");
+  }
   ceres::Problem::EvaluateOptions evaluate_options;
   evaluate_options.num_threads = num_threads;
   double cost = 0.0;
   problem_->Evaluate(evaluate_options, &cost, nullptr, nullptr, nullptr);
   return cost;
+}
+
+double PhotometricProblem::structure_seconds() const {
+  return native_ ? native_->structure_seconds() : 0.0;
 }
 
 void PhotometricProblem::SetState(const std::vector<FrameParameters>& frames,

@@ -1,6 +1,7 @@
-// A Ceres problem over a subset of a map: the weighted photometric terms
-// and the consensus penalties of a cluster's local update (eq. 9), or the
-// whole map with weight 1 and no penalties (the central pba, eq. 1).
+// The photometric problem over a subset of a map: the weighted photometric
+// terms and the consensus penalties of a cluster's local update (eq. 9), or
+// the whole map with weight 1 and no penalties (the central pba, eq. 1),
+// solved by the native LM solver or by Ceres (PhotometricSolver).
 //
 // Cost units. Ceres minimises ½ Σ f². The photometric blocks give
 // Σ_k f_k² = w F_{i,q,j} (photometric_residual.h). A penalty block of frame
@@ -35,17 +36,28 @@
 
 namespace dpba {
 
+// The solver behind PhotometricProblem::Solve. kNative: NativeSolver
+// (native_solver.h), LM built for this problem's shape; kCeres: Ceres' LM
+// with the options below, the reference.
+enum class PhotometricSolver { kNative, kCeres };
+// "native" | "ceres"; FromString is false on unknown.
+std::string ToString(PhotometricSolver solver);
+bool FromString(const std::string& name, PhotometricSolver* solver);
+
+// Ceres' linear solver (PhotometricSolver::kCeres).
 enum class LinearSolver { kSparseSchur, kIterativeSchur };
 // "sparse_schur" | "iterative_schur"; FromString is false on unknown.
 std::string ToString(LinearSolver solver);
 bool FromString(const std::string& name, LinearSolver* solver);
 
-// The library that factors sparse_schur's reduced camera system. With kEigen
-// Ceres eliminates the points in the order they were added (grouped by host
-// frame), so evaluation and elimination walk the images and frames in
-// order. With kSuiteSparse (CHOLMOD) Ceres first reorders the points
-// together with the frames by constrained AMD, which scatters each host's
-// points over the whole map: the same steps, but slower per LM iteration.
+// The library that factors the reduced camera system: the native solver's
+// (ReducedCameraFactorization, native_solver.h) and Ceres' sparse_schur
+// one. On the Ceres path, with kEigen Ceres eliminates the points in the
+// order they were added (grouped by host frame), so evaluation and
+// elimination walk the images and frames in order. With kSuiteSparse
+// (CHOLMOD) Ceres first reorders the points together with the frames by
+// constrained AMD, which scatters each host's points over the whole map:
+// the same steps, but slower per LM iteration.
 enum class SparseLibrary { kEigen, kSuiteSparse };
 // "eigen" | "suite_sparse"; FromString is false on unknown.
 std::string ToString(SparseLibrary library);
@@ -115,8 +127,11 @@ struct PhotometricSolveOptions {
   double gradient_tolerance = 1e-10;         // >= 0
   double parameter_tolerance = 1e-8;         // >= 0
   int num_threads = 1;                       // >= 1
+  // The Ceres path's linear solver (the native one always factors the
+  // reduced camera system) and the library that factors that system (for
+  // Ceres with kSparseSchur).
   LinearSolver linear_solver = LinearSolver::kSparseSchur;
-  SparseLibrary sparse_library = SparseLibrary::kEigen;  // for kSparseSchur
+  SparseLibrary sparse_library = SparseLibrary::kEigen;
   // Evaluate the final state once more for the invalid-pixel counts.
   bool count_invalid_pixels = true;
   // With a bounded parameter (the lower bound on d_q) Ceres runs a
@@ -124,6 +139,7 @@ struct PhotometricSolveOptions {
   // that raises the cost instead of rejecting it. false: plain LM, such a
   // step is rejected and λ increased (max_num_line_search_step_size_
   // iterations = 0; the bounds still hold, Ceres clips every step to them).
+  // The native solver is always plain LM.
   bool line_search = true;
 
   bool Check(std::string* why) const;
@@ -175,6 +191,12 @@ struct PhotometricSolveSummary {
   int num_residual_evaluations = 0;
   int num_jacobian_evaluations = 0;
   double linear_solver_seconds = 0.0;
+  // The native solver's split of linear_solver_seconds: the points'
+  // elimination onto the reduced camera system, its factorisation and
+  // solve, the points' back-substitution (0 on the Ceres path).
+  double schur_seconds = 0.0;
+  double factorization_seconds = 0.0;
+  double back_substitution_seconds = 0.0;
   // Ceres' preprocessing (reduced program, orderings, the Jacobian's
   // structure), once per Solve; part of iterations[0].time_seconds.
   double preprocessor_seconds = 0.0;
@@ -194,6 +216,7 @@ struct PhotometricSolveSummary {
   }
 };
 
+class NativeSolver;
 class PhotometricProblem;
 // Called after every iteration, the problem at its current state.
 using PhotometricIterationCallback =
@@ -214,13 +237,15 @@ class PhotometricProblem {
   // may be null for a frame that is never a target. A non-positive or
   // non-finite inverse distance is an error naming the point; positive ones
   // below min_inv_dist (> 0, the lower bound keeping d_q positive) are
-  // raised to it and counted (num_inv_dist_raised). make_cost, when set,
-  // replaces every photometric block's cost function (options.jacobians must
-  // then be kAnalytic). Throws std::invalid_argument on inconsistent data or
-  // options.
+  // raised to it and counted (num_inv_dist_raised). The solver's structure
+  // is built here, once (for kCeres the Ceres problem). The native solver
+  // needs options.jacobians kAnalytic. make_cost, when set, replaces every
+  // photometric block's cost function (kCeres and kAnalytic only). Throws
+  // std::invalid_argument on inconsistent data or options.
   PhotometricProblem(PhotometricProblemData data,
                      std::vector<const Image*> images,
                      const PhotometricOptions& options, double min_inv_dist,
+                     PhotometricSolver solver = PhotometricSolver::kNative,
                      const PhotometricCostFactory& make_cost = {});
   ~PhotometricProblem();
   PhotometricProblem(const PhotometricProblem&) = delete;
@@ -234,7 +259,8 @@ class PhotometricProblem {
 
   // Costs of eq. (9) at the current state, evaluated without Ceres.
   PhotometricCost EvaluateCost(int num_threads = 1) const;
-  // Ceres' cost ½ Σ f² of all blocks at the current state (Problem::Evaluate).
+  // Ceres' cost ½ Σ f² of all blocks at the current state
+  // (Problem::Evaluate); kCeres only (throws std::logic_error otherwise).
   double EvaluateCeresCost(int num_threads = 1);
 
   const std::vector<FrameParameters>& frames() const { return data_.frames; }
@@ -257,15 +283,26 @@ class PhotometricProblem {
   // Inverse distances raised to min_inv_dist so far (constructor and
   // SetState).
   int64_t num_inv_dist_raised() const { return num_inv_dist_raised_; }
-  int64_t num_residual_blocks() const { return problem_->NumResidualBlocks(); }
+  // Photometric and penalty terms.
+  int64_t num_residual_blocks() const {
+    return static_cast<int64_t>(data_.observations.size() +
+                                data_.penalties.size());
+  }
+  PhotometricSolver solver() const { return solver_; }
+  // Wall time the native solver took to build its structure (0 for kCeres,
+  // whose preprocessing runs in every Solve: preprocessor_seconds).
+  double structure_seconds() const;
 
  private:
   PhotometricProblemData data_;
   std::vector<const Image*> images_;
   PhotometricOptions options_;
   double min_inv_dist_;
-  std::unique_ptr<ceres::Manifold> manifold_;  // shared by all frame blocks
-  std::vector<PhotometricTarget> targets_;     // per frame
+  PhotometricSolver solver_;
+  std::vector<PhotometricTarget> targets_;  // per frame
+  std::unique_ptr<NativeSolver> native_;    // kNative
+  // kCeres: the manifold shared by all frame blocks.
+  std::unique_ptr<ceres::Manifold> manifold_;
   // The cost functions, not owned by problem_: analytic ones stored in
   // place (64 bytes each), the others on the heap.
   std::deque<PhotometricCostFunction> analytic_costs_;

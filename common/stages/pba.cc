@@ -88,7 +88,8 @@ PbaResult RunPba(const PbaOptions& options,
   result.num_points = static_cast<int64_t>(data.inv_dist.size());
   result.num_observations = static_cast<int64_t>(data.observations.size());
   PhotometricProblem problem(std::move(data), std::move(image_pointers),
-                             photometric_options, options.min_inv_dist);
+                             photometric_options, options.min_inv_dist,
+                             options.solver);
 
   PhotometricSolveOptions solve_options;
   solve_options.max_iterations = options.max_iterations;
@@ -102,16 +103,25 @@ PbaResult RunPba(const PbaOptions& options,
   solve_options.sparse_library = options.sparse_library;
 
   result.num_inv_dist_raised = problem.num_inv_dist_raised();
+  result.structure_seconds = problem.structure_seconds();
   if (result.num_inv_dist_raised > 0) {
     spdlog::warn(
         "pba: {} inverse distance(s) below min_inv_dist {} raised "
         "to it",
         result.num_inv_dist_raised, options.min_inv_dist);
   }
-  spdlog::info(
-      "pba: {} frames, {} points, {} observations; Ceres builds its "
-      "problem structure",
-      result.num_frames, result.num_points, result.num_observations);
+  if (options.solver == PhotometricSolver::kNative) {
+    spdlog::info(
+        "pba: {} frames, {} points, {} observations; native solver, "
+        "structure built in {:.2f} s",
+        result.num_frames, result.num_points, result.num_observations,
+        problem.structure_seconds());
+  } else {
+    spdlog::info(
+        "pba: {} frames, {} points, {} observations; Ceres builds its "
+        "problem structure",
+        result.num_frames, result.num_points, result.num_observations);
+  }
   IterationProgress progress(options.max_iterations);
   result.summary =
       problem.Solve(solve_options, [&](const PhotometricIterationRecord& record,

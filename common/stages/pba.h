@@ -1,7 +1,8 @@
 // The central photometric bundle adjustment (pba, paper sec. 3.4 and 5):
-// all frames, points and observations of a map in one Ceres problem with
-// weight 1 and no penalties, solved by LM until convergence ("for our
-// central pba we let LM converge", sec. 5).
+// all frames, points and observations of a map in one problem with weight
+// 1 and no penalties, solved by LM until convergence ("for our central pba
+// we let LM converge", sec. 5): the native solver's plain LM, or Ceres' LM
+// with its projected line search along steps that the bounds on d_q clip.
 #pragma once
 
 #include <functional>
@@ -25,9 +26,10 @@ struct PbaOptions {
   double function_tolerance = 1e-6;   // relative cost change, >= 0
   double gradient_tolerance = 1e-10;  // max-norm of the gradient, >= 0
   double parameter_tolerance = 1e-8;  // relative step size, >= 0
-  int num_threads = 1;                // Jacobian evaluation threads, >= 1
-  LinearSolver linear_solver = LinearSolver::kSparseSchur;
-  SparseLibrary sparse_library = SparseLibrary::kEigen;  // for sparse_schur
+  int num_threads = 1;                // >= 1
+  PhotometricSolver solver = PhotometricSolver::kNative;
+  LinearSolver linear_solver = LinearSolver::kSparseSchur;  // solver kCeres
+  SparseLibrary sparse_library = SparseLibrary::kEigen;
   double initial_trust_region_radius = 1e4;  // 1/λ, > 0 (Ceres' default)
   double min_inv_dist = 1e-6;                // 1/m, lower bound of d_q, > 0
 
@@ -40,10 +42,15 @@ struct PbaOptions {
       "max-norm of the gradient that stops LM, >= 0");
     v("parameter_tolerance", &parameter_tolerance,
       "relative step size that stops LM, >= 0");
-    v("num_threads", &num_threads, "threads for the Jacobian evaluation, >= 1");
-    v("linear_solver", &linear_solver, "sparse_schur | iterative_schur");
+    v("num_threads", &num_threads, "threads of the LM solver, >= 1");
+    v("solver", &solver,
+      "native | ceres: the LM solver (ceres: the reference, with Ceres' "
+      "projected line search)");
+    v("linear_solver", &linear_solver,
+      "sparse_schur | iterative_schur: Ceres' linear solver (solver: ceres)");
     v("sparse_library", &sparse_library,
-      "eigen | suite_sparse: factors sparse_schur's reduced camera system");
+      "eigen | suite_sparse: factors the reduced camera system (Eigen's "
+      "simplicial LDLT or CHOLMOD; for ceres, with sparse_schur)");
     v("initial_trust_region_radius", &initial_trust_region_radius,
       "initial LM trust-region radius 1/lambda, > 0");
     v("min_inv_dist", &min_inv_dist,
@@ -60,6 +67,9 @@ struct PbaResult {
   // Inverse distances below min_inv_dist raised to it when the problem was
   // built.
   int64_t num_inv_dist_raised = 0;
+  // The native solver's structure build, once (0 for Ceres, which
+  // preprocesses in its Solve: summary.preprocessor_seconds).
+  double structure_seconds = 0.0;
 };
 
 // Called after every LM iteration (iteration 0 is the initial state) with

@@ -331,9 +331,9 @@ TEST_F(LocalUpdateTinyScene, PlainLmRejectsAStepThatRaisesTheCost) {
 
   // Ceres' projected line search, on by default, accepts the same first
   // step shortened instead.
-  PhotometricProblem problem(cluster.data,
-                             ClusterImages(cluster.scope, scene_->images),
-                             PhotometricOptions(), 1e-6);
+  PhotometricProblem problem(
+      cluster.data, ClusterImages(cluster.scope, scene_->images),
+      PhotometricOptions(), 1e-6, PhotometricSolver::kCeres);
   PhotometricSolveOptions options;
   options.max_iterations = 1;
   options.initial_trust_region_radius = 1e4;

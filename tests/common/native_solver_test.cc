@@ -36,15 +36,15 @@ constexpr double kStepRelTol = 1e-8;
 constexpr double kCostRelTol = 1e-12;
 // Native and Ceres LM from the same start (issue 12).
 constexpr double kFirstIterationRelTol = 1e-6;
+constexpr double kFreeGaugeFirstIterationRelTol = 1e-5;
 constexpr double kFinalCostRelTol = 1e-3;
 constexpr double kRadiusRelTol = 1e-6;
+constexpr double kPathStepRelTol = 1e-5;
 constexpr size_t kComparedIterations = 6;
 // The lambdas of the last steps: near convergence the step quality is the
 // ratio of cost changes a few digits above round-off.
 constexpr double kLambdaRelTol = 1e-3;
 constexpr double kMinInvDist = 1e-6;
-// Poses (ambient values) and relative inverse distances after a solve.
-constexpr double kThreadPoseTol = 1e-9;
 
 const TinyScene& Tiny() {
   static const TinyScene* scene = new TinyScene(test_support::MakeTinyScene(3));
@@ -81,6 +81,27 @@ PhotometricProblemData MakeData(bool penalised) {
   return data;
 }
 
+// A native solver over its own data and targets, prepared as
+// PhotometricProblem prepares them.
+struct NativeFixture {
+  explicit NativeFixture(PhotometricProblemData problem_data,
+                         const NativeLmOptions& lm_options = {})
+      : data(std::move(problem_data)) {
+    PreparePhotometricProblemData(&data, ImagePointers(Tiny()), kMinInvDist);
+    for (const Image* image : ImagePointers(Tiny())) {
+      targets.emplace_back(&data.camera, image, PhotometricOptions());
+    }
+    solver = std::make_unique<NativeSolver>(&data, &targets, kMinInvDist,
+                                            lm_options);
+  }
+  NativeFixture(const NativeFixture&) = delete;
+  NativeFixture& operator=(const NativeFixture&) = delete;
+
+  PhotometricProblemData data;
+  std::vector<PhotometricTarget> targets;
+  std::unique_ptr<NativeSolver> solver;
+};
+
 // JᵀJ and Jᵀf of all variable terms, dense, straight from the blocks'
 // Jacobians: columns 8 b.. for frame block b, then one per problem point.
 struct DenseNormalEquations {
@@ -89,8 +110,9 @@ struct DenseNormalEquations {
   int64_t num_frame_columns = 0;
 };
 
-DenseNormalEquations BuildDense(const NativeSolver& solver) {
-  const PhotometricProblemData& data = solver.data();
+DenseNormalEquations BuildDense(const NativeFixture& native) {
+  const NativeSolver& solver = *native.solver;
+  const PhotometricProblemData& data = native.data;
   const int64_t num_frame_columns =
       kFrameTangentSize * solver.num_frame_blocks();
   std::vector<int64_t> point_column(data.inv_dist.size(), -1);
@@ -123,10 +145,7 @@ DenseNormalEquations BuildDense(const NativeSolver& solver) {
       columns->push_back(block < 0 ? -1 : kFrameTangentSize * block + k);
     }
   };
-  std::vector<PhotometricTarget> targets;
-  for (const Image& image : Tiny().images) {
-    targets.emplace_back(&data.camera, &image, PhotometricOptions());
-  }
+  const std::vector<PhotometricTarget>& targets = native.targets;
   for (const PhotometricObservation& obs : data.observations) {
     const std::unique_ptr<ceres::CostFunction> cost(
         CreatePhotometricCostFunction(&data.patches[obs.point],
@@ -191,15 +210,15 @@ class NativeSolverVsCeres
     : public ::testing::TestWithParam<std::tuple<bool, double>> {};
 
 TEST_P(NativeSolverSystem, ReducedSystemIsSchurComplementOfDense) {
-  NativeSolver solver(MakeData(GetParam()), ImagePointers(Tiny()),
-                      PhotometricOptions(), kMinInvDist);
+  const NativeFixture native(MakeData(GetParam()));
+  NativeSolver& solver = *native.solver;
   EXPECT_EQ(
       solver.num_frame_blocks(),
-      static_cast<int64_t>(solver.frames().size()) - (GetParam() ? 1 : 0));
+      static_cast<int64_t>(native.data.frames.size()) - (GetParam() ? 1 : 0));
   solver.Linearize();
   const double lambda = 1e-4;
   solver.Reduce(lambda);
-  const DenseNormalEquations dense = BuildDense(solver);
+  const DenseNormalEquations dense = BuildDense(native);
   const int64_t nf = dense.num_frame_columns;
   const int64_t np = dense.H.rows() - nf;
   ASSERT_GT(np, 100);
@@ -224,13 +243,13 @@ TEST_P(NativeSolverSystem, ReducedSystemIsSchurComplementOfDense) {
 }
 
 TEST_P(NativeSolverSystem, StepEqualsDenseDampedSolve) {
-  NativeSolver solver(MakeData(GetParam()), ImagePointers(Tiny()),
-                      PhotometricOptions(), kMinInvDist);
+  const NativeFixture native(MakeData(GetParam()));
+  NativeSolver& solver = *native.solver;
   solver.Linearize();
   const double lambda = 1e-4;
   Eigen::VectorXd frame_step, point_step;
   ASSERT_TRUE(solver.ComputeStep(lambda, &frame_step, &point_step));
-  const DenseNormalEquations dense = BuildDense(solver);
+  const DenseNormalEquations dense = BuildDense(native);
   const Eigen::VectorXd step = Damped(dense.H, lambda).ldlt().solve(-dense.g);
   const int64_t nf = dense.num_frame_columns;
   const double frame_error = RelativeError(frame_step, step.head(nf));
@@ -242,7 +261,8 @@ TEST_P(NativeSolverSystem, StepEqualsDenseDampedSolve) {
   EXPECT_LT(point_error, kStepRelTol);
 }
 
-// Native and Ceres LM (line search off) from the same start: the same
+// Native and Ceres LM (line search off unless asked) from the same start:
+// the same
 // accepted and rejected steps, first-iteration and final costs; with
 // `well_conditioned`, the same radii, step norms and lambdas too (with a free
 // gauge barely damped, steps along it are determined by round-off only, and
@@ -251,10 +271,11 @@ void ExpectSameSolve(PhotometricProblemData data, double min_inv_dist,
                      const PhotometricSolveOptions& options,
                      bool well_conditioned) {
   PhotometricProblem ceres_problem(data, ImagePointers(Tiny()),
-                                   PhotometricOptions(), min_inv_dist);
-  NativeSolver native(std::move(data), ImagePointers(Tiny()),
-                      PhotometricOptions(), min_inv_dist);
-  ASSERT_FALSE(options.line_search);
+                                   PhotometricOptions(), min_inv_dist,
+                                   PhotometricSolver::kCeres);
+  PhotometricProblem native(std::move(data), ImagePointers(Tiny()),
+                            PhotometricOptions(), min_inv_dist,
+                            PhotometricSolver::kNative);
   const PhotometricSolveSummary expected = ceres_problem.Solve(options);
   const PhotometricSolveSummary actual = native.Solve(options);
   ASSERT_TRUE(expected.IsSolutionUsable()) << expected.message;
@@ -284,7 +305,11 @@ void ExpectSameSolve(PhotometricProblemData data, double min_inv_dist,
       std::abs(actual.iterations[1].candidate_cost - first) / first;
   ::testing::Test::RecordProperty("first_iteration_cost_rel_error",
                                   Scientific(first_error));
-  EXPECT_LT(first_error, kFirstIterationRelTol);
+  // With the free gauge barely damped (λ = 1e-12, no constant frame) the
+  // first step along the gauge is round-off: 1e-6 apart, where every other
+  // case agrees to 1e-14.
+  EXPECT_LT(first_error, well_conditioned ? kFirstIterationRelTol
+                                          : kFreeGaugeFirstIterationRelTol);
   const double final_cost = expected.iterations.back().cost;
   const double final_error =
       std::abs(actual.iterations.back().cost - final_cost) / final_cost;
@@ -316,7 +341,11 @@ void ExpectSameSolve(PhotometricProblemData data, double min_inv_dist,
     EXPECT_NEAR(a.trust_region_radius, e.trust_region_radius,
                 kRadiusRelTol * e.trust_region_radius)
         << "iteration " << k;
-    EXPECT_NEAR(a.step_norm, e.step_norm, kStepRelTol * e.step_norm)
+    // The first step is from the same state; later ones from states that
+    // differ by the round-off of earlier steps, amplified by nearly
+    // Gauss-Newton steps (radius 1e12: 4e-7 apart by iteration 4).
+    const double tolerance = k == 1 ? kStepRelTol : kPathStepRelTol;
+    EXPECT_NEAR(a.step_norm, e.step_norm, tolerance * e.step_norm)
         << "iteration " << k;
   }
   if (!well_conditioned) return;
@@ -330,6 +359,17 @@ TEST_P(NativeSolverVsCeres, SolveMatchesCeresPath) {
   const bool penalised = std::get<0>(GetParam());
   PhotometricSolveOptions options;
   options.line_search = false;
+  options.initial_trust_region_radius = std::get<1>(GetParam());
+  ExpectSameSolve(MakeData(penalised), kMinInvDist, options,
+                  penalised || options.initial_trust_region_radius <= 1e4);
+}
+
+// The central pba's solve: Ceres' projected Armijo search along each step,
+// on both.
+TEST_P(NativeSolverVsCeres, SolveWithLineSearchMatchesCeresPath) {
+  const bool penalised = std::get<0>(GetParam());
+  PhotometricSolveOptions options;
+  options.line_search = true;
   options.initial_trust_region_radius = std::get<1>(GetParam());
   ExpectSameSolve(MakeData(penalised), kMinInvDist, options,
                   penalised || options.initial_trust_region_radius <= 1e4);
@@ -355,48 +395,47 @@ TEST(NativeSolver, ClipsInverseDistancesAsCeres) {
   ExpectSameSolve(std::move(data), min_inv_dist, options, true);
 }
 
-// Issue 12: thread counts change the sums' order only. Compared over five
-// LM iterations: on this problem the runs with 1 and 3 threads and those
-// with 2 and 4 part from iteration 6 on (candidate costs 8e-10 apart
-// relative, the same pattern pixels valid) and end 2e-6 apart after ten;
-// with frame 1 or 3 constant instead of frame 0, ten iterations agree to
-// 1e-13.
+// Every sum is taken in an order the problem fixes (native_solver.h), so
+// the thread count changes nothing, not even round-off: the states after a
+// whole solve are equal bit for bit (the issue asks for 1e-9).
 TEST(NativeSolver, ThreadCountsGiveTheSamePoses) {
   PhotometricSolveOptions options;
-  options.line_search = false;
-  options.max_iterations = 5;
+  options.max_iterations = 15;
   std::vector<FrameParameters> frames_one_thread;
   std::vector<double> inv_dist_one_thread;
+  std::vector<double> costs_one_thread;
   for (int num_threads : {1, 2, 3, 4}) {
-    NativeSolver solver(MakeData(true), ImagePointers(Tiny()),
-                        PhotometricOptions(), kMinInvDist);
+    PhotometricProblem problem(MakeData(true), ImagePointers(Tiny()),
+                               PhotometricOptions(), kMinInvDist,
+                               PhotometricSolver::kNative);
     options.num_threads = num_threads;
-    const PhotometricSolveSummary summary = solver.Solve(options);
+    const PhotometricSolveSummary summary = problem.Solve(options);
     ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
-    if (frames_one_thread.empty()) {
-      frames_one_thread = solver.frames();
-      inv_dist_one_thread = solver.inv_dist();
+    std::vector<double> costs;
+    for (const PhotometricIterationRecord& record : summary.iterations) {
+      costs.push_back(record.candidate_cost);
+    }
+    if (num_threads == 1) {
+      ASSERT_GE(summary.num_successful_iterations, 5);
+      frames_one_thread = problem.frames();
+      inv_dist_one_thread = problem.inv_dist();
+      costs_one_thread = costs;
       continue;
     }
     double max_difference = 0.0;
     for (size_t i = 0; i < frames_one_thread.size(); ++i) {
       for (int k = 0; k < kFrameAmbientSize; ++k) {
-        max_difference =
-            std::max(max_difference,
-                     std::abs(solver.frames()[i][k] - frames_one_thread[i][k]));
+        max_difference = std::max(
+            max_difference,
+            std::abs(problem.frames()[i][k] - frames_one_thread[i][k]));
       }
     }
     RecordProperty("max_pose_difference_" + std::to_string(num_threads),
                    Scientific(max_difference));
-    EXPECT_LT(max_difference, kThreadPoseTol) << num_threads << " threads";
-    double max_inv_dist_rel = 0.0;
-    for (size_t q = 0; q < inv_dist_one_thread.size(); ++q) {
-      max_inv_dist_rel =
-          std::max(max_inv_dist_rel,
-                   std::abs(solver.inv_dist()[q] - inv_dist_one_thread[q]) /
-                       inv_dist_one_thread[q]);
-    }
-    EXPECT_LT(max_inv_dist_rel, kThreadPoseTol) << num_threads << " threads";
+    EXPECT_EQ(max_difference, 0.0) << num_threads << " threads";
+    EXPECT_EQ(problem.inv_dist(), inv_dist_one_thread)
+        << num_threads << " threads";
+    EXPECT_EQ(costs, costs_one_thread) << num_threads << " threads";
   }
 }
 
@@ -405,9 +444,11 @@ TEST(NativeSolver, ThreadCountsGiveTheSamePoses) {
 TEST(NativeSolver, RepeatedSolvesMatchCeres) {
   PhotometricProblemData data = MakeData(true);
   PhotometricProblem ceres_problem(data, ImagePointers(Tiny()),
-                                   PhotometricOptions(), kMinInvDist);
-  NativeSolver native(std::move(data), ImagePointers(Tiny()),
-                      PhotometricOptions(), kMinInvDist);
+                                   PhotometricOptions(), kMinInvDist,
+                                   PhotometricSolver::kCeres);
+  PhotometricProblem native(std::move(data), ImagePointers(Tiny()),
+                            PhotometricOptions(), kMinInvDist,
+                            PhotometricSolver::kNative);
   PhotometricSolveOptions options;
   options.line_search = false;
   options.max_iterations = 10;
@@ -424,6 +465,72 @@ TEST(NativeSolver, RepeatedSolvesMatchCeres) {
     }
     options.initial_trust_region_radius =
         1.0 / std::min(1e-4, actual.min_successful_lambda);
+  }
+}
+
+// Both factorisations of the reduced camera system give the same steps up
+// to round-off; the second library is analysed in the solve that first
+// uses it.
+TEST(NativeSolver, SparseLibrariesTakeTheSameSteps) {
+  PhotometricSolveOptions options;
+  options.max_iterations = 5;
+  std::vector<PhotometricSolveSummary> summaries;
+  std::vector<std::vector<FrameParameters>> frames;
+  for (SparseLibrary library :
+       {SparseLibrary::kEigen, SparseLibrary::kSuiteSparse}) {
+    PhotometricProblem problem(MakeData(true), ImagePointers(Tiny()),
+                               PhotometricOptions(), kMinInvDist,
+                               PhotometricSolver::kNative);
+    options.sparse_library = library;
+    summaries.push_back(problem.Solve(options));
+    ASSERT_TRUE(summaries.back().IsSolutionUsable());
+    frames.push_back(problem.frames());
+  }
+  EXPECT_EQ(summaries[0].preprocessor_seconds, 0.0);
+  EXPECT_GT(summaries[1].preprocessor_seconds, 0.0);
+  ASSERT_EQ(summaries[0].iterations.size(), summaries[1].iterations.size());
+  for (size_t k = 0; k < summaries[0].iterations.size(); ++k) {
+    EXPECT_NEAR(summaries[1].iterations[k].candidate_cost,
+                summaries[0].iterations[k].candidate_cost,
+                kCostRelTol * 1e3 * summaries[0].iterations[k].candidate_cost)
+        << "iteration " << k;
+  }
+  for (size_t i = 0; i < frames[0].size(); ++i) {
+    for (int k = 0; k < kFrameAmbientSize; ++k) {
+      EXPECT_NEAR(frames[1][i][k], frames[0][i][k], 1e-9);
+    }
+  }
+}
+
+// A step that cannot be taken (here the damping λ D overflows, so the
+// step is not finite) is rejected without evaluating, the radius shrinks as
+// for a rejected step, and max_num_consecutive_invalid_steps of them in a
+// row fail the solve with the start kept (Ceres' StepIsInvalid path).
+TEST(NativeSolver, InvalidStepsFailTheSolve) {
+  NativeLmOptions lm_options;
+  lm_options.min_lm_diagonal = lm_options.max_lm_diagonal = 1e308;
+  NativeFixture native(MakeData(true), lm_options);
+  const std::vector<FrameParameters> start = native.data.frames;
+  PhotometricSolveOptions options;
+  options.initial_trust_region_radius = 1e-4;
+  const PhotometricSolveSummary summary = native.solver->Solve(options);
+  EXPECT_EQ(summary.termination_type, ceres::FAILURE) << summary.message;
+  EXPECT_FALSE(summary.IsSolutionUsable());
+  EXPECT_EQ(summary.num_successful_iterations, 0);
+  EXPECT_EQ(summary.num_residual_evaluations, 0);
+  EXPECT_EQ(native.data.frames, start);
+  // Iterations 1-4 are recorded; the fifth invalid step ends the solve.
+  ASSERT_EQ(summary.iterations.size(),
+            static_cast<size_t>(lm_options.max_num_consecutive_invalid_steps));
+  double radius = options.initial_trust_region_radius;
+  double decrease_factor = 2.0;
+  for (size_t k = 1; k < summary.iterations.size(); ++k) {
+    radius /= decrease_factor;
+    decrease_factor *= 2.0;
+    EXPECT_FALSE(summary.iterations[k].successful);
+    EXPECT_EQ(summary.iterations[k].cost, summary.iterations[0].cost);
+    EXPECT_DOUBLE_EQ(summary.iterations[k].trust_region_radius, radius)
+        << "iteration " << k;
   }
 }
 
@@ -449,22 +556,22 @@ TEST(NativeLmOptions, CheckNamesTheRejectedField) {
 TEST(NativeSolver, RejectsInconsistentDataAndOptions) {
   PhotometricProblemData data = MakeData(false);
   data.observations[3].host = data.observations[3].target;
-  EXPECT_THROW(NativeSolver(data, ImagePointers(Tiny()), PhotometricOptions(),
-                            kMinInvDist),
-               std::invalid_argument);
-  EXPECT_THROW(NativeSolver(MakeData(false), ImagePointers(Tiny()),
-                            PhotometricOptions(), 0.0),
-               std::invalid_argument);
+  EXPECT_THROW(
+      PhotometricProblem(data, ImagePointers(Tiny()), PhotometricOptions(),
+                         kMinInvDist, PhotometricSolver::kNative),
+      std::invalid_argument);
+  EXPECT_THROW(
+      PhotometricProblem(MakeData(false), ImagePointers(Tiny()),
+                         PhotometricOptions(), 0.0, PhotometricSolver::kNative),
+      std::invalid_argument);
   NativeLmOptions lm_options;
   lm_options.min_trust_region_radius = 0.0;
-  EXPECT_THROW(NativeSolver(MakeData(false), ImagePointers(Tiny()),
-                            PhotometricOptions(), kMinInvDist, lm_options),
+  EXPECT_THROW(NativeFixture(MakeData(false), lm_options),
                std::invalid_argument);
-  NativeSolver solver(MakeData(false), ImagePointers(Tiny()),
-                      PhotometricOptions(), kMinInvDist);
+  NativeFixture native(MakeData(false));
   PhotometricSolveOptions options;
   options.max_iterations = 0;
-  EXPECT_THROW(solver.Solve(options), std::invalid_argument);
+  EXPECT_THROW(native.solver->Solve(options), std::invalid_argument);
 }
 
 INSTANTIATE_TEST_SUITE_P(CentralAndPenalised, NativeSolverSystem,

@@ -166,11 +166,14 @@ TEST(Pba, LowersCostAndRpeFromOdometryInit) {
       << rpe_before.rotation << " -> " << rpe_after.rotation;
 }
 
-TEST(Pba, CallbackSeesEveryIterationAtItsState) {
+class PbaSolvers : public ::testing::TestWithParam<PhotometricSolver> {};
+
+TEST_P(PbaSolvers, CallbackSeesEveryIterationAtItsState) {
   TinyScene scene = MakeTinyScene(13);
   Map& map = scene.synthetic.map;
   PbaOptions options;
   options.max_iterations = 4;
+  options.solver = GetParam();
   std::vector<PhotometricIterationRecord> seen;
   const PbaResult result =
       RunPba(options, PhotometricOptions(), scene.images, &map,
@@ -192,14 +195,34 @@ TEST(Pba, CallbackSeesEveryIterationAtItsState) {
   }
   EXPECT_GT(summary.evaluation_seconds, 0.0);
   EXPECT_GT(summary.linear_solver_seconds, 0.0);
-  EXPECT_GT(summary.preprocessor_seconds, 0.0);
-  EXPECT_LE(summary.preprocessor_seconds, summary.iterations[0].time_seconds);
+  if (GetParam() == PhotometricSolver::kCeres) {
+    EXPECT_GT(summary.preprocessor_seconds, 0.0);
+    EXPECT_LE(summary.preprocessor_seconds, summary.iterations[0].time_seconds);
+    return;
+  }
+  // The native solver builds its structure with the problem, and splits
+  // its linear solver's time.
+  EXPECT_EQ(summary.preprocessor_seconds, 0.0);
+  EXPECT_GT(summary.schur_seconds, 0.0);
+  EXPECT_GT(summary.factorization_seconds, 0.0);
+  EXPECT_GT(summary.back_substitution_seconds, 0.0);
+  EXPECT_LE(summary.schur_seconds + summary.factorization_seconds +
+                summary.back_substitution_seconds,
+            summary.linear_solver_seconds);
 }
+
+INSTANTIATE_TEST_SUITE_P(
+    NativeAndCeres, PbaSolvers,
+    ::testing::Values(PhotometricSolver::kNative, PhotometricSolver::kCeres),
+    [](const ::testing::TestParamInfo<PhotometricSolver>& info) {
+      return ToString(info.param);
+    });
 
 TEST(Pba, IterativeSchurLowersCostLikeSparseSchur) {
   TinyScene scene = MakeTinyScene(14);
   PbaOptions options;
   options.max_iterations = 5;
+  options.solver = PhotometricSolver::kCeres;
   double final_cost[2];
   int k = 0;
   for (LinearSolver solver :
@@ -222,6 +245,7 @@ TEST(Pba, SparseLibrariesTakeTheSameSteps) {
   TinyScene scene = MakeTinyScene(15);
   PbaOptions options;
   options.max_iterations = 5;
+  options.solver = PhotometricSolver::kCeres;
   Map refined[2];
   double final_cost[2];
   int k = 0;

@@ -146,21 +146,33 @@ void ExpectRelNear(double actual, double expected, double rel_tol) {
   EXPECT_NEAR(actual, expected, rel_tol * std::abs(expected));
 }
 
-TEST(PhotometricProblem, WeightedPenalisedCostMatchesTermsByHand) {
+// The behaviour every solver shares, on both.
+class PhotometricProblemSolvers
+    : public ::testing::TestWithParam<PhotometricSolver> {};
+
+// Σ f² of the solver's terms at the current state: Ceres' own evaluation
+// of its blocks, or EvaluateCost for the native solver (which evaluates
+// the same terms itself and reports them in its records).
+double SolverCost(PhotometricProblem& problem) {
+  return problem.solver() == PhotometricSolver::kCeres
+             ? 2.0 * problem.EvaluateCeresCost()
+             : problem.EvaluateCost().Total();
+}
+
+TEST_P(PhotometricProblemSolvers, WeightedPenalisedCostMatchesTermsByHand) {
   Subset subset = MakeSubset(10, 8);
   MakeLocalProblem(&subset, 1);
   ASSERT_GT(subset.data.observations.size(), 300u);
   const Subset reference = subset;
   PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
-                             1e-6);
+                             1e-6, GetParam());
 
   const double photometric = PhotometricByHand(reference, reference.data.frames,
                                                reference.data.inv_dist);
   const double penalty =
       PenaltyByHand(reference.data.penalties, reference.data.frames);
   ASSERT_GT(penalty, 1e-3 * photometric);  // far above the tolerance
-  ExpectRelNear(2.0 * problem.EvaluateCeresCost(), photometric + penalty,
-                kCostRelTol);
+  ExpectRelNear(SolverCost(problem), photometric + penalty, kCostRelTol);
   const PhotometricCost cost = problem.EvaluateCost();
   ExpectRelNear(cost.photometric, photometric, kCostRelTol);
   ExpectRelNear(cost.penalty, penalty, kCostRelTol);
@@ -182,16 +194,16 @@ TEST(PhotometricProblem, WeightedPenalisedCostMatchesTermsByHand) {
   ExpectRelNear(summary.final_penalty_cost, final_penalty, kCostRelTol);
   ExpectRelNear(summary.iterations.back().cost,
                 final_photometric + final_penalty, 1e-7);
-  ExpectRelNear(2.0 * problem.EvaluateCeresCost(),
-                final_photometric + final_penalty, kCostRelTol);
+  ExpectRelNear(SolverCost(problem), final_photometric + final_penalty,
+                kCostRelTol);
   EXPECT_LT(final_photometric + final_penalty, photometric + penalty);
 }
 
-TEST(PhotometricProblem, PenaltyUpdatesApplyWithoutRebuilding) {
+TEST_P(PhotometricProblemSolvers, PenaltyUpdatesApplyWithoutRebuilding) {
   Subset subset = MakeSubset(4, 8);
   MakeLocalProblem(&subset, 2);
   PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
-                             1e-6);
+                             1e-6, GetParam());
   const double photometric = problem.EvaluateCost().photometric;
 
   std::mt19937 rng(5);
@@ -202,15 +214,13 @@ TEST(PhotometricProblem, PenaltyUpdatesApplyWithoutRebuilding) {
     problem.SetPenalty(k, updated[k].global, updated[k].rho);
   }
   const double penalty = PenaltyByHand(updated, problem.frames());
-  ExpectRelNear(2.0 * problem.EvaluateCeresCost(), photometric + penalty,
-                kCostRelTol);
+  ExpectRelNear(SolverCost(problem), photometric + penalty, kCostRelTol);
 
   // Doubling every weight doubles the penalty.
   problem.SetPenaltyWeights({1e5, 2e3, 1.4e3, 6.0});
   for (FramePenalty& p : updated) p.rho = {1e5, 2e3, 1.4e3, 6.0};
   const double penalty_2 = PenaltyByHand(updated, problem.frames());
-  ExpectRelNear(2.0 * problem.EvaluateCeresCost(), photometric + penalty_2,
-                kCostRelTol);
+  ExpectRelNear(SolverCost(problem), photometric + penalty_2, kCostRelTol);
 
   // A solve sees the new penalties: with huge ρ the frames move towards the
   // targets.
@@ -275,7 +285,7 @@ TEST(PhotometricProblem, PenaltyJacobianMatchesAutodiff) {
   }
 }
 
-TEST(PhotometricProblem, StopsAfterMaxSuccessfulIterations) {
+TEST_P(PhotometricProblemSolvers, StopsAfterMaxSuccessfulIterations) {
   Subset subset = MakeSubset(0, 10);
   MakeLocalProblem(&subset, 3);
   PhotometricSolveOptions options;
@@ -283,11 +293,11 @@ TEST(PhotometricProblem, StopsAfterMaxSuccessfulIterations) {
 
   // Without the limit more than 2 steps succeed from this state.
   PhotometricProblem unlimited(subset.data, subset.images, PhotometricOptions(),
-                               1e-6);
+                               1e-6, GetParam());
   ASSERT_GT(unlimited.Solve(options).num_successful_iterations, 2);
 
   PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
-                             1e-6);
+                             1e-6, GetParam());
   options.max_successful_iterations = 2;
   const PhotometricSolveSummary summary = problem.Solve(options);
   EXPECT_EQ(summary.termination_type, ceres::USER_SUCCESS);
@@ -305,12 +315,12 @@ TEST(PhotometricProblem, StopsAfterMaxSuccessfulIterations) {
                 1e-7);
 }
 
-TEST(PhotometricProblem, HonoursInitialTrustRegionRadius) {
+TEST_P(PhotometricProblemSolvers, HonoursInitialTrustRegionRadius) {
   Subset subset = MakeSubset(0, 10);
   MakeLocalProblem(&subset, 4);
   for (double radius : {1e4, 1e2}) {
     PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
-                               1e-6);
+                               1e-6, GetParam());
     PhotometricSolveOptions options;
     options.max_iterations = 1;
     options.initial_trust_region_radius = radius;
@@ -324,7 +334,7 @@ TEST(PhotometricProblem, HonoursInitialTrustRegionRadius) {
   }
 }
 
-TEST(PhotometricProblem, InverseDistancesStayAtTheMinimum) {
+TEST_P(PhotometricProblemSolvers, InverseDistancesStayAtTheMinimum) {
   Subset subset = MakeSubset(0, 10);
   MakeLocalProblem(&subset, 6);
   // The median: the nearer half of the points start at the minimum, and LM
@@ -334,7 +344,7 @@ TEST(PhotometricProblem, InverseDistancesStayAtTheMinimum) {
                    sorted.end());
   const double min_inv_dist = sorted[sorted.size() / 2];
   PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
-                             min_inv_dist);
+                             min_inv_dist, GetParam());
   PhotometricSolveOptions options;
   options.max_iterations = 5;
   const PhotometricSolveSummary summary = problem.Solve(options);
@@ -359,7 +369,8 @@ TEST(PhotometricProblem, AnalyticAndAutodiffReachTheSameCost) {
        {PhotometricJacobians::kAnalytic, PhotometricJacobians::kAutodiff}) {
     PhotometricOptions photometric;
     photometric.jacobians = jacobians;
-    PhotometricProblem problem(subset.data, subset.images, photometric, 1e-6);
+    PhotometricProblem problem(subset.data, subset.images, photometric, 1e-6,
+                               PhotometricSolver::kCeres);
     const PhotometricSolveSummary summary = problem.Solve(options);
     ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
     EXPECT_LT(summary.final_photometric_cost,
@@ -370,12 +381,12 @@ TEST(PhotometricProblem, AnalyticAndAutodiffReachTheSameCost) {
   ExpectRelNear(final_cost[1], final_cost[0], kPathCostRelTol);
 }
 
-TEST(PhotometricProblem, RecordsCountPenaltiesOfConstantFramesOnce) {
+TEST_P(PhotometricProblemSolvers, RecordsCountPenaltiesOfConstantFramesOnce) {
   Subset subset = MakeSubset(12, 8);
   MakeLocalProblem(&subset, 6);
   subset.data.constant_frames = {0, 3};  // frame 0 has a penalty
   PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
-                             1e-6);
+                             1e-6, GetParam());
   const PhotometricCost initial = problem.EvaluateCost();
   PhotometricSolveOptions options;
   options.max_iterations = 3;
@@ -388,14 +399,15 @@ TEST(PhotometricProblem, RecordsCountPenaltiesOfConstantFramesOnce) {
                 1e-7);
 }
 
-TEST(PhotometricProblem, SetStateRewritesVariablesAndConstantFramesStay) {
+TEST_P(PhotometricProblemSolvers,
+       SetStateRewritesVariablesAndConstantFramesStay) {
   Subset subset = MakeSubset(12, 8);
   const std::vector<FrameParameters> truth = subset.data.frames;
   const std::vector<double> inv_dist_truth = subset.data.inv_dist;
   MakeLocalProblem(&subset, 6);
   subset.data.constant_frames = {0, 3};
   PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
-                             1e-6);
+                             1e-6, GetParam());
   PhotometricSolveOptions options;
   options.max_iterations = 3;
   problem.Solve(options);
@@ -408,7 +420,7 @@ TEST(PhotometricProblem, SetStateRewritesVariablesAndConstantFramesStay) {
   EXPECT_EQ(problem.inv_dist(), inv_dist_truth);
   const double expected = PhotometricByHand(subset, truth, inv_dist_truth) +
                           PenaltyByHand(subset.data.penalties, truth);
-  ExpectRelNear(2.0 * problem.EvaluateCeresCost(), expected, kCostRelTol);
+  ExpectRelNear(SolverCost(problem), expected, kCostRelTol);
 
   // Positive inverse distances below the bound are raised to it and counted.
   EXPECT_EQ(problem.num_inv_dist_raised(), 0);
@@ -464,7 +476,7 @@ TEST(PhotometricProblem, ReplacementCostFunctionsServeEveryObservation) {
         return std::make_unique<UnitResidualCost>();
       };
   PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
-                             1e-6, make_cost);
+                             1e-6, PhotometricSolver::kCeres, make_cost);
   const size_t num_observations = subset.data.observations.size();
   ASSERT_EQ(seen.size(), num_observations);
   for (size_t n = 0; n < num_observations; ++n) {
@@ -476,9 +488,31 @@ TEST(PhotometricProblem, ReplacementCostFunctionsServeEveryObservation) {
 
   PhotometricOptions autodiff;
   autodiff.jacobians = PhotometricJacobians::kAutodiff;
+  EXPECT_THROW(PhotometricProblem(subset.data, subset.images, autodiff, 1e-6,
+                                  PhotometricSolver::kCeres, make_cost),
+               std::invalid_argument);
+}
+
+// The native solver evaluates the analytic residual itself: no other
+// Jacobians, no replacement cost functions, no Ceres problem.
+TEST(PhotometricProblem, NativeSolverNeedsTheAnalyticResidual) {
+  Subset subset = MakeSubset(2, 6);
+  PhotometricOptions autodiff;
+  autodiff.jacobians = PhotometricJacobians::kAutodiff;
+  EXPECT_THROW(PhotometricProblem(subset.data, subset.images, autodiff, 1e-6,
+                                  PhotometricSolver::kNative),
+               std::invalid_argument);
   EXPECT_THROW(
-      PhotometricProblem(subset.data, subset.images, autodiff, 1e-6, make_cost),
+      PhotometricProblem(subset.data, subset.images, PhotometricOptions(), 1e-6,
+                         PhotometricSolver::kNative,
+                         [](const PhotometricObservation&) {
+                           return std::make_unique<UnitResidualCost>();
+                         }),
       std::invalid_argument);
+  PhotometricProblem native(subset.data, subset.images, PhotometricOptions(),
+                            1e-6, PhotometricSolver::kNative);
+  EXPECT_THROW(native.EvaluateCeresCost(), std::logic_error);
+  EXPECT_GT(native.structure_seconds(), 0.0);
 }
 
 // A residual whose evaluation always fails, so that Ceres' solve fails.
@@ -496,7 +530,8 @@ TEST(PhotometricProblem, FailedSolveIsNotUsableAndKeepsTheStart) {
   subset.data.penalties.clear();
   const std::vector<FrameParameters> start = subset.data.frames;
   PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
-                             1e-6, [](const PhotometricObservation&) {
+                             1e-6, PhotometricSolver::kCeres,
+                             [](const PhotometricObservation&) {
                                return std::make_unique<FailingCost>();
                              });
   PhotometricSolveOptions options;
@@ -515,11 +550,11 @@ TEST(PhotometricProblem, FailedSolveIsNotUsableAndKeepsTheStart) {
   EXPECT_TRUE(user_failure.IsSolutionUsable());
 }
 
-TEST(PhotometricProblem, FinalCostIsTheCostOfTheStateKept) {
+TEST_P(PhotometricProblemSolvers, FinalCostIsTheCostOfTheStateKept) {
   Subset subset = MakeSubset(12, 8);
   MakeLocalProblem(&subset, 6);
   PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
-                             1e-6);
+                             1e-6, GetParam());
   PhotometricSolveOptions options;
   options.max_iterations = 6;
   const PhotometricSolveSummary summary = problem.Solve(options);
@@ -530,26 +565,33 @@ TEST(PhotometricProblem, FinalCostIsTheCostOfTheStateKept) {
   ExpectRelNear(summary.iterations.back().cost, kept.Total(), kCostRelTol);
 }
 
-TEST(PhotometricProblem, RejectsInconsistentData) {
+TEST_P(PhotometricProblemSolvers, RejectsInconsistentData) {
   Subset subset = MakeSubset(0, 5);
   Subset bad_host = subset;
   bad_host.data.observations[0].host =
       (bad_host.data.observations[0].host + 1) % 5;
   EXPECT_THROW(PhotometricProblem(bad_host.data, bad_host.images,
-                                  PhotometricOptions(), 1e-6),
+                                  PhotometricOptions(), 1e-6, GetParam()),
                std::invalid_argument);
   Subset bad_weight = subset;
   bad_weight.data.observations[0].weight = 0.0;
   EXPECT_THROW(PhotometricProblem(bad_weight.data, bad_weight.images,
-                                  PhotometricOptions(), 1e-6),
+                                  PhotometricOptions(), 1e-6, GetParam()),
                std::invalid_argument);
   Subset repeated = subset;
   const FramePenalty twice{1, ToFrameParameters(SE3(), 0.0, 0.0), {}};
   repeated.data.penalties = {twice, twice};
   EXPECT_THROW(PhotometricProblem(repeated.data, repeated.images,
-                                  PhotometricOptions(), 1e-6),
+                                  PhotometricOptions(), 1e-6, GetParam()),
                std::invalid_argument);
 }
+
+INSTANTIATE_TEST_SUITE_P(
+    NativeAndCeres, PhotometricProblemSolvers,
+    ::testing::Values(PhotometricSolver::kNative, PhotometricSolver::kCeres),
+    [](const ::testing::TestParamInfo<PhotometricSolver>& info) {
+      return ToString(info.param);
+    });
 
 }  // namespace
 }  // namespace dpba

@@ -227,6 +227,57 @@ TEST_F(PipelineTest, WritesTrajectoriesPointsConvergenceAndRefinedMap) {
 
 // Augmentation on the tiny scene after PGO, checked against the rules of
 // sec. 3.2 with the poses it ran on.
+// Issue 12: the central pipeline (pgo, augment, pba) with the native
+// solver and with Ceres from the same map: final pba cost within 0.1 % and
+// ATE within 1 %. Ceres runs its projected line search there, the native
+// solver plain LM, so the two take different paths to the optimum.
+constexpr double kSolverFinalCostRelTol = 1e-3;
+constexpr double kSolverAteRelTol = 1e-2;
+
+class PipelineSolvers : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(PipelineSolvers, NativeAndCeresReachTheSameResult) {
+  synth::SceneGeneratorOptions generator =
+      GetParam() == "tiny" ? test_support::TinySceneOptions(kSeed)
+                           : synth::PresetOptions(GetParam());
+  const test_support::ScopedTempDir dir("dpba_pipeline_solvers_test");
+  synth::WriteSyntheticMap(synth::GenerateSyntheticMap(generator),
+                           dir.File("map"));
+  double final_cost[2];
+  double ate[2];
+  int k = 0;
+  for (PhotometricSolver solver :
+       {PhotometricSolver::kNative, PhotometricSolver::kCeres}) {
+    RunConfig config;
+    config.map = dir.File("map");
+    config.output = dir.File("out_" + ToString(solver));
+    config.pba.solver = solver;
+    fs::create_directories(config.output);
+    Map map = ReadMap(config.map);
+    RunReport report;
+    RunPipeline(config, config.output, /*num_workers=*/0, &map, &report);
+    const StageReport& pba = report.stages.back();
+    ASSERT_EQ(pba.name, "pba");
+    ASSERT_TRUE(pba.ate);
+    ate[k] = pba.ate->rmse;
+    for (const auto& [name, value] : pba.figures) {
+      if (name == "final_cost") final_cost[k] = value;
+    }
+    ++k;
+  }
+  RecordProperty(
+      "native_ceres_final_cost",
+      std::to_string(final_cost[0]) + "/" + std::to_string(final_cost[1]));
+  RecordProperty("native_ceres_ate_m",
+                 std::to_string(ate[0]) + "/" + std::to_string(ate[1]));
+  EXPECT_NEAR(final_cost[0], final_cost[1],
+              kSolverFinalCostRelTol * final_cost[1]);
+  EXPECT_NEAR(ate[0], ate[1], kSolverAteRelTol * ate[1]);
+}
+
+INSTANTIATE_TEST_SUITE_P(TinyAndSmall, PipelineSolvers,
+                         ::testing::Values("tiny", "small"));
+
 TEST(PipelineAugmentation, AddsOnlyAcrossLoopCandidatesWithinMarginAndScale) {
   synth::SyntheticMap synthetic = TinyDriftScene();
   Map& map = synthetic.map;

@@ -123,6 +123,7 @@ proto::LocalSolveSettings SampleLocalSolveSettings() {
   settings.sparse_library = "suite_sparse";
   settings.max_initial_lambda = 3e-5;
   settings.jacobians = "autodiff";
+  settings.solver = "ceres";
   return settings;
 }
 
@@ -302,6 +303,7 @@ void ExpectSame(const proto::LocalSolveSettings& expected,
   EXPECT_EQ(actual.sparse_library, expected.sparse_library);
   EXPECT_EQ(actual.max_initial_lambda, expected.max_initial_lambda);
   EXPECT_EQ(actual.jacobians, expected.jacobians);
+  EXPECT_EQ(actual.solver, expected.solver);
 }
 
 void ExpectSame(const proto::ClusterSetup& expected,
