@@ -52,6 +52,7 @@ add_dependencies(synth_test dpba_synth)
 dpba_add_test(photometric_residual_test common/photometric_residual_test.cc LINK dpba_photometric)
 dpba_add_test(photometric_cost_test common/photometric_cost_test.cc LINK dpba_photometric)
 dpba_add_test(native_solver_test common/native_solver_test.cc LINK dpba_photometric dpba_synth_lib)
+dpba_add_test(armijo_line_search_test common/armijo_line_search_test.cc LINK dpba_photometric)
 
 # The benchmark programs' --help and usage errors (no benchmark runs).
 add_test(NAME bench_cli

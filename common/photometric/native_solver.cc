@@ -4,11 +4,11 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <utility>
 
-#include <Eigen/CholmodSupport>
-
+#include "common/photometric/armijo_line_search.h"
 #include "common/util/options.h"
 #include "common/util/parallel.h"
 #include "common/util/timer.h"
@@ -25,57 +25,6 @@ using PatternVector = Eigen::Matrix<double, kPatternSize, 1>;
 
 // Points per task of the per-point loops.
 constexpr size_t kPointGrain = 4096;
-
-// The minimiser over [low, high] of the polynomial with value phi_0 and
-// slope at 0 and value phi at alpha (a quadratic), and also previous_phi
-// at previous_alpha when previous_alpha > 0 (a cubic): Ceres' line-search
-// interpolation, comparing the ends of the interval and the stationary
-// points inside it.
-double MinimizeInterpolatingPolynomial(double phi_0, double slope, double alpha,
-                                       double phi, double previous_alpha,
-                                       double previous_phi, double low,
-                                       double high) {
-  // p(t) = phi_0 + slope t + c2 t² + c3 t³.
-  double c2 = 0.0;
-  double c3 = 0.0;
-  const double r = phi - phi_0 - slope * alpha;
-  if (previous_alpha > 0.0) {
-    const double a = alpha;
-    const double b = previous_alpha;
-    const double s = previous_phi - phi_0 - slope * b;
-    const double determinant = a * a * b * b * (b - a);
-    c2 = (r * b * b * b - s * a * a * a) / determinant;
-    c3 = (s * a * a - r * b * b) / determinant;
-  } else {
-    c2 = r / (alpha * alpha);
-  }
-  auto value = [&](double t) {
-    return phi_0 + t * (slope + t * (c2 + t * c3));
-  };
-  double best = low;
-  double best_value = value(low);
-  auto consider = [&](double t) {
-    if (!(t >= low && t <= high)) return;
-    const double v = value(t);
-    if (v < best_value) {
-      best = t;
-      best_value = v;
-    }
-  };
-  consider(high);
-  // Roots of p'(t) = slope + 2 c2 t + 3 c3 t².
-  if (c3 == 0.0) {
-    if (c2 != 0.0) consider(-slope / (2.0 * c2));
-  } else {
-    const double discriminant = 4.0 * c2 * c2 - 12.0 * c3 * slope;
-    if (discriminant >= 0.0) {
-      const double root = std::sqrt(discriminant);
-      consider((-2.0 * c2 + root) / (6.0 * c3));
-      consider((-2.0 * c2 - root) / (6.0 * c3));
-    }
-  }
-  return best;
-}
 
 }  // namespace
 
@@ -95,44 +44,6 @@ bool NativeLmOptions::Check(std::string* why) const {
          CheckField(max_num_consecutive_invalid_steps >= 1,
                     "max_num_consecutive_invalid_steps", ">= 1",
                     max_num_consecutive_invalid_steps, why);
-}
-
-struct ReducedCameraFactorization::Cholmod {
-  Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> llt;
-};
-
-ReducedCameraFactorization::ReducedCameraFactorization(SparseLibrary library)
-    : library_(library) {
-  if (library_ == SparseLibrary::kSuiteSparse) {
-    cholmod_ = std::make_unique<Cholmod>();
-  }
-}
-
-ReducedCameraFactorization::~ReducedCameraFactorization() = default;
-
-void ReducedCameraFactorization::AnalyzePattern(
-    const Eigen::SparseMatrix<double>& S) {
-  if (cholmod_) {
-    cholmod_->llt.analyzePattern(S);
-  } else {
-    ldlt_.analyzePattern(S);
-  }
-}
-
-bool ReducedCameraFactorization::Factorize(
-    const Eigen::SparseMatrix<double>& S) {
-  if (cholmod_) {
-    cholmod_->llt.factorize(S);
-    return cholmod_->llt.info() == Eigen::Success;
-  }
-  ldlt_.factorize(S);
-  return ldlt_.info() == Eigen::Success;
-}
-
-Eigen::VectorXd ReducedCameraFactorization::Solve(
-    const Eigen::VectorXd& rhs) const {
-  if (cholmod_) return cholmod_->llt.solve(rhs);
-  return ldlt_.solve(rhs);
 }
 
 NativeSolver::NativeSolver(PhotometricProblemData* data,
@@ -699,51 +610,31 @@ double NativeSolver::EvaluateCandidate(const Eigen::VectorXd& frame_step,
     ++summary->num_residual_evaluations;
     return value;
   };
-  const double full_step_cost = evaluate(1.0);
-  if (!options.line_search) return full_step_cost;
+  if (!options.line_search) return evaluate(1.0);
 
-  // Ceres' projected Armijo search on φ(α) = ½ Σ f²(x ⊞ α δ) (Ceres'
-  // units), φ'(0) = gᵀδ: while φ(α) > φ(0) + c α φ'(0), α becomes the
-  // minimiser over [1e-3 α, 0.6 α] of the polynomial through φ(0), φ'(0),
-  // φ(α) and, after the first contraction, the previous φ (quadratic, then
-  // cubic); a search that fails keeps the full step.
-  constexpr double kSufficientDecrease = 1e-4;
-  constexpr double kMaxContraction = 1e-3;
-  constexpr double kMinContraction = 0.6;
-  constexpr double kMinStepSize = 1e-9;
-  constexpr int kMaxIterations = 20;
-  double direction_max_norm = 0.0;
+  // φ in Ceres' units: ½ Σ f², φ'(0) = gᵀδ.
   double slope = g_f_.dot(frame_step);
   for (size_t p = 0; p < points_.size(); ++p) slope += g_p_[p] * point_step[p];
+  double step_max_norm = 0.0;
   if (frame_step.size() > 0) {
-    direction_max_norm = frame_step.lpNorm<Eigen::Infinity>();
+    step_max_norm = frame_step.lpNorm<Eigen::Infinity>();
   }
   if (point_step.size() > 0) {
-    direction_max_norm =
-        std::max(direction_max_norm, point_step.lpNorm<Eigen::Infinity>());
+    step_max_norm =
+        std::max(step_max_norm, point_step.lpNorm<Eigen::Infinity>());
   }
-  const double phi_0 = 0.5 * cost;
-  double alpha = 1.0;
-  double phi = 0.5 * full_step_cost;
-  double previous_alpha = 0.0;
-  double previous_phi = 0.0;
-  for (int iteration = 1; phi > phi_0 + kSufficientDecrease * alpha * slope;
-       ++iteration) {
-    if (iteration >= kMaxIterations) break;
-    const double next = MinimizeInterpolatingPolynomial(
-        phi_0, slope, alpha, phi, previous_alpha, previous_phi,
-        kMaxContraction * alpha, kMinContraction * alpha);
-    if (next * direction_max_norm < kMinStepSize) break;
-    previous_alpha = alpha;
-    previous_phi = phi;
-    alpha = next;
-    phi = 0.5 * evaluate(alpha);
-    if (!(phi > phi_0 + kSufficientDecrease * alpha * slope)) {
-      return 2.0 * phi;  // *frames, *inv_dist are x ⊞ α δ
-    }
-  }
-  if (alpha == 1.0) return full_step_cost;
-  // The search failed: the full step, evaluated before.
+  double full_step_cost = 0.0;
+  double last_alpha = 0.0;
+  double last_cost = 0.0;
+  const std::optional<double> alpha =
+      ArmijoStepSize(0.5 * cost, slope, step_max_norm, [&](double step_size) {
+        last_alpha = step_size;
+        last_cost = evaluate(step_size);
+        if (step_size == 1.0) full_step_cost = last_cost;
+        return 0.5 * last_cost;
+      });
+  if (alpha && *alpha == last_alpha) return last_cost;
+  // A failed search keeps the full step, as Ceres does.
   Plus(frame_step, point_step, frames, inv_dist);
   return full_step_cost;
 }

@@ -108,6 +108,23 @@ TEST_F(ConfigTest, MissingMapIsRejected) {
   EXPECT_NE(error.find("'map'"), std::string::npos) << error;
 }
 
+// The native solver evaluates the analytic Jacobians only.
+TEST_F(ConfigTest, AutodiffJacobiansNeedTheCeresSolvers) {
+  const std::string error = LoadError(
+      "map: m\noutput: o\nphotometric:\n  jacobians: autodiff\n"
+      "pba:\n  solver: ceres\n");
+  EXPECT_NE(error.find("'photometric.jacobians: autodiff'"), std::string::npos)
+      << error;
+  EXPECT_NE(error.find("'dpba.local.solver'"), std::string::npos) << error;
+  const RunConfig config = LoadRunConfig(
+      Write("map: m\noutput: o\nphotometric:\n  jacobians: autodiff\n"
+            "pba:\n  solver: ceres\ndpba:\n  local:\n    solver: ceres\n"));
+  EXPECT_EQ(config.pba.solver, PhotometricSolver::kCeres);
+  EXPECT_EQ(config.dpba.local.solver, PhotometricSolver::kCeres);
+  EXPECT_EQ(LoadRunConfig(Write("map: m\noutput: o\n")).pba.solver,
+            PhotometricSolver::kNative);
+}
+
 TEST_F(ConfigTest, SectionThatIsNotAMappingIsRejected) {
   const std::string error = LoadError("map: m\noutput: o\nevaluation: 3\n");
   EXPECT_NE(error.find("'evaluation'"), std::string::npos) << error;
