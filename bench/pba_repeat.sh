@@ -24,6 +24,16 @@ print("figure,min,median,max")
 def row(name, values):
     print(f"{name},{min(values):.3f},{statistics.median(values):.3f},{max(values):.3f}")
 for key in ("us_per_observation_iteration", "cpu_us_per_observation_iteration",
+            "linearize_us", "schur_us", "factorization_us",
+            "back_substitution_us", "step_evaluation_us", "structure_seconds"):
+    row("native." + key, [r["native"][key] for r in results])
+row("native_threads.us_per_observation_iteration",
+    [r["native_threads"]["us_per_observation_iteration"] for r in results])
+for key in ("native_over_ceres", "native_over_reference",
+            "native_structure_over_iteration", "native_threads_speedup",
+            "native_factorization_eigen_over_suite_sparse"):
+    row(key, [r[key] for r in results])
+for key in ("us_per_observation_iteration", "cpu_us_per_observation_iteration",
             "evaluation_us", "linear_solver_us", "residual_evaluation_us",
             "jacobian_evaluation_us", "initial_evaluation_us", "preprocess_seconds"):
     row(key, [r["analytic"][key] for r in results])
@@ -34,4 +44,6 @@ for key in ("us_per_observation_iteration", "rest_of_iteration_us"):
     row("cost_function_alone." + key, [r["cost_function_alone"][key] for r in results])
 row("autodiff_over_analytic", [r["autodiff_over_analytic"] for r in results])
 row("peak_rss_per_observation", [r["memory"]["peak_rss_per_observation"] for r in results])
+row("native_peak_rss_per_observation",
+    [r["memory"]["native_peak_rss_per_observation"] for r in results])
 PY

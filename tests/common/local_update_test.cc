@@ -256,6 +256,40 @@ TEST_F(LocalUpdateTinyScene, StepNeverRaisesTheClusterObjective) {
                  std::to_string(step_seconds / (2 * kNumClusters)));
 }
 
+// Issue 12 on penalised cluster problems (weights 1/n_iqj, consensus
+// penalties): three local updates of every cluster on the native solver and
+// on Ceres, each from the state the last one left, take the same steps and
+// reach the same costs.
+TEST_F(LocalUpdateTinyScene, NativeAndCeresLocalUpdatesAgree) {
+  constexpr double kSolverCostRelTol = 1e-6;
+  for (int l = 0; l < kNumClusters; ++l) {
+    SCOPED_TRACE("cluster " + std::to_string(l));
+    LocalUpdateOptions ceres_options;
+    ceres_options.solver = PhotometricSolver::kCeres;
+    const auto native = MakeUpdate(Cluster(l));
+    const auto ceres = MakeUpdate(Cluster(l), ceres_options);
+    ASSERT_EQ(native->problem().solver(), PhotometricSolver::kNative);
+    const std::vector<FrameParameters> targets =
+        ConsensusGlobals(*native, central_->frames);
+    for (int k = 0; k < 3; ++k) {
+      const LocalUpdateResult a =
+          native->Step(targets, Gauge::Identity(), Rho(k));
+      const LocalUpdateResult e =
+          ceres->Step(targets, Gauge::Identity(), Rho(k));
+      ASSERT_TRUE(a.summary.IsSolutionUsable()) << a.summary.message;
+      ASSERT_TRUE(e.summary.IsSolutionUsable()) << e.summary.message;
+      ExpectRelNear(a.initial_lambda, e.initial_lambda, kSolverCostRelTol);
+      EXPECT_EQ(a.summary.num_successful_iterations,
+                e.summary.num_successful_iterations)
+          << "update " << k;
+      ExpectRelNear(
+          a.summary.final_photometric_cost + a.summary.final_penalty_cost,
+          e.summary.final_photometric_cost + e.summary.final_penalty_cost,
+          kSolverCostRelTol);
+    }
+  }
+}
+
 TEST_F(LocalUpdateTinyScene, InitialLambdaFollowsThePreviousSolve) {
   // From the map's state: the first step at λ_max^init, the next at the
   // smallest successful λ of the first, which is below it.
