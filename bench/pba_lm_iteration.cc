@@ -145,6 +145,11 @@ struct LmFigures {
   double build_seconds = 0.0;
   // The native solver's structure, once per problem (in build_seconds).
   double structure_seconds = 0.0;
+  // A second Solve of the same problem, as a local update's next outer
+  // iteration: what it spends before its first evaluation (Ceres: its
+  // preprocessing, again; the native solver: nothing, its structure is the
+  // problem's).
+  double second_solve_preprocess_seconds = 0.0;
   // Heap allocated by building the problem: Ceres' parameter and residual
   // blocks, the cost functions and the targets (the data is moved in).
   int64_t build_heap_bytes = 0;
@@ -277,6 +282,12 @@ LmFigures RunLm(PhotometricProblemData data,
     throw std::runtime_error("LM failed: " + summary.message);
   }
   figures.iterations = summary.num_iterations;
+  {
+    PhotometricSolveOptions again = solve;
+    again.max_iterations = 1;
+    const PhotometricSolveSummary second = problem.Solve(again);
+    figures.second_solve_preprocess_seconds = second.preprocessor_seconds;
+  }
   // The iteration times count from the start of Ceres' preprocessing;
   // iteration 0 adds the evaluation at the initial point. Both run once
   // per Solve and are left out of the per-iteration time.
@@ -339,6 +350,7 @@ void PrintLm(const char* name, const LmFigures& f, bool last) {
       "\"factorization_us\": %.3f, \"back_substitution_us\": %.3f, "
       "\"step_evaluation_us\": %.3f, "
       "\"peak_rss_over_base_per_observation\": %.0f, "
+      "\"second_solve_preprocess_seconds\": %.2f, "
       "\"initial_cost\": %.6e, \"final_cost\": %.6e}%s\n",
       name, static_cast<long long>(f.observations), f.iterations, f.threads,
       f.build_seconds, f.structure_seconds, f.preprocess_seconds,
@@ -347,8 +359,8 @@ void PrintLm(const char* name, const LmFigures& f, bool last) {
       f.residual_evaluation_us, f.jacobian_evaluation_us,
       f.residual_evaluations_per_iteration, f.linearize_us, f.schur_us,
       f.factorization_us, f.back_substitution_us, f.step_evaluation_us,
-      f.peak_rss_over_base_per_observation, f.initial_cost, f.final_cost,
-      last ? "" : ",");
+      f.peak_rss_over_base_per_observation, f.second_solve_preprocess_seconds,
+      f.initial_cost, f.final_cost, last ? "" : ",");
 }
 
 int Run(const BenchOptions& options) {
