@@ -96,13 +96,9 @@ void DecodeImages(proto::ClusterSetup* setup, LocalCluster* local) {
     const std::string& name = setup->image_names[k];
     Image& image = local->images[k] = DecodeImage(setup->image_files[k], name);
     setup->image_files[k] = std::string();
-    if (image.width() != camera.width() || image.height() != camera.height()) {
-      throw std::invalid_argument(
-          where + ": image '" + name + "' is " + std::to_string(image.width()) +
-          "x" + std::to_string(image.height()) + ", the camera is " +
-          std::to_string(camera.width()) + "x" +
-          std::to_string(camera.height()));
-    }
+    const std::string mismatch =
+        camera.ImageSizeMismatch(name, image.width(), image.height());
+    if (!mismatch.empty()) throw std::invalid_argument(where + ": " + mismatch);
     images[k] = &image;
   }
   PhotometricProblemData& data = setup->problem.data;

@@ -292,6 +292,14 @@ bool Camera::Unproject(const Eigen::Vector2d& uv,
   return false;
 }
 
+std::string Camera::ImageSizeMismatch(const std::string& name, int width,
+                                      int height) const {
+  if (width == width_ && height == height_) return "";
+  return "image '" + name + "' is " + std::to_string(width) + "x" +
+         std::to_string(height) + ", the camera is " + std::to_string(width_) +
+         "x" + std::to_string(height_);
+}
+
 bool Camera::IsInImage(const Eigen::Vector2d& uv, double margin) const {
   return uv.x() >= margin && uv.y() >= margin &&
          uv.x() <= width_ - 1 - margin && uv.y() <= height_ - 1 - margin;

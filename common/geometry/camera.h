@@ -61,6 +61,10 @@ class Camera {
 
   // True when margin <= u <= width-1-margin and likewise for v.
   bool IsInImage(const Eigen::Vector2d& uv, double margin) const;
+  // "" when an image of width x height fits this camera, otherwise the
+  // error "image 'NAME' is WxH, the camera is WxH".
+  std::string ImageSizeMismatch(const std::string& name, int width,
+                                int height) const;
 
   // Smallest accepted z for pinhole and radtan, and smallest accepted
   // distance from the camera centre for kannala_brandt.

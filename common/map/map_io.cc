@@ -407,12 +407,9 @@ void CheckImage(const RowParser& row, const std::string& path,
   if (image.depth() != CV_8U && image.depth() != CV_16U) {
     row.Fail(2, "image '" + path + "' is neither 8-bit nor 16-bit");
   }
-  if (image.cols != camera.width() || image.rows != camera.height()) {
-    row.Fail(2, "image '" + path + "' is " + std::to_string(image.cols) + "x" +
-                    std::to_string(image.rows) + ", the camera is " +
-                    std::to_string(camera.width()) + "x" +
-                    std::to_string(camera.height()));
-  }
+  const std::string mismatch =
+      camera.ImageSizeMismatch(path, image.cols, image.rows);
+  if (!mismatch.empty()) row.Fail(2, mismatch);
 }
 
 // The id in column `col`, which must name a frame of `map`.

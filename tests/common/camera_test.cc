@@ -392,5 +392,13 @@ TEST(Camera, PrincipalPointUnprojectsToOpticalAxis) {
   }
 }
 
+TEST(Camera, ImageSizeMismatchNamesTheImageAndBothSizes) {
+  const Camera camera(CameraModel::kPinhole, 752, 480,
+                      {450.0, 450.0, 376.0, 240.0}, {});
+  EXPECT_EQ(camera.ImageSizeMismatch("a.png", 752, 480), "");
+  EXPECT_EQ(camera.ImageSizeMismatch("a.png", 640, 480),
+            "image 'a.png' is 640x480, the camera is 752x480");
+}
+
 }  // namespace
 }  // namespace dpba
