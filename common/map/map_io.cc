@@ -24,6 +24,7 @@
 #include "common/util/file_util.h"
 #include "common/util/options.h"
 #include "common/util/timer.h"
+#include "common/util/yaml_file.h"
 
 namespace dpba {
 namespace {
@@ -248,53 +249,6 @@ void RejectRepeatedKeys(const CsvReader& csv, const std::vector<T>& items,
   }
 }
 
-YAML::Node RequiredKey(const YAML::Node& node, const std::string& key,
-                       const std::string& file, const std::string& prefix) {
-  const YAML::Node child = node[key];
-  if (!child) {
-    ThrowInputError(file, YamlLine(node), prefix + key, "missing required key");
-  }
-  return child;
-}
-
-void RejectUnknownKeys(const YAML::Node& node, const std::string& file,
-                       const std::string& prefix,
-                       const std::vector<std::string>& known) {
-  for (const auto& entry : node) {
-    const std::string key = entry.first.Scalar();
-    if (std::find(known.begin(), known.end(), key) == known.end()) {
-      ThrowInputError(
-          file, YamlLine(entry.first), prefix + key,
-          "unknown key (expected one of: " + Join(known, ", ") + ")");
-    }
-  }
-}
-
-void CheckMapping(const YAML::Node& node, const std::string& file,
-                  const std::string& key) {
-  if (!node.IsMap()) {
-    ThrowInputError(file, YamlLine(node), key, "expected a mapping");
-  }
-}
-
-std::vector<double> ReadNumbers(const YAML::Node& node, const std::string& file,
-                                const std::string& key, size_t count) {
-  if (!node.IsSequence()) {
-    ThrowInputError(file, YamlLine(node), key, "expected a list");
-  }
-  if (node.size() != count) {
-    ThrowInputError(file, YamlLine(node), key,
-                    "expected " + std::to_string(count) + " numbers, got " +
-                        std::to_string(node.size()));
-  }
-  std::vector<double> numbers(count);
-  for (size_t i = 0; i < count; ++i) {
-    ReadYamlScalar(node[i], file, key + "[" + std::to_string(i) + "]",
-                   &numbers[i]);
-  }
-  return numbers;
-}
-
 Camera ReadCamera(const YAML::Node& node, const std::string& file) {
   CheckMapping(node, file, "camera");
   RejectUnknownKeys(node, file, "camera.",
@@ -341,21 +295,10 @@ struct MapFiles {
   std::string frames, points, observations, loops, groundtruth;
 };
 
-YAML::Node LoadYaml(const std::string& file) {
-  if (!fs::is_regular_file(file)) {
-    ThrowInputError(file, 0, "", "file not found");
-  }
-  try {
-    return YAML::LoadFile(file);
-  } catch (const YAML::Exception& e) {
-    ThrowInputError(file, e.mark.line >= 0 ? e.mark.line + 1 : 0, "", e.msg);
-  }
-}
-
 // Reads map.yaml into map->camera and returns the files it names.
 MapFiles ReadMapYaml(const std::string& directory, Map* map) {
   const std::string file = (fs::path(directory) / "map.yaml").string();
-  const YAML::Node root = LoadYaml(file);
+  const YAML::Node root = LoadYamlFile(file);
   CheckMapping(root, file, "map.yaml");
   std::string format;
   int version = 0;
@@ -664,7 +607,7 @@ void WriteImages(const Map& map, const fs::path& directory,
 
 // provenance.yaml (docs/map_format.md): `applied`, a list of stage names.
 std::vector<std::string> ReadProvenance(const std::string& file) {
-  const YAML::Node root = LoadYaml(file);
+  const YAML::Node root = LoadYamlFile(file);
   CheckMapping(root, file, "provenance.yaml");
   RejectUnknownKeys(root, file, "", {"applied"});
   const YAML::Node applied = RequiredKey(root, "applied", file, "");
