@@ -101,3 +101,8 @@ target_compile_definitions(config_reference_test PRIVATE
 add_test(NAME dpba_plot
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tools/dpba_plot_test.sh"
           "${PROJECT_SOURCE_DIR}/tools" "${CMAKE_CURRENT_BINARY_DIR}")
+# tools/import/: EuRoC calibration, image lists and poses, stereo depth (on
+# the shared EuRoC data when present).
+dpba_add_test(import_test tools/euroc_calibration_test.cc
+  tools/image_sequence_test.cc tools/stereo_depth_test.cc
+  LINK dpba_import_lib)

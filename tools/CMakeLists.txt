@@ -2,5 +2,6 @@ add_executable(dpba_eval dpba_eval.cc)
 target_link_libraries(dpba_eval PRIVATE dpba_map)
 
 add_subdirectory(synth)
+add_subdirectory(import)
 add_executable(dpba_synth dpba_synth.cc)
 target_link_libraries(dpba_synth PRIVATE dpba_synth_lib)

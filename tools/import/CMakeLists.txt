@@ -1,0 +1,8 @@
+# dpba_import: a map from a calibrated stereo sequence (EuRoC calibration,
+# images and poses, stereo depth of the selected points).
+add_library(dpba_import_lib STATIC
+  euroc_calibration.cc
+  image_sequence.cc
+  stereo_depth.cc
+)
+target_link_libraries(dpba_import_lib PUBLIC dpba_synth_lib dpba_map)

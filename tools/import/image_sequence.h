@@ -1,0 +1,76 @@
+// The images of a calibrated sequence, one folder per camera with files
+// named <timestamp_ns>.png or <timestamp_ns>.jpg (the EuRoC layout), and
+// their association with a TUM trajectory by timestamp.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/geometry/camera.h"
+#include "common/map/map.h"
+
+namespace cv {
+class Mat;
+}
+
+namespace dpba {
+namespace importer {
+
+struct SequenceImage {
+  int64_t timestamp_ns = 0;
+  std::string path;
+};
+
+// The images in `directory`, sorted by timestamp; files with another
+// extension are ignored. Throws InputError naming the directory when it is
+// missing or holds no image, and naming the file when its name is not a
+// timestamp or repeats one.
+std::vector<SequenceImage> ListImages(const std::string& directory);
+
+struct AssociationOptions {
+  double max_time_difference = 1e-3;  // s, image to pose, > 0
+  bool skip_images_without_pose = false;
+
+  template <class Visitor>
+  void VisitFields(Visitor& v) {
+    v("max_time_difference", &max_time_difference,
+      "s, largest time between an image and its pose, > 0");
+    v("skip_images_without_pose", &skip_images_without_pose,
+      "drop images without a pose (else an error naming the image)");
+  }
+  bool Check(std::string* why) const;
+};
+
+struct PosedImage {
+  SequenceImage image;
+  SE3 world_from_cam;
+};
+
+struct Association {
+  std::vector<PosedImage> images;  // in image order
+  int num_skipped = 0;             // images without a pose, when skipped
+};
+
+// Pairs each image with the pose of nearest timestamp in `poses`
+// (camera-to-world, from `poses_file`), within max_time_difference. An image
+// without one is an InputError naming the image, unless
+// skip_images_without_pose.
+Association AssociatePoses(const std::vector<SequenceImage>& images,
+                           const std::vector<TimedPose>& poses,
+                           const std::string& poses_file,
+                           const AssociationOptions& options);
+
+// The image of `right` with the timestamp of each image of `left`, within
+// max_time_difference; throws InputError naming the left image that has
+// none.
+std::vector<SequenceImage> MatchStereoImages(
+    const std::vector<PosedImage>& left,
+    const std::vector<SequenceImage>& right, double max_time_difference);
+
+// The image at `path` as 8-bit grey. Throws InputError naming the image
+// when it cannot be read or its size differs from the camera's.
+cv::Mat LoadGreyImage(const std::string& path, const Camera& camera);
+
+}  // namespace importer
+}  // namespace dpba
