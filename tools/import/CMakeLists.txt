@@ -4,5 +4,6 @@ add_library(dpba_import_lib STATIC
   euroc_calibration.cc
   image_sequence.cc
   stereo_depth.cc
+  stereo_map.cc
 )
 target_link_libraries(dpba_import_lib PUBLIC dpba_synth_lib dpba_map)

@@ -1,0 +1,91 @@
+// Runs the dpba_import binary: its command line, exit codes, and a map from
+// the EuRoC stereo data (when present) that reads back.
+
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "common/map/map_io.h"
+#include "tests/support/run_command.h"
+#include "tests/support/temp_dir.h"
+
+namespace dpba {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kEurocDir = fs::path(DPBA_SHARED_DATA_DIR) / "euroc_v101";
+constexpr size_t kEurocKeyframesWithPose = 99;
+constexpr int kMaxPoints = 100;
+
+CommandResult RunImport(const std::string& args) {
+  return RunCommand(std::string("'") + DPBA_BINARY_DIR + "/bin/dpba_import' " +
+                    args);
+}
+
+std::string Quoted(const fs::path& path) { return "'" + path.string() + "'"; }
+
+// The EuRoC inputs, left poses from the ground truth.
+std::string EurocArgs() {
+  return "--images " + Quoted(kEurocDir / "cam0") + " --stereo_images " +
+         Quoted(kEurocDir / "cam1") + " --calibration " +
+         Quoted(kEurocDir / "cam0" / "sensor.yaml") + " --stereo_calibration " +
+         Quoted(kEurocDir / "cam1" / "sensor.yaml") + " --poses " +
+         Quoted(kEurocDir / "groundtruth_cam0.tum");
+}
+
+TEST(DpbaImport, HelpAndUsageErrors) {
+  const CommandResult help = RunImport("--help");
+  EXPECT_EQ(help.exit_code, 0) << help.output;
+  for (const char* option :
+       {"--images", "--stereo_images", "--calibration", "--stereo_calibration",
+        "--poses", "--groundtruth", "--out", "--max_points", "--max_baseline",
+        "observations.max_view_angle_deg"}) {
+    EXPECT_NE(help.output.find(option), std::string::npos) << option;
+  }
+  const CommandResult missing = RunImport("--images a");
+  EXPECT_EQ(missing.exit_code, 2) << missing.output;
+  const CommandResult bad_set = RunImport(
+      "--images a --stereo_images b --calibration c --stereo_calibration d "
+      "--poses e --out f --set stereo.block_size=4");
+  EXPECT_EQ(bad_set.exit_code, 2) << bad_set.output;
+  EXPECT_NE(bad_set.output.find("block_size"), std::string::npos);
+}
+
+TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {
+  if (!fs::is_directory(kEurocDir)) {
+    GTEST_SKIP() << "shared test data not found at " << kEurocDir
+                 << " (a fresh clone has no ../shared/data)";
+  }
+  test_support::ScopedTempDir dir("dpba_import_test");
+  const std::string out = dir.File("map");
+  // The first image has no ground-truth pose: an error naming it, exit 1.
+  const CommandResult strict = RunImport(EurocArgs() + " --out " + Quoted(out));
+  EXPECT_EQ(strict.exit_code, 1) << strict.output;
+  EXPECT_NE(strict.output.find("1403715273262142976.jpg"), std::string::npos)
+      << strict.output;
+  EXPECT_FALSE(fs::exists(out));
+
+  const CommandResult run =
+      RunImport(EurocArgs() + " --groundtruth " +
+                Quoted(kEurocDir / "groundtruth_cam0.tum") + " --out " +
+                Quoted(out) + " --max_points " + std::to_string(kMaxPoints) +
+                " --set association.skip_images_without_pose=true");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("1 images without a pose skipped"),
+            std::string::npos)
+      << run.output;
+  EXPECT_NE(run.output.find("connected components"), std::string::npos);
+
+  const Map map = ReadMap(out);
+  EXPECT_EQ(map.frames.size(), kEurocKeyframesWithPose);
+  EXPECT_EQ(map.groundtruth.size(), kEurocKeyframesWithPose);
+  EXPECT_EQ(map.camera.model(), CameraModel::kRadTan);
+  EXPECT_GT(map.points.size(), map.frames.size() * kMaxPoints / 2);
+  EXPECT_LE(map.points.size(), map.frames.size() * kMaxPoints);
+  EXPECT_GT(map.observations.size(), map.points.size() / 2);
+}
+
+}  // namespace
+}  // namespace dpba

@@ -1,0 +1,101 @@
+// dpba_import: writes a map directory (docs/map_format.md) from a calibrated
+// stereo sequence in the EuRoC layout (tools/import/stereo_map.h): keyframes
+// with the given poses, points with stereo depth, and their observations in
+// nearby keyframes.
+//
+//   dpba_import --images DIR --stereo_images DIR --calibration YAML
+//               --stereo_calibration YAML --poses TUM [--groundtruth TUM]
+//               --out DIR [--max_points N] [--max_baseline M]
+//               [--set key=value ...]
+//
+// Exit codes: 0 success, 1 bad input (a file, an image, a calibration
+// field, an image without a pose) or an unwritable DIR, 2 bad command line
+// (including an unknown or invalid --set key).
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <spdlog/spdlog.h>
+
+#include "common/map/map_io.h"
+#include "common/map/observation_graph.h"
+#include "common/map/trajectory.h"
+#include "common/util/cli.h"
+#include "common/util/error.h"
+#include "common/util/logging.h"
+#include "common/util/options.h"
+#include "tools/import/stereo_map.h"
+
+int main(int argc, char** argv) {
+  dpba::importer::StereoSequence sequence;
+  std::string groundtruth;
+  std::string out_dir;
+  std::vector<std::string> overrides;
+  dpba::importer::StereoMapOptions options;
+  CLI::App app(
+      "Writes a map directory from a calibrated stereo sequence (EuRoC "
+      "layout): keyframes at the given poses, points with stereo depth, "
+      "observations in nearby keyframes.",
+      "dpba_import");
+  app.add_option("--images", sequence.left_images,
+                 "folder of the left images, <timestamp_ns>.png|jpg")
+      ->required();
+  app.add_option("--stereo_images", sequence.right_images,
+                 "folder of the right images, same timestamps")
+      ->required();
+  app.add_option("--calibration", sequence.left_calibration,
+                 "EuRoC sensor.yaml of the left camera")
+      ->required();
+  app.add_option("--stereo_calibration", sequence.right_calibration,
+                 "EuRoC sensor.yaml of the right camera")
+      ->required();
+  app.add_option("--poses", sequence.poses,
+                 "TUM trajectory of the left camera (camera-to-world)")
+      ->required();
+  app.add_option("--groundtruth", groundtruth,
+                 "TUM reference trajectory, copied into the map");
+  app.add_option("--out", out_dir,
+                 "map directory to write (replaced atomically)")
+      ->required();
+  app.add_option("--max_points", options.points.num_points,
+                 "points per keyframe at most, >= 1")
+      ->check(dpba::AtLeast(1))
+      ->capture_default_str();
+  app.add_option("--max_baseline", options.observations.max_baseline,
+                 "m, largest distance from a point's host to a target, > 0")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--set", overrides,
+                 "override an option, dotted key, e.g. "
+                 "stereo.num_disparities=128 (repeatable; keys below)");
+  app.footer("\n--set keys, with their defaults:\n" +
+             dpba::OptionsHelp(options));
+  app.callback([&] {
+    try {
+      dpba::ApplyOverrides(overrides, "command line", &options);
+    } catch (const dpba::InputError& e) {
+      throw CLI::ValidationError(e.what());
+    }
+  });
+  if (const auto exit_code = dpba::ParseCommandLine(&app, argc, argv)) {
+    return *exit_code;
+  }
+
+  return dpba::RunProgram("dpba_import", [&] {
+    dpba::SetupLogging("import", 0, dpba::LoggingOptions());
+    dpba::importer::StereoMap stereo =
+        dpba::importer::BuildStereoMap(sequence, options);
+    dpba::Map& map = stereo.map;
+    if (!groundtruth.empty()) map.groundtruth = dpba::ReadTum(groundtruth);
+    dpba::WriteMap(map, out_dir, &stereo.images);
+    int64_t num_components = 0;
+    dpba::ObservationGraph(map).ComponentLabels(&num_components);
+    spdlog::info(
+        "import: wrote {}: {} keyframes ({} images without a pose skipped), "
+        "{} points ({} selected), {} observations, {} connected components",
+        out_dir, map.frames.size(), stereo.num_skipped_images,
+        map.points.size(), stereo.num_selected, map.observations.size(),
+        num_components);
+    return dpba::kExitSuccess;
+  });
+}

@@ -1,0 +1,77 @@
+// A map in the dpba format (docs/map_format.md) from a calibrated stereo
+// sequence: each left image with a pose is a keyframe, its selected points
+// take their stereo depth, and a point is observed in the keyframes near its
+// host that see it.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "common/map/map.h"
+#include "tools/import/euroc_calibration.h"
+#include "tools/import/image_sequence.h"
+#include "tools/import/stereo_depth.h"
+#include "tools/synth/point_selection.h"
+
+namespace dpba {
+namespace importer {
+
+// Which keyframes observe a point: only those near the host, where the
+// views of the point differ little and it projects inside the image.
+struct ObservationOptions {
+  double max_baseline = 0.3;         // m between host and target centres, > 0
+  double max_view_angle_deg = 20.0;  // deg between the two rays, in (0, 180]
+  double image_margin = 4.0;         // px from the image border, >= 0
+
+  template <class Visitor>
+  void VisitFields(Visitor& v) {
+    v("max_baseline", &max_baseline,
+      "m, largest distance of a target's centre from the host's, > 0");
+    v("max_view_angle_deg", &max_view_angle_deg,
+      "deg, largest angle at the point between host and target rays, "
+      "in (0, 180]");
+    v("image_margin", &image_margin,
+      "px, smallest distance of the projection from the image border, >= 0");
+  }
+  bool Check(std::string* why) const;
+};
+
+struct StereoMapOptions {
+  AssociationOptions association;
+  StereoDepthOptions stereo;
+  synth::PointSelectionOptions points;
+  ObservationOptions observations;
+
+  template <class Visitor>
+  void VisitFields(Visitor& v) {
+    v("association", &association, "images to poses");
+    v("stereo", &stereo, "stereo depth");
+    v("points", &points, "point selection per keyframe");
+    v("observations", &observations, "targets of a point");
+  }
+  bool Check(std::string* why) const;
+};
+
+// Where the sequence is: left and right image folders, their sensor.yaml,
+// the left camera's poses (TUM, camera-to-world).
+struct StereoSequence {
+  std::string left_images, right_images;
+  std::string left_calibration, right_calibration;
+  std::string poses;
+};
+
+struct StereoMap {
+  Map map;                      // frames, points, observations, camera
+  std::vector<cv::Mat> images;  // the keyframes' left images, map order
+  int num_skipped_images = 0;   // left images without a pose
+  int num_selected = 0;         // selected pixels, with depth or not
+};
+
+// Throws InputError naming the file (and line, field) on bad input.
+StereoMap BuildStereoMap(const StereoSequence& sequence,
+                         const StereoMapOptions& options);
+
+}  // namespace importer
+}  // namespace dpba
