@@ -133,14 +133,9 @@ std::vector<SequenceImage> MatchStereoImages(
 cv::Mat LoadGreyImage(const std::string& path, const Camera& camera) {
   const cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
   if (image.empty()) ThrowInputError(path, 0, "", "cannot read the image");
-  if (image.cols != camera.width() || image.rows != camera.height()) {
-    ThrowInputError(path, 0, "",
-                    "image size " + std::to_string(image.cols) + "x" +
-                        std::to_string(image.rows) +
-                        " differs from the calibration's " +
-                        std::to_string(camera.width()) + "x" +
-                        std::to_string(camera.height()));
-  }
+  const std::string mismatch =
+      camera.ImageSizeMismatch(path, image.cols, image.rows);
+  if (!mismatch.empty()) ThrowInputError(path, 0, "", mismatch);
   return image;
 }
 
