@@ -13,7 +13,7 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d)
 find_package(MPI REQUIRED COMPONENTS CXX)
 find_package(cereal REQUIRED)
 find_package(spdlog REQUIRED)

@@ -106,5 +106,8 @@ add_test(NAME dpba_plot
 dpba_add_test(import_test tools/euroc_calibration_test.cc
   tools/image_sequence_test.cc tools/stereo_depth_test.cc
   LINK dpba_import_lib)
+# tools/import/loop_closure.h: candidates, PnP through radtan, and the
+# EuRoC loops against the ground truth (when the data is present).
+dpba_add_test(loop_closure_test tools/loop_closure_test.cc LINK dpba_import_lib)
 dpba_add_test(dpba_import_test tools/dpba_import_test.cc LINK dpba_map)
 add_dependencies(dpba_import_test dpba_import)

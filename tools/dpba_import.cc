@@ -1,7 +1,8 @@
 // dpba_import: writes a map directory (docs/map_format.md) from a calibrated
 // stereo sequence in the EuRoC layout (tools/import/stereo_map.h): keyframes
-// with the given poses, points with stereo depth, and their observations in
-// nearby keyframes.
+// with the given poses, points with stereo depth, their observations in
+// nearby keyframes, and loop closures measured by ORB matching and PnP
+// (tools/import/loop_closure.h; --set loops.enabled=false turns them off).
 //
 //   dpba_import --images DIR --stereo_images DIR --calibration YAML
 //               --stereo_calibration YAML --poses TUM [--groundtruth TUM]
@@ -35,7 +36,7 @@ int main(int argc, char** argv) {
   CLI::App app(
       "Writes a map directory from a calibrated stereo sequence (EuRoC "
       "layout): keyframes at the given poses, points with stereo depth, "
-      "observations in nearby keyframes.",
+      "observations in nearby keyframes, loop closures (ORB and PnP).",
       "dpba_import");
   app.add_option("--images", sequence.left_images,
                  "folder of the left images, <timestamp_ns>.png|jpg")
@@ -96,6 +97,15 @@ int main(int argc, char** argv) {
         out_dir, map.frames.size(), stereo.num_skipped_images,
         map.points.size(), stereo.num_selected, map.observations.size(),
         num_components);
+    if (options.loops.enabled) {
+      const dpba::importer::LoopReport& loops = stereo.loops;
+      spdlog::info(
+          "import: loops: {} candidates, {} accepted, {} rejected ({} too few "
+          "matches, {} PnP failed, {} too few inliers)",
+          loops.num_candidates, loops.num_accepted, loops.num_rejected(),
+          loops.num_too_few_matches, loops.num_pnp_failed,
+          loops.num_too_few_inliers);
+    }
     return dpba::kExitSuccess;
   });
 }

@@ -41,7 +41,7 @@ TEST(DpbaImport, HelpAndUsageErrors) {
   for (const char* option :
        {"--images", "--stereo_images", "--calibration", "--stereo_calibration",
         "--poses", "--groundtruth", "--out", "--max_points", "--max_baseline",
-        "observations.max_view_angle_deg"}) {
+        "observations.max_view_angle_deg", "loops.enabled"}) {
     EXPECT_NE(help.output.find(option), std::string::npos) << option;
   }
   const CommandResult missing = RunImport("--images a");
@@ -77,6 +77,8 @@ TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {
             std::string::npos)
       << run.output;
   EXPECT_NE(run.output.find("connected components"), std::string::npos);
+  EXPECT_NE(run.output.find("import: loops: "), std::string::npos)
+      << run.output;
 
   const Map map = ReadMap(out);
   EXPECT_EQ(map.frames.size(), kEurocKeyframesWithPose);
@@ -85,6 +87,31 @@ TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {
   EXPECT_GT(map.points.size(), map.frames.size() * kMaxPoints / 2);
   EXPECT_LE(map.points.size(), map.frames.size() * kMaxPoints);
   EXPECT_GT(map.observations.size(), map.points.size() / 2);
+  // Loops are measured by default (tests/tools/loop_closure_test.cc checks
+  // them against the ground truth), metric, so of scale 1.
+  EXPECT_FALSE(map.loops.empty());
+  for (const LoopEdge& loop : map.loops) {
+    ASSERT_TRUE(loop.a_from_b);
+    EXPECT_EQ(loop.a_from_b->scale, 1.0);
+  }
+}
+
+TEST(DpbaImport, LoopsCanBeTurnedOff) {
+  if (!fs::is_directory(kEurocDir)) {
+    GTEST_SKIP() << "shared test data not found at " << kEurocDir
+                 << " (a fresh clone has no ../shared/data)";
+  }
+  test_support::ScopedTempDir dir("dpba_import_test");
+  const std::string out = dir.File("map");
+  const CommandResult run =
+      RunImport(EurocArgs() + " --out " + Quoted(out) +
+                " --max_points 10 --set association.skip_images_without_pose="
+                "true --set loops.enabled=false");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_EQ(run.output.find("import: loops: "), std::string::npos)
+      << run.output;
+  EXPECT_FALSE(fs::exists(fs::path(out) / "loops.csv"));
+  EXPECT_TRUE(ReadMap(out).loops.empty());
 }
 
 }  // namespace

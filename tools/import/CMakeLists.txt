@@ -1,8 +1,9 @@
 # dpba_import: a map from a calibrated stereo sequence (EuRoC calibration,
-# images and poses, stereo depth of the selected points).
+# images and poses, stereo depth of the selected points, loop closures).
 add_library(dpba_import_lib STATIC
   euroc_calibration.cc
   image_sequence.cc
+  loop_closure.cc
   stereo_depth.cc
   stereo_map.cc
 )

@@ -53,7 +53,7 @@ bool ObservationOptions::Check(std::string* why) const {
 
 bool StereoMapOptions::Check(std::string* why) const {
   return association.Check(why) && stereo.Check(why) && points.Check(why) &&
-         observations.Check(why);
+         observations.Check(why) && loops.Check(why);
 }
 
 StereoMap BuildStereoMap(const StereoSequence& sequence,
@@ -74,6 +74,7 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
   Map& map = result.map;
   map.camera = left.camera;
   std::vector<Vec3> centres;
+  std::vector<LoopFeatures> loop_features;
   for (size_t i = 0; i < association.images.size(); ++i) {
     const PosedImage& posed = association.images[i];
     Frame frame;
@@ -109,9 +110,16 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
       }
       map.points.push_back(point);
     }
+    if (options.loops.enabled) {
+      loop_features.push_back(ExtractLoopFeatures(
+          image, disparity, rig, left.camera, options.loops.measurement));
+    }
     result.images.push_back(image);
     spdlog::debug("import: keyframe {}: {} of {} selected points with depth", i,
                   points.points.size(), points.num_selected);
+  }
+  if (options.loops.enabled) {
+    result.loops = MeasureLoops(loop_features, options.loops, &map);
   }
   map.RebuildIndex();
   return result;

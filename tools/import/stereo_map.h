@@ -1,7 +1,8 @@
 // A map in the dpba format (docs/map_format.md) from a calibrated stereo
 // sequence: each left image with a pose is a keyframe, its selected points
 // take their stereo depth, and a point is observed in the keyframes near its
-// host that see it.
+// host that see it. Loop closures, when enabled, join keyframes that the
+// poses place at one spot (tools/import/loop_closure.h).
 #pragma once
 
 #include <string>
@@ -12,6 +13,7 @@
 #include "common/map/map.h"
 #include "tools/import/euroc_calibration.h"
 #include "tools/import/image_sequence.h"
+#include "tools/import/loop_closure.h"
 #include "tools/import/stereo_depth.h"
 #include "tools/synth/point_selection.h"
 
@@ -43,6 +45,7 @@ struct StereoMapOptions {
   StereoDepthOptions stereo;
   synth::PointSelectionOptions points;
   ObservationOptions observations;
+  LoopClosureOptions loops;
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
@@ -50,6 +53,7 @@ struct StereoMapOptions {
     v("stereo", &stereo, "stereo depth");
     v("points", &points, "point selection per keyframe");
     v("observations", &observations, "targets of a point");
+    v("loops", &loops, "loop-closure edges");
   }
   bool Check(std::string* why) const;
 };
@@ -67,6 +71,7 @@ struct StereoMap {
   std::vector<cv::Mat> images;  // the keyframes' left images, map order
   int num_skipped_images = 0;   // left images without a pose
   int num_selected = 0;         // selected pixels, with depth or not
+  LoopReport loops;             // all zero when loops are disabled
 };
 
 // Throws InputError naming the file (and line, field) on bad input.

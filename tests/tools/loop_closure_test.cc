@@ -1,0 +1,208 @@
+#include "tools/import/loop_closure.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "tests/support/check_message.h"
+#include "tools/import/stereo_map.h"
+
+namespace dpba {
+namespace importer {
+namespace {
+
+using test_support::CheckRejects;
+
+const std::filesystem::path kEurocDir =
+    std::filesystem::path(DPBA_SHARED_DATA_DIR) / "euroc_v101";
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+// PnP on exact correspondences recovers the pose to this (rad, m).
+constexpr double kExactRotationTol = 1e-6;
+constexpr double kExactTranslationTol = 1e-6;
+// EuRoC V1_01 at ground-truth poses, default options: 105 candidates, 27
+// accepted. Their errors against the ground-truth relative pose measured
+// at most 5.71 deg and 0.204 m (both loop 15-39), medians 1.14 deg and
+// 0.078 m; the bounds are about twice these.
+constexpr double kMaxRotationErrorDeg = 12.0;
+constexpr double kMaxTranslationError = 0.4;  // m
+constexpr double kMaxMedianRotationErrorDeg = 2.5;
+constexpr double kMaxMedianTranslationError = 0.15;  // m
+constexpr int kMinAccepted = 15;
+
+// The EuRoC V1_01 left camera (sensor.yaml), rounded.
+Camera EurocLeft() {
+  return Camera(CameraModel::kRadTan, 752, 480,
+                {458.654, 457.296, 367.215, 248.375},
+                {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05});
+}
+
+double RotationErrorDeg(const SE3& a, const SE3& b) {
+  return LogSO3(a.rotation.conjugate() * b.rotation).norm() * kRadToDeg;
+}
+
+double Median(std::vector<double> values) {
+  std::nth_element(values.begin(), values.begin() + values.size() / 2,
+                   values.end());
+  return values[values.size() / 2];
+}
+
+TEST(LoopClosure, OptionsCheckNamesTheField) {
+  LoopClosureOptions options;
+  std::string why;
+  EXPECT_TRUE(options.Check(&why)) << why;
+  options.candidates.min_index_gap = 0;
+  EXPECT_TRUE(CheckRejects(options, "min_index_gap", 0));
+  options = LoopClosureOptions();
+  options.measurement.ratio = 1.5;
+  EXPECT_TRUE(CheckRejects(options, "ratio", 1.5));
+  options = LoopClosureOptions();
+  options.measurement.min_inliers = 3;
+  EXPECT_TRUE(CheckRejects(options, "min_inliers", 3));
+}
+
+// Candidates need the index gap, near centres and near optical axes; the
+// cap keeps the nearest.
+TEST(LoopClosure, CandidatesFollowTheInitialPoses) {
+  std::vector<SE3> world_from_cam(30);
+  for (size_t k = 0; k < world_from_cam.size(); ++k) {
+    world_from_cam[k].translation = Vec3(0.01 * k, 0.0, 0.0);
+  }
+  // Frame 25 looks sideways, frame 29 is far away.
+  world_from_cam[25].rotation = ExpSO3(Vec3(0.0, 1.0, 0.0));
+  world_from_cam[29].translation = Vec3(5.0, 0.0, 0.0);
+  LoopCandidateOptions options;
+  const auto pairs = FindLoopCandidates(world_from_cam, options);
+  for (const auto& [i, j] : pairs) {
+    EXPECT_GE(j - i, 10u);
+    EXPECT_NE(i, 25u);
+    EXPECT_NE(j, 25u);
+    EXPECT_NE(j, 29u);
+  }
+  // i in [0, 18], j in [i + 10, 28] without 25.
+  size_t expected = 0;
+  for (size_t i = 0; i < 29; ++i) {
+    for (size_t j = i + 10; j < 29; ++j) expected += (i != 25 && j != 25);
+  }
+  EXPECT_EQ(pairs.size(), expected);
+  options.max_per_keyframe = 1;
+  const auto capped = FindLoopCandidates(world_from_cam, options);
+  std::vector<int> count(world_from_cam.size(), 0);
+  for (const auto& [i, j] : capped) {
+    EXPECT_LE(++count[i], 1);
+    EXPECT_LE(++count[j], 1);
+  }
+  // The nearest pair of frame 0 is taken first.
+  ASSERT_FALSE(capped.empty());
+  EXPECT_EQ(capped.front(), std::make_pair(size_t{0}, size_t{10}));
+}
+
+// Points seen through a radtan camera: PnP on their exact normalised
+// coordinates (Camera::Unproject of the distorted pixels) gives the pose,
+// also with a share of wrong matches.
+TEST(LoopClosure, PnpRecoversAKnownPoseThroughRadtan) {
+  const Camera camera = EurocLeft();
+  const SE3 j_from_i(ExpSO3(Vec3(0.05, -0.3, 0.1)), Vec3(0.4, -0.1, 0.2));
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Vec3> points_i;
+  std::vector<Vec2> normalised_j;
+  while (points_i.size() < 200) {
+    const Vec3 p(4.0 * u(rng) - 2.0, 3.0 * u(rng) - 1.5, 2.0 + 4.0 * u(rng));
+    Vec2 uv;
+    if (!camera.Project(j_from_i * p, &uv) || !camera.IsInImage(uv, 0.0)) {
+      continue;
+    }
+    Vec3 bearing;
+    ASSERT_TRUE(camera.Unproject(uv, &bearing));
+    points_i.push_back(p);
+    normalised_j.push_back(bearing.hnormalized());
+  }
+  // Half of the matches are wrong: every fourth swaps j's coordinates with
+  // an odd-numbered one.
+  for (size_t k = 0; k < points_i.size(); k += 4) {
+    std::swap(normalised_j[k], normalised_j[(k + 101) % points_i.size()]);
+  }
+  const LoopMeasurementOptions options;
+  const PnpResult result =
+      SolveLoopPnp(points_i, normalised_j, camera.intrinsics()[0], options);
+  ASSERT_TRUE(result.j_from_i);
+  EXPECT_LT(RotationErrorDeg(*result.j_from_i, j_from_i) / kRadToDeg,
+            kExactRotationTol);
+  EXPECT_LT((result.j_from_i->translation - j_from_i.translation).norm(),
+            kExactTranslationTol);
+  EXPECT_EQ(result.num_inliers, 100);
+}
+
+TEST(LoopClosure, PnpFailsOnTooFewPoints) {
+  const PnpResult result =
+      SolveLoopPnp({Vec3(0, 0, 1), Vec3(1, 0, 1)}, {Vec2(0, 0), Vec2(1, 0)},
+                   450.0, LoopMeasurementOptions());
+  EXPECT_FALSE(result.j_from_i);
+}
+
+// The loops of the EuRoC sequence at ground-truth poses agree with the
+// ground-truth relative poses.
+TEST(LoopClosure, EurocLoopsAgreeWithGroundTruth) {
+  if (!std::filesystem::is_directory(kEurocDir)) {
+    GTEST_SKIP() << "shared test data not found at " << kEurocDir
+                 << " (a fresh clone has no ../shared/data)";
+  }
+  StereoSequence sequence;
+  sequence.left_images = (kEurocDir / "cam0").string();
+  sequence.right_images = (kEurocDir / "cam1").string();
+  sequence.left_calibration = (kEurocDir / "cam0" / "sensor.yaml").string();
+  sequence.right_calibration = (kEurocDir / "cam1" / "sensor.yaml").string();
+  sequence.poses = (kEurocDir / "groundtruth_cam0.tum").string();
+  StereoMapOptions options;
+  options.association.skip_images_without_pose = true;
+  options.points.num_points = 10;  // the points do not matter here
+  const StereoMap stereo = BuildStereoMap(sequence, options);
+  const LoopReport& report = stereo.loops;
+  const Map& map = stereo.map;
+  RecordProperty("candidates", report.num_candidates);
+  RecordProperty("accepted", report.num_accepted);
+  RecordProperty("too_few_matches", report.num_too_few_matches);
+  RecordProperty("pnp_failed", report.num_pnp_failed);
+  RecordProperty("too_few_inliers", report.num_too_few_inliers);
+  EXPECT_EQ(report.num_accepted + report.num_rejected(), report.num_candidates);
+  EXPECT_EQ(map.loops.size(), static_cast<size_t>(report.num_accepted));
+  EXPECT_GE(report.num_accepted, kMinAccepted);
+
+  std::vector<double> rotation_errors_deg, translation_errors;
+  for (const LoopEdge& loop : map.loops) {
+    ASSERT_TRUE(loop.a_from_b);
+    EXPECT_EQ(loop.a_from_b->scale, 1.0);
+    const SE3 truth =
+        map.frames[map.FrameIndex(loop.a)].cam_from_world *
+        map.frames[map.FrameIndex(loop.b)].cam_from_world.Inverse();
+    const SE3 measured(loop.a_from_b->rotation, loop.a_from_b->translation);
+    const double rotation_deg = RotationErrorDeg(measured, truth);
+    const double translation =
+        (measured.translation - truth.translation).norm();
+    EXPECT_LT(rotation_deg, kMaxRotationErrorDeg) << loop.a << "-" << loop.b;
+    EXPECT_LT(translation, kMaxTranslationError) << loop.a << "-" << loop.b;
+    EXPECT_GE(loop.b - loop.a,
+              static_cast<FrameId>(options.loops.candidates.min_index_gap));
+    rotation_errors_deg.push_back(rotation_deg);
+    translation_errors.push_back(translation);
+  }
+  ASSERT_FALSE(map.loops.empty());
+  const double median_rotation_deg = Median(rotation_errors_deg);
+  const double median_translation = Median(translation_errors);
+  RecordProperty("median_rotation_error_deg",
+                 std::to_string(median_rotation_deg));
+  RecordProperty("median_translation_error_m",
+                 std::to_string(median_translation));
+  EXPECT_LT(median_rotation_deg, kMaxMedianRotationErrorDeg);
+  EXPECT_LT(median_translation, kMaxMedianTranslationError);
+}
+
+}  // namespace
+}  // namespace importer
+}  // namespace dpba

@@ -1,0 +1,167 @@
+// Loop-closure edges measured as LDSO measures them (Gao et al., IROS
+// 2018): keyframe pairs that the initial poses place at the same spot but
+// far apart in time, ORB matches between their left images, and the pose
+// from PnP with RANSAC on the stereo points of the first keyframe. An edge
+// is written as loops.csv defines it (docs/map_format.md): b's pose in a's
+// coordinates, scale 1 (stereo depth is metric).
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "common/geometry/camera.h"
+#include "common/geometry/geometry.h"
+#include "common/map/map.h"
+#include "tools/import/stereo_depth.h"
+
+namespace dpba {
+namespace importer {
+
+// Which keyframe pairs may close a loop, from the initial poses.
+struct LoopCandidateOptions {
+  int min_index_gap = 10;            // keyframes between the two, >= 1
+  double max_distance = 1.0;         // m between the camera centres, > 0
+  double max_axis_angle_deg = 30.0;  // deg between optical axes, (0, 180]
+  int max_per_keyframe = 0;  // candidates a keyframe takes part in, 0: all
+
+  template <class Visitor>
+  void VisitFields(Visitor& v) {
+    v("min_index_gap", &min_index_gap,
+      "keyframes, smallest difference of the two keyframe indices, >= 1");
+    v("max_distance", &max_distance,
+      "m, largest distance of the two camera centres, > 0");
+    v("max_axis_angle_deg", &max_axis_angle_deg,
+      "deg, largest angle of the two optical axes, in (0, 180]");
+    v("max_per_keyframe", &max_per_keyframe,
+      "candidates a keyframe takes part in at most (the nearest first), "
+      "0: no limit");
+  }
+  bool Check(std::string* why) const;
+};
+
+// The ORB matching and the PnP that measure a candidate.
+struct LoopMeasurementOptions {
+  int num_features = 1000;           // ORB features per image, >= 1
+  double ratio = 0.8;                // Lowe's ratio test, in (0, 1]
+  double ransac_threshold_px = 2.0;  // px, RANSAC's reprojection bound, > 0
+  int ransac_iterations = 200;       // >= 1
+  double ransac_confidence = 0.999;  // in (0, 1)
+  int min_inliers = 30;              // PnP inliers of an accepted edge, >= 4
+  double min_inlier_ratio = 0.3;     // inliers / matches, in [0, 1]
+
+  template <class Visitor>
+  void VisitFields(Visitor& v) {
+    v("num_features", &num_features, "ORB features per image, >= 1");
+    v("ratio", &ratio,
+      "Lowe's ratio test: best over second-best Hamming distance at most "
+      "this, in (0, 1]");
+    v("ransac_threshold_px", &ransac_threshold_px,
+      "px, largest reprojection error of a PnP inlier, > 0");
+    v("ransac_iterations", &ransac_iterations, "PnP RANSAC iterations, >= 1");
+    v("ransac_confidence", &ransac_confidence,
+      "PnP RANSAC confidence, in (0, 1)");
+    v("min_inliers", &min_inliers,
+      "PnP inliers an edge needs (also the matches it needs), >= 4");
+    v("min_inlier_ratio", &min_inlier_ratio,
+      "PnP inliers over matches an edge needs, in [0, 1]");
+  }
+  bool Check(std::string* why) const;
+};
+
+struct LoopClosureOptions {
+  bool enabled = true;  // measure loops and write them with the map
+  LoopCandidateOptions candidates;
+  LoopMeasurementOptions measurement;
+
+  template <class Visitor>
+  void VisitFields(Visitor& v) {
+    v("enabled", &enabled, "measure loop closures and write loops.csv");
+    v("candidates", &candidates, "keyframe pairs that may close a loop");
+    v("measurement", &measurement, "ORB matching and PnP of a candidate");
+  }
+  bool Check(std::string* why) const;
+};
+
+// The ORB features of one keyframe's left image: every keypoint's
+// normalised coordinates (x/z, y/z of its bearing, the camera's exact
+// unprojection) and, where the stereo pair gives one, its 3D point in
+// camera coordinates.
+struct LoopFeatures {
+  std::vector<Vec2> normalised;             // per keypoint
+  std::vector<std::optional<Vec3>> points;  // per keypoint, cam coordinates
+  cv::Mat descriptors;                      // one ORB row per keypoint
+};
+
+// `disparity` is the rig's (StereoRig::ComputeDisparity) of the pair whose
+// left image is `left_image`; `camera` is the rig's left camera.
+LoopFeatures ExtractLoopFeatures(const cv::Mat& left_image,
+                                 const cv::Mat& disparity, const StereoRig& rig,
+                                 const Camera& camera,
+                                 const LoopMeasurementOptions& options);
+
+// Index pairs (i < j) of the keyframes whose poses (camera-to-world, in
+// keyframe order) make them candidates, each pair once, in order.
+std::vector<std::pair<size_t, size_t>> FindLoopCandidates(
+    const std::vector<SE3>& world_from_cam,
+    const LoopCandidateOptions& options);
+
+struct PnpResult {
+  std::optional<SE3> j_from_i;  // nullopt when the PnP failed
+  int num_inliers = 0;
+};
+
+// The pose of camera j from 3D points in camera i and their normalised
+// coordinates in j (solvePnPRansac with an identity camera matrix, then a
+// Levenberg-Marquardt refinement on the inliers); num_inliers counts the
+// correspondences the refined pose puts in front of j within the
+// threshold. `focal` (px) converts ransac_threshold_px into normalised
+// units.
+PnpResult SolveLoopPnp(const std::vector<Vec3>& points_i,
+                       const std::vector<Vec2>& normalised_j, double focal,
+                       const LoopMeasurementOptions& options);
+
+enum class LoopOutcome {
+  kAccepted,
+  kTooFewMatches,
+  kPnpFailed,
+  kTooFewInliers
+};
+
+struct LoopMeasurement {
+  LoopOutcome outcome = LoopOutcome::kTooFewMatches;
+  int num_matches = 0;
+  int num_inliers = 0;
+  SE3 j_from_i;  // when accepted
+};
+
+// Matches the features of i that have a 3D point against all of j's and
+// solves the PnP; accepted with enough inliers, absolute and relative
+// (too few of either counts as kTooFewInliers).
+LoopMeasurement MeasureLoop(const LoopFeatures& i, const LoopFeatures& j,
+                            double focal,
+                            const LoopMeasurementOptions& options);
+
+struct LoopReport {
+  int num_candidates = 0;
+  int num_accepted = 0;
+  int num_too_few_matches = 0;
+  int num_pnp_failed = 0;
+  int num_too_few_inliers = 0;
+  int num_rejected() const {
+    return num_too_few_matches + num_pnp_failed + num_too_few_inliers;
+  }
+};
+
+// Measures every candidate of the map's initial poses and appends the
+// accepted ones to map->loops (a = frame i, b = frame j, a_from_b = T_i_j
+// with scale 1). `features` are the frames', in map order.
+LoopReport MeasureLoops(const std::vector<LoopFeatures>& features,
+                        const LoopClosureOptions& options, Map* map);
+
+}  // namespace importer
+}  // namespace dpba
