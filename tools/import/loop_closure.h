@@ -24,7 +24,7 @@ namespace importer {
 
 // Which keyframe pairs may close a loop, from the initial poses.
 struct LoopCandidateOptions {
-  int min_index_gap = 10;            // keyframes between the two, >= 1
+  int min_index_gap = 10;            // difference of the indices, >= 1
   double max_distance = 1.0;         // m between the camera centres, > 0
   double max_axis_angle_deg = 30.0;  // deg between optical axes, (0, 180]
   int max_per_keyframe = 0;  // candidates a keyframe takes part in, 0: all
@@ -46,9 +46,12 @@ struct LoopCandidateOptions {
 
 // The ORB matching and the PnP that measure a candidate.
 struct LoopMeasurementOptions {
-  int num_features = 1000;           // ORB features per image, >= 1
-  double ratio = 0.8;                // Lowe's ratio test, in (0, 1]
-  double ransac_threshold_px = 2.0;  // px, RANSAC's reprojection bound, > 0
+  int num_features = 1000;  // ORB features per image, >= 1
+  double ratio = 0.8;       // Lowe's ratio test, in (0, 1]
+  // px, RANSAC's reprojection bound, > 0. On EuRoC V1_01 at ground-truth
+  // poses, 4 px let a loop 45 deg off pass and 1 px kept 5 of 105
+  // candidates; 2 px kept 27, none more than 6 deg off.
+  double ransac_threshold_px = 2.0;
   int ransac_iterations = 200;       // >= 1
   double ransac_confidence = 0.999;  // in (0, 1)
   int min_inliers = 30;              // PnP inliers of an accepted edge, >= 4
