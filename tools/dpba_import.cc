@@ -97,6 +97,12 @@ int main(int argc, char** argv) {
         out_dir, map.frames.size(), stereo.num_skipped_images,
         map.points.size(), stereo.num_selected, map.observations.size(),
         num_components);
+    const dpba::importer::ObservationReport& observed = stereo.observations;
+    spdlog::info(
+        "import: observations: {} candidates, {} dropped by the target's "
+        "depth, {} by the grey level, {} kept without a target depth",
+        observed.candidates, observed.rejected_depth,
+        observed.rejected_intensity, observed.without_target_depth);
     if (options.loops.enabled) {
       const dpba::importer::LoopReport& loops = stereo.loops;
       spdlog::info(

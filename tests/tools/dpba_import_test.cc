@@ -1,7 +1,9 @@
 // Runs the dpba_import binary: its command line, exit codes, and a map from
 // the EuRoC stereo data (when present) that reads back.
 
+#include <cstdint>
 #include <filesystem>
+#include <regex>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -41,7 +43,8 @@ TEST(DpbaImport, HelpAndUsageErrors) {
   for (const char* option :
        {"--images", "--stereo_images", "--calibration", "--stereo_calibration",
         "--poses", "--groundtruth", "--out", "--max_points", "--max_baseline",
-        "observations.max_view_angle_deg", "loops.enabled"}) {
+        "observations.max_view_angle_deg", "observations.max_depth_difference",
+        "observations.max_shift_px", "loops.enabled"}) {
     EXPECT_NE(help.output.find(option), std::string::npos) << option;
   }
   const CommandResult missing = RunImport("--images a");
@@ -87,6 +90,24 @@ TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {
   EXPECT_GT(map.points.size(), map.frames.size() * kMaxPoints / 2);
   EXPECT_LE(map.points.size(), map.frames.size() * kMaxPoints);
   EXPECT_GT(map.observations.size(), map.points.size() / 2);
+  // Every candidate observation is kept or dropped by one check. Measured
+  // on this data (400 points per keyframe): 48,640 candidates, 1,953
+  // dropped by the target's depth, 7,915 by the grey level.
+  const std::regex counts(
+      "observations: (\\d+) candidates, (\\d+) dropped by the target's "
+      "depth, (\\d+) by the grey level");
+  std::smatch match;
+  ASSERT_TRUE(std::regex_search(run.output, match, counts)) << run.output;
+  const int64_t candidates = std::stoll(match[1]);
+  const int64_t dropped_depth = std::stoll(match[2]);
+  const int64_t dropped_grey = std::stoll(match[3]);
+  RecordProperty("observation_candidates_dropped_depth_grey",
+                 match[1].str() + "/" + match[2].str() + "/" + match[3].str());
+  EXPECT_EQ(candidates, static_cast<int64_t>(map.observations.size()) +
+                            dropped_depth + dropped_grey);
+  EXPECT_GT(dropped_depth, 0);
+  EXPECT_GT(dropped_grey, 0);
+  EXPECT_LT(dropped_depth + dropped_grey, candidates / 2);
   // Loops are measured by default (tests/tools/loop_closure_test.cc checks
   // them against the ground truth), metric, so of scale 1.
   EXPECT_FALSE(map.loops.empty());

@@ -11,6 +11,7 @@
 #include "common/util/error.h"
 #include "tests/support/check_message.h"
 #include "tests/support/temp_dir.h"
+#include "tools/import/stereo_map.h"
 
 namespace dpba {
 namespace importer {
@@ -127,6 +128,20 @@ TEST(ImageSequence, RejectsAnImageOfAnotherSizeNamingIt) {
   EXPECT_NE(error.find("33x24"), std::string::npos) << error;
   EXPECT_FALSE(
       ErrorOf([&] { LoadGreyImage(dir.File("3.png"), camera); }).empty());
+}
+
+TEST(ObservationOptions, CheckNamesTheRejectedField) {
+  std::string why;
+  EXPECT_TRUE(ObservationOptions().Check(&why)) << why;
+  ObservationOptions options;
+  options.max_depth_difference = 0.0;
+  EXPECT_TRUE(test_support::CheckRejects(options, "max_depth_difference"));
+  options = ObservationOptions();
+  options.max_intensity_difference = -1.0;
+  EXPECT_TRUE(test_support::CheckRejects(options, "max_intensity_difference"));
+  options = ObservationOptions();
+  options.max_shift_px = -0.5;
+  EXPECT_TRUE(test_support::CheckRejects(options, "max_shift_px"));
 }
 
 }  // namespace

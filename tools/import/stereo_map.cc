@@ -1,9 +1,15 @@
 #include "tools/import/stereo_map.h"
 
+#include <algorithm>
 #include <cmath>
+#include <map>
+#include <optional>
+#include <utility>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
+#include "common/geometry/image.h"
 #include "common/map/trajectory.h"
 #include "common/util/options.h"
 
@@ -13,14 +19,23 @@ namespace {
 
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
-// The targets of a point at `point_world` hosted by frame `host`, in the
-// ways ObservationOptions allows.
-std::vector<FrameId> Targets(const Map& map, const std::vector<Vec3>& centres,
-                             size_t host, const Vec3& point_world,
-                             const ObservationOptions& options) {
+// A keyframe that may observe a point: its index, the projection and the
+// point's distance from it.
+struct TargetView {
+  size_t frame = 0;
+  Vec2 uv = Vec2::Zero();
+  double distance = 0.0;
+};
+
+// The keyframes that may observe a point at `point_world` hosted by frame
+// `host`, by the geometry of ObservationOptions.
+std::vector<TargetView> Targets(const Map& map,
+                                const std::vector<Vec3>& centres, size_t host,
+                                const Vec3& point_world,
+                                const ObservationOptions& options) {
   const double min_cos = std::cos(options.max_view_angle_deg * kDegToRad);
   const Vec3 host_ray = (point_world - centres[host]).normalized();
-  std::vector<FrameId> targets;
+  std::vector<TargetView> targets;
   for (size_t j = 0; j < map.frames.size(); ++j) {
     if (j == host ||
         (centres[j] - centres[host]).norm() > options.max_baseline) {
@@ -29,12 +44,13 @@ std::vector<FrameId> Targets(const Map& map, const std::vector<Vec3>& centres,
     if ((point_world - centres[j]).normalized().dot(host_ray) < min_cos) {
       continue;
     }
+    const Vec3 point_cam = map.frames[j].cam_from_world * point_world;
     Vec2 uv;
-    if (!map.camera.Project(map.frames[j].cam_from_world * point_world, &uv) ||
+    if (!map.camera.Project(point_cam, &uv) ||
         !map.camera.IsInImage(uv, options.image_margin)) {
       continue;
     }
-    targets.push_back(map.frames[j].id);
+    targets.push_back({j, uv, point_cam.norm()});
   }
   return targets;
 }
@@ -48,6 +64,12 @@ bool ObservationOptions::Check(std::string* why) const {
                     "max_view_angle_deg", "in (0, 180]", max_view_angle_deg,
                     why) &&
          CheckField(image_margin >= 0.0, "image_margin", ">= 0", image_margin,
+                    why) &&
+         CheckField(max_depth_difference > 0.0, "max_depth_difference", "> 0",
+                    max_depth_difference, why) &&
+         CheckField(max_intensity_difference > 0.0, "max_intensity_difference",
+                    "> 0", max_intensity_difference, why) &&
+         CheckField(max_shift_px >= 0.0, "max_shift_px", ">= 0", max_shift_px,
                     why);
 }
 
@@ -86,6 +108,11 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
     centres.push_back(posed.world_from_cam.translation);
   }
 
+  // The keyframes' images, disparities and points first: observations
+  // check the targets' depth and grey levels.
+  std::vector<cv::Mat> disparities;
+  std::vector<Image> grey;
+  std::vector<Vec3> points_world;
   for (size_t i = 0; i < association.images.size(); ++i) {
     const cv::Mat image =
         LoadGreyImage(association.images[i].image.path, left.camera);
@@ -103,11 +130,7 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
       point.inv_dist_host = p.inv_dist;
       Vec3 bearing;
       map.camera.Unproject(p.uv, &bearing);  // succeeded for the depth
-      const Vec3 point_world = world_from_cam * (bearing / p.inv_dist);
-      for (FrameId target :
-           Targets(map, centres, i, point_world, options.observations)) {
-        map.observations.push_back({point.id, target});
-      }
+      points_world.push_back(world_from_cam * (bearing / p.inv_dist));
       map.points.push_back(point);
     }
     if (options.loops.enabled) {
@@ -115,8 +138,74 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
           image, disparity, rig, left.camera, options.loops.measurement));
     }
     result.images.push_back(image);
+    grey.emplace_back(image);
+    disparities.push_back(disparity);
     spdlog::debug("import: keyframe {}: {} of {} selected points with depth", i,
                   points.points.size(), points.num_selected);
+  }
+
+  // The candidates the geometry and the target's depth allow, with their
+  // grey-level difference target − host.
+  struct Candidate {
+    size_t point = 0;
+    size_t target = 0;
+    double difference = 0.0;
+    double gradient = 0.0;  // |∇I| of the target at the projection
+  };
+  const ObservationOptions& rules = options.observations;
+  ObservationReport& report = result.observations;
+  std::vector<Candidate> candidates;
+  for (size_t q = 0; q < map.points.size(); ++q) {
+    const Point& point = map.points[q];
+    const auto host = static_cast<size_t>(point.host);
+    const float host_intensity =
+        grey[host].InterpolateIntensity(point.uv_host.x(), point.uv_host.y());
+    for (const TargetView& view :
+         Targets(map, centres, host, points_world[q], rules)) {
+      ++report.candidates;
+      const std::optional<double> inv_dist =
+          rig.InverseDistanceAt(disparities[view.frame], view.uv);
+      if (!inv_dist) {
+        ++report.without_target_depth;
+      } else if (std::abs(1.0 / *inv_dist - view.distance) >
+                 rules.max_depth_difference * view.distance) {
+        ++report.rejected_depth;
+        continue;
+      }
+      if (!grey[view.frame].InBounds(view.uv.x(), view.uv.y(), 0.0)) {
+        ++report.rejected_intensity;
+        continue;
+      }
+      const Eigen::Vector3f target =
+          grey[view.frame].Interpolate(view.uv.x(), view.uv.y());
+      candidates.push_back({q, view.frame,
+                            target[0] - static_cast<double>(host_intensity),
+                            target.tail<2>().cast<double>().norm()});
+    }
+  }
+  // The grey level is compared after the pair's median difference, the
+  // exposure change between host and target (a common offset; eq. 2's b).
+  std::map<std::pair<size_t, size_t>, std::vector<double>> pair_differences;
+  for (const Candidate& c : candidates) {
+    pair_differences[{static_cast<size_t>(map.points[c.point].host), c.target}]
+        .push_back(c.difference);
+  }
+  std::map<std::pair<size_t, size_t>, double> pair_offset;
+  for (auto& [pair, differences] : pair_differences) {
+    const auto middle = differences.begin() + differences.size() / 2;
+    std::nth_element(differences.begin(), middle, differences.end());
+    pair_offset[pair] = *middle;
+  }
+  for (const Candidate& c : candidates) {
+    const Point& point = map.points[c.point];
+    const double offset =
+        pair_offset.at({static_cast<size_t>(point.host), c.target});
+    if (std::abs(c.difference - offset) >
+        rules.max_intensity_difference + rules.max_shift_px * c.gradient) {
+      ++report.rejected_intensity;
+      continue;
+    }
+    map.observations.push_back({point.id, map.frames[c.target].id});
   }
   if (options.loops.enabled) {
     result.loops = MeasureLoops(loop_features, options.loops, &map);

@@ -21,11 +21,24 @@ namespace dpba {
 namespace importer {
 
 // Which keyframes observe a point: only those near the host, where the
-// views of the point differ little and it projects inside the image.
+// views of the point differ little and it projects inside the image, and
+// which do not contradict it: where the target's own stereo depth at the
+// projection is much nearer or farther (occlusion, a wrong match) or the
+// grey level there differs much from the host's (after the median
+// difference of the host-target pair, their exposure change), the
+// observation is dropped. A target without stereo depth there keeps it.
 struct ObservationOptions {
   double max_baseline = 0.3;         // m between host and target centres, > 0
   double max_view_angle_deg = 20.0;  // deg between the two rays, in (0, 180]
   double image_margin = 4.0;         // px from the image border, >= 0
+  // |target's stereo distance − the point's distance| / the point's, > 0.
+  double max_depth_difference = 0.1;
+  // Grey levels between the host pixel and its projection, after the
+  // pair's median difference, > 0; plus max_shift_px times the target's
+  // gradient there, the difference that so small a misalignment makes on an
+  // edge, >= 0.
+  double max_intensity_difference = 20.0;
+  double max_shift_px = 1.5;
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
@@ -36,6 +49,15 @@ struct ObservationOptions {
       "in (0, 180]");
     v("image_margin", &image_margin,
       "px, smallest distance of the projection from the image border, >= 0");
+    v("max_depth_difference", &max_depth_difference,
+      "relative difference of the target's stereo distance at the "
+      "projection from the point's that drops the observation, > 0");
+    v("max_intensity_difference", &max_intensity_difference,
+      "grey levels between the host pixel and its projection (after the "
+      "pair's median difference) that drop the observation, > 0");
+    v("max_shift_px", &max_shift_px,
+      "px, misalignment whose grey-level change (times the target's "
+      "gradient) is tolerated on top, >= 0");
   }
   bool Check(std::string* why) const;
 };
@@ -66,12 +88,22 @@ struct StereoSequence {
   std::string poses;
 };
 
+// The observations the geometry allowed, and those the target's depth or
+// grey level dropped.
+struct ObservationReport {
+  int64_t candidates = 0;
+  int64_t rejected_depth = 0;
+  int64_t rejected_intensity = 0;
+  int64_t without_target_depth = 0;  // kept without a depth check
+};
+
 struct StereoMap {
   Map map;                      // frames, points, observations, camera
   std::vector<cv::Mat> images;  // the keyframes' left images, map order
   int num_skipped_images = 0;   // left images without a pose
   int num_selected = 0;         // selected pixels, with depth or not
-  LoopReport loops;             // all zero when loops are disabled
+  ObservationReport observations;
+  LoopReport loops;  // all zero when loops are disabled
 };
 
 // Throws InputError naming the file (and line, field) on bad input.
