@@ -13,6 +13,7 @@
 #include "common/map/map.h"
 #include "common/stages/augmentation.h"
 #include "tests/support/check_message.h"
+#include "tests/support/solvers.h"
 #include "tests/support/tiny_scene.h"
 #include "tools/synth/scene_generator.h"
 
@@ -211,12 +212,8 @@ TEST_P(PbaSolvers, CallbackSeesEveryIterationAtItsState) {
             summary.linear_solver_seconds);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    NativeAndCeres, PbaSolvers,
-    ::testing::Values(PhotometricSolver::kNative, PhotometricSolver::kCeres),
-    [](const ::testing::TestParamInfo<PhotometricSolver>& info) {
-      return ToString(info.param);
-    });
+INSTANTIATE_TEST_SUITE_P(NativeAndCeres, PbaSolvers,
+                         test_support::BothSolvers(), test_support::SolverName);
 
 TEST(Pba, IterativeSchurLowersCostLikeSparseSchur) {
   TinyScene scene = MakeTinyScene(14);

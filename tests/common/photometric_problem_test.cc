@@ -16,6 +16,7 @@
 #include "common/photometric/frame_manifold.h"
 #include "common/photometric/photometric_residual.h"
 #include "common/stages/pba.h"
+#include "tests/support/solvers.h"
 #include "tests/support/tiny_scene.h"
 
 namespace dpba {
@@ -586,12 +587,8 @@ TEST_P(PhotometricProblemSolvers, RejectsInconsistentData) {
                std::invalid_argument);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    NativeAndCeres, PhotometricProblemSolvers,
-    ::testing::Values(PhotometricSolver::kNative, PhotometricSolver::kCeres),
-    [](const ::testing::TestParamInfo<PhotometricSolver>& info) {
-      return ToString(info.param);
-    });
+INSTANTIATE_TEST_SUITE_P(NativeAndCeres, PhotometricProblemSolvers,
+                         test_support::BothSolvers(), test_support::SolverName);
 
 }  // namespace
 }  // namespace dpba
