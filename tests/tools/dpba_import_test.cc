@@ -1,6 +1,7 @@
 // Runs the dpba_import binary: its command line, exit codes, and a map from
 // the EuRoC stereo data (when present) that reads back.
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <regex>
@@ -108,6 +109,23 @@ TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {
   EXPECT_GT(dropped_depth, 0);
   EXPECT_GT(dropped_grey, 0);
   EXPECT_LT(dropped_depth + dropped_grey, candidates / 2);
+  // The brightness offsets b_i of eq. (2), from the pairs' median grey-level
+  // differences, each connected component's mean near 0; on this data they
+  // spread over tens of grey levels (auto-exposure).
+  double b_sum = 0.0;
+  double b_min = 0.0;
+  double b_max = 0.0;
+  for (const Frame& frame : map.frames) {
+    EXPECT_EQ(frame.a, 0.0);
+    b_sum += frame.b;
+    b_min = std::min(b_min, frame.b);
+    b_max = std::max(b_max, frame.b);
+  }
+  RecordProperty("b_range",
+                 std::to_string(b_min) + ".." + std::to_string(b_max));
+  EXPECT_NEAR(b_sum / static_cast<double>(map.frames.size()), 0.0, 1.0);
+  EXPECT_GT(b_max - b_min, 5.0);
+  EXPECT_LT(b_max - b_min, 255.0);
   // Loops are measured by default (tests/tools/loop_closure_test.cc checks
   // them against the ground truth), metric, so of scale 1.
   EXPECT_FALSE(map.loops.empty());

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <spdlog/spdlog.h>
+#include <Eigen/Dense>
 
 #include "common/geometry/image.h"
 #include "common/map/trajectory.h"
@@ -195,6 +196,30 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
     const auto middle = differences.begin() + differences.size() / 2;
     std::nth_element(differences.begin(), middle, differences.end());
     pair_offset[pair] = *middle;
+  }
+  // Brightness offsets b_i of eq. (2) (with a = 0): the pairs' median
+  // differences are b_target − b_host, solved in least squares, weighted by
+  // the pairs' candidates; a weak pull of every b_i to 0 fixes each
+  // connected component's common offset.
+  {
+    constexpr double kPullToZero = 1e-3;  // against weights >= 1
+    const auto n = static_cast<Eigen::Index>(map.frames.size());
+    Eigen::MatrixXd normal = kPullToZero * Eigen::MatrixXd::Identity(n, n);
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
+    for (const auto& [pair, differences] : pair_differences) {
+      const auto host = static_cast<Eigen::Index>(pair.first);
+      const auto target = static_cast<Eigen::Index>(pair.second);
+      const double weight = static_cast<double>(differences.size());
+      const double offset = pair_offset.at(pair);
+      normal(host, host) += weight;
+      normal(target, target) += weight;
+      normal(host, target) -= weight;
+      normal(target, host) -= weight;
+      rhs[target] += weight * offset;
+      rhs[host] -= weight * offset;
+    }
+    const Eigen::VectorXd b = normal.ldlt().solve(rhs);
+    for (Eigen::Index i = 0; i < n; ++i) map.frames[i].b = b[i];
   }
   for (const Candidate& c : candidates) {
     const Point& point = map.points[c.point];

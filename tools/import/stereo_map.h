@@ -27,6 +27,8 @@ namespace importer {
 // grey level there differs much from the host's (after the median
 // difference of the host-target pair, their exposure change), the
 // observation is dropped. A target without stereo depth there keeps it.
+// The pairs' median differences also give each keyframe's brightness
+// offset b_i of eq. (2) (a_i = 0), in least squares with mean 0.
 struct ObservationOptions {
   double max_baseline = 0.3;         // m between host and target centres, > 0
   double max_view_angle_deg = 20.0;  // deg between the two rays, in (0, 180]
