@@ -458,6 +458,13 @@ bool NativeSolver::ComputeStep(double lambda, Eigen::VectorXd* frame_step,
   return frame_step->allFinite() && point_step->allFinite();
 }
 
+double NativeSolver::GradientDot(const Eigen::VectorXd& frame_step,
+                                 const Eigen::VectorXd& point_step) const {
+  double dot = g_f_.dot(frame_step);
+  for (size_t p = 0; p < points_.size(); ++p) dot += g_p_[p] * point_step[p];
+  return dot;
+}
+
 double NativeSolver::ModelCostChange(const Eigen::VectorXd& frame_step,
                                      const Eigen::VectorXd& point_step) const {
   // δᵀ JᵀJ δ from the blocks: frame pairs (off-diagonal ones twice), the
@@ -473,11 +480,9 @@ double NativeSolver::ModelCostChange(const Eigen::VectorXd& frame_step,
       quadratic += pair == pair_begin_[c] ? term : 2.0 * term;
     }
   }
-  double linear = g_f_.dot(frame_step);
   for (size_t p = 0; p < points_.size(); ++p) {
     const double step_p = point_step[p];
     quadratic += H_pp_[p] * step_p * step_p;
-    linear += g_p_[p] * step_p;
     for (int64_t a = point_block_begin_[p]; a < point_block_begin_[p + 1];
          ++a) {
       quadratic +=
@@ -486,7 +491,7 @@ double NativeSolver::ModelCostChange(const Eigen::VectorXd& frame_step,
               .dot(frame_step.segment<kTangent>(kTangent * point_blocks_[a]));
     }
   }
-  return -2.0 * linear - quadratic;
+  return -2.0 * GradientDot(frame_step, point_step) - quadratic;
 }
 
 double NativeSolver::EvaluateCost(const std::vector<FrameParameters>& frames,
@@ -613,8 +618,7 @@ double NativeSolver::EvaluateCandidate(const Eigen::VectorXd& frame_step,
   if (!options.line_search) return evaluate(1.0);
 
   // φ in Ceres' units: ½ Σ f², φ'(0) = gᵀδ.
-  double slope = g_f_.dot(frame_step);
-  for (size_t p = 0; p < points_.size(); ++p) slope += g_p_[p] * point_step[p];
+  const double slope = GradientDot(frame_step, point_step);
   double step_max_norm = 0.0;
   if (frame_step.size() > 0) {
     step_max_norm = frame_step.lpNorm<Eigen::Infinity>();

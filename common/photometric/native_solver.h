@@ -214,6 +214,9 @@ class NativeSolver {
                            std::vector<FrameParameters>* frames,
                            std::vector<double>* inv_dist,
                            PhotometricSolveSummary* summary);
+  // gᵀδ = (Jᵀf)ᵀδ at the last Linearize.
+  double GradientDot(const Eigen::VectorXd& frame_step,
+                     const Eigen::VectorXd& point_step) const;
   // Ceres' model decrease −2 gᵀδ − δᵀ JᵀJ δ (in Σ f² units).
   double ModelCostChange(const Eigen::VectorXd& frame_step,
                          const Eigen::VectorXd& point_step) const;
