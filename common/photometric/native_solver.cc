@@ -661,10 +661,7 @@ PhotometricSolveSummary NativeSolver::Solve(
     summary.preprocessor_seconds = SecondsSince(start);
   }
   const double fixed_cost = fixed_penalty_cost();
-  double total_penalty = 0.0;
-  for (const FramePenalty& penalty : data_.penalties) {
-    total_penalty += FramePenaltyCost(penalty, data_.frames[penalty.frame]);
-  }
+  const double total_penalty = TotalPenaltyCost(data_.penalties, data_.frames);
   summary.initial_penalty_cost = total_penalty;
 
   auto timed_linearize = [&] {
@@ -797,11 +794,7 @@ PhotometricSolveSummary NativeSolver::Solve(
 
   summary.num_iterations = static_cast<int>(summary.iterations.size()) - 1;
   summary.total_seconds = SecondsSince(start);
-  summary.final_penalty_cost = 0.0;
-  for (const FramePenalty& penalty : data_.penalties) {
-    summary.final_penalty_cost +=
-        FramePenaltyCost(penalty, data_.frames[penalty.frame]);
-  }
+  summary.final_penalty_cost = TotalPenaltyCost(data_.penalties, data_.frames);
   summary.final_photometric_cost =
       cost + fixed_cost - summary.final_penalty_cost;
   return summary;

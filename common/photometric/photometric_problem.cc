@@ -225,6 +225,15 @@ double FramePenaltyCost(const FramePenalty& penalty,
   return cost;
 }
 
+double TotalPenaltyCost(const std::vector<FramePenalty>& penalties,
+                        const std::vector<FrameParameters>& frames) {
+  double cost = 0.0;
+  for (const FramePenalty& penalty : penalties) {
+    cost += FramePenaltyCost(penalty, frames[penalty.frame]);
+  }
+  return cost;
+}
+
 ceres::CostFunction* CreateFramePenaltyCostFunction(
     const FramePenalty* penalty, PhotometricJacobians jacobians) {
   if (jacobians == PhotometricJacobians::kAnalytic) {
@@ -472,10 +481,8 @@ PhotometricSolveSummary PhotometricProblem::Solve(
   }
   solver_options.linear_solver_ordering = ordering;
 
-  double initial_penalty = 0.0;
-  for (const FramePenalty& penalty : data_.penalties) {
-    initial_penalty += FramePenaltyCost(penalty, data_.frames[penalty.frame]);
-  }
+  const double initial_penalty =
+      TotalPenaltyCost(data_.penalties, data_.frames);
 
   PhotometricSolveSummary summary;
   SolveMonitor monitor(*this, options.max_successful_iterations, on_iteration,
@@ -505,10 +512,7 @@ PhotometricSolveSummary PhotometricProblem::Solve(
       options.count_invalid_pixels || !summary.IsSolutionUsable();
   const PhotometricCost final_cost =
       need_final_pass ? EvaluateCost(options.num_threads) : PhotometricCost();
-  double final_penalty = 0.0;
-  for (const FramePenalty& penalty : data_.penalties) {
-    final_penalty += FramePenaltyCost(penalty, data_.frames[penalty.frame]);
-  }
+  const double final_penalty = TotalPenaltyCost(data_.penalties, data_.frames);
   summary.initial_penalty_cost = initial_penalty;
   summary.final_penalty_cost = final_penalty;
   if (summary.iterations.empty()) {
@@ -536,9 +540,7 @@ PhotometricCost PhotometricProblem::EvaluateCost(int num_threads) const {
   cost.num_valid = photometric.num_valid;
   cost.num_out_of_image = photometric.num_out_of_image;
   cost.num_behind_camera = photometric.num_behind_camera;
-  for (const FramePenalty& penalty : data_.penalties) {
-    cost.penalty += FramePenaltyCost(penalty, data_.frames[penalty.frame]);
-  }
+  cost.penalty = TotalPenaltyCost(data_.penalties, data_.frames);
   return cost;
 }
 

@@ -81,6 +81,9 @@ struct FramePenalty {
 // P_i^l(Θ_i, θ_i^l) of eq. (8) for the local state `local`.
 double FramePenaltyCost(const FramePenalty& penalty,
                         const FrameParameters& local);
+// Σ P_i^l of eq. (8) over `penalties`, frames[i] being frame i's state.
+double TotalPenaltyCost(const std::vector<FramePenalty>& penalties,
+                        const std::vector<FrameParameters>& frames);
 
 // The penalty block of `penalty` (read at every evaluation, so it must
 // outlive the block): 14 residuals as in the file comment over one frame
