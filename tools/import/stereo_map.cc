@@ -191,11 +191,16 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
     pair_differences[{static_cast<size_t>(map.points[c.point].host), c.target}]
         .push_back(c.difference);
   }
-  std::map<std::pair<size_t, size_t>, double> pair_offset;
+  // Per host-target pair: the median difference and the candidates.
+  struct PairOffset {
+    double median = 0.0;
+    double weight = 0.0;
+  };
+  std::map<std::pair<size_t, size_t>, PairOffset> pair_offset;
   for (auto& [pair, differences] : pair_differences) {
     const auto middle = differences.begin() + differences.size() / 2;
     std::nth_element(differences.begin(), middle, differences.end());
-    pair_offset[pair] = *middle;
+    pair_offset[pair] = {*middle, static_cast<double>(differences.size())};
   }
   // Brightness offsets b_i of eq. (2) (with a = 0): the pairs' median
   // differences are b_target − b_host, solved in least squares, weighted by
@@ -206,11 +211,11 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
     const auto n = static_cast<Eigen::Index>(map.frames.size());
     Eigen::MatrixXd normal = kPullToZero * Eigen::MatrixXd::Identity(n, n);
     Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
-    for (const auto& [pair, differences] : pair_differences) {
+    for (const auto& [pair, offset_of_pair] : pair_offset) {
       const auto host = static_cast<Eigen::Index>(pair.first);
       const auto target = static_cast<Eigen::Index>(pair.second);
-      const double weight = static_cast<double>(differences.size());
-      const double offset = pair_offset.at(pair);
+      const double weight = offset_of_pair.weight;
+      const double offset = offset_of_pair.median;
       normal(host, host) += weight;
       normal(target, target) += weight;
       normal(host, target) -= weight;
@@ -224,7 +229,7 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
   for (const Candidate& c : candidates) {
     const Point& point = map.points[c.point];
     const double offset =
-        pair_offset.at({static_cast<size_t>(point.host), c.target});
+        pair_offset.at({static_cast<size_t>(point.host), c.target}).median;
     if (std::abs(c.difference - offset) >
         rules.max_intensity_difference + rules.max_shift_px * c.gradient) {
       ++report.rejected_intensity;
