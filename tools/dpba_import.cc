@@ -107,10 +107,10 @@ int main(int argc, char** argv) {
       const dpba::importer::LoopReport& loops = stereo.loops;
       spdlog::info(
           "import: loops: {} candidates, {} accepted, {} rejected ({} too few "
-          "matches, {} PnP failed, {} too few inliers)",
+          "matches, {} PnP failed, {} too few inliers, {} by the alignment)",
           loops.num_candidates, loops.num_accepted, loops.num_rejected(),
           loops.num_too_few_matches, loops.num_pnp_failed,
-          loops.num_too_few_inliers);
+          loops.num_too_few_inliers, loops.num_alignment_rejected);
     }
     return dpba::kExitSuccess;
   });

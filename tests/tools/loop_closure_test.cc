@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include "tests/support/check_message.h"
 #include "tools/import/stereo_map.h"
@@ -25,14 +26,16 @@ constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 // PnP on exact correspondences recovers the pose to this (rad, m).
 constexpr double kExactRotationTol = 1e-6;
 constexpr double kExactTranslationTol = 1e-6;
-// EuRoC V1_01 at ground-truth poses, default options: 105 candidates, 27
-// accepted. Their errors against the ground-truth relative pose measured
-// at most 5.71 deg and 0.204 m (both loop 15-39), medians 1.14 deg and
-// 0.078 m; the bounds are about twice these.
-constexpr double kMaxRotationErrorDeg = 12.0;
-constexpr double kMaxTranslationError = 0.4;  // m
-constexpr double kMaxMedianRotationErrorDeg = 2.5;
-constexpr double kMaxMedianTranslationError = 0.15;  // m
+// EuRoC V1_01 at ground-truth poses, default options: 105 candidates, 24
+// accepted (3 more were rejected by the alignment). Their errors against
+// the ground-truth relative pose measured at most 1.88 deg and 0.098 m,
+// medians 0.69 deg and 0.053 m (the PnP poses alone: 27 accepted, at most
+// 5.71 deg and 0.204 m, medians 1.14 deg and 0.078 m); the bounds are about
+// twice these.
+constexpr double kMaxRotationErrorDeg = 4.0;
+constexpr double kMaxTranslationError = 0.2;  // m
+constexpr double kMaxMedianRotationErrorDeg = 1.4;
+constexpr double kMaxMedianTranslationError = 0.11;  // m
 constexpr int kMinAccepted = 15;
 
 // The EuRoC V1_01 left camera (sensor.yaml), rounded.
@@ -146,6 +149,92 @@ TEST(LoopClosure, PnpFailsOnTooFewPoints) {
   EXPECT_FALSE(result.j_from_i);
 }
 
+// A textured plane z = 2 m in front of camera i, seen by camera j: image j
+// is rendered through the plane, 10 % brighter and 5 grey levels up.
+struct PlaneScene {
+  Camera camera{
+      CameraModel::kPinhole, 320, 240, {300.0, 300.0, 159.5, 119.5}, {}};
+  SE3 j_from_i{ExpSO3(Vec3(0.02, -0.05, 0.01)), Vec3(0.15, -0.03, 0.05)};
+  cv::Mat image_i, image_j;
+  AlignmentPoints points_i;
+
+  PlaneScene() {
+    cv::Mat noise(30, 40, CV_32F);
+    cv::randu(noise, 0.0, 255.0);
+    cv::Mat texture;
+    cv::resize(noise, texture, cv::Size(320, 240), 0, 0, cv::INTER_CUBIC);
+    cv::GaussianBlur(texture, texture, cv::Size(0, 0), 1.5);
+    texture.convertTo(image_i, CV_8U);
+    cv::Mat map_u(240, 320, CV_32F), map_v(240, 320, CV_32F);
+    const SE3 i_from_j = j_from_i.Inverse();
+    for (int v = 0; v < 240; ++v) {
+      for (int u = 0; u < 320; ++u) {
+        Vec3 bearing_j;
+        camera.Unproject(Vec2(u, v), &bearing_j);
+        // The ray's point on the plane z_i = 2.
+        const Vec3 origin = i_from_j.translation;
+        const Vec3 direction = i_from_j.rotation * bearing_j;
+        const Vec3 x_i =
+            origin + (2.0 - origin.z()) / direction.z() * direction;
+        Vec2 uv_i;
+        camera.Project(x_i, &uv_i);
+        map_u.at<float>(v, u) = static_cast<float>(uv_i.x());
+        map_v.at<float>(v, u) = static_cast<float>(uv_i.y());
+      }
+    }
+    cv::Mat warped;
+    cv::remap(texture, warped, map_u, map_v, cv::INTER_LINEAR,
+              cv::BORDER_REPLICATE);
+    warped.convertTo(image_j, CV_8U, 1.1, 5.0);
+    for (int v = 20; v < 220; v += 7) {
+      for (int u = 20; u < 300; u += 7) {
+        Vec3 bearing;
+        camera.Unproject(Vec2(u, v), &bearing);
+        points_i.uv.emplace_back(u, v);
+        points_i.inv_dist.push_back(bearing.z() / 2.0);
+      }
+    }
+  }
+};
+
+TEST(LoopAlignment, RecoversThePoseFromAPerturbedStart) {
+  const PlaneScene scene;
+  const SE3 start =
+      SE3(ExpSO3(Vec3(0.006, -0.005, 0.004)), Vec3(0.02, 0.015, -0.02)) *
+      scene.j_from_i;
+  const LoopAlignment aligned =
+      AlignLoop(Image(scene.image_i), scene.points_i, scene.image_j,
+                scene.camera, start, LoopAlignmentOptions());
+  ASSERT_TRUE(aligned.j_from_i);
+  EXPECT_LT(RotationErrorDeg(*aligned.j_from_i, scene.j_from_i), 0.02);
+  EXPECT_LT((aligned.j_from_i->translation - scene.j_from_i.translation).norm(),
+            2e-3);
+  EXPECT_GT(aligned.inlier_fraction, 0.8);
+  EXPECT_GT(aligned.rotation_change_deg, 0.3);
+}
+
+TEST(LoopAlignment, RejectsAMoveBeyondTheBound) {
+  const PlaneScene scene;
+  const SE3 start =
+      SE3(Quat::Identity(), Vec3(0.02, 0.0, 0.0)) * scene.j_from_i;
+  LoopAlignmentOptions options;
+  options.max_translation_change = 0.005;
+  const LoopAlignment aligned =
+      AlignLoop(Image(scene.image_i), scene.points_i, scene.image_j,
+                scene.camera, start, options);
+  EXPECT_FALSE(aligned.j_from_i);
+  EXPECT_GT(aligned.translation_change, 0.01);
+}
+
+TEST(LoopAlignment, OptionsCheckNamesTheField) {
+  LoopClosureOptions options;
+  options.alignment.min_inlier_fraction = 1.5;
+  EXPECT_TRUE(CheckRejects(options, "min_inlier_fraction", 1.5));
+  options = LoopClosureOptions();
+  options.alignment.pyramid_levels = 0;
+  EXPECT_TRUE(CheckRejects(options, "pyramid_levels", 0));
+}
+
 // The loops of the EuRoC sequence at ground-truth poses agree with the
 // ground-truth relative poses.
 TEST(LoopClosure, EurocLoopsAgreeWithGroundTruth) {
@@ -161,7 +250,6 @@ TEST(LoopClosure, EurocLoopsAgreeWithGroundTruth) {
   sequence.poses = (kEurocDir / "groundtruth_cam0.tum").string();
   StereoMapOptions options;
   options.association.skip_images_without_pose = true;
-  options.points.num_points = 10;  // the points do not matter here
   const StereoMap stereo = BuildStereoMap(sequence, options);
   const LoopReport& report = stereo.loops;
   const Map& map = stereo.map;
@@ -170,6 +258,7 @@ TEST(LoopClosure, EurocLoopsAgreeWithGroundTruth) {
   RecordProperty("too_few_matches", report.num_too_few_matches);
   RecordProperty("pnp_failed", report.num_pnp_failed);
   RecordProperty("too_few_inliers", report.num_too_few_inliers);
+  RecordProperty("alignment_rejected", report.num_alignment_rejected);
   EXPECT_EQ(report.num_accepted + report.num_rejected(), report.num_candidates);
   EXPECT_EQ(map.loops.size(), static_cast<size_t>(report.num_accepted));
   EXPECT_GE(report.num_accepted, kMinAccepted);

@@ -3,6 +3,7 @@
 add_library(dpba_import_lib STATIC
   euroc_calibration.cc
   image_sequence.cc
+  loop_alignment.cc
   loop_closure.cc
   stereo_depth.cc
   stereo_map.cc

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <unordered_map>
 
 #include <spdlog/spdlog.h>
 #include <opencv2/calib3d.hpp>
@@ -55,7 +56,8 @@ bool LoopMeasurementOptions::Check(std::string* why) const {
 }
 
 bool LoopClosureOptions::Check(std::string* why) const {
-  return candidates.Check(why) && measurement.Check(why);
+  return candidates.Check(why) && measurement.Check(why) &&
+         alignment.Check(why);
 }
 
 LoopFeatures ExtractLoopFeatures(const cv::Mat& left_image,
@@ -218,10 +220,19 @@ LoopMeasurement MeasureLoop(const LoopFeatures& i, const LoopFeatures& j,
 }
 
 LoopReport MeasureLoops(const std::vector<LoopFeatures>& features,
+                        const std::vector<cv::Mat>& images,
                         const LoopClosureOptions& options, Map* map) {
   std::vector<SE3> world_from_cam;
+  std::unordered_map<FrameId, size_t> frame_index;
   for (const Frame& frame : map->frames) {
+    frame_index[frame.id] = world_from_cam.size();
     world_from_cam.push_back(frame.cam_from_world.Inverse());
+  }
+  std::vector<AlignmentPoints> hosted(map->frames.size());
+  for (const Point& point : map->points) {
+    AlignmentPoints& points = hosted[frame_index.at(point.host)];
+    points.uv.push_back(point.uv_host);
+    points.inv_dist.push_back(point.inv_dist_host);
   }
   const std::array<double, 4>& intrinsics = map->camera.intrinsics();
   const double focal = 0.5 * (intrinsics[0] + intrinsics[1]);
@@ -229,10 +240,25 @@ LoopReport MeasureLoops(const std::vector<LoopFeatures>& features,
   for (const auto& [i, j] :
        FindLoopCandidates(world_from_cam, options.candidates)) {
     ++report.num_candidates;
-    const LoopMeasurement m =
+    LoopMeasurement m =
         MeasureLoop(features[i], features[j], focal, options.measurement);
     spdlog::debug("import: loop {}-{}: {} matches, {} inliers", i, j,
                   m.num_matches, m.num_inliers);
+    if (m.outcome == LoopOutcome::kAccepted && options.alignment.enabled) {
+      const LoopAlignment aligned =
+          AlignLoop(Image(images[i]), hosted[i], images[j], map->camera,
+                    m.j_from_i, options.alignment);
+      spdlog::debug(
+          "import: loop {}-{}: alignment {:.3f} inliers, moved {:.3f} deg "
+          "{:.4f} m{}",
+          i, j, aligned.inlier_fraction, aligned.rotation_change_deg,
+          aligned.translation_change, aligned.j_from_i ? "" : ", rejected");
+      if (aligned.j_from_i) {
+        m.j_from_i = *aligned.j_from_i;
+      } else {
+        m.outcome = LoopOutcome::kAlignmentRejected;
+      }
+    }
     switch (m.outcome) {
       case LoopOutcome::kAccepted: {
         ++report.num_accepted;
@@ -252,6 +278,9 @@ LoopReport MeasureLoops(const std::vector<LoopFeatures>& features,
         break;
       case LoopOutcome::kTooFewInliers:
         ++report.num_too_few_inliers;
+        break;
+      case LoopOutcome::kAlignmentRejected:
+        ++report.num_alignment_rejected;
         break;
     }
   }

@@ -17,6 +17,7 @@
 #include "common/geometry/camera.h"
 #include "common/geometry/geometry.h"
 #include "common/map/map.h"
+#include "tools/import/loop_alignment.h"
 #include "tools/import/stereo_depth.h"
 
 namespace dpba {
@@ -80,12 +81,14 @@ struct LoopClosureOptions {
   bool enabled = true;  // measure loops and write them with the map
   LoopCandidateOptions candidates;
   LoopMeasurementOptions measurement;
+  LoopAlignmentOptions alignment;
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
     v("enabled", &enabled, "measure loop closures and write loops.csv");
     v("candidates", &candidates, "keyframe pairs that may close a loop");
     v("measurement", &measurement, "ORB matching and PnP of a candidate");
+    v("alignment", &alignment, "photometric refinement of an edge's PnP pose");
   }
   bool Check(std::string* why) const;
 };
@@ -132,7 +135,8 @@ enum class LoopOutcome {
   kAccepted,
   kTooFewMatches,
   kPnpFailed,
-  kTooFewInliers
+  kTooFewInliers,
+  kAlignmentRejected
 };
 
 struct LoopMeasurement {
@@ -155,15 +159,20 @@ struct LoopReport {
   int num_too_few_matches = 0;
   int num_pnp_failed = 0;
   int num_too_few_inliers = 0;
+  int num_alignment_rejected = 0;
   int num_rejected() const {
-    return num_too_few_matches + num_pnp_failed + num_too_few_inliers;
+    return num_too_few_matches + num_pnp_failed + num_too_few_inliers +
+           num_alignment_rejected;
   }
 };
 
 // Measures every candidate of the map's initial poses and appends the
 // accepted ones to map->loops (a = frame i, b = frame j, a_from_b = T_i_j
-// with scale 1). `features` are the frames', in map order.
+// with scale 1). `features` and `images` (grey, CV_8U) are the frames', in
+// map order; with alignment enabled, a PnP pose is refined by AlignLoop of
+// the map's points hosted in i and kept only when that accepts it.
 LoopReport MeasureLoops(const std::vector<LoopFeatures>& features,
+                        const std::vector<cv::Mat>& images,
                         const LoopClosureOptions& options, Map* map);
 
 }  // namespace importer

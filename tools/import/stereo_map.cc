@@ -238,7 +238,8 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
     map.observations.push_back({point.id, map.frames[c.target].id});
   }
   if (options.loops.enabled) {
-    result.loops = MeasureLoops(loop_features, options.loops, &map);
+    result.loops =
+        MeasureLoops(loop_features, result.images, options.loops, &map);
   }
   map.RebuildIndex();
   return result;
