@@ -1,6 +1,7 @@
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 
 add_library(dpba_synth_lib STATIC
+  odometry_drift.cc
   point_selection.cc
   scene.cc
   scene_generator.cc

@@ -1,9 +1,10 @@
-// Deterministic random numbers for the synthetic scene generator. Every
-// random decision draws from a stream keyed by (seed, purpose, index), so
-// results do not depend on evaluation order or thread count, and changing
-// one part of a scene (say, the number of keyframes) leaves the streams of
-// the other parts unchanged. The distributions are implemented here, not
-// taken from <random>, so the output is the same with every standard library.
+// Deterministic random numbers for the synthetic scene generator and the
+// odometry drift (odometry_drift.h). Every random decision draws from a
+// stream keyed by (seed, purpose, index), so results do not depend on
+// evaluation order or thread count, and changing one part of a scene (say,
+// the number of keyframes) leaves the streams of the other parts unchanged. The
+// distributions are implemented here, not taken from <random>, so the output is
+// the same with every standard library.
 #pragma once
 
 #include <cmath>
@@ -32,6 +33,7 @@ enum class Stream : uint64_t {
   kLoops = 5,
   kImageNoise = 6,
   kPointNoise = 7,
+  kFrameNoise = 8,
 };
 
 inline uint64_t StreamSeed(uint64_t seed, Stream stream, uint64_t index) {

@@ -9,6 +9,7 @@
 #include <limits>
 #include <memory>
 #include <stdexcept>
+#include <utility>
 
 #include <spdlog/spdlog.h>
 
@@ -201,29 +202,10 @@ void Generator::MakePhotometric() {
 }
 
 void Generator::MakeOdometry() {
-  const DriftOptions& drift = options_.drift;
-  const int n = static_cast<int>(world_from_cam_.size());
-  world_from_cam_init_.resize(n);
-  scale_init_.resize(n);
-  world_from_cam_init_[0] = world_from_cam_[0];
-  scale_init_[0] = 1.0;
-  for (int k = 1; k < n; ++k) {
-    Rng rng(seed_, Stream::kDrift, k);
-    const SE3 prev_from_cur =
-        world_from_cam_[k - 1].Inverse() * world_from_cam_[k];
-    scale_init_[k] =
-        scale_init_[k - 1] * std::exp(drift.scale_sigma * rng.Gaussian());
-    const Vec3 t_noisy = prev_from_cur.translation +
-                         drift.translation_sigma *
-                             prev_from_cur.translation.norm() * rng.Gaussian3();
-    const Quat r_noisy =
-        prev_from_cur.rotation *
-        ExpSO3(kDegToRad * drift.rotation_sigma_deg * rng.Gaussian3());
-    const SE3& prev = world_from_cam_init_[k - 1];
-    world_from_cam_init_[k] =
-        SE3(prev.rotation * r_noisy,
-            prev.translation + scale_init_[k] * (prev.rotation * t_noisy));
-  }
+  OdometryDrift drift =
+      DriftTrajectory(world_from_cam_, options_.drift.Odometry(), seed_);
+  world_from_cam_init_ = std::move(drift.world_from_cam);
+  scale_init_ = std::move(drift.scale);
 }
 
 KeyframeResult Generator::ProcessKeyframe(int k) const {

@@ -84,6 +84,7 @@
 #include "common/geometry/camera.h"
 #include "common/geometry/geometry.h"
 #include "common/map/map.h"
+#include "tools/synth/odometry_drift.h"
 #include "tools/synth/point_selection.h"
 #include "tools/synth/scene.h"
 
@@ -253,8 +254,9 @@ struct ObservationOptions {
   bool Check(std::string* why) const;
 };
 
-// Noise of the odometry-like initial map. Per keyframe step k: rotation
-// noise ExpSO3(N(0, rotation_sigma^2 I)), translation noise
+// Noise of the odometry-like initial map. The poses follow the random walk
+// of odometry_drift.h (without per-frame noise): per keyframe step k,
+// rotation noise ExpSO3(N(0, rotation_sigma^2 I)), translation noise
 // N(0, (translation_sigma |t_k|)^2 I), scale log sigma_k = log sigma_{k-1} +
 // N(0, scale_sigma^2).
 struct DriftOptions {
@@ -279,6 +281,7 @@ struct DriftOptions {
     v("b_sigma", &b_sigma, "grey levels, noise of the affine brightness b");
   }
   bool Check(std::string* why) const;
+  OdometryDriftOptions Odometry() const;  // the poses' walk
 };
 
 struct LoopOptions {

@@ -112,17 +112,19 @@ bool ObservationOptions::Check(std::string* why) const {
 }
 
 bool DriftOptions::Check(std::string* why) const {
-  return CheckField(rotation_sigma_deg >= 0.0 && rotation_sigma_deg <= 10.0,
-                    "rotation_sigma_deg", "in [0, 10]", rotation_sigma_deg,
-                    why) &&
-         CheckField(translation_sigma >= 0.0 && translation_sigma <= 1.0,
-                    "translation_sigma", "in [0, 1]", translation_sigma, why) &&
-         CheckField(scale_sigma >= 0.0 && scale_sigma <= 0.5, "scale_sigma",
-                    "in [0, 0.5]", scale_sigma, why) &&
+  return Odometry().Check(why) &&
          CheckField(inv_dist_sigma >= 0.0 && inv_dist_sigma <= 1.0,
                     "inv_dist_sigma", "in [0, 1]", inv_dist_sigma, why) &&
          CheckField(a_sigma >= 0.0, "a_sigma", ">= 0", a_sigma, why) &&
          CheckField(b_sigma >= 0.0, "b_sigma", ">= 0", b_sigma, why);
+}
+
+OdometryDriftOptions DriftOptions::Odometry() const {
+  OdometryDriftOptions odometry;
+  odometry.rotation_sigma_deg = rotation_sigma_deg;
+  odometry.translation_sigma = translation_sigma;
+  odometry.scale_sigma = scale_sigma;
+  return odometry;
 }
 
 bool LoopOptions::Check(std::string* why) const {
