@@ -104,10 +104,10 @@ add_test(NAME dpba_plot
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tools/dpba_plot_test.sh"
           "${PROJECT_SOURCE_DIR}/tools" "${CMAKE_CURRENT_BINARY_DIR}")
 # tools/import/: EuRoC calibration, image lists and poses, stereo depth (on
-# the shared EuRoC data when present).
+# the shared EuRoC data when present), the map's options.
 dpba_add_test(import_test tools/euroc_calibration_test.cc
   tools/image_sequence_test.cc tools/stereo_depth_test.cc
-  LINK dpba_import_lib)
+  tools/stereo_map_test.cc LINK dpba_import_lib)
 # tools/import/loop_closure.h: candidates, PnP through radtan, and the
 # EuRoC loops against the ground truth (when the data is present).
 dpba_add_test(loop_closure_test tools/loop_closure_test.cc LINK dpba_import_lib)

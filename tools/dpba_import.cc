@@ -1,8 +1,10 @@
 // dpba_import: writes a map directory (docs/map_format.md) from a calibrated
 // stereo sequence in the EuRoC layout (tools/import/stereo_map.h): keyframes
-// with the given poses, points with stereo depth, their observations in
-// nearby keyframes, and loop closures measured by ORB matching and PnP
+// with the given poses (or, for tests against ground truth, drifted ones:
+// --set drift.*), points with stereo depth, their observations in nearby
+// keyframes, and loop closures measured by ORB matching and PnP
 // (tools/import/loop_closure.h; --set loops.enabled=false turns them off).
+// With --groundtruth it prints the ATE of the written poses.
 //
 //   dpba_import --images DIR --stereo_images DIR --calibration YAML
 //               --stereo_calibration YAML --poses TUM [--groundtruth TUM]
@@ -13,11 +15,13 @@
 // field, an image without a pose) or an unwritable DIR, 2 bad command line
 // (including an unknown or invalid --set key).
 #include <iostream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <spdlog/spdlog.h>
 
+#include "common/map/evaluation.h"
 #include "common/map/map_io.h"
 #include "common/map/observation_graph.h"
 #include "common/map/trajectory.h"
@@ -70,7 +74,12 @@ int main(int argc, char** argv) {
                  "override an option, dotted key, e.g. "
                  "stereo.num_disparities=128 (repeatable; keys below)");
   app.footer("\n--set keys, with their defaults:\n" +
-             dpba::OptionsHelp(options));
+             dpba::OptionsHelp(options) +
+             "\nThe drift.* keys are for testing the pipeline against ground "
+             "truth: a seeded, odometry-like drift of the --poses, a smooth "
+             "drift accumulating along the path plus small per-frame noise (no "
+             "scale drift: stereo depth is metric). With all sigmas 0, the "
+             "default, the poses are used as given.");
   app.callback([&] {
     try {
       dpba::ApplyOverrides(overrides, "command line", &options);
@@ -103,6 +112,19 @@ int main(int argc, char** argv) {
         "depth, {} by the grey level, {} kept without a target depth",
         observed.candidates, observed.rejected_depth,
         observed.rejected_intensity, observed.without_target_depth);
+    if (!map.groundtruth.empty()) {
+      const dpba::AteOptions ate_options;  // Sim(3) alignment, eq. (14)
+      try {
+        const dpba::AteResult ate = dpba::ComputeAte(
+            map.groundtruth, dpba::FrameTrajectory(map), ate_options);
+        spdlog::info(
+            "import: ATE of the poses against the ground truth: RMSE {:.4g} m "
+            "({}, {} pairs)",
+            ate.rmse, dpba::ToString(ate_options.alignment), ate.num_pairs);
+      } catch (const std::invalid_argument& e) {
+        spdlog::warn("import: no ATE against the ground truth: {}", e.what());
+      }
+    }
     if (options.loops.enabled) {
       const dpba::importer::LoopReport& loops = stereo.loops;
       spdlog::info(

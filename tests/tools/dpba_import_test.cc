@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/map/evaluation.h"
 #include "common/map/map_io.h"
 #include "tests/support/run_command.h"
 #include "tests/support/temp_dir.h"
@@ -21,6 +22,12 @@ namespace fs = std::filesystem;
 const fs::path kEurocDir = fs::path(DPBA_SHARED_DATA_DIR) / "euroc_v101";
 constexpr size_t kEurocKeyframesWithPose = 99;
 constexpr int kMaxPoints = 100;
+// The printed ATE of the poses as given, m (rounding of the alignment).
+constexpr double kGivenPosesAteTol = 1e-9;
+// The drift of DriftsThePosesAgainstTheGroundTruth gives about 0.2 m.
+constexpr double kMinDriftedAte = 0.02;
+// The printed ATE has 4 significant digits.
+constexpr double kPrintedAteRelTol = 1e-3;
 
 CommandResult RunImport(const std::string& args) {
   return RunCommand(std::string("'") + DPBA_BINARY_DIR + "/bin/dpba_import' " +
@@ -28,6 +35,15 @@ CommandResult RunImport(const std::string& args) {
 }
 
 std::string Quoted(const fs::path& path) { return "'" + path.string() + "'"; }
+
+// The ATE RMSE of the import summary, m; -1 when it is not printed.
+double PrintedAte(const std::string& output) {
+  const std::regex ate(
+      "ATE of the poses against the ground truth: RMSE ([-+.e0-9]+) m "
+      "\\(sim3, ");
+  std::smatch match;
+  return std::regex_search(output, match, ate) ? std::stod(match[1]) : -1.0;
+}
 
 // The EuRoC inputs, left poses from the ground truth.
 std::string EurocArgs() {
@@ -45,7 +61,10 @@ TEST(DpbaImport, HelpAndUsageErrors) {
        {"--images", "--stereo_images", "--calibration", "--stereo_calibration",
         "--poses", "--groundtruth", "--out", "--max_points", "--max_baseline",
         "observations.max_view_angle_deg", "observations.max_depth_difference",
-        "observations.max_shift_px", "loops.enabled"}) {
+        "observations.max_shift_px", "loops.enabled",
+        "drift.rotation_sigma_deg", "drift.translation_sigma",
+        "drift.frame_rotation_sigma_deg", "drift.frame_translation_sigma",
+        "drift.seed", "against ground truth"}) {
     EXPECT_NE(help.output.find(option), std::string::npos) << option;
   }
   const CommandResult missing = RunImport("--images a");
@@ -55,6 +74,11 @@ TEST(DpbaImport, HelpAndUsageErrors) {
       "--poses e --out f --set stereo.block_size=4");
   EXPECT_EQ(bad_set.exit_code, 2) << bad_set.output;
   EXPECT_NE(bad_set.output.find("block_size"), std::string::npos);
+  const CommandResult bad_drift = RunImport(
+      "--images a --stereo_images b --calibration c --stereo_calibration d "
+      "--poses e --out f --set drift.translation_sigma=-0.1");
+  EXPECT_EQ(bad_drift.exit_code, 2) << bad_drift.output;
+  EXPECT_NE(bad_drift.output.find("translation_sigma"), std::string::npos);
 }
 
 TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {
@@ -83,6 +107,10 @@ TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {
   EXPECT_NE(run.output.find("connected components"), std::string::npos);
   EXPECT_NE(run.output.find("import: loops: "), std::string::npos)
       << run.output;
+  EXPECT_EQ(run.output.find("drifting the poses"), std::string::npos);
+  const double ate = PrintedAte(run.output);
+  EXPECT_GE(ate, 0.0) << run.output;
+  EXPECT_LT(ate, kGivenPosesAteTol);
 
   const Map map = ReadMap(out);
   EXPECT_EQ(map.frames.size(), kEurocKeyframesWithPose);
@@ -151,6 +179,36 @@ TEST(DpbaImport, LoopsCanBeTurnedOff) {
       << run.output;
   EXPECT_FALSE(fs::exists(fs::path(out) / "loops.csv"));
   EXPECT_TRUE(ReadMap(out).loops.empty());
+}
+
+TEST(DpbaImport, DriftsThePosesAgainstTheGroundTruth) {
+  if (!fs::is_directory(kEurocDir)) {
+    GTEST_SKIP() << "shared test data not found at " << kEurocDir
+                 << " (a fresh clone has no ../shared/data)";
+  }
+  test_support::ScopedTempDir dir("dpba_import_test");
+  const std::string out = dir.File("map");
+  const CommandResult run = RunImport(
+      EurocArgs() + " --groundtruth " +
+      Quoted(kEurocDir / "groundtruth_cam0.tum") + " --out " + Quoted(out) +
+      " --max_points 10 --set association.skip_images_without_pose=true"
+      " --set loops.enabled=false --set drift.rotation_sigma_deg=0.1"
+      " --set drift.translation_sigma=0.05"
+      " --set drift.frame_rotation_sigma_deg=0.05"
+      " --set drift.frame_translation_sigma=0.005 --set drift.seed=3");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("drifting the poses: drift.rotation_sigma_deg "
+                            "0.1, drift.translation_sigma 0.05"),
+            std::string::npos)
+      << run.output;
+  // frames.csv holds the drifted poses, and the summary their ATE.
+  const Map map = ReadMap(out);
+  const AteResult ate =
+      ComputeAte(map.groundtruth, FrameTrajectory(map), AteOptions());
+  RecordProperty("drifted_ate_m", std::to_string(ate.rmse));
+  EXPECT_GT(ate.rmse, kMinDriftedAte);
+  EXPECT_NEAR(PrintedAte(run.output), ate.rmse, kPrintedAteRelTol * ate.rmse)
+      << run.output;
 }
 
 }  // namespace

@@ -74,18 +74,57 @@ bool ObservationOptions::Check(std::string* why) const {
                     why);
 }
 
+bool PoseDriftOptions::Check(std::string* why) const {
+  return ToOdometryDrift().Check(why) &&
+         CheckField(seed >= 0, "seed", ">= 0", seed, why);
+}
+
+bool PoseDriftOptions::Enabled() const {
+  return rotation_sigma_deg > 0.0 || translation_sigma > 0.0 ||
+         frame_rotation_sigma_deg > 0.0 || frame_translation_sigma > 0.0;
+}
+
+synth::OdometryDriftOptions PoseDriftOptions::ToOdometryDrift() const {
+  synth::OdometryDriftOptions odometry;
+  odometry.rotation_sigma_deg = rotation_sigma_deg;
+  odometry.translation_sigma = translation_sigma;
+  odometry.frame_rotation_sigma_deg = frame_rotation_sigma_deg;
+  odometry.frame_translation_sigma = frame_translation_sigma;
+  return odometry;
+}
+
 bool StereoMapOptions::Check(std::string* why) const {
   return association.Check(why) && stereo.Check(why) && points.Check(why) &&
-         observations.Check(why) && loops.Check(why);
+         observations.Check(why) && loops.Check(why) && drift.Check(why);
 }
 
 StereoMap BuildStereoMap(const StereoSequence& sequence,
                          const StereoMapOptions& options) {
   const EurocCamera left = ReadEurocCamera(sequence.left_calibration);
   const EurocCamera right = ReadEurocCamera(sequence.right_calibration);
-  const Association association =
+  Association association =
       AssociatePoses(ListImages(sequence.left_images), ReadTum(sequence.poses),
                      sequence.poses, options.association);
+  if (options.drift.Enabled()) {
+    const PoseDriftOptions& drift = options.drift;
+    spdlog::info(
+        "import: drifting the poses: drift.rotation_sigma_deg {}, "
+        "drift.translation_sigma {}, drift.frame_rotation_sigma_deg {}, "
+        "drift.frame_translation_sigma {}, drift.seed {}",
+        drift.rotation_sigma_deg, drift.translation_sigma,
+        drift.frame_rotation_sigma_deg, drift.frame_translation_sigma,
+        drift.seed);
+    std::vector<SE3> world_from_cam;
+    for (const PosedImage& posed : association.images) {
+      world_from_cam.push_back(posed.world_from_cam);
+    }
+    const synth::OdometryDrift drifted =
+        synth::DriftTrajectory(world_from_cam, drift.ToOdometryDrift(),
+                               static_cast<uint64_t>(drift.seed));
+    for (size_t i = 0; i < association.images.size(); ++i) {
+      association.images[i].world_from_cam = drifted.world_from_cam[i];
+    }
+  }
   const std::vector<SequenceImage> right_images =
       MatchStereoImages(association.images, ListImages(sequence.right_images),
                         options.association.max_time_difference);

@@ -5,6 +5,7 @@
 // poses place at one spot (tools/import/loop_closure.h).
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,7 @@
 #include "tools/import/image_sequence.h"
 #include "tools/import/loop_closure.h"
 #include "tools/import/stereo_depth.h"
+#include "tools/synth/odometry_drift.h"
 #include "tools/synth/point_selection.h"
 
 namespace dpba {
@@ -64,12 +66,42 @@ struct ObservationOptions {
   bool Check(std::string* why) const;
 };
 
+// For testing the pipeline against ground truth: a seeded, odometry-like
+// drift of the given poses (tools/synth/odometry_drift.h), a smooth drift
+// accumulating along the path plus small per-frame noise. No scale drift:
+// stereo depth is metric. All sigmas 0: the poses as given.
+struct PoseDriftOptions {
+  double rotation_sigma_deg = 0.0;        // deg per step, per axis, [0, 10]
+  double translation_sigma = 0.0;         // fraction of the step, [0, 1]
+  double frame_rotation_sigma_deg = 0.0;  // deg per frame, per axis, [0, 10]
+  double frame_translation_sigma = 0.0;   // m per frame, per axis, >= 0
+  int64_t seed = 1;                       // >= 0
+
+  template <class Visitor>
+  void VisitFields(Visitor& v) {
+    v("rotation_sigma_deg", &rotation_sigma_deg,
+      "deg per step and axis, rotation random walk, [0, 10]");
+    v("translation_sigma", &translation_sigma,
+      "translation random walk per step, as a fraction of the step length, "
+      "[0, 1]");
+    v("frame_rotation_sigma_deg", &frame_rotation_sigma_deg,
+      "deg per axis, rotation noise of each pose (not accumulated), [0, 10]");
+    v("frame_translation_sigma", &frame_translation_sigma,
+      "m per axis, noise of each camera centre (not accumulated), >= 0");
+    v("seed", &seed, "random seed of the drift, >= 0");
+  }
+  bool Check(std::string* why) const;
+  bool Enabled() const;  // any sigma > 0
+  synth::OdometryDriftOptions ToOdometryDrift() const;
+};
+
 struct StereoMapOptions {
   AssociationOptions association;
   StereoDepthOptions stereo;
   synth::PointSelectionOptions points;
   ObservationOptions observations;
   LoopClosureOptions loops;
+  PoseDriftOptions drift;
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
@@ -78,6 +110,7 @@ struct StereoMapOptions {
     v("points", &points, "point selection per keyframe");
     v("observations", &observations, "targets of a point");
     v("loops", &loops, "loop-closure edges");
+    v("drift", &drift, "drift of the given poses, for tests");
   }
   bool Check(std::string* why) const;
 };
@@ -100,7 +133,7 @@ struct ObservationReport {
 };
 
 struct StereoMap {
-  Map map;                      // frames, points, observations, camera
+  Map map;  // frames (poses after options.drift), points, observations, camera
   std::vector<cv::Mat> images;  // the keyframes' left images, map order
   int num_skipped_images = 0;   // left images without a pose
   int num_selected = 0;         // selected pixels, with depth or not
