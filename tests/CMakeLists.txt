@@ -113,3 +113,6 @@ dpba_add_test(import_test tools/euroc_calibration_test.cc
 dpba_add_test(loop_closure_test tools/loop_closure_test.cc LINK dpba_import_lib)
 dpba_add_test(dpba_import_test tools/dpba_import_test.cc LINK dpba_map)
 add_dependencies(dpba_import_test dpba_import)
+# EuRoC V1_01 through dpba_import, pgo, augment, pba and dpba (3 clusters).
+dpba_add_test(euroc_pipeline_test tools/euroc_pipeline_test.cc)
+add_dependencies(euroc_pipeline_test dpba_import dpba_master)

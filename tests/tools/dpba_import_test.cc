@@ -120,8 +120,9 @@ TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {
   EXPECT_LE(map.points.size(), map.frames.size() * kMaxPoints);
   EXPECT_GT(map.observations.size(), map.points.size() / 2);
   // Every candidate observation is kept or dropped by one check. Measured
-  // on this data (400 points per keyframe): 48,640 candidates, 1,953
-  // dropped by the target's depth, 7,915 by the grey level.
+  // on this data (400 points per keyframe, targets up to 5 m and 90 deg):
+  // 1,102,082 candidates, 325,100 dropped by the target's depth, 582,689 by
+  // the grey level, so 18 % kept.
   const std::regex counts(
       "observations: (\\d+) candidates, (\\d+) dropped by the target's "
       "depth, (\\d+) by the grey level");
@@ -136,7 +137,7 @@ TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {
                             dropped_depth + dropped_grey);
   EXPECT_GT(dropped_depth, 0);
   EXPECT_GT(dropped_grey, 0);
-  EXPECT_LT(dropped_depth + dropped_grey, candidates / 2);
+  EXPECT_GT(static_cast<int64_t>(map.observations.size()), candidates / 10);
   // The brightness offsets b_i of eq. (2), from the pairs' median grey-level
   // differences, each connected component's mean near 0; on this data they
   // spread over tens of grey levels (auto-exposure).

@@ -22,18 +22,22 @@
 namespace dpba {
 namespace importer {
 
-// Which keyframes observe a point: only those near the host, where the
-// views of the point differ little and it projects inside the image, and
-// which do not contradict it: where the target's own stereo depth at the
-// projection is much nearer or farther (occlusion, a wrong match) or the
-// grey level there differs much from the host's (after the median
-// difference of the host-target pair, their exposure change), the
+// Which keyframes observe a point: those within max_baseline of the host,
+// where the views of the point differ by at most max_view_angle_deg and it
+// projects inside the image, and which do not contradict it: where the target's
+// own stereo depth at the projection is much nearer or farther (occlusion, a
+// wrong match) or the grey level there differs much from the host's (after the
+// median difference of the host-target pair, their exposure change), the
 // observation is dropped. A target without stereo depth there keeps it.
 // The pairs' median differences also give each keyframe's brightness
 // offset b_i of eq. (2) (a_i = 0), in least squares with mean 0.
 struct ObservationOptions {
-  double max_baseline = 0.3;         // m between host and target centres, > 0
-  double max_view_angle_deg = 20.0;  // deg between the two rays, in (0, 180]
+  // Wide bounds and strict consistency checks: on EuRoC V1_01 at
+  // ground-truth poses pba moved the poses by 11 mm ATE with these
+  // defaults, against 83 mm with targets limited to 0.3 m and 20 deg and
+  // checks of 20 grey levels + 1.5 px (56 components, 1.2 targets a point).
+  double max_baseline = 5.0;         // m between host and target centres, > 0
+  double max_view_angle_deg = 90.0;  // deg between the two rays, in (0, 180]
   double image_margin = 4.0;         // px from the image border, >= 0
   // |target's stereo distance − the point's distance| / the point's, > 0.
   double max_depth_difference = 0.1;
@@ -41,8 +45,8 @@ struct ObservationOptions {
   // pair's median difference, > 0; plus max_shift_px times the target's
   // gradient there, the difference that so small a misalignment makes on an
   // edge, >= 0.
-  double max_intensity_difference = 20.0;
-  double max_shift_px = 1.5;
+  double max_intensity_difference = 8.0;
+  double max_shift_px = 0.5;
 
   template <class Visitor>
   void VisitFields(Visitor& v) {

@@ -1,0 +1,119 @@
+// The whole system on real images: EuRoC V1_01 imported by dpba_import with
+// the ground-truth poses under its seeded odometry-like drift, then the
+// central pipeline (pgo, augment, pba) and dpba with 3 clusters under
+// mpirun. Skips when the shared data is absent. bench/euroc_pipeline.sh
+// runs the same at several drift sizes.
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "tests/support/run_command.h"
+#include "tests/support/temp_dir.h"
+
+namespace dpba {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kEurocDir = fs::path(DPBA_SHARED_DATA_DIR) / "euroc_v101";
+// The drift: 0.1 deg per axis and 1 % of the step length per keyframe step
+// (a random walk), 0.02 deg and 2 mm per axis per frame (0.2 and 0.3 px at
+// 3 m, well inside the photometric basin); seed 1 gives an initial ATE of
+// 75.6 mm.
+constexpr const char* kDrift =
+    " --set drift.rotation_sigma_deg=0.1 --set drift.translation_sigma=0.01"
+    " --set drift.frame_rotation_sigma_deg=0.02"
+    " --set drift.frame_translation_sigma=0.002 --set drift.seed=1";
+// Measured at this drift: 24 loops accepted of 112 candidates; ATE init
+// 75.6 mm, pgo 35.3 mm (0.47x), pba 41.9 mm (1.19x pgo). The bounds:
+constexpr int kMinLoops = 15;
+constexpr double kMaxPgoOverInit = 0.6;
+// pba does not yet lower the ATE after pgo on this map (issue: the
+// photometric cost's minimum near these poses lies off the ground truth,
+// bench/README.md "EuRoC"); this bounds how far it may move away.
+constexpr double kMaxPbaOverPgo = 1.3;
+// dpba with 3 clusters against pba, relative.
+constexpr double kDpbaAteRelTol = 0.1;
+// dpba's outer iterations here (Table 4's 250 in the benchmark).
+constexpr int kOuterIterations = 40;
+
+std::string Quoted(const fs::path& path) { return "'" + path.string() + "'"; }
+
+// The rmse column of a stage's row in dpba_master's result table, m; -1
+// when the row is missing.
+double StageAte(const std::string& output, const std::string& stage) {
+  const std::regex row("\\n  " + stage + " +([0-9.]+) ");
+  std::smatch match;
+  return std::regex_search(output, match, row) ? std::stod(match[1]) : -1.0;
+}
+
+CommandResult RunMaster(int ranks, const fs::path& config) {
+  return RunCommand(
+      "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+      "OMPI_MCA_rmaps_base_oversubscribe=1 mpirun -np " +
+      std::to_string(ranks) + " '" + DPBA_BINARY_DIR + "/bin/dpba_master' " +
+      Quoted(config));
+}
+
+TEST(EurocPipeline, LoopsAndPgoCorrectTheDriftAndDpbaMatchesPba) {
+  if (!fs::is_directory(kEurocDir)) {
+    GTEST_SKIP() << "shared test data not found at " << kEurocDir
+                 << " (a fresh clone has no ../shared/data)";
+  }
+  test_support::ScopedTempDir dir("euroc_pipeline_test");
+  const fs::path map = dir.File("map");
+  const CommandResult import = RunCommand(
+      std::string("'") + DPBA_BINARY_DIR + "/bin/dpba_import' --images " +
+      Quoted(kEurocDir / "cam0") + " --stereo_images " +
+      Quoted(kEurocDir / "cam1") + " --calibration " +
+      Quoted(kEurocDir / "cam0" / "sensor.yaml") + " --stereo_calibration " +
+      Quoted(kEurocDir / "cam1" / "sensor.yaml") + " --poses " +
+      Quoted(kEurocDir / "groundtruth_cam0.tum") + " --groundtruth " +
+      Quoted(kEurocDir / "groundtruth_cam0.tum") + " --out " + Quoted(map) +
+      " --set association.skip_images_without_pose=true" + kDrift);
+  ASSERT_EQ(import.exit_code, 0) << import.output;
+  std::smatch match;
+  ASSERT_TRUE(std::regex_search(import.output, match,
+                                std::regex("loops: \\d+ candidates, (\\d+) "
+                                           "accepted")))
+      << import.output;
+  EXPECT_GE(std::stoi(match[1]), kMinLoops);
+
+  const fs::path pba_config = dir.File("pba.yaml");
+  std::ofstream(pba_config)
+      << "map: " << map.string() << "\noutput: " << dir.File("pba")
+      << "\nsolver: pba\n";
+  const CommandResult pba = RunMaster(1, pba_config);
+  ASSERT_EQ(pba.exit_code, 0) << pba.output;
+  const double ate_init = StageAte(pba.output, "init");
+  const double ate_pgo = StageAte(pba.output, "pgo");
+  const double ate_pba = StageAte(pba.output, "pba");
+  ASSERT_GT(ate_init, 0.0) << pba.output;
+  ASSERT_GT(ate_pgo, 0.0) << pba.output;
+  ASSERT_GT(ate_pba, 0.0) << pba.output;
+  RecordProperty("ate_init_pgo_pba_m", std::to_string(ate_init) + "/" +
+                                           std::to_string(ate_pgo) + "/" +
+                                           std::to_string(ate_pba));
+  EXPECT_LT(ate_pgo, kMaxPgoOverInit * ate_init);
+  EXPECT_LT(ate_pba, kMaxPbaOverPgo * ate_pgo);
+
+  const fs::path dpba_config = dir.File("dpba.yaml");
+  std::ofstream(dpba_config)
+      << "map: " << map.string() << "\noutput: " << dir.File("dpba")
+      << "\nsolver: dpba\nclustering:\n  num_clusters: 3\ndpba:\n"
+      << "  max_outer_iterations: " << kOuterIterations << "\n";
+  const CommandResult dpba = RunMaster(4, dpba_config);
+  ASSERT_EQ(dpba.exit_code, 0) << dpba.output;
+  const double ate_dpba = StageAte(dpba.output, "dpba");
+  ASSERT_GT(ate_dpba, 0.0) << dpba.output;
+  RecordProperty("ate_dpba_m", std::to_string(ate_dpba));
+  EXPECT_NEAR(ate_dpba, ate_pba, kDpbaAteRelTol * ate_pba);
+}
+
+}  // namespace
+}  // namespace dpba
