@@ -103,15 +103,15 @@ target_compile_definitions(config_reference_test PRIVATE
 add_test(NAME dpba_plot
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tools/dpba_plot_test.sh"
           "${PROJECT_SOURCE_DIR}/tools" "${CMAKE_CURRENT_BINARY_DIR}")
-# tools/import/: EuRoC calibration, image lists and poses, stereo depth (on
-# the shared EuRoC data when present), the map's options.
+# tools/import/: EuRoC calibration, image lists and poses, depth images,
+# stereo depth (on the shared EuRoC data when present), the map's options.
 dpba_add_test(import_test tools/euroc_calibration_test.cc
-  tools/image_sequence_test.cc tools/stereo_depth_test.cc
-  tools/stereo_map_test.cc LINK dpba_import_lib)
+  tools/image_sequence_test.cc tools/keyframe_depth_test.cc
+  tools/stereo_depth_test.cc tools/stereo_map_test.cc LINK dpba_import_lib)
 # tools/import/loop_closure.h: candidates, PnP through radtan, and the
 # EuRoC loops against the ground truth (when the data is present).
 dpba_add_test(loop_closure_test tools/loop_closure_test.cc LINK dpba_import_lib)
-dpba_add_test(dpba_import_test tools/dpba_import_test.cc LINK dpba_map)
+dpba_add_test(dpba_import_test tools/dpba_import_test.cc LINK dpba_import_lib)
 add_dependencies(dpba_import_test dpba_import)
 # EuRoC V1_01 through dpba_import, pgo, augment, pba and dpba (3 clusters).
 dpba_add_test(euroc_pipeline_test tools/euroc_pipeline_test.cc)

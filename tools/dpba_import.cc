@@ -1,19 +1,23 @@
 // dpba_import: writes a map directory (docs/map_format.md) from a calibrated
-// stereo sequence in the EuRoC layout (tools/import/stereo_map.h): keyframes
-// with the given poses (or, for tests against ground truth, drifted ones:
-// --set drift.*), points with stereo depth, their observations in nearby
-// keyframes, and loop closures measured by ORB matching and PnP
+// sequence in the EuRoC layout (tools/import/stereo_map.h), its depth from a
+// stereo pair or from depth images registered to the images (TUM RGB-D):
+// keyframes with the given poses (or, for tests against ground truth,
+// drifted ones: --set drift.*), points with depth, their observations in
+// nearby keyframes, and loop closures measured by ORB matching and PnP
 // (tools/import/loop_closure.h; --set loops.enabled=false turns them off).
 // With --groundtruth it prints the ATE of the written poses.
 //
-//   dpba_import --images DIR --stereo_images DIR --calibration YAML
-//               --stereo_calibration YAML --poses TUM [--groundtruth TUM]
+//   dpba_import --images DIR --calibration YAML
+//               (--stereo_images DIR --stereo_calibration YAML |
+//                --depth_images DIR --depth_scale S)
+//               --poses TUM [--groundtruth TUM]
 //               --out DIR [--max_points N] [--max_baseline M]
 //               [--set key=value ...]
 //
 // Exit codes: 0 success, 1 bad input (a file, an image, a calibration
 // field, an image without a pose) or an unwritable DIR, 2 bad command line
 // (including an unknown or invalid --set key).
+#include <cmath>
 #include <iostream>
 #include <stdexcept>
 #include <string>
@@ -38,22 +42,32 @@ int main(int argc, char** argv) {
   std::vector<std::string> overrides;
   dpba::importer::StereoMapOptions options;
   CLI::App app(
-      "Writes a map directory from a calibrated stereo sequence (EuRoC "
-      "layout): keyframes at the given poses, points with stereo depth, "
-      "observations in nearby keyframes, loop closures (ORB and PnP).",
+      "Writes a map directory from a calibrated sequence (EuRoC layout) with "
+      "stereo images or registered depth images (TUM RGB-D): keyframes at the "
+      "given poses, points with depth, observations in nearby keyframes, loop "
+      "closures (ORB and PnP). Give either --stereo_images and "
+      "--stereo_calibration or --depth_images and --depth_scale.",
       "dpba_import");
   app.add_option("--images", sequence.left_images,
                  "folder of the left images, <timestamp_ns>.png|jpg")
       ->required();
-  app.add_option("--stereo_images", sequence.right_images,
-                 "folder of the right images, same timestamps")
-      ->required();
   app.add_option("--calibration", sequence.left_calibration,
                  "EuRoC sensor.yaml of the left camera")
       ->required();
-  app.add_option("--stereo_calibration", sequence.right_calibration,
-                 "EuRoC sensor.yaml of the right camera")
-      ->required();
+  CLI::Option* const stereo_images =
+      app.add_option("--stereo_images", sequence.right_images,
+                     "folder of the right images, same timestamps");
+  CLI::Option* const stereo_calibration =
+      app.add_option("--stereo_calibration", sequence.right_calibration,
+                     "EuRoC sensor.yaml of the right camera");
+  CLI::Option* const depth_images = app.add_option(
+      "--depth_images", sequence.depth_images,
+      "instead of the stereo pair: folder of depth images registered to the "
+      "left ones, same timestamps, 16-bit PNG, z-depth = value / "
+      "--depth_scale, 0 = none");
+  CLI::Option* const depth_scale =
+      app.add_option("--depth_scale", sequence.depth_scale,
+                     "depth image value per metre, > 0 (TUM RGB-D: 5000)");
   app.add_option("--poses", sequence.poses,
                  "TUM trajectory of the left camera (camera-to-world)")
       ->required();
@@ -78,9 +92,25 @@ int main(int argc, char** argv) {
              "\nThe drift.* keys are for testing the pipeline against ground "
              "truth: a seeded, odometry-like drift of the --poses, a smooth "
              "drift accumulating along the path plus small per-frame noise (no "
-             "scale drift: stereo depth is metric). With all sigmas 0, the "
+             "scale drift: the depth is metric). With all sigmas 0, the "
              "default, the poses are used as given.");
   app.callback([&] {
+    const bool stereo = stereo_images->count() > 0 &&
+                        stereo_calibration->count() > 0 &&
+                        depth_images->count() == 0 && depth_scale->count() == 0;
+    const bool rgbd = depth_images->count() > 0 && depth_scale->count() > 0 &&
+                      stereo_images->count() == 0 &&
+                      stereo_calibration->count() == 0;
+    if (!stereo && !rgbd) {
+      throw CLI::ValidationError(
+          "give exactly one depth source: --stereo_images and "
+          "--stereo_calibration, or --depth_images and --depth_scale");
+    }
+    if (rgbd &&
+        !(std::isfinite(sequence.depth_scale) && sequence.depth_scale > 0.0)) {
+      throw CLI::ValidationError("--depth_scale: must be finite and > 0, got " +
+                                 dpba::FormatDouble(sequence.depth_scale));
+    }
     try {
       dpba::ApplyOverrides(overrides, "command line", &options);
     } catch (const dpba::InputError& e) {

@@ -1,5 +1,6 @@
 #include "tools/import/image_sequence.h"
 
+#include <cstdint>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -107,11 +108,11 @@ TEST(ImageSequence, MatchesStereoImagesByTimestamp) {
   const std::vector<SequenceImage> right = {{1000000000, "r1.png"},
                                             {2000000000, "r2.png"}};
   const std::vector<SequenceImage> matched =
-      MatchStereoImages(left, right, 1e-3);
+      MatchImages(left, right, 1e-3, "stereo image");
   ASSERT_EQ(matched.size(), 2u);
   EXPECT_EQ(matched[1].path, "r2.png");
   const std::string error =
-      ErrorOf([&] { MatchStereoImages(left, {right[0]}, 1e-3); });
+      ErrorOf([&] { MatchImages(left, {right[0]}, 1e-3, "stereo image"); });
   EXPECT_EQ(error.rfind("l2.png:", 0), 0u) << error;
 }
 
@@ -128,6 +129,32 @@ TEST(ImageSequence, RejectsAnImageOfAnotherSizeNamingIt) {
   EXPECT_NE(error.find("33x24"), std::string::npos) << error;
   EXPECT_FALSE(
       ErrorOf([&] { LoadGreyImage(dir.File("3.png"), camera); }).empty());
+}
+
+TEST(ImageSequence, LoadsA16BitDepthImageAndRejectsOthersNamingThem) {
+  ScopedTempDir dir("image_sequence_test");
+  const Camera camera(CameraModel::kPinhole, kWidth, kHeight,
+                      {20.0, 20.0, 16.0, 12.0}, {});
+  ASSERT_TRUE(cv::imwrite(
+      dir.File("1.png"), cv::Mat(kHeight, kWidth, CV_16UC1, cv::Scalar(5000))));
+  ASSERT_TRUE(
+      cv::imwrite(dir.File("2.png"),
+                  cv::Mat(kHeight, kWidth + 1, CV_16UC1, cv::Scalar(5000))));
+  WriteImage(dir.File("3.png"), kWidth, kHeight);  // 8-bit
+  const cv::Mat depth = LoadDepthImage(dir.File("1.png"), camera);
+  ASSERT_EQ(depth.type(), CV_16UC1);
+  EXPECT_EQ(depth.at<uint16_t>(3, 4), 5000);
+  const std::string size_error =
+      ErrorOf([&] { LoadDepthImage(dir.File("2.png"), camera); });
+  EXPECT_EQ(size_error.rfind(dir.File("2.png") + ":", 0), 0u) << size_error;
+  EXPECT_NE(size_error.find("33x24"), std::string::npos) << size_error;
+  const std::string type_error =
+      ErrorOf([&] { LoadDepthImage(dir.File("3.png"), camera); });
+  EXPECT_EQ(type_error.rfind(dir.File("3.png") + ":", 0), 0u) << type_error;
+  EXPECT_NE(type_error.find("16-bit"), std::string::npos) << type_error;
+  const std::string missing =
+      ErrorOf([&] { LoadDepthImage(dir.File("4.png"), camera); });
+  EXPECT_EQ(missing.rfind(dir.File("4.png") + ":", 0), 0u) << missing;
 }
 
 TEST(ObservationOptions, CheckNamesTheRejectedField) {

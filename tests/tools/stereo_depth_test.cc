@@ -98,7 +98,7 @@ TEST(StereoDepth, PointOfAPixelReprojectsToThePixel) {
       EXPECT_NEAR((projected - uv).norm(), 0.0, kReprojectionTol)
           << uv.transpose();
       const std::optional<double> inv_dist =
-          rig.InverseDistanceAt(disparity, uv);
+          StereoPairDepth(rig, disparity).InverseDistanceAt(uv);
       ASSERT_TRUE(inv_dist);
       Vec3 bearing;
       ASSERT_TRUE(left.Unproject(uv, &bearing));
@@ -140,8 +140,8 @@ class EurocStereo : public ::testing::Test {
                              ReadTum(gt_file), gt_file, association_options)
                   .images;
     right_images_ =
-        MatchStereoImages(frames_, ListImages((kEurocDir / "cam1").string()),
-                          association_options.max_time_difference);
+        MatchImages(frames_, ListImages((kEurocDir / "cam1").string()),
+                    association_options.max_time_difference, "stereo image");
     rig_ = std::make_unique<StereoRig>(left_.camera, right_.camera,
                                        RightFromLeft(left_, right_),
                                        StereoDepthOptions());
@@ -166,8 +166,8 @@ class EurocStereo : public ::testing::Test {
     synth::PointSelectionOptions options;
     options.num_points = kPointsPerKeyframe;
     const KeyframeDepth& depth = Depth(frame);
-    return SelectPointsWithDepth(depth.image, depth.disparity, *rig_, options,
-                                 frame);
+    return SelectPointsWithDepth(
+        depth.image, StereoPairDepth(*rig_, depth.disparity), options, frame);
   }
 
   EurocCamera left_, right_;

@@ -108,11 +108,12 @@ Association AssociatePoses(const std::vector<SequenceImage>& images,
   return association;
 }
 
-std::vector<SequenceImage> MatchStereoImages(
-    const std::vector<PosedImage>& left,
-    const std::vector<SequenceImage>& right, double max_time_difference) {
+std::vector<SequenceImage> MatchImages(const std::vector<PosedImage>& left,
+                                       const std::vector<SequenceImage>& other,
+                                       double max_time_difference,
+                                       const std::string& kind) {
   std::vector<double> stamps;
-  for (const SequenceImage& image : right) {
+  for (const SequenceImage& image : other) {
     stamps.push_back(Seconds(image.timestamp_ns));
   }
   std::vector<SequenceImage> matched;
@@ -121,11 +122,11 @@ std::vector<SequenceImage> MatchStereoImages(
         Nearest(stamps, Seconds(image.image.timestamp_ns), max_time_difference);
     if (k < 0) {
       ThrowInputError(image.image.path, 0, "",
-                      "no stereo image within " +
+                      "no " + kind + " within " +
                           FormatDouble(max_time_difference) +
                           " s of the image's timestamp");
     }
-    matched.push_back(right[k]);
+    matched.push_back(other[k]);
   }
   return matched;
 }
@@ -133,6 +134,21 @@ std::vector<SequenceImage> MatchStereoImages(
 cv::Mat LoadGreyImage(const std::string& path, const Camera& camera) {
   const cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
   if (image.empty()) ThrowInputError(path, 0, "", "cannot read the image");
+  const std::string mismatch =
+      camera.ImageSizeMismatch(path, image.cols, image.rows);
+  if (!mismatch.empty()) ThrowInputError(path, 0, "", mismatch);
+  return image;
+}
+
+cv::Mat LoadDepthImage(const std::string& path, const Camera& camera) {
+  const cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (image.empty()) ThrowInputError(path, 0, "", "cannot read the image");
+  if (image.type() != CV_16UC1) {
+    ThrowInputError(path, 0, "",
+                    "a depth image must be 16-bit single channel, this has " +
+                        std::to_string(image.channels()) + " channel(s) of " +
+                        std::to_string(8 * image.elemSize1()) + " bit");
+  }
   const std::string mismatch =
       camera.ImageSizeMismatch(path, image.cols, image.rows);
   if (!mismatch.empty()) ThrowInputError(path, 0, "", mismatch);

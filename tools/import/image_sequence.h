@@ -61,16 +61,22 @@ Association AssociatePoses(const std::vector<SequenceImage>& images,
                            const std::string& poses_file,
                            const AssociationOptions& options);
 
-// The image of `right` with the timestamp of each image of `left`, within
+// The image of `other` (e.g. the right images of a stereo pair, "stereo
+// image") with the timestamp of each image of `left`, within
 // max_time_difference; throws InputError naming the left image that has
-// none.
-std::vector<SequenceImage> MatchStereoImages(
-    const std::vector<PosedImage>& left,
-    const std::vector<SequenceImage>& right, double max_time_difference);
+// none and `kind`.
+std::vector<SequenceImage> MatchImages(const std::vector<PosedImage>& left,
+                                       const std::vector<SequenceImage>& other,
+                                       double max_time_difference,
+                                       const std::string& kind);
 
 // The image at `path` as 8-bit grey. Throws InputError naming the image
 // when it cannot be read or its size differs from the camera's.
 cv::Mat LoadGreyImage(const std::string& path, const Camera& camera);
+// The depth image at `path` as it is stored (CV_16UC1). Throws InputError
+// naming the image when it cannot be read, is not 16-bit single channel or
+// its size differs from the camera's.
+cv::Mat LoadDepthImage(const std::string& path, const Camera& camera);
 
 }  // namespace importer
 }  // namespace dpba

@@ -1,9 +1,9 @@
 // Photometric refinement of a loop-closure edge: the relative pose that a
 // PnP from ORB matches gives (loop_closure.h) is refined by direct image
-// alignment of the host keyframe's points, at their stereo depth, into the
+// alignment of the host keyframe's points, at their depth, into the
 // other keyframe, coarse to fine over an image pyramid, as direct odometry
 // tracks a frame against a keyframe (DSO's pattern N_q, Huber weights,
-// affine brightness a, b of eq. (2)). Feature positions and stereo depth at
+// affine brightness a, b of eq. (2)). Feature positions and depth at
 // corners limit the PnP; the alignment uses every point's pattern (on
 // EuRoC V1_01 the median error of the loops against ground truth drops
 // from 1.14 deg and 7.8 cm to 0.69 deg and 5.3 cm, loop_closure_test).

@@ -61,7 +61,7 @@ bool LoopClosureOptions::Check(std::string* why) const {
 }
 
 LoopFeatures ExtractLoopFeatures(const cv::Mat& left_image,
-                                 const cv::Mat& disparity, const StereoRig& rig,
+                                 const KeyframeDepth& depth,
                                  const Camera& camera,
                                  const LoopMeasurementOptions& options) {
   std::vector<cv::KeyPoint> keypoints;
@@ -74,7 +74,7 @@ LoopFeatures ExtractLoopFeatures(const cv::Mat& left_image,
     Vec3 bearing;
     if (!camera.Unproject(uv, &bearing) || bearing.z() <= 0.0) continue;
     features.normalised.push_back(bearing.hnormalized());
-    features.points.push_back(rig.PointAt(disparity, uv));
+    features.points.push_back(depth.PointAt(uv));
     features.descriptors.push_back(descriptors.row(static_cast<int>(k)));
   }
   return features;
@@ -177,7 +177,7 @@ LoopMeasurement MeasureLoop(const LoopFeatures& i, const LoopFeatures& j,
                             double focal,
                             const LoopMeasurementOptions& options) {
   LoopMeasurement measurement;
-  // The query side: i's features with a stereo point.
+  // The query side: i's features with a 3D point.
   std::vector<int> with_point;
   cv::Mat query;
   for (size_t k = 0; k < i.points.size(); ++k) {

@@ -1,9 +1,10 @@
 // Loop-closure edges measured as LDSO measures them (Gao et al., IROS
 // 2018): keyframe pairs that the initial poses place at the same spot but
 // far apart in time, ORB matches between their left images, and the pose
-// from PnP with RANSAC on the stereo points of the first keyframe. An edge
-// is written as loops.csv defines it (docs/map_format.md): b's pose in a's
-// coordinates, scale 1 (stereo depth is metric).
+// from PnP with RANSAC on the 3D points (stereo or depth image) of the
+// first keyframe. An edge is written as loops.csv defines it
+// (docs/map_format.md): b's pose in a's coordinates, scale 1 (the depth is
+// metric).
 #pragma once
 
 #include <cstddef>
@@ -17,8 +18,8 @@
 #include "common/geometry/camera.h"
 #include "common/geometry/geometry.h"
 #include "common/map/map.h"
+#include "tools/import/keyframe_depth.h"
 #include "tools/import/loop_alignment.h"
-#include "tools/import/stereo_depth.h"
 
 namespace dpba {
 namespace importer {
@@ -95,7 +96,7 @@ struct LoopClosureOptions {
 
 // The ORB features of one keyframe's left image: every keypoint's
 // normalised coordinates (x/z, y/z of its bearing, the camera's exact
-// unprojection) and, where the stereo pair gives one, its 3D point in
+// unprojection) and, where the keyframe's depth gives one, its 3D point in
 // camera coordinates.
 struct LoopFeatures {
   std::vector<Vec2> normalised;             // per keypoint
@@ -103,10 +104,9 @@ struct LoopFeatures {
   cv::Mat descriptors;                      // one ORB row per keypoint
 };
 
-// `disparity` is the rig's (StereoRig::ComputeDisparity) of the pair whose
-// left image is `left_image`; `camera` is the rig's left camera.
+// `depth` is the depth of `left_image`, whose camera is `camera`.
 LoopFeatures ExtractLoopFeatures(const cv::Mat& left_image,
-                                 const cv::Mat& disparity, const StereoRig& rig,
+                                 const KeyframeDepth& depth,
                                  const Camera& camera,
                                  const LoopMeasurementOptions& options);
 

@@ -169,29 +169,5 @@ std::optional<Vec3> StereoRig::PointAt(const cv::Mat& disparity,
   return Vec3(bearing * (z_rect / b_rect[2]));
 }
 
-std::optional<double> StereoRig::InverseDistanceAt(const cv::Mat& disparity,
-                                                   const Vec2& uv_left) const {
-  const std::optional<Vec3> point = PointAt(disparity, uv_left);
-  if (!point) return std::nullopt;
-  return 1.0 / point->norm();
-}
-
-KeyframePoints SelectPointsWithDepth(
-    const cv::Mat& left_image, const cv::Mat& disparity, const StereoRig& rig,
-    const synth::PointSelectionOptions& options, uint64_t random_seed) {
-  const std::vector<Eigen::Vector2i> pixels =
-      synth::SelectPoints(left_image, cv::Mat(), options, random_seed);
-  KeyframePoints result;
-  result.num_selected = static_cast<int>(pixels.size());
-  for (const Eigen::Vector2i& pixel : pixels) {
-    const Vec2 uv = pixel.cast<double>();
-    if (const std::optional<double> inv_dist =
-            rig.InverseDistanceAt(disparity, uv)) {
-      result.points.push_back({uv, *inv_dist});
-    }
-  }
-  return result;
-}
-
 }  // namespace importer
 }  // namespace dpba

@@ -1,20 +1,19 @@
 // Depth of left-image pixels from a calibrated stereo pair: the pair is
 // rectified (cv::stereoRectify), SGBM matches it both ways, and a disparity
 // counts only where the left-to-right and right-to-left matches agree.
-// Depths are returned as the map's inverse distance along the pixel's
-// bearing in the original left camera (docs/map_format.md, points.csv).
+// A pair's depth is a KeyframeDepth (tools/import/keyframe_depth.h) of the
+// original left image.
 #pragma once
 
-#include <cstdint>
 #include <optional>
 #include <string>
-#include <vector>
+#include <utility>
 
 #include <opencv2/core.hpp>
 
 #include "common/geometry/camera.h"
 #include "common/geometry/geometry.h"
-#include "tools/synth/point_selection.h"
+#include "tools/import/keyframe_depth.h"
 
 namespace dpba {
 namespace importer {
@@ -72,9 +71,6 @@ class StereoRig {
   // when the pixel leaves the rectified image or has no disparity.
   std::optional<Vec3> PointAt(const cv::Mat& disparity,
                               const Vec2& uv_left) const;
-  // 1/|PointAt| (the map's inv_dist), nullopt as above.
-  std::optional<double> InverseDistanceAt(const cv::Mat& disparity,
-                                          const Vec2& uv_left) const;
 
   double baseline() const { return baseline_; }  // m (in pose units)
   double focal() const { return focal_; }        // px, rectified
@@ -91,22 +87,21 @@ class StereoRig {
   cv::Mat left_map_x_, left_map_y_, right_map_x_, right_map_y_;
 };
 
-// A selected pixel of a keyframe and its stereo inverse distance.
-struct DepthPoint {
-  Vec2 uv = Vec2::Zero();
-  double inv_dist = 0.0;
-};
+// The depth of one pair: the rig and the pair's disparity
+// (StereoRig::ComputeDisparity); the rig must outlive it.
+class StereoPairDepth : public KeyframeDepth {
+ public:
+  StereoPairDepth(const StereoRig& rig, cv::Mat disparity)
+      : rig_(&rig), disparity_(std::move(disparity)) {}
 
-struct KeyframePoints {
-  std::vector<DepthPoint> points;  // the selected pixels with a depth
-  int num_selected = 0;            // selected pixels, with depth or not
-};
+  std::optional<Vec3> PointAt(const Vec2& uv_left) const override {
+    return rig_->PointAt(disparity_, uv_left);
+  }
 
-// The DSO-style point selection (tools/synth/point_selection.h) on the
-// original left image, keeping the pixels that get a stereo depth.
-KeyframePoints SelectPointsWithDepth(
-    const cv::Mat& left_image, const cv::Mat& disparity, const StereoRig& rig,
-    const synth::PointSelectionOptions& options, uint64_t random_seed);
+ private:
+  const StereoRig* rig_;
+  cv::Mat disparity_;
+};
 
 }  // namespace importer
 }  // namespace dpba

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <optional>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -100,8 +102,11 @@ bool StereoMapOptions::Check(std::string* why) const {
 
 StereoMap BuildStereoMap(const StereoSequence& sequence,
                          const StereoMapOptions& options) {
+  const bool rgbd = !sequence.depth_images.empty();
+  if (rgbd && !(sequence.depth_scale > 0.0)) {
+    throw std::invalid_argument("the depth scale must be > 0");
+  }
   const EurocCamera left = ReadEurocCamera(sequence.left_calibration);
-  const EurocCamera right = ReadEurocCamera(sequence.right_calibration);
   Association association =
       AssociatePoses(ListImages(sequence.left_images), ReadTum(sequence.poses),
                      sequence.poses, options.association);
@@ -125,11 +130,24 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
       association.images[i].world_from_cam = drifted.world_from_cam[i];
     }
   }
-  const std::vector<SequenceImage> right_images =
-      MatchStereoImages(association.images, ListImages(sequence.right_images),
-                        options.association.max_time_difference);
-  const StereoRig rig(left.camera, right.camera, RightFromLeft(left, right),
-                      options.stereo);
+  const double max_time_difference = options.association.max_time_difference;
+  // One of the depth sources: depth images, or the right images and a rig.
+  std::vector<SequenceImage> depth_images;
+  std::vector<SequenceImage> right_images;
+  std::optional<EurocCamera> right;
+  std::optional<StereoRig> rig;
+  if (rgbd) {
+    depth_images =
+        MatchImages(association.images, ListImages(sequence.depth_images),
+                    max_time_difference, "depth image");
+  } else {
+    right_images =
+        MatchImages(association.images, ListImages(sequence.right_images),
+                    max_time_difference, "stereo image");
+    right = ReadEurocCamera(sequence.right_calibration);
+    rig.emplace(left.camera, right->camera, RightFromLeft(left, *right),
+                options.stereo);
+  }
 
   StereoMap result;
   result.num_skipped_images = association.num_skipped;
@@ -148,18 +166,26 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
     centres.push_back(posed.world_from_cam.translation);
   }
 
-  // The keyframes' images, disparities and points first: observations
-  // check the targets' depth and grey levels.
-  std::vector<cv::Mat> disparities;
+  // The keyframes' images, depths and points first: observations check the
+  // targets' depth and grey levels.
+  std::vector<std::unique_ptr<KeyframeDepth>> depths;
   std::vector<Image> grey;
   std::vector<Vec3> points_world;
   for (size_t i = 0; i < association.images.size(); ++i) {
     const cv::Mat image =
         LoadGreyImage(association.images[i].image.path, left.camera);
-    const cv::Mat disparity = rig.ComputeDisparity(
-        image, LoadGreyImage(right_images[i].path, right.camera));
+    if (rgbd) {
+      depths.push_back(std::make_unique<DepthImage>(
+          left.camera, LoadDepthImage(depth_images[i].path, left.camera),
+          sequence.depth_scale));
+    } else {
+      depths.push_back(std::make_unique<StereoPairDepth>(
+          *rig, rig->ComputeDisparity(image, LoadGreyImage(right_images[i].path,
+                                                           right->camera))));
+    }
+    const KeyframeDepth& depth = *depths.back();
     const KeyframePoints points =
-        SelectPointsWithDepth(image, disparity, rig, options.points, i);
+        SelectPointsWithDepth(image, depth, options.points, i);
     result.num_selected += points.num_selected;
     const SE3& world_from_cam = association.images[i].world_from_cam;
     for (const DepthPoint& p : points.points) {
@@ -174,12 +200,11 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
       map.points.push_back(point);
     }
     if (options.loops.enabled) {
-      loop_features.push_back(ExtractLoopFeatures(
-          image, disparity, rig, left.camera, options.loops.measurement));
+      loop_features.push_back(ExtractLoopFeatures(image, depth, left.camera,
+                                                  options.loops.measurement));
     }
     result.images.push_back(image);
     grey.emplace_back(image);
-    disparities.push_back(disparity);
     spdlog::debug("import: keyframe {}: {} of {} selected points with depth", i,
                   points.points.size(), points.num_selected);
   }
@@ -204,7 +229,7 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
          Targets(map, centres, host, points_world[q], rules)) {
       ++report.candidates;
       const std::optional<double> inv_dist =
-          rig.InverseDistanceAt(disparities[view.frame], view.uv);
+          depths[view.frame]->InverseDistanceAt(view.uv);
       if (!inv_dist) {
         ++report.without_target_depth;
       } else if (std::abs(1.0 / *inv_dist - view.distance) >

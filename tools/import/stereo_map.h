@@ -1,8 +1,9 @@
 // A map in the dpba format (docs/map_format.md) from a calibrated stereo
-// sequence: each left image with a pose is a keyframe, its selected points
-// take their stereo depth, and a point is observed in the keyframes near its
-// host that see it. Loop closures, when enabled, join keyframes that the
-// poses place at one spot (tools/import/loop_closure.h).
+// sequence, or an image sequence with registered depth images (RGB-D): each
+// left image with a pose is a keyframe, its selected points take their
+// depth (tools/import/keyframe_depth.h), and a point is observed in the
+// keyframes near its host that see it. Loop closures, when enabled, join
+// keyframes that the poses place at one spot (tools/import/loop_closure.h).
 #pragma once
 
 #include <cstdint>
@@ -25,10 +26,10 @@ namespace importer {
 // Which keyframes observe a point: those within max_baseline of the host,
 // where the views of the point differ by at most max_view_angle_deg and it
 // projects inside the image, and which do not contradict it: where the target's
-// own stereo depth at the projection is much nearer or farther (occlusion, a
-// wrong match) or the grey level there differs much from the host's (after the
+// own depth at the projection is much nearer or farther (occlusion, a wrong
+// match) or the grey level there differs much from the host's (after the
 // median difference of the host-target pair, their exposure change), the
-// observation is dropped. A target without stereo depth there keeps it.
+// observation is dropped. A target without depth there keeps it.
 // The pairs' median differences also give each keyframe's brightness
 // offset b_i of eq. (2) (a_i = 0), in least squares with mean 0.
 struct ObservationOptions {
@@ -39,7 +40,7 @@ struct ObservationOptions {
   double max_baseline = 5.0;         // m between host and target centres, > 0
   double max_view_angle_deg = 90.0;  // deg between the two rays, in (0, 180]
   double image_margin = 4.0;         // px from the image border, >= 0
-  // |target's stereo distance − the point's distance| / the point's, > 0.
+  // |target's distance − the point's distance| / the point's, > 0.
   double max_depth_difference = 0.1;
   // Grey levels between the host pixel and its projection, after the
   // pair's median difference, > 0; plus max_shift_px times the target's
@@ -58,7 +59,7 @@ struct ObservationOptions {
     v("image_margin", &image_margin,
       "px, smallest distance of the projection from the image border, >= 0");
     v("max_depth_difference", &max_depth_difference,
-      "relative difference of the target's stereo distance at the "
+      "relative difference of the target's distance at the "
       "projection from the point's that drops the observation, > 0");
     v("max_intensity_difference", &max_intensity_difference,
       "grey levels between the host pixel and its projection (after the "
@@ -73,7 +74,7 @@ struct ObservationOptions {
 // For testing the pipeline against ground truth: a seeded, odometry-like
 // drift of the given poses (tools/synth/odometry_drift.h), a smooth drift
 // accumulating along the path plus small per-frame noise. No scale drift:
-// stereo depth is metric. All sigmas 0: the poses as given.
+// the depth is metric. All sigmas 0: the poses as given.
 struct PoseDriftOptions {
   double rotation_sigma_deg = 0.0;        // deg per step, per axis, [0, 10]
   double translation_sigma = 0.0;         // fraction of the step, [0, 1]
@@ -119,11 +120,16 @@ struct StereoMapOptions {
   bool Check(std::string* why) const;
 };
 
-// Where the sequence is: left and right image folders, their sensor.yaml,
-// the left camera's poses (TUM, camera-to-world).
+// Where the sequence is: the left image folder and its sensor.yaml, the
+// depth source, the left camera's poses (TUM, camera-to-world). The depth
+// comes from the right images and their sensor.yaml, or, when depth_images
+// is set, from depth images registered to the left ones (KeyframeDepth's
+// DepthImage), both folders matched to the left images by timestamp.
 struct StereoSequence {
   std::string left_images, right_images;
   std::string left_calibration, right_calibration;
+  std::string depth_images;
+  double depth_scale = 0.0;  // depth image value per metre, > 0 (TUM: 5000)
   std::string poses;
 };
 
@@ -145,7 +151,8 @@ struct StereoMap {
   LoopReport loops;  // all zero when loops are disabled
 };
 
-// Throws InputError naming the file (and line, field) on bad input.
+// Throws InputError naming the file (and line, field) on bad input,
+// std::invalid_argument when depth_images is set and depth_scale is not > 0.
 StereoMap BuildStereoMap(const StereoSequence& sequence,
                          const StereoMapOptions& options);
 
