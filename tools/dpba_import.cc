@@ -52,7 +52,9 @@ int main(int argc, char** argv) {
                  "folder of the left images, <timestamp_ns>.png|jpg")
       ->required();
   app.add_option("--calibration", sequence.left_calibration,
-                 "EuRoC sensor.yaml of the left camera")
+                 "the (left) camera: its EuRoC sensor.yaml, or a YAML with a "
+                 "map.yaml camera block (any model, no T_BS: depth images "
+                 "only)")
       ->required();
   CLI::Option* const stereo_images =
       app.add_option("--stereo_images", sequence.right_images,

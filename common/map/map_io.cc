@@ -602,6 +602,12 @@ void WriteImages(const Map& map, const fs::path& directory,
 
 }  // namespace
 
+Camera ReadCameraBlock(const std::string& yaml_file) {
+  const YAML::Node root = LoadYamlFile(yaml_file);
+  CheckMapping(root, yaml_file, "the file");
+  return ReadCamera(RequiredKey(root, "camera", yaml_file, ""), yaml_file);
+}
+
 // provenance.yaml (docs/map_format.md): `applied`, a list of stage names.
 std::vector<std::string> ReadProvenance(const std::string& file) {
   const YAML::Node root = LoadYamlFile(file);

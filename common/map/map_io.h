@@ -27,6 +27,12 @@ struct MapReadOptions {
 // InputError whose message names the file, the line and the field.
 Map ReadMap(const std::string& directory, const MapReadOptions& options = {});
 
+// The camera block (`camera:` with model, width, height, intrinsics,
+// distortion) of a YAML file in map.yaml's format: a map's own map.yaml or
+// a file holding only that block. Throws InputError naming the file, line
+// and field.
+Camera ReadCameraBlock(const std::string& yaml_file);
+
 // The images of map.frames, in map order, from map.directory (logged with
 // the time it took). Throws InputError naming an image that cannot be read.
 std::vector<Image> LoadFrameImages(const Map& map);

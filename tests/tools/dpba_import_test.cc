@@ -108,9 +108,10 @@ void WriteStereoDepthImages(const fs::path& dir) {
       importer::ReadEurocCamera((kEurocDir / "cam0" / "sensor.yaml").string());
   const importer::EurocCamera right =
       importer::ReadEurocCamera((kEurocDir / "cam1" / "sensor.yaml").string());
-  const importer::StereoRig rig(left.camera, right.camera,
-                                importer::RightFromLeft(left, right),
-                                importer::StereoDepthOptions());
+  const importer::StereoRig rig(
+      left.camera, right.camera,
+      importer::RightFromLeft(left, "cam0", right, "cam1"),
+      importer::StereoDepthOptions());
   const std::vector<importer::SequenceImage> right_images =
       importer::ListImages((kEurocDir / "cam1").string());
   WriteDepthImages(dir, [&](const importer::SequenceImage& image, size_t) {

@@ -71,9 +71,10 @@ TEST(EurocCalibration, ReadsTheSensorFile) {
   ASSERT_EQ(camera.distortion().size(), 4u);
   EXPECT_EQ(camera.distortion()[0], -0.28340811);
   EXPECT_EQ(camera.distortion()[3], 1.76187114e-05);
-  const Vec3 t = euroc.body_from_sensor.translation;
+  ASSERT_TRUE(euroc.body_from_sensor);
+  const Vec3 t = euroc.body_from_sensor->translation;
   EXPECT_EQ(t, Vec3(-0.0216401454975, -0.064676986768, 0.00981073058949));
-  const Mat3 r = euroc.body_from_sensor.RotationMatrix();
+  const Mat3 r = euroc.body_from_sensor->RotationMatrix();
   EXPECT_NEAR(r(0, 1), -0.999880929698, kExactTol);
   EXPECT_NEAR(r(2, 0), -0.0257744366974, kExactTol);
 }
@@ -116,6 +117,38 @@ TEST(EurocCalibration, RejectsBadFieldsNamingFileAndField) {
   EXPECT_THROW(ReadEurocCamera(dir.File("missing.yaml")), InputError);
 }
 
+// A map.yaml camera block is a calibration too, of any model, without T_BS:
+// enough for depth images, not for a stereo pair.
+TEST(EurocCalibration, ReadsAMapCameraBlockWithoutExtrinsics) {
+  ScopedTempDir dir("euroc_calibration_test");
+  const std::string map_camera = Write(dir, R"(camera:
+  model: pinhole
+  width: 640
+  height: 480
+  intrinsics: [525.0, 525.0, 319.5, 239.5]
+  distortion: []
+)");
+  const EurocCamera block = ReadCalibration(map_camera);
+  EXPECT_EQ(block.camera.model(), CameraModel::kPinhole);
+  EXPECT_EQ(block.camera.width(), 640);
+  EXPECT_EQ(block.camera.intrinsics()[0], 525.0);
+  EXPECT_FALSE(block.body_from_sensor);
+  ScopedTempDir sensor_dir("euroc_calibration_test");
+  const std::string sensor = Write(sensor_dir, kGoodSensor);
+  const EurocCamera euroc = ReadCalibration(sensor);
+  EXPECT_EQ(euroc.camera.model(), CameraModel::kRadTan);
+  EXPECT_TRUE(euroc.body_from_sensor);
+  try {
+    RightFromLeft(block, map_camera, euroc, sensor);
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(map_camera), std::string::npos)
+        << e.what();
+    EXPECT_EQ(std::string(e.what()).find(sensor), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("T_BS"), std::string::npos);
+  }
+}
+
 TEST(EurocCalibration, StereoExtrinsicOfTheEurocRig) {
   if (!std::filesystem::is_directory(kEurocDir)) {
     GTEST_SKIP() << "shared test data not found at " << kEurocDir
@@ -125,7 +158,7 @@ TEST(EurocCalibration, StereoExtrinsicOfTheEurocRig) {
       ReadEurocCamera((kEurocDir / "cam0" / "sensor.yaml").string());
   const EurocCamera right =
       ReadEurocCamera((kEurocDir / "cam1" / "sensor.yaml").string());
-  const SE3 right_from_left = RightFromLeft(left, right);
+  const SE3 right_from_left = RightFromLeft(left, "cam0", right, "cam1");
   EXPECT_NEAR(right_from_left.translation.norm(), kEurocBaseline,
               kEurocBaselineTol);
   // cam1 sits to the right of cam0 (+x of cam0): cam0's centre is at -x in

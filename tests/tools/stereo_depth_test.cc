@@ -142,9 +142,9 @@ class EurocStereo : public ::testing::Test {
     right_images_ =
         MatchImages(frames_, ListImages((kEurocDir / "cam1").string()),
                     association_options.max_time_difference, "stereo image");
-    rig_ = std::make_unique<StereoRig>(left_.camera, right_.camera,
-                                       RightFromLeft(left_, right_),
-                                       StereoDepthOptions());
+    rig_ = std::make_unique<StereoRig>(
+        left_.camera, right_.camera,
+        RightFromLeft(left_, "cam0", right_, "cam1"), StereoDepthOptions());
   }
 
   struct KeyframeDepth {

@@ -2,8 +2,10 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
+#include "common/map/map_io.h"
 #include "common/util/error.h"
 #include "common/util/options.h"
 #include "common/util/yaml_file.h"
@@ -98,8 +100,27 @@ EurocCamera ReadEurocCamera(const std::string& path) {
   return result;
 }
 
-SE3 RightFromLeft(const EurocCamera& left, const EurocCamera& right) {
-  return right.body_from_sensor.Inverse() * left.body_from_sensor;
+EurocCamera ReadCalibration(const std::string& path) {
+  const YAML::Node root = LoadYamlFile(path);
+  if (root.IsMap() && root["camera"]) {
+    EurocCamera result;
+    result.camera = ReadCameraBlock(path);
+    return result;
+  }
+  return ReadEurocCamera(path);
+}
+
+SE3 RightFromLeft(const EurocCamera& left, const std::string& left_path,
+                  const EurocCamera& right, const std::string& right_path) {
+  for (const auto& [camera, path] :
+       {std::pair{&left, &left_path}, std::pair{&right, &right_path}}) {
+    if (!camera->body_from_sensor) {
+      ThrowInputError(*path, 0, "T_BS",
+                      "a stereo pair needs each camera's EuRoC sensor.yaml "
+                      "with its T_BS (a map.yaml camera block has none)");
+    }
+  }
+  return right.body_from_sensor->Inverse() * *left.body_from_sensor;
 }
 
 }  // namespace importer

@@ -3,6 +3,7 @@
 // distortion and T_BS, the sensor-to-body transform.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "common/geometry/camera.h"
@@ -12,8 +13,9 @@ namespace dpba {
 namespace importer {
 
 struct EurocCamera {
-  Camera camera;         // CameraModel::kRadTan
-  SE3 body_from_sensor;  // T_BS
+  Camera camera;  // CameraModel::kRadTan from a sensor.yaml
+  // T_BS; none from a map.yaml camera block (ReadCalibration).
+  std::optional<SE3> body_from_sensor;
 };
 
 // Reads a EuRoC `sensor.yaml` (resolution [w, h], intrinsics [fu, fv, cu,
@@ -23,8 +25,16 @@ struct EurocCamera {
 // unknown distortion model or a T_BS that is not a rigid transform.
 EurocCamera ReadEurocCamera(const std::string& path);
 
-// cam1_from_cam0 = inv(T_BS_cam1) * T_BS_cam0, the stereo extrinsic.
-SE3 RightFromLeft(const EurocCamera& left, const EurocCamera& right);
+// A camera's calibration from either file: a YAML with a top-level
+// `camera:` block in map.yaml's format (docs/map_format.md; any camera
+// model, no T_BS) or a EuRoC sensor.yaml (ReadEurocCamera).
+EurocCamera ReadCalibration(const std::string& path);
+
+// cam1_from_cam0 = inv(T_BS_cam1) * T_BS_cam0, the stereo extrinsic. Throws
+// InputError naming the calibration file (left_path or right_path) that
+// has no T_BS.
+SE3 RightFromLeft(const EurocCamera& left, const std::string& left_path,
+                  const EurocCamera& right, const std::string& right_path);
 
 }  // namespace importer
 }  // namespace dpba

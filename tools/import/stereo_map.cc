@@ -106,7 +106,7 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
   if (rgbd && !(sequence.depth_scale > 0.0)) {
     throw std::invalid_argument("the depth scale must be > 0");
   }
-  const EurocCamera left = ReadEurocCamera(sequence.left_calibration);
+  const EurocCamera left = ReadCalibration(sequence.left_calibration);
   Association association =
       AssociatePoses(ListImages(sequence.left_images), ReadTum(sequence.poses),
                      sequence.poses, options.association);
@@ -144,8 +144,10 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
     right_images =
         MatchImages(association.images, ListImages(sequence.right_images),
                     max_time_difference, "stereo image");
-    right = ReadEurocCamera(sequence.right_calibration);
-    rig.emplace(left.camera, right->camera, RightFromLeft(left, *right),
+    right = ReadCalibration(sequence.right_calibration);
+    rig.emplace(left.camera, right->camera,
+                RightFromLeft(left, sequence.left_calibration, *right,
+                              sequence.right_calibration),
                 options.stereo);
   }
 
