@@ -32,7 +32,7 @@ source "$root/deploy/mpi_env.sh"
 mkdir -p "$out"
 
 csv="$out/euroc_pipeline.csv"
-echo "drift,loops,components,observations,import_s,ate_init_m,ate_pgo_m,ate_pba_m,ate_dpba_m,pba_s,dpba_s" >"$csv"
+echo "drift,loops,components,observations,import_s,import_depth_s,import_observations_s,import_loops_s,ate_init_m,ate_pgo_m,ate_pba_m,ate_dpba_m,pba_s,dpba_s" >"$csv"
 for drift in "${drifts[@]}"; do
   rotation=${drift%%:*}
   translation=${drift##*:}
@@ -70,10 +70,13 @@ pba = json.load(open(f"{run}/pba/result/metrics.json"))
 dpba = json.load(open(f"{run}/dpba/result/metrics.json"))
 log = open(f"{run}/import.log").read()
 loops = re.search(r"loops: \d+ candidates, (\d+) accepted", log).group(1)
+times = dict(re.findall(r"([a-z ]+) ([0-9.]+) s", log.split("import: times: ")[1].splitlines()[0]))
+times = {k.strip(): v for k, v in times.items()}
 ate = {k: v["rmse"] for k, v in pba["ate"].items()}
 m = pba["map"]
 print(f"{drift},{loops},{m['graph_components']},{m['observations']},"
-      f"{import_s:.1f},{ate['init']:.4f},{ate['pgo']:.4f},{ate['pba']:.4f},"
+      f"{import_s:.1f},{times['depth']},{times['observations']},{times['loops']},"
+      f"{ate['init']:.4f},{ate['pgo']:.4f},{ate['pba']:.4f},"
       f"{dpba['ate']['dpba']['rmse']:.4f},"
       f"{pba['stages']['pba']['time_s']:.1f},{dpba['stages']['dpba']['time_s']:.1f}")
 PY

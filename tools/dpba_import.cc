@@ -17,6 +17,7 @@
 // Exit codes: 0 success, 1 bad input (a file, an image, a calibration
 // field, an image without a pose) or an unwritable DIR, 2 bad command line
 // (including an unknown or invalid --set key).
+#include <chrono>
 #include <cmath>
 #include <iostream>
 #include <stdexcept>
@@ -33,6 +34,7 @@
 #include "common/util/error.h"
 #include "common/util/logging.h"
 #include "common/util/options.h"
+#include "common/util/timer.h"
 #include "tools/import/stereo_map.h"
 
 int main(int argc, char** argv) {
@@ -129,7 +131,9 @@ int main(int argc, char** argv) {
         dpba::importer::BuildStereoMap(sequence, options);
     dpba::Map& map = stereo.map;
     if (!groundtruth.empty()) map.groundtruth = dpba::ReadTum(groundtruth);
+    const auto write_start = std::chrono::steady_clock::now();
     dpba::WriteMap(map, out_dir, &stereo.images);
+    const double write_seconds = dpba::SecondsSince(write_start);
     int64_t num_components = 0;
     dpba::ObservationGraph(map).ComponentLabels(&num_components);
     spdlog::info(
@@ -166,6 +170,13 @@ int main(int argc, char** argv) {
           loops.num_too_few_matches, loops.num_pnp_failed,
           loops.num_too_few_inliers, loops.num_alignment_rejected);
     }
+    const dpba::importer::ImportTimes& times = stereo.times;
+    spdlog::info(
+        "import: times: images {:.2f} s, depth {:.2f} s, points {:.2f} s, "
+        "loop features {:.2f} s, observations {:.2f} s, loops {:.2f} s, "
+        "writing {:.2f} s",
+        times.images, times.depth, times.points, times.loop_features,
+        times.observations, times.loops, write_seconds);
     return dpba::kExitSuccess;
   });
 }

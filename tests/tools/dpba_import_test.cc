@@ -233,6 +233,12 @@ TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {
   EXPECT_NE(run.output.find("import: loops: "), std::string::npos)
       << run.output;
   EXPECT_EQ(run.output.find("drifting the poses"), std::string::npos);
+  EXPECT_TRUE(std::regex_search(
+      run.output, std::regex("import: times: images [0-9.]+ s, depth [0-9.]+ "
+                             "s, points [0-9.]+ s, loop features [0-9.]+ s, "
+                             "observations [0-9.]+ s, loops [0-9.]+ s, "
+                             "writing [0-9.]+ s")))
+      << run.output;
   const double ate = PrintedAte(run.output);
   EXPECT_GE(ate, 0.0) << run.output;
   EXPECT_LT(ate, kGivenPosesAteTol);

@@ -1,6 +1,7 @@
 #include "tools/import/stereo_map.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -15,6 +16,7 @@
 #include "common/geometry/image.h"
 #include "common/map/trajectory.h"
 #include "common/util/options.h"
+#include "common/util/timer.h"
 
 namespace dpba {
 namespace importer {
@@ -173,9 +175,13 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
   std::vector<std::unique_ptr<KeyframeDepth>> depths;
   std::vector<Image> grey;
   std::vector<Vec3> points_world;
+  ImportTimes& times = result.times;
   for (size_t i = 0; i < association.images.size(); ++i) {
+    auto start = std::chrono::steady_clock::now();
     const cv::Mat image =
         LoadGreyImage(association.images[i].image.path, left.camera);
+    times.images += SecondsSince(start);
+    start = std::chrono::steady_clock::now();
     if (rgbd) {
       depths.push_back(std::make_unique<DepthImage>(
           left.camera, LoadDepthImage(depth_images[i].path, left.camera),
@@ -185,6 +191,8 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
           *rig, rig->ComputeDisparity(image, LoadGreyImage(right_images[i].path,
                                                            right->camera))));
     }
+    times.depth += SecondsSince(start);
+    start = std::chrono::steady_clock::now();
     const KeyframeDepth& depth = *depths.back();
     const KeyframePoints points =
         SelectPointsWithDepth(image, depth, options.points, i);
@@ -201,9 +209,12 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
       points_world.push_back(world_from_cam * (bearing / p.inv_dist));
       map.points.push_back(point);
     }
+    times.points += SecondsSince(start);
     if (options.loops.enabled) {
+      start = std::chrono::steady_clock::now();
       loop_features.push_back(ExtractLoopFeatures(image, depth, left.camera,
                                                   options.loops.measurement));
+      times.loop_features += SecondsSince(start);
     }
     result.images.push_back(image);
     grey.emplace_back(image);
@@ -211,6 +222,7 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
                   points.points.size(), points.num_selected);
   }
 
+  const auto observations_start = std::chrono::steady_clock::now();
   // The candidates the geometry and the target's depth allow, with their
   // grey-level difference target − host.
   struct Candidate {
@@ -303,9 +315,12 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
     }
     map.observations.push_back({point.id, map.frames[c.target].id});
   }
+  times.observations = SecondsSince(observations_start);
   if (options.loops.enabled) {
+    const auto start = std::chrono::steady_clock::now();
     result.loops =
         MeasureLoops(loop_features, result.images, options.loops, &map);
+    times.loops = SecondsSince(start);
   }
   map.RebuildIndex();
   return result;

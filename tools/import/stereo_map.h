@@ -142,6 +142,16 @@ struct ObservationReport {
   int64_t without_target_depth = 0;  // kept without a depth check
 };
 
+// Wall time of the import's phases, s.
+struct ImportTimes {
+  double images = 0.0;         // reading the left images
+  double depth = 0.0;          // stereo matching or reading depth images
+  double points = 0.0;         // point selection
+  double loop_features = 0.0;  // ORB features
+  double observations = 0.0;   // targets, checks and brightness offsets
+  double loops = 0.0;          // candidates, PnP and alignment
+};
+
 struct StereoMap {
   Map map;  // frames (poses after options.drift), points, observations, camera
   std::vector<cv::Mat> images;  // the keyframes' left images, map order
@@ -149,6 +159,7 @@ struct StereoMap {
   int num_selected = 0;         // selected pixels, with depth or not
   ObservationReport observations;
   LoopReport loops;  // all zero when loops are disabled
+  ImportTimes times;
 };
 
 // Throws InputError naming the file (and line, field) on bad input,
