@@ -141,17 +141,19 @@ LoopAlignment AlignLoop(const Image& image_i, const AlignmentPoints& points_i,
                         const SE3& j_from_i_start,
                         const LoopAlignmentOptions& options) {
   const Aligner aligner(image_i, points_i, camera, options.huber_gamma);
-  std::vector<cv::Mat> pyramid{image_j};
+  std::vector<Image> pyramid{Image(image_j)};
+  cv::Mat finer = image_j;
   for (int l = 1; l < options.pyramid_levels; ++l) {
     cv::Mat coarser;
-    cv::pyrDown(pyramid.back(), coarser);
-    pyramid.push_back(coarser);
+    cv::pyrDown(finer, coarser);
+    pyramid.emplace_back(coarser);
+    finer = coarser;
   }
   AlignmentState state;
   state.j_from_i = j_from_i_start;
   // Coarse to fine: Levenberg-Marquardt on the IRLS system per level.
   for (int l = options.pyramid_levels - 1; l >= 0; --l) {
-    const Image level(pyramid[l]);
+    const Image& level = pyramid[l];
     const double scale = std::ldexp(1.0, l);
     double lambda = kInitialDamping;
     Mat8 H;
@@ -178,7 +180,7 @@ LoopAlignment AlignLoop(const Image& image_i, const AlignmentPoints& points_i,
   }
   LoopAlignment result;
   int inliers = 0;
-  aligner.Evaluate(state, Image(image_j), 1.0, nullptr, nullptr, &inliers);
+  aligner.Evaluate(state, pyramid[0], 1.0, nullptr, nullptr, &inliers);
   const int pixels = aligner.NumPixels();
   result.inlier_fraction =
       pixels > 0 ? static_cast<double>(inliers) / pixels : 0.0;
