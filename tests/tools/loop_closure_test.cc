@@ -67,6 +67,12 @@ TEST(LoopClosure, OptionsCheckNamesTheField) {
   options = LoopClosureOptions();
   options.measurement.min_inliers = 3;
   EXPECT_TRUE(CheckRejects(options, "min_inliers", 3));
+  options = LoopClosureOptions();
+  options.alignment.min_inlier_fraction = 1.5;
+  EXPECT_TRUE(CheckRejects(options, "min_inlier_fraction", 1.5));
+  options = LoopClosureOptions();
+  options.alignment.pyramid_levels = 0;
+  EXPECT_TRUE(CheckRejects(options, "pyramid_levels", 0));
 }
 
 // Candidates need the index gap, near centres and near optical axes; the
@@ -224,15 +230,6 @@ TEST(LoopAlignment, RejectsAMoveBeyondTheBound) {
                 scene.camera, start, options);
   EXPECT_FALSE(aligned.j_from_i);
   EXPECT_GT(aligned.translation_change, 0.01);
-}
-
-TEST(LoopAlignment, OptionsCheckNamesTheField) {
-  LoopClosureOptions options;
-  options.alignment.min_inlier_fraction = 1.5;
-  EXPECT_TRUE(CheckRejects(options, "min_inlier_fraction", 1.5));
-  options = LoopClosureOptions();
-  options.alignment.pyramid_levels = 0;
-  EXPECT_TRUE(CheckRejects(options, "pyramid_levels", 0));
 }
 
 // The loops of the EuRoC sequence at ground-truth poses agree with the
