@@ -110,6 +110,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
   settings.min_inv_dist = options.local.min_inv_dist;
   settings.huber_gamma = photometric_options.huber_gamma;
   settings.target_margin_px = photometric_options.target_margin_px;
+  settings.outlier_threshold = photometric_options.outlier_threshold;
   settings.linear_solver = ToString(options.local.linear_solver);
   settings.sparse_library = ToString(options.local.sparse_library);
   settings.max_initial_lambda = options.local.max_initial_lambda;

@@ -25,7 +25,7 @@
 
 namespace dpba::proto {
 
-constexpr uint32_t kProtocolVersion = 7;
+constexpr uint32_t kProtocolVersion = 8;
 
 // MPI tags, one per message type.
 enum class Tag : int {
@@ -95,8 +95,9 @@ struct LocalSolveSettings {
   int32_t max_successful_iterations = 2;  // stop after as many; 0: no limit
   int32_t num_threads = 1;                // >= 1
   double min_inv_dist = 1e-6;             // 1/m, lower bound of d_q, > 0
-  double huber_gamma = 5.0;       // grey levels, PhotometricOptions' meaning
-  double target_margin_px = 2.0;  // px, PhotometricOptions' meaning
+  double huber_gamma = 5.0;        // grey levels, PhotometricOptions' meaning
+  double target_margin_px = 2.0;   // px, PhotometricOptions' meaning
+  double outlier_threshold = 0.0;  // grey levels, PhotometricOptions' meaning
   std::string linear_solver = "sparse_schur";  // ToString(LinearSolver)
   std::string sparse_library = "eigen";        // ToString(SparseLibrary)
   double max_initial_lambda = 1e-4;            // λ_max^init, > 0
@@ -106,8 +107,8 @@ struct LocalSolveSettings {
   template <class Archive>
   void serialize(Archive& ar) {
     ar(max_iterations, max_successful_iterations, num_threads, min_inv_dist,
-       huber_gamma, target_margin_px, linear_solver, sparse_library,
-       max_initial_lambda, jacobians, solver);
+       huber_gamma, target_margin_px, outlier_threshold, linear_solver,
+       sparse_library, max_initial_lambda, jacobians, solver);
   }
 };
 

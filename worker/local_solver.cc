@@ -131,6 +131,7 @@ std::unique_ptr<LocalCluster> BuildCluster(proto::ClusterSetup setup) {
   PhotometricOptions photometric;
   photometric.huber_gamma = setup.settings.huber_gamma;
   photometric.target_margin_px = setup.settings.target_margin_px;
+  photometric.outlier_threshold = setup.settings.outlier_threshold;
   LocalUpdateOptions options;
   options.max_iterations = setup.settings.max_iterations;
   options.max_successful_iterations = setup.settings.max_successful_iterations;

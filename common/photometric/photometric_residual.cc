@@ -116,7 +116,11 @@ PatchCounts EvaluatePatch(const HostPatch& patch,
     const double abs_r = std::abs(r);
     double f_k = r;
     double s_k = 1.0;
-    if (abs_r > gamma) {
+    if (target_data.outlier_threshold > 0.0 &&
+        abs_r > target_data.outlier_threshold) {
+      f_k = std::copysign(std::sqrt(target_data.outlier_cost), r);
+      s_k = 0.0;  // every Jacobian entry is a multiple of s_k
+    } else if (abs_r > gamma) {
       const double root = std::sqrt(gamma * (2.0 * abs_r - gamma));
       f_k = std::copysign(root, r);
       s_k = gamma / root;
@@ -179,7 +183,12 @@ bool PhotometricOptions::Check(std::string* why) const {
          CheckField(std::isfinite(target_margin_px) && target_margin_px >= 1.0,
                     "target_margin_px",
                     "at least 1 (bilinear interpolation needs one pixel)",
-                    target_margin_px, why);
+                    target_margin_px, why) &&
+         CheckField(
+             outlier_threshold == 0.0 || (std::isfinite(outlier_threshold) &&
+                                          outlier_threshold >= huber_gamma),
+             "outlier_threshold", "0 (off) or at least huber_gamma",
+             outlier_threshold, why);
 }
 
 HostPatch MakeHostPatch(const Camera& camera, const Image& host_image,
@@ -208,6 +217,8 @@ PhotometricTarget::PhotometricTarget(const Camera* camera, const Image* image,
       image(image),
       stats(stats),
       huber_gamma(options.huber_gamma),
+      outlier_threshold(options.outlier_threshold),
+      outlier_cost(HuberNorm(options.outlier_threshold, options.huber_gamma)),
       inbounds_margin(options.target_margin_px - 1.0) {
   std::string why;
   if (!options.Check(&why)) {

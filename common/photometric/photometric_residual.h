@@ -23,6 +23,14 @@
 // γ/|r| against γ/(2|r| - γ).) No Ceres LossFunction is used with these
 // blocks.
 //
+// Outlier threshold τ (photometric.outlier_threshold, off by default): a
+// pattern pixel with |r_k| > τ >= γ costs the constant ρ(τ) with a zero
+// Jacobian row, f_k = sqrt(w) sign(r_k) sqrt(ρ(τ)), like DSO dropping
+// residuals above its outlier energy threshold. It stops occlusions and
+// viewpoint changes on real images, which Huber's linear tail still lets
+// pull with the force γ each, from biasing the solution. τ = 0 keeps the
+// plain Huber norm of eq. (2).
+//
 // Cost relation: Ceres minimises 0.5 Σ_blocks Σ_k f_k², so
 //   reported cost (eq. 1 or the weighted sum of eq. 7) = 2 × Ceres' cost,
 // and EvaluatePhotometricCost returns the former.
@@ -65,8 +73,9 @@ std::string ToString(PhotometricJacobians jacobians);
 bool FromString(const std::string& name, PhotometricJacobians* jacobians);
 
 struct PhotometricOptions {
-  double huber_gamma = 5.0;       // grey levels (0..255), > 0 (Table 4)
-  double target_margin_px = 2.0;  // px from the image border, >= 1
+  double huber_gamma = 5.0;        // grey levels (0..255), > 0 (Table 4)
+  double target_margin_px = 2.0;   // px from the image border, >= 1
+  double outlier_threshold = 0.0;  // grey levels τ, 0 (off) or >= huber_gamma
   PhotometricJacobians jacobians = PhotometricJacobians::kAnalytic;
 
   template <class Visitor>
@@ -75,6 +84,9 @@ struct PhotometricOptions {
       "grey levels, > 0, Huber threshold gamma of eq. (2)");
     v("target_margin_px", &target_margin_px,
       "px, >= 1, projections closer to the target image border are invalid");
+    v("outlier_threshold", &outlier_threshold,
+      "grey levels, 0 (off: plain Huber) or >= huber_gamma: a pattern pixel "
+      "with a larger |residual| costs a constant, DSO's outlier rejection");
     v("jacobians", &jacobians,
       "analytic (FrameManifold) or autodiff (Ceres Jets, reference)");
   }
@@ -94,6 +106,14 @@ static_assert(kPattern[kPatternCentre][0] == 0 &&
 inline double HuberNorm(double r, double gamma) {
   const double abs_r = std::abs(r);
   return abs_r <= gamma ? r * r : gamma * (2.0 * abs_r - gamma);
+}
+
+// ρ(r) capped at ρ(τ) beyond the outlier threshold τ (file comment); τ = 0:
+// HuberNorm.
+inline double RobustNorm(double r, double gamma, double outlier_threshold) {
+  return outlier_threshold > 0.0 && std::abs(r) > outlier_threshold
+             ? HuberNorm(outlier_threshold, gamma)
+             : HuberNorm(r, gamma);
 }
 
 // The constants of a point's pattern in its host frame, shared by all of the
@@ -132,6 +152,8 @@ struct PhotometricTarget {
   const Image* image;
   PhotometricStats* stats;
   double huber_gamma;
+  double outlier_threshold;  // τ, 0: off
+  double outlier_cost;       // ρ(τ)
   // Image::InBounds margin: target_margin_px - 1, since InBounds already
   // keeps 1 px from the border.
   double inbounds_margin;
@@ -297,6 +319,9 @@ bool PhotometricAutoDiffCost::operator()(const T* host, const T* target,
     T f_k;
     if (std::abs(r0) <= gamma) {
       f_k = r;
+    } else if (target_data.outlier_threshold > 0.0 &&
+               std::abs(r0) > target_data.outlier_threshold) {
+      f_k = T(std::copysign(std::sqrt(target_data.outlier_cost), r0));
     } else {
       const T root = sqrt(2.0 * gamma * (r0 < 0.0 ? -r : r) - gamma * gamma);
       f_k = r0 < 0.0 ? -root : root;

@@ -1,5 +1,5 @@
 // EvaluatePhotometricCost (eq. 1 without Ceres), the photometric options
-// and the Huber norm.
+// and the Huber and robust norms.
 #include "common/photometric/photometric_residual.h"
 
 #include <cmath>
@@ -7,6 +7,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <ceres/ceres.h>
@@ -24,6 +25,7 @@ namespace {
 
 using photometric_test::GetScene;
 using photometric_test::kNumFrames;
+using photometric_test::kOutlierThreshold;
 using photometric_test::kPointsPerFrame;
 using photometric_test::MakeTargets;
 using photometric_test::PerturbState;
@@ -76,8 +78,9 @@ TEST(EvaluatePhotometricCost, CountsInvalidPixels) {
   EXPECT_EQ(summary.num_behind_camera, expected_behind);
 }
 
-// Reference eq. (1): each pattern pixel's Huber norm from plain SE(3)
-// algebra and the image (the patch's stored bearings and intensities).
+// Reference eq. (1): each pattern pixel's Huber norm (capped beyond the
+// outlier threshold) from plain SE(3) algebra and the image (the patch's
+// stored bearings and intensities).
 double ReferenceCost(const Scene& scene,
                      const std::vector<FrameParameters>& frames,
                      const std::vector<double>& inv_dist,
@@ -99,18 +102,24 @@ double ReferenceCost(const Scene& scene,
       const double r =
           (image.Interpolate(uv.x(), uv.y())[0] - target[8]) -
           std::exp(target[7] - host[7]) * (patch.intensity_host[k] - host[8]);
-      cost += obs.weight * HuberNorm(r, options.huber_gamma);
+      cost += obs.weight *
+              RobustNorm(r, options.huber_gamma, options.outlier_threshold);
     }
   }
   return cost;
 }
 
 TEST(EvaluatePhotometricCost, MatchesCeresAndReference) {
-  for (PhotometricJacobians jacobians :
-       {PhotometricJacobians::kAnalytic, PhotometricJacobians::kAutodiff}) {
-    SCOPED_TRACE(ToString(jacobians));
+  for (const auto& [jacobians, outlier_threshold] :
+       {std::pair{PhotometricJacobians::kAnalytic, 0.0},
+        std::pair{PhotometricJacobians::kAutodiff, 0.0},
+        std::pair{PhotometricJacobians::kAnalytic, kOutlierThreshold},
+        std::pair{PhotometricJacobians::kAutodiff, kOutlierThreshold}}) {
+    SCOPED_TRACE(ToString(jacobians) + ", outlier threshold " +
+                 std::to_string(outlier_threshold));
     PhotometricOptions options;
     options.jacobians = jacobians;
+    options.outlier_threshold = outlier_threshold;
     for (CameraModel model : kCameraModels) {
       SCOPED_TRACE(ToString(model));
       const Scene& scene = GetScene(model);
@@ -155,6 +164,13 @@ TEST(EvaluatePhotometricCost, MatchesCeresAndReference) {
                   kCostRelTol * one_thread.cost);
       EXPECT_NEAR(reference, one_thread.cost, kCostRelTol * one_thread.cost);
       EXPECT_EQ(three_threads.num_valid, one_thread.num_valid);
+      if (outlier_threshold > 0.0) {
+        // The cap lowers the cost: some residuals lie beyond it.
+        PhotometricOptions huber = options;
+        huber.outlier_threshold = 0.0;
+        EXPECT_LT(one_thread.cost,
+                  ReferenceCost(scene, frames, inv_dist, observations, huber));
+      }
     }
   }
 }
@@ -219,6 +235,15 @@ TEST(PhotometricOptions, LoadsFromYamlAndChecks) {
   options = PhotometricOptions();
   options.huber_gamma = 0.0;
   EXPECT_TRUE(CheckRejects(options, "huber_gamma", 0.0));
+  for (double threshold : {-1.0, 4.0, std::nan("")}) {
+    options = PhotometricOptions();
+    options.outlier_threshold = threshold;
+    EXPECT_TRUE(CheckRejects(options, "outlier_threshold", threshold));
+  }
+  for (double threshold : {0.0, 5.0, 12.0}) {
+    options.outlier_threshold = threshold;
+    EXPECT_TRUE(options.Check(&why)) << why;
+  }
   for (PhotometricJacobians value :
        {PhotometricJacobians::kAnalytic, PhotometricJacobians::kAutodiff}) {
     PhotometricJacobians parsed;
@@ -232,6 +257,17 @@ TEST(HuberNorm, IsQuadraticThenLinear) {
   EXPECT_DOUBLE_EQ(HuberNorm(3.0, gamma), 9.0);
   EXPECT_DOUBLE_EQ(HuberNorm(-5.0, gamma), 25.0);
   EXPECT_DOUBLE_EQ(HuberNorm(-8.0, gamma), 2.0 * 5.0 * 8.0 - 25.0);
+}
+
+TEST(RobustNorm, IsHuberUpToTheOutlierThresholdThenConstant) {
+  const double gamma = 5.0;
+  for (double r : {-30.0, -8.0, -3.0, 0.0, 4.0, 8.0, 30.0}) {
+    EXPECT_EQ(RobustNorm(r, gamma, 0.0), HuberNorm(r, gamma));
+  }
+  EXPECT_EQ(RobustNorm(-7.0, gamma, 7.0), HuberNorm(7.0, gamma));
+  EXPECT_EQ(RobustNorm(6.0, gamma, 7.0), HuberNorm(6.0, gamma));
+  EXPECT_EQ(RobustNorm(7.5, gamma, 7.0), HuberNorm(7.0, gamma));
+  EXPECT_EQ(RobustNorm(-200.0, gamma, 7.0), HuberNorm(7.0, gamma));
 }
 
 }  // namespace

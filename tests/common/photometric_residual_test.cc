@@ -23,6 +23,7 @@ using photometric_test::BlockEvaluation;
 using photometric_test::EvaluateBlock;
 using photometric_test::EvaluateResiduals;
 using photometric_test::GetScene;
+using photometric_test::kOutlierThreshold;
 using photometric_test::MakeTargets;
 using photometric_test::PerturbState;
 using photometric_test::ReferenceProjection;
@@ -375,55 +376,121 @@ Eigen::Matrix<double, 8, 8> AutodiffToTangent(const RowMajor8x9& J_ambient,
 }
 
 TEST(PhotometricCostFunction, MatchesAutoDiff) {
-  const PhotometricOptions options;
+  for (const double outlier_threshold : {0.0, kOutlierThreshold})
+    for (CameraModel model : kCameraModels) {
+      SCOPED_TRACE(ToString(model) + ", outlier threshold " +
+                   std::to_string(outlier_threshold));
+      PhotometricOptions options;
+      options.outlier_threshold = outlier_threshold;
+      const Scene& scene = GetScene(model);
+      std::vector<FrameParameters> frames = scene.frames;
+      std::vector<double> inv_dist = scene.inv_dist;
+      PerturbState(13, &frames, &inv_dist);
+      int num_valid_rows = 0;
+      for (const PhotometricObservation& obs : scene.observations) {
+        const double weight = 0.5;
+        const PhotometricTarget target_data(
+            &scene.camera, scene.image_ptrs[obs.target], options);
+        const PhotometricCostFunction analytic_cost(&scene.patches[obs.point],
+                                                    &target_data, weight);
+        const std::unique_ptr<ceres::CostFunction> autodiff_cost(
+            PhotometricAutoDiffCost::Create(&scene.patches[obs.point],
+                                            &target_data, weight));
+        const FrameParameters& host = frames[obs.host];
+        const FrameParameters& target = frames[obs.target];
+        const double d = inv_dist[obs.point];
+        const BlockEvaluation analytic =
+            EvaluateBlock(analytic_cost, host, target, d);
+        const BlockEvaluation autodiff =
+            EvaluateBlock(*autodiff_cost, host, target, d);
+        const Eigen::Matrix<double, 8, 8> J_host =
+            AutodiffToTangent(autodiff.J_host, host);
+        const Eigen::Matrix<double, 8, 8> J_target =
+            AutodiffToTangent(autodiff.J_target, target);
+        for (int k = 0; k < kPatternSize; ++k) {
+          EXPECT_NEAR(analytic.residuals[k], autodiff.residuals[k],
+                      kAutodiffResidualTol);
+          const Eigen::RowVectorXd row_analytic = TangentRow(analytic, k);
+          Eigen::RowVectorXd row_autodiff(17);
+          row_autodiff << J_host.row(k), J_target.row(k),
+              autodiff.J_inv_dist[k];
+          if (row_autodiff.isZero()) {
+            EXPECT_TRUE(row_analytic.isZero());
+            continue;
+          }
+          ++num_valid_rows;
+          EXPECT_LT(RowRelativeError(row_analytic, row_autodiff),
+                    kAutodiffJacobianRelTol);
+        }
+        // Without Jacobians both take their plain double paths.
+        EXPECT_LT((EvaluateResiduals(analytic_cost, host, target, d) -
+                   EvaluateResiduals(*autodiff_cost, host, target, d))
+                      .lpNorm<Eigen::Infinity>(),
+                  kAutodiffResidualTol);
+      }
+      EXPECT_GT(num_valid_rows, 500);
+    }
+}
+
+// Beyond the outlier threshold a pixel's residual is the constant
+// sign(r) sqrt(w ρ(τ)) with a zero Jacobian row; within it the block is the
+// plain Huber one, residual and Jacobian.
+TEST(PhotometricCostFunction, OutlierThresholdCapsPixelsBeyondIt) {
+  const PhotometricOptions huber;
+  PhotometricOptions capped = huber;
+  capped.outlier_threshold = kOutlierThreshold;
+  const double weight = 0.5;
+  const double capped_f =
+      std::sqrt(weight * HuberNorm(kOutlierThreshold, huber.huber_gamma));
   for (CameraModel model : kCameraModels) {
     SCOPED_TRACE(ToString(model));
     const Scene& scene = GetScene(model);
     std::vector<FrameParameters> frames = scene.frames;
     std::vector<double> inv_dist = scene.inv_dist;
     PerturbState(13, &frames, &inv_dist);
-    int num_valid_rows = 0;
+    int num_capped = 0;
+    int num_kept = 0;
     for (const PhotometricObservation& obs : scene.observations) {
-      const double weight = 0.5;
-      const PhotometricTarget target_data(
-          &scene.camera, scene.image_ptrs[obs.target], options);
-      const PhotometricCostFunction analytic_cost(&scene.patches[obs.point],
-                                                  &target_data, weight);
-      const std::unique_ptr<ceres::CostFunction> autodiff_cost(
-          PhotometricAutoDiffCost::Create(&scene.patches[obs.point],
-                                          &target_data, weight));
+      const PhotometricTarget huber_target(&scene.camera,
+                                           scene.image_ptrs[obs.target], huber);
+      const PhotometricTarget capped_target(
+          &scene.camera, scene.image_ptrs[obs.target], capped);
+      const HostPatch& patch = scene.patches[obs.point];
+      const PhotometricCostFunction huber_cost(&patch, &huber_target, weight);
+      const PhotometricCostFunction capped_cost(&patch, &capped_target, weight);
+      const std::unique_ptr<ceres::CostFunction> capped_autodiff(
+          PhotometricAutoDiffCost::Create(&patch, &capped_target, weight));
       const FrameParameters& host = frames[obs.host];
       const FrameParameters& target = frames[obs.target];
       const double d = inv_dist[obs.point];
-      const BlockEvaluation analytic =
-          EvaluateBlock(analytic_cost, host, target, d);
-      const BlockEvaluation autodiff =
-          EvaluateBlock(*autodiff_cost, host, target, d);
-      const Eigen::Matrix<double, 8, 8> J_host =
-          AutodiffToTangent(autodiff.J_host, host);
-      const Eigen::Matrix<double, 8, 8> J_target =
-          AutodiffToTangent(autodiff.J_target, target);
+      const BlockEvaluation plain = EvaluateBlock(huber_cost, host, target, d);
+      const BlockEvaluation cut = EvaluateBlock(capped_cost, host, target, d);
+      const BlockEvaluation cut_autodiff =
+          EvaluateBlock(*capped_autodiff, host, target, d);
       for (int k = 0; k < kPatternSize; ++k) {
-        EXPECT_NEAR(analytic.residuals[k], autodiff.residuals[k],
-                    kAutodiffResidualTol);
-        const Eigen::RowVectorXd row_analytic = TangentRow(analytic, k);
-        Eigen::RowVectorXd row_autodiff(17);
-        row_autodiff << J_host.row(k), J_target.row(k), autodiff.J_inv_dist[k];
-        if (row_autodiff.isZero()) {
-          EXPECT_TRUE(row_analytic.isZero());
-          continue;
+        // |f| grows with |r|: |r| > τ exactly when |f| > sqrt(w ρ(τ)).
+        if (std::abs(plain.residuals[k]) > capped_f) {
+          ++num_capped;
+          EXPECT_DOUBLE_EQ(cut.residuals[k],
+                           std::copysign(capped_f, plain.residuals[k]));
+          EXPECT_DOUBLE_EQ(cut_autodiff.residuals[k], cut.residuals[k]);
+          EXPECT_TRUE(cut.J_host.row(k).isZero());
+          EXPECT_TRUE(cut.J_target.row(k).isZero());
+          EXPECT_EQ(cut.J_inv_dist[k], 0.0);
+          EXPECT_TRUE(cut_autodiff.J_host.row(k).isZero());
+          EXPECT_TRUE(cut_autodiff.J_target.row(k).isZero());
+          EXPECT_EQ(cut_autodiff.J_inv_dist[k], 0.0);
+        } else {
+          num_kept += plain.residuals[k] != 0.0;
+          EXPECT_EQ(cut.residuals[k], plain.residuals[k]);
+          EXPECT_EQ(cut.J_host.row(k), plain.J_host.row(k));
+          EXPECT_EQ(cut.J_target.row(k), plain.J_target.row(k));
+          EXPECT_EQ(cut.J_inv_dist[k], plain.J_inv_dist[k]);
         }
-        ++num_valid_rows;
-        EXPECT_LT(RowRelativeError(row_analytic, row_autodiff),
-                  kAutodiffJacobianRelTol);
       }
-      // Without Jacobians both take their plain double paths.
-      EXPECT_LT((EvaluateResiduals(analytic_cost, host, target, d) -
-                 EvaluateResiduals(*autodiff_cost, host, target, d))
-                    .lpNorm<Eigen::Infinity>(),
-                kAutodiffResidualTol);
     }
-    EXPECT_GT(num_valid_rows, 500);
+    EXPECT_GT(num_capped, 50);
+    EXPECT_GT(num_kept, 50);
   }
 }
 

@@ -118,6 +118,7 @@ proto::LocalSolveSettings SampleLocalSolveSettings() {
   settings.num_threads = 4;
   settings.min_inv_dist = 2.5e-5;
   settings.huber_gamma = 9.0;
+  settings.outlier_threshold = 14.0;
   settings.target_margin_px = 3.5;
   settings.linear_solver = "iterative_schur";
   settings.sparse_library = "suite_sparse";
@@ -298,6 +299,7 @@ void ExpectSame(const proto::LocalSolveSettings& expected,
   EXPECT_EQ(actual.num_threads, expected.num_threads);
   EXPECT_EQ(actual.min_inv_dist, expected.min_inv_dist);
   EXPECT_EQ(actual.huber_gamma, expected.huber_gamma);
+  EXPECT_EQ(actual.outlier_threshold, expected.outlier_threshold);
   EXPECT_EQ(actual.target_margin_px, expected.target_margin_px);
   EXPECT_EQ(actual.linear_solver, expected.linear_solver);
   EXPECT_EQ(actual.sparse_library, expected.sparse_library);

@@ -26,6 +26,9 @@ using Residuals = Eigen::Matrix<double, 8, 1>;
 
 constexpr int kNumFrames = 4;
 constexpr int kPointsPerFrame = 30;
+// A photometric.outlier_threshold just above the default Huber γ = 5, below
+// many residuals of the perturbed scenes (PerturbState).
+constexpr double kOutlierThreshold = 6.0;
 
 struct Scene {
   Camera camera;
