@@ -3,7 +3,8 @@ include(GoogleTest)
 # tests/support/: what the tests and the benchmarks share, once each
 # (temporary directories, cameras, the rendered sphere, the tiny synthetic
 # scene, assertions on option messages; solvers.h: the two solvers as a
-# test parameter).
+# test parameter; euroc_data.h: the shared EuRoC sequence and the skip
+# without it).
 add_library(dpba_test_support STATIC
   support/cameras.cc
   support/check_message.cc

@@ -19,6 +19,7 @@
 
 #include "common/map/evaluation.h"
 #include "common/map/map_io.h"
+#include "tests/support/euroc_data.h"
 #include "tests/support/run_command.h"
 #include "tests/support/temp_dir.h"
 #include "tools/import/euroc_calibration.h"
@@ -30,7 +31,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kEurocDir = fs::path(DPBA_SHARED_DATA_DIR) / "euroc_v101";
+using test_support::kEurocDir;
+
 constexpr size_t kEurocKeyframesWithPose = 99;
 constexpr int kMaxPoints = 100;
 // The printed ATE of the poses as given, m (rounding of the alignment).
@@ -207,10 +209,7 @@ TEST(DpbaImport, HelpAndUsageErrors) {
 }
 
 TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {
-  if (!fs::is_directory(kEurocDir)) {
-    GTEST_SKIP() << "shared test data not found at " << kEurocDir
-                 << " (a fresh clone has no ../shared/data)";
-  }
+  DPBA_SKIP_WITHOUT_EUROC_DATA();
   test_support::ScopedTempDir dir("dpba_import_test");
   const std::string out = dir.File("map");
   // The first image has no ground-truth pose: an error naming it, exit 1.
@@ -303,10 +302,7 @@ TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {
 // observations, 23 loops; depth images 8043 points (the 11 others lie
 // beyond 13.1 m), 44865 observations, 23 loops.
 TEST(DpbaImport, ImportsDepthImagesLikeTheStereoPairTheyCameFrom) {
-  if (!fs::is_directory(kEurocDir)) {
-    GTEST_SKIP() << "shared test data not found at " << kEurocDir
-                 << " (a fresh clone has no ../shared/data)";
-  }
+  DPBA_SKIP_WITHOUT_EUROC_DATA();
   test_support::ScopedTempDir dir("dpba_import_test");
   WriteStereoDepthImages(dir.path() / "depth");
   const std::string options =
@@ -366,10 +362,7 @@ TEST(DpbaImport, ImportsDepthImagesLikeTheStereoPairTheyCameFrom) {
 // A depth image of another size or type, or a missing one: an error
 // naming it (or the image without one), exit 1, and no map.
 TEST(DpbaImport, RejectsABadOrMissingDepthImageNamingIt) {
-  if (!fs::is_directory(kEurocDir)) {
-    GTEST_SKIP() << "shared test data not found at " << kEurocDir
-                 << " (a fresh clone has no ../shared/data)";
-  }
+  DPBA_SKIP_WITHOUT_EUROC_DATA();
   constexpr size_t kBadFrame = 5;
   const importer::EurocCamera left =
       importer::ReadEurocCamera((kEurocDir / "cam0" / "sensor.yaml").string());
@@ -410,10 +403,7 @@ TEST(DpbaImport, RejectsABadOrMissingDepthImageNamingIt) {
 }
 
 TEST(DpbaImport, LoopsCanBeTurnedOff) {
-  if (!fs::is_directory(kEurocDir)) {
-    GTEST_SKIP() << "shared test data not found at " << kEurocDir
-                 << " (a fresh clone has no ../shared/data)";
-  }
+  DPBA_SKIP_WITHOUT_EUROC_DATA();
   test_support::ScopedTempDir dir("dpba_import_test");
   const std::string out = dir.File("map");
   const CommandResult run =
@@ -428,10 +418,7 @@ TEST(DpbaImport, LoopsCanBeTurnedOff) {
 }
 
 TEST(DpbaImport, DriftsThePosesAgainstTheGroundTruth) {
-  if (!fs::is_directory(kEurocDir)) {
-    GTEST_SKIP() << "shared test data not found at " << kEurocDir
-                 << " (a fresh clone has no ../shared/data)";
-  }
+  DPBA_SKIP_WITHOUT_EUROC_DATA();
   test_support::ScopedTempDir dir("dpba_import_test");
   const std::string out = dir.File("map");
   const CommandResult run = RunImport(

@@ -9,12 +9,14 @@
 
 #include "common/util/error.h"
 #include "tests/support/check_message.h"
+#include "tests/support/euroc_data.h"
 #include "tests/support/temp_dir.h"
 
 namespace dpba {
 namespace importer {
 namespace {
 
+using test_support::kEurocDir;
 using test_support::NamesField;
 using test_support::ScopedTempDir;
 
@@ -22,9 +24,6 @@ using test_support::ScopedTempDir;
 constexpr double kEurocBaseline = 0.11;
 constexpr double kEurocBaselineTol = 0.005;
 constexpr double kExactTol = 1e-12;
-
-const std::filesystem::path kEurocDir =
-    std::filesystem::path(DPBA_SHARED_DATA_DIR) / "euroc_v101";
 
 // EuRoC V1_01 cam0's sensor.yaml, as published.
 const char kGoodSensor[] = R"(%YAML:1.0
@@ -150,10 +149,7 @@ TEST(EurocCalibration, ReadsAMapCameraBlockWithoutExtrinsics) {
 }
 
 TEST(EurocCalibration, StereoExtrinsicOfTheEurocRig) {
-  if (!std::filesystem::is_directory(kEurocDir)) {
-    GTEST_SKIP() << "shared test data not found at " << kEurocDir
-                 << " (a fresh clone has no ../shared/data)";
-  }
+  DPBA_SKIP_WITHOUT_EUROC_DATA();
   const EurocCamera left =
       ReadEurocCamera((kEurocDir / "cam0" / "sensor.yaml").string());
   const EurocCamera right =

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/euroc_data.h"
 #include "tests/support/run_command.h"
 #include "tests/support/temp_dir.h"
 
@@ -20,7 +21,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kEurocDir = fs::path(DPBA_SHARED_DATA_DIR) / "euroc_v101";
+using test_support::kEurocDir;
+
 // The drift: 0.1 deg per axis and 1 % of the step length per keyframe step
 // (a random walk), 0.02 deg and 2 mm per axis per frame (0.2 and 0.3 px at
 // 3 m, well inside the photometric basin); seed 1 gives an initial ATE of
@@ -61,10 +63,7 @@ CommandResult RunMaster(int ranks, const fs::path& config) {
 }
 
 TEST(EurocPipeline, LoopsAndPgoCorrectTheDriftAndDpbaMatchesPba) {
-  if (!fs::is_directory(kEurocDir)) {
-    GTEST_SKIP() << "shared test data not found at " << kEurocDir
-                 << " (a fresh clone has no ../shared/data)";
-  }
+  DPBA_SKIP_WITHOUT_EUROC_DATA();
   test_support::ScopedTempDir dir("euroc_pipeline_test");
   const fs::path map = dir.File("map");
   const CommandResult import = RunCommand(

@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "tests/support/check_message.h"
+#include "tests/support/euroc_data.h"
 #include "tools/import/stereo_map.h"
 
 namespace dpba {
@@ -18,9 +19,8 @@ namespace importer {
 namespace {
 
 using test_support::CheckRejects;
+using test_support::kEurocDir;
 
-const std::filesystem::path kEurocDir =
-    std::filesystem::path(DPBA_SHARED_DATA_DIR) / "euroc_v101";
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 // PnP on exact correspondences recovers the pose to this (rad, m).
@@ -235,10 +235,7 @@ TEST(LoopAlignment, RejectsAMoveBeyondTheBound) {
 // The loops of the EuRoC sequence at ground-truth poses agree with the
 // ground-truth relative poses.
 TEST(LoopClosure, EurocLoopsAgreeWithGroundTruth) {
-  if (!std::filesystem::is_directory(kEurocDir)) {
-    GTEST_SKIP() << "shared test data not found at " << kEurocDir
-                 << " (a fresh clone has no ../shared/data)";
-  }
+  DPBA_SKIP_WITHOUT_EUROC_DATA();
   StereoSequence sequence;
   sequence.left_images = (kEurocDir / "cam0").string();
   sequence.right_images = (kEurocDir / "cam1").string();

@@ -15,6 +15,7 @@
 
 #include "common/map/trajectory.h"
 #include "tests/support/check_message.h"
+#include "tests/support/euroc_data.h"
 #include "tools/import/euroc_calibration.h"
 #include "tools/import/image_sequence.h"
 
@@ -23,9 +24,7 @@ namespace importer {
 namespace {
 
 using test_support::CheckRejects;
-
-const std::filesystem::path kEurocDir =
-    std::filesystem::path(DPBA_SHARED_DATA_DIR) / "euroc_v101";
+using test_support::kEurocDir;
 
 // A reprojected stereo point lands on its pixel to this, px (the camera's
 // unprojection is exact to about 1e-10 px).
@@ -127,10 +126,7 @@ double Median(std::vector<double> values) {
 class EurocStereo : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!std::filesystem::is_directory(kEurocDir)) {
-      GTEST_SKIP() << "shared test data not found at " << kEurocDir
-                   << " (a fresh clone has no ../shared/data)";
-    }
+    DPBA_SKIP_WITHOUT_EUROC_DATA();
     left_ = ReadEurocCamera((kEurocDir / "cam0" / "sensor.yaml").string());
     right_ = ReadEurocCamera((kEurocDir / "cam1" / "sensor.yaml").string());
     const std::string gt_file = (kEurocDir / "groundtruth_cam0.tum").string();
