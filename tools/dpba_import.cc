@@ -18,7 +18,6 @@
 // field, an image without a pose) or an unwritable DIR, 2 bad command line
 // (including an unknown or invalid --set key).
 #include <chrono>
-#include <cmath>
 #include <iostream>
 #include <stdexcept>
 #include <string>
@@ -35,6 +34,7 @@
 #include "common/util/logging.h"
 #include "common/util/options.h"
 #include "common/util/timer.h"
+#include "tools/import/keyframe_depth.h"
 #include "tools/import/stereo_map.h"
 
 int main(int argc, char** argv) {
@@ -71,7 +71,8 @@ int main(int argc, char** argv) {
       "--depth_scale, 0 = none");
   CLI::Option* const depth_scale =
       app.add_option("--depth_scale", sequence.depth_scale,
-                     "depth image value per metre, > 0 (TUM RGB-D: 5000)");
+                     "depth image value per metre, finite and > 0 (TUM RGB-D: "
+                     "5000)");
   app.add_option("--poses", sequence.poses,
                  "TUM trajectory of the left camera (camera-to-world)")
       ->required();
@@ -110,10 +111,9 @@ int main(int argc, char** argv) {
           "give exactly one depth source: --stereo_images and "
           "--stereo_calibration, or --depth_images and --depth_scale");
     }
-    if (rgbd &&
-        !(std::isfinite(sequence.depth_scale) && sequence.depth_scale > 0.0)) {
-      throw CLI::ValidationError("--depth_scale: must be finite and > 0, got " +
-                                 dpba::FormatDouble(sequence.depth_scale));
+    std::string why;
+    if (rgbd && !dpba::importer::CheckDepthScale(sequence.depth_scale, &why)) {
+      throw CLI::ValidationError("--depth_scale", why);
     }
     try {
       dpba::ApplyOverrides(overrides, "command line", &options);

@@ -175,7 +175,7 @@ TEST(DpbaImport, HelpAndUsageErrors) {
   }
   const CommandResult missing = RunImport("--images a");
   EXPECT_EQ(missing.exit_code, 2) << missing.output;
-  // Exactly one depth source, and a depth scale > 0.
+  // Exactly one depth source, and a finite depth scale > 0.
   const std::string common = "--images a --calibration c --poses e --out f";
   for (const std::string& sources :
        {std::string(),
@@ -191,11 +191,15 @@ TEST(DpbaImport, HelpAndUsageErrors) {
           << sources << ": " << run.output;
     }
   }
-  const CommandResult zero_scale =
-      RunImport(common + " --depth_images g --depth_scale 0");
-  EXPECT_EQ(zero_scale.exit_code, 2) << zero_scale.output;
-  EXPECT_NE(zero_scale.output.find("--depth_scale"), std::string::npos)
-      << zero_scale.output;
+  for (const char* scale : {"0", "-1", "nan", "inf"}) {
+    const CommandResult bad_scale =
+        RunImport(common + " --depth_images g --depth_scale " + scale);
+    EXPECT_EQ(bad_scale.exit_code, 2) << scale << ": " << bad_scale.output;
+    EXPECT_NE(bad_scale.output.find("--depth_scale"), std::string::npos)
+        << scale << ": " << bad_scale.output;
+    EXPECT_NE(bad_scale.output.find("finite and > 0"), std::string::npos)
+        << scale << ": " << bad_scale.output;
+  }
   const CommandResult bad_set = RunImport(
       "--images a --stereo_images b --calibration c --stereo_calibration d "
       "--poses e --out f --set stereo.block_size=4");

@@ -4,11 +4,13 @@
 #include <cstdint>
 #include <optional>
 #include <stdexcept>
+#include <string>
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
 #include "tests/support/cameras.h"
+#include "tests/support/check_message.h"
 
 namespace dpba {
 namespace importer {
@@ -103,6 +105,23 @@ INSTANTIATE_TEST_SUITE_P(RadTanAndPinhole, DepthImageTest,
                          ::testing::Values(CameraModel::kRadTan,
                                            CameraModel::kPinhole));
 
+// The one rule of DepthImage, BuildStereoMap and dpba_import's
+// --depth_scale; the message names the field and the value.
+TEST(CheckDepthScale, AcceptsOnlyAFiniteScaleAbove0) {
+  std::string why;
+  EXPECT_TRUE(CheckDepthScale(kTumDepthScale, &why)) << why;
+  EXPECT_TRUE(CheckDepthScale(1e-3, &why)) << why;
+  for (const double scale : {0.0, -0.0, -kTumDepthScale, std::nan("")}) {
+    EXPECT_FALSE(CheckDepthScale(scale, &why)) << scale;
+    EXPECT_TRUE(test_support::NamesFieldAndValue(why, "depth_scale", scale));
+    EXPECT_NE(why.find("finite and > 0"), std::string::npos) << why;
+  }
+  for (const double scale : {INFINITY, -INFINITY}) {
+    EXPECT_FALSE(CheckDepthScale(scale, &why)) << scale;
+    EXPECT_TRUE(test_support::NamesField(why, "depth_scale"));
+  }
+}
+
 TEST(DepthImage, RejectsAnImageOfAnotherTypeOrSizeAndABadScale) {
   const Camera camera = test_support::MakeCamera(CameraModel::kRadTan);
   const cv::Mat good = SyntheticDepth(camera);
@@ -115,6 +134,8 @@ TEST(DepthImage, RejectsAnImageOfAnotherTypeOrSizeAndABadScale) {
                           kTumDepthScale),
                std::invalid_argument);
   EXPECT_THROW(DepthImage(camera, good, 0.0), std::invalid_argument);
+  EXPECT_THROW(DepthImage(camera, good, -kTumDepthScale),
+               std::invalid_argument);
   EXPECT_THROW(DepthImage(camera, good, std::nan("")), std::invalid_argument);
   EXPECT_THROW(DepthImage(camera, good, INFINITY), std::invalid_argument);
 }

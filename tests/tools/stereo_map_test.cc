@@ -1,5 +1,8 @@
 #include "tools/import/stereo_map.h"
 
+#include <cmath>
+#include <limits>
+#include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -44,6 +47,23 @@ TEST(PoseDriftOptions, CheckRejectsNegativeSigmas) {
   StereoMapOptions stereo_map;
   stereo_map.drift.frame_translation_sigma = -0.1;
   EXPECT_TRUE(CheckRejects(stereo_map, "frame_translation_sigma", -0.1));
+}
+
+// With depth images, a depth scale that CheckDepthScale rejects fails before
+// any file is read.
+TEST(BuildStereoMap, RejectsABadDepthScaleFirst) {
+  StereoSequence sequence;
+  sequence.left_images = "missing/cam0";
+  sequence.left_calibration = "missing/cam0/sensor.yaml";
+  sequence.depth_images = "missing/depth";
+  sequence.poses = "missing/poses.tum";
+  for (const double scale :
+       {0.0, -5000.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    sequence.depth_scale = scale;
+    EXPECT_THROW(BuildStereoMap(sequence, StereoMapOptions()),
+                 std::invalid_argument)
+        << scale;
+  }
 }
 
 }  // namespace

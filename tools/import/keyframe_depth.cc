@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "common/util/options.h"
+
 namespace dpba {
 namespace importer {
 
@@ -13,6 +15,11 @@ std::optional<double> KeyframeDepth::InverseDistanceAt(const Vec2& uv) const {
   return 1.0 / point->norm();
 }
 
+bool CheckDepthScale(double depth_scale, std::string* why) {
+  return CheckField(std::isfinite(depth_scale) && depth_scale > 0.0,
+                    "depth_scale", "finite and > 0", depth_scale, why);
+}
+
 DepthImage::DepthImage(const Camera& camera, cv::Mat depth, double depth_scale)
     : camera_(camera), depth_(std::move(depth)), depth_scale_(depth_scale) {
   if (depth_.type() != CV_16UC1 || depth_.cols != camera.width() ||
@@ -20,9 +27,8 @@ DepthImage::DepthImage(const Camera& camera, cv::Mat depth, double depth_scale)
     throw std::invalid_argument(
         "a depth image must be 16-bit single channel of the camera's size");
   }
-  if (!std::isfinite(depth_scale) || depth_scale <= 0.0) {
-    throw std::invalid_argument("the depth scale must be finite and > 0");
-  }
+  std::string why;
+  if (!CheckDepthScale(depth_scale, &why)) throw std::invalid_argument(why);
 }
 
 std::optional<Vec3> DepthImage::PointAt(const Vec2& uv) const {

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -27,6 +28,12 @@ class KeyframeDepth {
   std::optional<double> InverseDistanceAt(const Vec2& uv) const;
 };
 
+// Whether `depth_scale`, a depth image's value per metre, is finite and
+// > 0; otherwise false with "depth_scale must be finite and > 0, got
+// <value>" in *why. The one rule of DepthImage, BuildStereoMap and
+// dpba_import's --depth_scale.
+bool CheckDepthScale(double depth_scale, std::string* why);
+
 // A depth image in the TUM RGB-D convention, registered to the camera's
 // image: 16-bit single channel of the camera's size, z-depth in metres =
 // value / depth_scale (TUM: 5000), 0 = no depth. A pixel takes the depth
@@ -35,7 +42,7 @@ class KeyframeDepth {
 class DepthImage : public KeyframeDepth {
  public:
   // Throws std::invalid_argument when `depth` is not CV_16UC1 of the
-  // camera's size or depth_scale is not finite and > 0.
+  // camera's size or CheckDepthScale rejects depth_scale.
   DepthImage(const Camera& camera, cv::Mat depth, double depth_scale);
 
   std::optional<Vec3> PointAt(const Vec2& uv) const override;

@@ -105,8 +105,9 @@ bool StereoMapOptions::Check(std::string* why) const {
 StereoMap BuildStereoMap(const StereoSequence& sequence,
                          const StereoMapOptions& options) {
   const bool rgbd = !sequence.depth_images.empty();
-  if (rgbd && !(sequence.depth_scale > 0.0)) {
-    throw std::invalid_argument("the depth scale must be > 0");
+  std::string why;
+  if (rgbd && !CheckDepthScale(sequence.depth_scale, &why)) {
+    throw std::invalid_argument(why);
   }
   const EurocCamera left = ReadCalibration(sequence.left_calibration);
   Association association =

@@ -129,7 +129,7 @@ struct StereoSequence {
   std::string left_images, right_images;
   std::string left_calibration, right_calibration;
   std::string depth_images;
-  double depth_scale = 0.0;  // depth image value per metre, > 0 (TUM: 5000)
+  double depth_scale = 0.0;  // value per metre, finite and > 0 (TUM: 5000)
   std::string poses;
 };
 
@@ -163,7 +163,8 @@ struct StereoMap {
 };
 
 // Throws InputError naming the file (and line, field) on bad input,
-// std::invalid_argument when depth_images is set and depth_scale is not > 0.
+// std::invalid_argument when depth_images is set and CheckDepthScale
+// rejects depth_scale.
 StereoMap BuildStereoMap(const StereoSequence& sequence,
                          const StereoMapOptions& options);
 
