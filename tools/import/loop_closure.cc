@@ -221,6 +221,7 @@ LoopMeasurement MeasureLoop(const LoopFeatures& i, const LoopFeatures& j,
 
 LoopReport MeasureLoops(const std::vector<LoopFeatures>& features,
                         const std::vector<cv::Mat>& images,
+                        const std::vector<Image>& grey,
                         const LoopClosureOptions& options, Map* map) {
   std::vector<SE3> world_from_cam;
   std::unordered_map<FrameId, size_t> frame_index;
@@ -246,8 +247,8 @@ LoopReport MeasureLoops(const std::vector<LoopFeatures>& features,
                   m.num_matches, m.num_inliers);
     if (m.outcome == LoopOutcome::kAccepted && options.alignment.enabled) {
       const LoopAlignment aligned =
-          AlignLoop(Image(images[i]), hosted[i], images[j], map->camera,
-                    m.j_from_i, options.alignment);
+          AlignLoop(grey[i], hosted[i], images[j], map->camera, m.j_from_i,
+                    options.alignment);
       spdlog::debug(
           "import: loop {}-{}: alignment {:.3f} inliers, moved {:.3f} deg "
           "{:.4f} m{}",

@@ -17,6 +17,7 @@
 
 #include "common/geometry/camera.h"
 #include "common/geometry/geometry.h"
+#include "common/geometry/image.h"
 #include "common/map/map.h"
 #include "tools/import/keyframe_depth.h"
 #include "tools/import/loop_alignment.h"
@@ -168,11 +169,13 @@ struct LoopReport {
 
 // Measures every candidate of the map's initial poses and appends the
 // accepted ones to map->loops (a = frame i, b = frame j, a_from_b = T_i_j
-// with scale 1). `features` and `images` (grey, CV_8U) are the frames', in
-// map order; with alignment enabled, a PnP pose is refined by AlignLoop of
-// the map's points hosted in i and kept only when that accepts it.
+// with scale 1). `features`, `images` (grey, CV_8U) and `grey` (the same
+// images as Image) are the frames', in map order; with alignment enabled, a
+// PnP pose is refined by AlignLoop of the map's points hosted in i and kept
+// only when that accepts it.
 LoopReport MeasureLoops(const std::vector<LoopFeatures>& features,
                         const std::vector<cv::Mat>& images,
+                        const std::vector<Image>& grey,
                         const LoopClosureOptions& options, Map* map);
 
 }  // namespace importer

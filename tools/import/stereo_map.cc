@@ -320,7 +320,7 @@ StereoMap BuildStereoMap(const StereoSequence& sequence,
   if (options.loops.enabled) {
     const auto start = std::chrono::steady_clock::now();
     result.loops =
-        MeasureLoops(loop_features, result.images, options.loops, &map);
+        MeasureLoops(loop_features, result.images, grey, options.loops, &map);
     times.loops = SecondsSince(start);
   }
   map.RebuildIndex();
