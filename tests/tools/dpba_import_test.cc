@@ -19,6 +19,7 @@
 
 #include "common/map/evaluation.h"
 #include "common/map/map_io.h"
+#include "tests/support/euroc_data.h"
 #include "tests/support/run_command.h"
 #include "tests/support/temp_dir.h"
 #include "tools/import/euroc_calibration.h"
@@ -30,7 +31,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kEurocDir = fs::path(DPBA_SHARED_DATA_DIR) / "euroc_v101";
+using test_support::kEurocDir;
+
 constexpr size_t kEurocKeyframesWithPose = 99;
 constexpr int kMaxPoints = 100;
 // The printed ATE of the poses as given, m (rounding of the alignment).
@@ -173,7 +175,7 @@ TEST(DpbaImport, HelpAndUsageErrors) {
   }
   const CommandResult missing = RunImport("--images a");
   EXPECT_EQ(missing.exit_code, 2) << missing.output;
-  // Exactly one depth source, and a depth scale > 0.
+  // Exactly one depth source, and a finite depth scale > 0.
   const std::string common = "--images a --calibration c --poses e --out f";
   for (const std::string& sources :
        {std::string(),
@@ -189,11 +191,15 @@ TEST(DpbaImport, HelpAndUsageErrors) {
           << sources << ": " << run.output;
     }
   }
-  const CommandResult zero_scale =
-      RunImport(common + " --depth_images g --depth_scale 0");
-  EXPECT_EQ(zero_scale.exit_code, 2) << zero_scale.output;
-  EXPECT_NE(zero_scale.output.find("--depth_scale"), std::string::npos)
-      << zero_scale.output;
+  for (const char* scale : {"0", "-1", "nan", "inf"}) {
+    const CommandResult bad_scale =
+        RunImport(common + " --depth_images g --depth_scale " + scale);
+    EXPECT_EQ(bad_scale.exit_code, 2) << scale << ": " << bad_scale.output;
+    EXPECT_NE(bad_scale.output.find("--depth_scale"), std::string::npos)
+        << scale << ": " << bad_scale.output;
+    EXPECT_NE(bad_scale.output.find("finite and > 0"), std::string::npos)
+        << scale << ": " << bad_scale.output;
+  }
   const CommandResult bad_set = RunImport(
       "--images a --stereo_images b --calibration c --stereo_calibration d "
       "--poses e --out f --set stereo.block_size=4");
@@ -207,10 +213,7 @@ TEST(DpbaImport, HelpAndUsageErrors) {
 }
 
 TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {
-  if (!fs::is_directory(kEurocDir)) {
-    GTEST_SKIP() << "shared test data not found at " << kEurocDir
-                 << " (a fresh clone has no ../shared/data)";
-  }
+  DPBA_SKIP_WITHOUT_EUROC_DATA();
   test_support::ScopedTempDir dir("dpba_import_test");
   const std::string out = dir.File("map");
   // The first image has no ground-truth pose: an error naming it, exit 1.
@@ -303,10 +306,7 @@ TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {
 // observations, 23 loops; depth images 8043 points (the 11 others lie
 // beyond 13.1 m), 44865 observations, 23 loops.
 TEST(DpbaImport, ImportsDepthImagesLikeTheStereoPairTheyCameFrom) {
-  if (!fs::is_directory(kEurocDir)) {
-    GTEST_SKIP() << "shared test data not found at " << kEurocDir
-                 << " (a fresh clone has no ../shared/data)";
-  }
+  DPBA_SKIP_WITHOUT_EUROC_DATA();
   test_support::ScopedTempDir dir("dpba_import_test");
   WriteStereoDepthImages(dir.path() / "depth");
   const std::string options =
@@ -366,10 +366,7 @@ TEST(DpbaImport, ImportsDepthImagesLikeTheStereoPairTheyCameFrom) {
 // A depth image of another size or type, or a missing one: an error
 // naming it (or the image without one), exit 1, and no map.
 TEST(DpbaImport, RejectsABadOrMissingDepthImageNamingIt) {
-  if (!fs::is_directory(kEurocDir)) {
-    GTEST_SKIP() << "shared test data not found at " << kEurocDir
-                 << " (a fresh clone has no ../shared/data)";
-  }
+  DPBA_SKIP_WITHOUT_EUROC_DATA();
   constexpr size_t kBadFrame = 5;
   const importer::EurocCamera left =
       importer::ReadEurocCamera((kEurocDir / "cam0" / "sensor.yaml").string());
@@ -410,10 +407,7 @@ TEST(DpbaImport, RejectsABadOrMissingDepthImageNamingIt) {
 }
 
 TEST(DpbaImport, LoopsCanBeTurnedOff) {
-  if (!fs::is_directory(kEurocDir)) {
-    GTEST_SKIP() << "shared test data not found at " << kEurocDir
-                 << " (a fresh clone has no ../shared/data)";
-  }
+  DPBA_SKIP_WITHOUT_EUROC_DATA();
   test_support::ScopedTempDir dir("dpba_import_test");
   const std::string out = dir.File("map");
   const CommandResult run =
@@ -428,10 +422,7 @@ TEST(DpbaImport, LoopsCanBeTurnedOff) {
 }
 
 TEST(DpbaImport, DriftsThePosesAgainstTheGroundTruth) {
-  if (!fs::is_directory(kEurocDir)) {
-    GTEST_SKIP() << "shared test data not found at " << kEurocDir
-                 << " (a fresh clone has no ../shared/data)";
-  }
+  DPBA_SKIP_WITHOUT_EUROC_DATA();
   test_support::ScopedTempDir dir("dpba_import_test");
   const std::string out = dir.File("map");
   const CommandResult run = RunImport(
