@@ -5,7 +5,8 @@
 # plus small per-frame noise), then pgo, augment and pba, and dpba with 3
 # clusters, per drift size. Prints and writes the ATE table (init / pgo /
 # pba / dpba, m) with the import's and the solvers' times, and plots every
-# run's trajectories against the ground truth.
+# run's trajectories against the ground truth. The solvers run with
+# deploy/configs/euroc.yaml's options.
 # Usage: bench/euroc_pipeline.sh EUROC_DIR [OUT_DIR] [DRIFT ...]
 #   EUROC_DIR holds cam0/, cam1/ and groundtruth_cam0.tum (the EuRoC
 #   layout); DRIFT is rotation_sigma_deg:translation_sigma per keyframe step
@@ -54,6 +55,7 @@ for drift in "${drifts[@]}"; do
     mkdir -p "$run/$solver"
     printf 'map: %s\noutput: result\nsolver: %s\nclustering:\n  num_clusters: 3\ndpba:\n  max_outer_iterations: %s\n  function_tolerance: 1e-7\n' \
       "$run/map" "$solver" "$outer" >"$run/$solver/config.yaml"
+    cat "$root/deploy/configs/euroc.yaml" >>"$run/$solver/config.yaml"
     ranks=1
     [ "$solver" = dpba ] && ranks=4
     if ! (cd "$run/$solver" &&

@@ -117,3 +117,5 @@ add_dependencies(dpba_import_test dpba_import)
 # EuRoC V1_01 through dpba_import, pgo, augment, pba and dpba (3 clusters).
 dpba_add_test(euroc_pipeline_test tools/euroc_pipeline_test.cc)
 add_dependencies(euroc_pipeline_test dpba_import dpba_master)
+target_compile_definitions(euroc_pipeline_test PRIVATE
+  DPBA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,8 +1,9 @@
 // The whole system on real images: EuRoC V1_01 imported by dpba_import with
 // the ground-truth poses under its seeded odometry-like drift, then the
 // central pipeline (pgo, augment, pba) and dpba with 3 clusters under
-// mpirun. Skips when the shared data is absent. bench/euroc_pipeline.sh
-// runs the same at several drift sizes.
+// mpirun, all with deploy/configs/euroc.yaml's solver options. Skips when
+// the shared data is absent. bench/euroc_pipeline.sh runs the same at
+// several drift sizes.
 
 #include <cstdlib>
 #include <filesystem>
@@ -32,19 +33,31 @@ constexpr const char* kDrift =
     " --set drift.frame_rotation_sigma_deg=0.02"
     " --set drift.frame_translation_sigma=0.002 --set drift.seed=1";
 // Measured at this drift: 24 loops accepted of 112 candidates; ATE init
-// 75.6 mm, pgo 35.3 mm (0.47x), pba 41.9 mm (1.19x pgo). The bounds:
+// 75.6 mm, pgo 25.6 mm (0.34x), pba 27.7 mm (1.08x pgo), dpba 26.5 mm
+// (0.96x pba). The bounds:
 constexpr int kMinLoops = 15;
-constexpr double kMaxPgoOverInit = 0.6;
-// pba does not yet lower the ATE after pgo on this map (issue: the
-// photometric cost's minimum near these poses lies off the ground truth,
-// bench/README.md "EuRoC"); this bounds how far it may move away.
-constexpr double kMaxPbaOverPgo = 1.3;
+constexpr double kMaxPgoOverInit = 0.45;
+// pba does not lower the ATE after pgo on this map: from pgo's poses it
+// stays in a minimum near them (docs/import.md "pba after pgo"); this
+// bounds how far it may move away.
+constexpr double kMaxPbaOverPgo = 1.15;
 // dpba with 3 clusters against pba, relative.
 constexpr double kDpbaAteRelTol = 0.1;
 // dpba's outer iterations here (Table 4's 250 in the benchmark).
 constexpr int kOuterIterations = 40;
 
 std::string Quoted(const fs::path& path) { return "'" + path.string() + "'"; }
+
+// A run config: map, output and solver, then deploy/configs/euroc.yaml.
+void WriteConfig(const fs::path& config, const fs::path& map,
+                 const fs::path& output, const std::string& solver_keys) {
+  std::ifstream options(fs::path(DPBA_SOURCE_DIR) / "deploy" / "configs" /
+                        "euroc.yaml");
+  ASSERT_TRUE(options) << "deploy/configs/euroc.yaml not found";
+  std::ofstream(config) << "map: " << map.string()
+                        << "\noutput: " << output.string() << "\n"
+                        << solver_keys << options.rdbuf();
+}
 
 // The rmse column of a stage's row in dpba_master's result table, m; -1
 // when the row is missing.
@@ -84,9 +97,8 @@ TEST(EurocPipeline, LoopsAndPgoCorrectTheDriftAndDpbaMatchesPba) {
   EXPECT_GE(std::stoi(match[1]), kMinLoops);
 
   const fs::path pba_config = dir.File("pba.yaml");
-  std::ofstream(pba_config)
-      << "map: " << map.string() << "\noutput: " << dir.File("pba")
-      << "\nsolver: pba\n";
+  ASSERT_NO_FATAL_FAILURE(
+      WriteConfig(pba_config, map, dir.File("pba"), "solver: pba\n"));
   const CommandResult pba = RunMaster(1, pba_config);
   ASSERT_EQ(pba.exit_code, 0) << pba.output;
   const double ate_init = StageAte(pba.output, "init");
@@ -102,10 +114,11 @@ TEST(EurocPipeline, LoopsAndPgoCorrectTheDriftAndDpbaMatchesPba) {
   EXPECT_LT(ate_pba, kMaxPbaOverPgo * ate_pgo);
 
   const fs::path dpba_config = dir.File("dpba.yaml");
-  std::ofstream(dpba_config)
-      << "map: " << map.string() << "\noutput: " << dir.File("dpba")
-      << "\nsolver: dpba\nclustering:\n  num_clusters: 3\ndpba:\n"
-      << "  max_outer_iterations: " << kOuterIterations << "\n";
+  ASSERT_NO_FATAL_FAILURE(
+      WriteConfig(dpba_config, map, dir.File("dpba"),
+                  "solver: dpba\nclustering:\n  num_clusters: 3\ndpba:\n"
+                  "  max_outer_iterations: " +
+                      std::to_string(kOuterIterations) + "\n"));
   const CommandResult dpba = RunMaster(4, dpba_config);
   ASSERT_EQ(dpba.exit_code, 0) << dpba.output;
   const double ate_dpba = StageAte(dpba.output, "dpba");
