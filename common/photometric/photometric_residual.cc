@@ -1,6 +1,7 @@
 #include "common/photometric/photometric_residual.h"
 
 #include <algorithm>
+#include <limits>
 #include <stdexcept>
 #include <thread>
 
@@ -116,8 +117,7 @@ PatchCounts EvaluatePatch(const HostPatch& patch,
     const double abs_r = std::abs(r);
     double f_k = r;
     double s_k = 1.0;
-    if (target_data.outlier_threshold > 0.0 &&
-        abs_r > target_data.outlier_threshold) {
+    if (abs_r > target_data.outlier_threshold) {
       f_k = std::copysign(std::sqrt(target_data.outlier_cost), r);
       s_k = 0.0;  // every Jacobian entry is a multiple of s_k
     } else if (abs_r > gamma) {
@@ -217,7 +217,9 @@ PhotometricTarget::PhotometricTarget(const Camera* camera, const Image* image,
       image(image),
       stats(stats),
       huber_gamma(options.huber_gamma),
-      outlier_threshold(options.outlier_threshold),
+      outlier_threshold(options.outlier_threshold > 0.0
+                            ? options.outlier_threshold
+                            : std::numeric_limits<double>::infinity()),
       outlier_cost(HuberNorm(options.outlier_threshold, options.huber_gamma)),
       inbounds_margin(options.target_margin_px - 1.0) {
   std::string why;

@@ -152,8 +152,10 @@ struct PhotometricTarget {
   const Image* image;
   PhotometricStats* stats;
   double huber_gamma;
-  double outlier_threshold;  // τ, 0: off
-  double outlier_cost;       // ρ(τ)
+  // τ, +inf when the option is 0 (off), so that |r| > outlier_threshold
+  // alone tells an outlier.
+  double outlier_threshold;
+  double outlier_cost;  // ρ(τ)
   // Image::InBounds margin: target_margin_px - 1, since InBounds already
   // keeps 1 px from the border.
   double inbounds_margin;
@@ -319,8 +321,7 @@ bool PhotometricAutoDiffCost::operator()(const T* host, const T* target,
     T f_k;
     if (std::abs(r0) <= gamma) {
       f_k = r;
-    } else if (target_data.outlier_threshold > 0.0 &&
-               std::abs(r0) > target_data.outlier_threshold) {
+    } else if (std::abs(r0) > target_data.outlier_threshold) {
       f_k = T(std::copysign(std::sqrt(target_data.outlier_cost), r0));
     } else {
       const T root = sqrt(2.0 * gamma * (r0 < 0.0 ? -r : r) - gamma * gamma);
