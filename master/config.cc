@@ -68,11 +68,17 @@ RunConfig LoadRunConfig(const std::string& path,
     ThrowInputError(path, e.mark.line + 1, "", "invalid YAML: " + e.msg);
   }
   if (!root.IsMap()) ThrowInputError(path, 1, "", "expected a YAML mapping");
+  // The file may leave `map` and `output` to --set: the whole config is
+  // checked once the overrides are applied.
   RunConfig config;
-  LoadOptions(root, path, "", &config, given_keys);
+  LoadFields(root, path, "", &config, given_keys);
   std::vector<std::string> overridden;
-  if (!overrides.empty())
-    ApplyOverrides(overrides, "--set", &config, &overridden);
+  if (!overrides.empty()) {
+    LoadFields(OverridesToYaml(overrides, "--set"), "--set", "", &config,
+               &overridden);
+  }
+  CheckOptions(config, overrides.empty() ? path : path + " with --set",
+               overrides.empty() ? YamlLine(root) : 0, "");
   const auto resolve = [&](const std::string& key, const std::string& value) {
     const bool from_command_line =
         std::find(overridden.begin(), overridden.end(), key) !=

@@ -69,7 +69,8 @@ struct RunConfig {
 };
 
 // Reads a config file, then applies the "key=value" `overrides` (the
-// command line's --set). A relative `map` or `output` is relative to the
+// command line's --set) and checks the result, so the file may leave `map`
+// and `output` to them. A relative `map` or `output` is relative to the
 // config file's directory, or to the working directory when it comes from
 // an override. `given_keys`, when not null, receives every key the file and
 // the overrides set. Throws InputError naming file, line and key.

@@ -32,6 +32,17 @@ inline int YamlLine(const YAML::Node& node) {
   return node.Mark().line >= 0 ? node.Mark().line + 1 : 0;
 }
 
+// Runs options.Check(); on failure throws an InputError naming `file`,
+// `line` and `section` (the dotted key of the section, "" at the top).
+template <class Options>
+void CheckOptions(const Options& options, const std::string& file, int line,
+                  const std::string& section) {
+  std::string why;
+  if (!options.Check(&why)) {
+    ThrowInputError(file, line, section.empty() ? "config" : section, why);
+  }
+}
+
 // Reads a scalar node into *value (bool, numbers, strings, and enums with
 // FromString found by ADL); throws an InputError naming file, line and key on
 // a wrong type, an unknown enum value or a non-finite number.
@@ -105,9 +116,7 @@ class LoadVisitor {
       LoadVisitor nested(child, file_, key + ".", given_);
       field->VisitFields(nested);
       nested.RejectUnknownKeys();
-      std::string why;
-      if (!field->Check(&why))
-        ThrowInputError(file_, YamlLine(child), key, why);
+      CheckOptions(*field, file_, YamlLine(child), key);
     } else if constexpr (std::is_same_v<F, std::vector<double>>) {
       if (given_) given_->push_back(key);
       if (!child.IsSequence()) {
@@ -239,33 +248,36 @@ inline void SetPath(YAML::Node node, const std::vector<std::string>& path,
 
 }  // namespace options_internal
 
-// Loads the keys of `node` into `options`, then runs options->Check().
+// Loads the keys of `node` into `options`; every nested section runs its
+// Check() once its keys are read, `options` itself does not (LoadOptions).
 // `file` and `prefix` ("section.") only shape the error messages.
 // `given_keys`, when not null, receives the full key of every field set.
 template <class Options>
-void LoadOptions(const YAML::Node& node, const std::string& file,
-                 const std::string& prefix, Options* options,
-                 std::vector<std::string>* given_keys = nullptr) {
+void LoadFields(const YAML::Node& node, const std::string& file,
+                const std::string& prefix, Options* options,
+                std::vector<std::string>* given_keys = nullptr) {
   if (!node.IsMap()) {
     ThrowInputError(file, YamlLine(node), prefix, "expected a mapping");
   }
   options_internal::LoadVisitor visitor(node, file, prefix, given_keys);
   options->VisitFields(visitor);
   visitor.RejectUnknownKeys();
-  std::string why;
-  if (!options->Check(&why)) {
-    ThrowInputError(
-        file, YamlLine(node),
-        prefix.empty() ? "config" : prefix.substr(0, prefix.size() - 1), why);
-  }
 }
 
-// Applies "a.b.c=value" overrides (value parsed as YAML) to `options`, then
-// runs Check(). `source` names where they came from (e.g. "command line").
+// LoadFields, then options->Check().
 template <class Options>
-void ApplyOverrides(const std::vector<std::string>& assignments,
-                    const std::string& source, Options* options,
-                    std::vector<std::string>* given_keys = nullptr) {
+void LoadOptions(const YAML::Node& node, const std::string& file,
+                 const std::string& prefix, Options* options,
+                 std::vector<std::string>* given_keys = nullptr) {
+  LoadFields(node, file, prefix, options, given_keys);
+  CheckOptions(*options, file, YamlLine(node),
+               prefix.empty() ? "" : prefix.substr(0, prefix.size() - 1));
+}
+
+// "a.b.c=value" overrides (value parsed as YAML) as one YAML mapping.
+// `source` names where they came from (e.g. "command line").
+inline YAML::Node OverridesToYaml(const std::vector<std::string>& assignments,
+                                  const std::string& source) {
   YAML::Node root(YAML::NodeType::Map);
   for (const std::string& assignment : assignments) {
     const size_t eq = assignment.find('=');
@@ -283,7 +295,16 @@ void ApplyOverrides(const std::vector<std::string>& assignments,
     for (std::string part; std::getline(key, part, '.');) path.push_back(part);
     options_internal::SetPath(root, path, 0, value);
   }
-  LoadOptions(root, source, "", options, given_keys);
+  return root;
+}
+
+// Applies "a.b.c=value" overrides to `options`, then runs Check().
+template <class Options>
+void ApplyOverrides(const std::vector<std::string>& assignments,
+                    const std::string& source, Options* options,
+                    std::vector<std::string>* given_keys = nullptr) {
+  LoadOptions(OverridesToYaml(assignments, source), source, "", options,
+              given_keys);
 }
 
 // The options as YAML, every field written out with its description.

@@ -1,6 +1,7 @@
 # Solver options for a map that dpba_import made from EuRoC V1_01 stereo
 # images with its odometry-like drift (docs/import.md "Solver options for
-# real images"): append them to a run config that names `map` and `output`.
+# real images"): run with them, `dpba_master deploy/configs/euroc.yaml
+# --set map=MAP --set output=OUT`, or append them to a run config.
 # tests/tools/euroc_pipeline_test.cc and bench/euroc_pipeline.sh use them.
 photometric:
   # DSO-like outlier rejection: at the ground truth many residuals on these

@@ -1,5 +1,6 @@
 #include "master/config.h"
 
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -106,6 +107,37 @@ TEST_F(ConfigTest, BadLogLevelIsRejected) {
 TEST_F(ConfigTest, MissingMapIsRejected) {
   const std::string error = LoadError("output: o\n");
   EXPECT_NE(error.find("'map'"), std::string::npos) << error;
+}
+
+// A file may leave map and output to --set (relative to the working
+// directory there); the config is checked with the overrides applied.
+TEST_F(ConfigTest, MapAndOutputMayComeFromOverrides) {
+  const std::string path = Write("pba:\n  max_iterations: 7\n");
+  const RunConfig config = LoadRunConfig(path, {"map=/data/map", "output=out"});
+  EXPECT_EQ(config.map, "/data/map");
+  EXPECT_EQ(config.output, (std::filesystem::current_path() / "out").string());
+  EXPECT_EQ(config.pba.max_iterations, 7);
+  try {
+    LoadRunConfig(path, {"output=out"});
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    const std::string error = e.what();
+    EXPECT_NE(error.find("config.yaml with --set"), std::string::npos) << error;
+    EXPECT_NE(error.find("'map'"), std::string::npos) << error;
+  }
+}
+
+TEST_F(ConfigTest, BadOverrideNamesTheCommandLine) {
+  try {
+    LoadRunConfig(Write("map: m\noutput: o\n"),
+                  {"evaluation.max_time_difference=-1"});
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    const std::string error = e.what();
+    EXPECT_NE(error.find("--set"), std::string::npos) << error;
+    EXPECT_TRUE(
+        test_support::NamesFieldAndValue(error, "max_time_difference", -1.0));
+  }
 }
 
 // The native solver evaluates the analytic Jacobians only.
