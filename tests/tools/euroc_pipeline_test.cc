@@ -38,8 +38,9 @@ constexpr const char* kDrift =
 constexpr int kMinLoops = 15;
 constexpr double kMaxPgoOverInit = 0.45;
 // pba does not lower the ATE after pgo on this map: from pgo's poses it
-// stays in a minimum near them (docs/import.md "Doubtful"); this
-// bounds how far it may move away.
+// stays in a minimum near them, which costs less than the one near the
+// ground truth (docs/import.md "Doubtful"); this bounds how far it may
+// move away.
 constexpr double kMaxPbaOverPgo = 1.15;
 // dpba with 3 clusters against pba, relative.
 constexpr double kDpbaAteRelTol = 0.1;
