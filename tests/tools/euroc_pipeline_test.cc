@@ -7,7 +7,6 @@
 
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <regex>
 #include <string>
 
@@ -49,17 +48,6 @@ constexpr int kOuterIterations = 40;
 
 std::string Quoted(const fs::path& path) { return "'" + path.string() + "'"; }
 
-// A run config: map, output and solver, then deploy/configs/euroc.yaml.
-void WriteConfig(const fs::path& config, const fs::path& map,
-                 const fs::path& output, const std::string& solver_keys) {
-  std::ifstream options(fs::path(DPBA_SOURCE_DIR) / "deploy" / "configs" /
-                        "euroc.yaml");
-  ASSERT_TRUE(options) << "deploy/configs/euroc.yaml not found";
-  std::ofstream(config) << "map: " << map.string()
-                        << "\noutput: " << output.string() << "\n"
-                        << solver_keys << options.rdbuf();
-}
-
 // The rmse column of a stage's row in dpba_master's result table, m; -1
 // when the row is missing.
 double StageAte(const std::string& output, const std::string& stage) {
@@ -68,12 +56,19 @@ double StageAte(const std::string& output, const std::string& stage) {
   return std::regex_search(output, match, row) ? std::stod(match[1]) : -1.0;
 }
 
-CommandResult RunMaster(int ranks, const fs::path& config) {
+// dpba_master on `ranks` ranks with deploy/configs/euroc.yaml as the
+// config, `map` and `output` from --set, and the `solver_sets`
+// (" --set key=value ..."), as docs/import.md runs it.
+CommandResult RunMaster(int ranks, const fs::path& map, const fs::path& output,
+                        const std::string& solver_sets) {
+  const fs::path options =
+      fs::path(DPBA_SOURCE_DIR) / "deploy" / "configs" / "euroc.yaml";
   return RunCommand(
       "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
       "OMPI_MCA_rmaps_base_oversubscribe=1 mpirun -np " +
       std::to_string(ranks) + " '" + DPBA_BINARY_DIR + "/bin/dpba_master' " +
-      Quoted(config));
+      Quoted(options) + " --set " + Quoted("map=" + map.string()) + " --set " +
+      Quoted("output=" + output.string()) + solver_sets);
 }
 
 TEST(EurocPipeline, LoopsAndPgoCorrectTheDriftAndDpbaMatchesPba) {
@@ -97,10 +92,8 @@ TEST(EurocPipeline, LoopsAndPgoCorrectTheDriftAndDpbaMatchesPba) {
       << import.output;
   EXPECT_GE(std::stoi(match[1]), kMinLoops);
 
-  const fs::path pba_config = dir.File("pba.yaml");
-  ASSERT_NO_FATAL_FAILURE(
-      WriteConfig(pba_config, map, dir.File("pba"), "solver: pba\n"));
-  const CommandResult pba = RunMaster(1, pba_config);
+  const CommandResult pba =
+      RunMaster(1, map, dir.File("pba"), " --set solver=pba");
   ASSERT_EQ(pba.exit_code, 0) << pba.output;
   const double ate_init = StageAte(pba.output, "init");
   const double ate_pgo = StageAte(pba.output, "pgo");
@@ -114,13 +107,11 @@ TEST(EurocPipeline, LoopsAndPgoCorrectTheDriftAndDpbaMatchesPba) {
   EXPECT_LT(ate_pgo, kMaxPgoOverInit * ate_init);
   EXPECT_LT(ate_pba, kMaxPbaOverPgo * ate_pgo);
 
-  const fs::path dpba_config = dir.File("dpba.yaml");
-  ASSERT_NO_FATAL_FAILURE(
-      WriteConfig(dpba_config, map, dir.File("dpba"),
-                  "solver: dpba\nclustering:\n  num_clusters: 3\ndpba:\n"
-                  "  max_outer_iterations: " +
-                      std::to_string(kOuterIterations) + "\n"));
-  const CommandResult dpba = RunMaster(4, dpba_config);
+  const CommandResult dpba =
+      RunMaster(4, map, dir.File("dpba"),
+                " --set solver=dpba --set clustering.num_clusters=3"
+                " --set dpba.max_outer_iterations=" +
+                    std::to_string(kOuterIterations));
   ASSERT_EQ(dpba.exit_code, 0) << dpba.output;
   const double ate_dpba = StageAte(dpba.output, "dpba");
   ASSERT_GT(ate_dpba, 0.0) << dpba.output;
