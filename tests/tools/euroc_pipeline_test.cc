@@ -58,7 +58,8 @@ double StageAte(const std::string& output, const std::string& stage) {
 
 // dpba_master on `ranks` ranks with deploy/configs/euroc.yaml as the
 // config, `map` and `output` from --set, and the `solver_sets`
-// (" --set key=value ..."), as docs/import.md runs it.
+// (" --set key=value ..."), as docs/import.md "Solver options for real
+// images" runs it.
 CommandResult RunMaster(int ranks, const fs::path& map, const fs::path& output,
                         const std::string& solver_sets) {
   const fs::path options =
