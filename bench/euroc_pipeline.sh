@@ -45,7 +45,7 @@ for drift in "${drifts[@]}"; do
     --stereo_calibration "$euroc/cam1/sensor.yaml" \
     --poses "$euroc/groundtruth_cam0.tum" \
     --groundtruth "$euroc/groundtruth_cam0.tum" --out "$run/map" \
-    --set association.skip_images_without_pose=true \
+    --set association.skip_images_without_pose=true --set keyframes.every=1 \
     --set drift.rotation_sigma_deg="$rotation" \
     --set drift.translation_sigma="$translation" \
     --set drift.frame_rotation_sigma_deg=0.02 \
@@ -71,7 +71,7 @@ run, drift, import_s = sys.argv[1], sys.argv[2], float(sys.argv[3])
 pba = json.load(open(f"{run}/pba/result/metrics.json"))
 dpba = json.load(open(f"{run}/dpba/result/metrics.json"))
 log = open(f"{run}/import.log").read()
-loops = re.search(r"loops: \d+ candidates, (\d+) accepted", log).group(1)
+loops = re.search(r"loops: .*? (\d+) accepted", log).group(1)
 times = dict(re.findall(r"([a-z ]+) ([0-9.]+) s", log.split("import: times: ")[1].splitlines()[0]))
 times = {k.strip(): v for k, v in times.items()}
 ate = {k: v["rmse"] for k, v in pba["ate"].items()}

@@ -46,10 +46,10 @@
 #include "common/photometric/photometric_problem.h"
 #include "common/photometric/photometric_residual.h"
 #include "common/stages/pba.h"
+#include "common/synth/scene_generator.h"
 #include "common/util/cli.h"
 #include "common/util/memory.h"
 #include "common/util/timer.h"
-#include "tools/synth/scene_generator.h"
 
 namespace dpba {
 namespace {

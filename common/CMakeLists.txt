@@ -6,3 +6,6 @@ add_subdirectory(map)
 add_subdirectory(photometric)
 add_subdirectory(stages)
 add_subdirectory(partition)
+# Synthetic scenes and the seeded drift, for tests, benchmarks and
+# dpba_synth.
+add_subdirectory(synth)

@@ -49,7 +49,7 @@ dpba_add_test(map_read_test common/map_read_test.cc LINK dpba_map)
 dpba_add_test(trajectory_test common/trajectory_test.cc LINK dpba_map)
 dpba_add_test(augmentation_test common/augmentation_test.cc LINK dpba_stages)
 dpba_add_test(pgo_test common/pgo_test.cc LINK dpba_stages)
-dpba_add_test(synth_test tools/synth_test.cc tools/odometry_drift_test.cc
+dpba_add_test(synth_test common/synth_test.cc common/odometry_drift_test.cc
   LINK dpba_synth_lib)
 add_dependencies(synth_test dpba_synth)
 dpba_add_test(photometric_residual_test common/photometric_residual_test.cc LINK dpba_photometric)
@@ -92,6 +92,7 @@ dpba_add_test(pipeline_test master/pipeline_test.cc LINK dpba_master_lib dpba_sy
 dpba_add_test(clustering_test common/clustering_test.cc LINK dpba_partition)
 dpba_add_test(observation_graph_test common/observation_graph_test.cc LINK dpba_map)
 dpba_add_test(provenance_test common/provenance_test.cc LINK dpba_map)
+dpba_add_test(progress_test common/progress_test.cc LINK dpba_util)
 dpba_add_test(decomposition_test common/decomposition_test.cc LINK dpba_partition dpba_stages dpba_synth_lib)
 dpba_add_test(consensus_test common/consensus_test.cc LINK dpba_partition)
 dpba_add_test(local_update_test common/local_update_test.cc LINK dpba_partition dpba_stages dpba_synth_lib)
@@ -104,18 +105,26 @@ target_compile_definitions(config_reference_test PRIVATE
 add_test(NAME dpba_plot
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tools/dpba_plot_test.sh"
           "${PROJECT_SOURCE_DIR}/tools" "${CMAKE_CURRENT_BINARY_DIR}")
-# tools/import/: EuRoC calibration, image lists and poses, depth images,
+# import/: EuRoC calibration, image lists and poses, depth images,
 # stereo depth (on the shared EuRoC data when present), the map's options.
-dpba_add_test(import_test tools/euroc_calibration_test.cc
-  tools/image_sequence_test.cc tools/keyframe_depth_test.cc
-  tools/stereo_depth_test.cc tools/stereo_map_test.cc LINK dpba_import_lib)
-# tools/import/loop_closure.h: candidates, PnP through radtan, and the
+dpba_add_test(import_test import/euroc_calibration_test.cc
+  import/image_sequence_test.cc import/keyframe_depth_test.cc
+  import/stereo_depth_test.cc import/map_builder_test.cc
+  import/sequence_readers_test.cc LINK dpba_import_lib)
+# import/loop_closure.h: candidates, PnP through radtan, and the
 # EuRoC loops against the ground truth (when the data is present).
-dpba_add_test(loop_closure_test tools/loop_closure_test.cc LINK dpba_import_lib)
-dpba_add_test(dpba_import_test tools/dpba_import_test.cc LINK dpba_import_lib)
+dpba_add_test(loop_closure_test import/loop_closure_test.cc LINK dpba_import_lib)
+dpba_add_test(dpba_import_test import/dpba_import_test.cc LINK dpba_import_lib)
 add_dependencies(dpba_import_test dpba_import)
+# dpba_import on TUM RGB-D fr1_rpy as published (when the data is present):
+# keyframes, observations per point, loops per keyframe, one component; bad
+# --tum and --euroc inputs.
+dpba_add_test(tum_import_test import/tum_import_test.cc LINK dpba_map)
+add_dependencies(tum_import_test dpba_import)
+target_compile_definitions(tum_import_test PRIVATE
+  DPBA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # EuRoC V1_01 through dpba_import, pgo, augment, pba and dpba (3 clusters).
-dpba_add_test(euroc_pipeline_test tools/euroc_pipeline_test.cc)
+dpba_add_test(euroc_pipeline_test import/euroc_pipeline_test.cc)
 add_dependencies(euroc_pipeline_test dpba_import dpba_master)
 target_compile_definitions(euroc_pipeline_test PRIVATE
   DPBA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

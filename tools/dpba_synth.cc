@@ -1,5 +1,5 @@
 // dpba_synth: writes a synthetic map directory (docs/map_format.md) with ground
-// truth, rendered from a procedural room (tools/synth/scene_generator.h).
+// truth, rendered from a procedural room (common/synth/scene_generator.h).
 //
 //   dpba_synth --preset NAME [--seed N] --out DIR [--set key=value ...]
 //   dpba_synth --preset NAME [--seed N] [--set key=value ...] --print-options
@@ -14,12 +14,12 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/synth/scene_generator.h"
 #include "common/util/cli.h"
 #include "common/util/error.h"
 #include "common/util/file_util.h"
 #include "common/util/logging.h"
 #include "common/util/options.h"
-#include "tools/synth/scene_generator.h"
 
 int main(int argc, char** argv) {
   std::string preset;

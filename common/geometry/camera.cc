@@ -1,6 +1,7 @@
 #include "common/geometry/camera.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -27,48 +28,86 @@ void FisheyeThetaD(const std::vector<double>& k, double theta, double* theta_d,
                   t2 * (5.0 * k[1] + t2 * (7.0 * k[2] + t2 * 9.0 * k[3])));
 }
 
+// Bisects [lo, hi], given f(lo) > 0 and not f(hi) > 0, down to adjacent
+// doubles; returns the end where f is still positive.
+template <typename F>
+double BisectToLastPositive(const F& f, double lo, double hi) {
+  for (;;) {
+    const double mid = 0.5 * (lo + hi);
+    if (!(mid > lo && mid < hi)) return lo;
+    (f(mid) > 0.0 ? lo : hi) = mid;
+  }
+}
+
 // First theta in (0, kMaxFisheyeTheta) where d(theta_d)/d(theta) reaches 0,
 // or kMaxFisheyeTheta when it stays positive.
 double FisheyeMaxTheta(const std::vector<double>& k) {
-  double theta_d = 0.0;
-  double dtheta_d = 0.0;
+  const auto dtheta_d = [&k](double theta) {
+    double theta_d, derivative;
+    FisheyeThetaD(k, theta, &theta_d, &derivative);
+    return derivative;
+  };
   double lo = 0.0;
   for (int i = 1; i <= kFisheyeDomainSamples; ++i) {
     const double hi = Camera::kMaxFisheyeTheta * i / kFisheyeDomainSamples;
-    FisheyeThetaD(k, hi, &theta_d, &dtheta_d);
-    if (dtheta_d <= 0.0) {
-      double bracket_hi = hi;
-      for (int j = 0; j < 60; ++j) {
-        const double mid = 0.5 * (lo + bracket_hi);
-        FisheyeThetaD(k, mid, &theta_d, &dtheta_d);
-        (dtheta_d > 0.0 ? lo : bracket_hi) = mid;
-      }
-      return lo;
-    }
+    if (dtheta_d(hi) <= 0.0) return BisectToLastPositive(dtheta_d, lo, hi);
     lo = hi;
   }
   return Camera::kMaxFisheyeTheta;
 }
 
-// Smallest s = r^2 > 0 where d/dr [r (1 + k1 r^2 + k2 r^4)] =
-// 1 + 3 k1 s + 5 k2 s^2 reaches 0, or infinity.
-double RadTanMaxRadius2(double k1, double k2) {
+// The positive roots of a s^2 + b s + c in increasing order, infinity for
+// each one missing.
+std::array<double, 2> PositiveQuadraticRoots(double a, double b, double c) {
   const double inf = std::numeric_limits<double>::infinity();
-  const double a = 5.0 * k2;
-  const double b = 3.0 * k1;
-  if (a == 0.0) return b < 0.0 ? -1.0 / b : inf;
-  const double disc = b * b - 4.0 * a;
-  if (disc < 0.0) return inf;
-  const double q = -0.5 * (b + std::copysign(std::sqrt(disc), b));
-  double best = inf;
-  for (double s : {q / a, 1.0 / q}) {
-    if (s > 0.0) best = std::min(best, s);
+  if (a == 0.0) {
+    const double s = b != 0.0 ? -c / b : -1.0;
+    return {s > 0.0 ? s : inf, inf};
   }
-  return best;
+  const double disc = b * b - 4.0 * a * c;
+  if (disc < 0.0) return {inf, inf};
+  // Stable form: the roots are q / a and c / q.
+  const double q = -0.5 * (b + std::copysign(std::sqrt(disc), b));
+  std::array<double, 2> roots = {inf, inf};
+  for (double s : {q / a, c / q}) {
+    if (!(s > 0.0)) continue;
+    if (s < roots[0]) {
+      roots[1] = roots[0];
+      roots[0] = s;
+    } else if (s < roots[1]) {
+      roots[1] = s;
+    }
+  }
+  return roots;
 }
 
-// Distorted normalised coordinates of radtan and their 2x2 Jacobian
-// [a b; b d] with respect to (xn, yn) (it is symmetric).
+// Smallest s = r^2 > 0 where d/dr [r (1 + k1 r^2 + k2 r^4 + k3 r^6)] =
+// 1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3 reaches 0, or infinity.
+double RadTanMaxRadius2(double k1, double k2, double k3) {
+  if (k3 == 0.0) return PositiveQuadraticRoots(5.0 * k2, 3.0 * k1, 1.0)[0];
+  const auto slope = [=](double s) {
+    return 1.0 + s * (3.0 * k1 + s * (5.0 * k2 + s * 7.0 * k3));
+  };
+  // The slope is 1 at s = 0, monotone between its stationary points, and
+  // has its roots below Cauchy's bound: its first zero lies in the first of
+  // these intervals whose end is not positive.
+  const std::array<double, 2> stationary =
+      PositiveQuadraticRoots(21.0 * k3, 10.0 * k2, 3.0 * k1);
+  const double root_bound =
+      1.0 + std::max({1.0, std::abs(3.0 * k1), std::abs(5.0 * k2)}) /
+                std::abs(7.0 * k3);
+  double lo = 0.0;
+  for (double end : {stationary[0], stationary[1], root_bound}) {
+    const double hi = std::min(end, root_bound);
+    if (!(slope(hi) > 0.0)) return BisectToLastPositive(slope, lo, hi);
+    lo = hi;
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+// Distorted normalised coordinates of radtan (with k3 when k has 5
+// coefficients) and their 2x2 Jacobian [a b; b d] with respect to (xn, yn)
+// (it is symmetric).
 void RadTanDistort(const std::vector<double>& k, double xn, double yn,
                    double* xd, double* yd, double* a, double* b, double* d) {
   const double k1 = k[0];
@@ -79,9 +118,14 @@ void RadTanDistort(const std::vector<double>& k, double xn, double yn,
   const double yy = yn * yn;
   const double xy = xn * yn;
   const double r2 = xx + yy;
-  const double radial = 1.0 + r2 * (k1 + k2 * r2);
+  double radial = 1.0 + r2 * (k1 + k2 * r2);
   // d(radial)/d(xn) = c xn, likewise for yn.
-  const double c = 2.0 * (k1 + 2.0 * k2 * r2);
+  double c = 2.0 * (k1 + 2.0 * k2 * r2);
+  if (k.size() == 5) {  // + k3 r^6, in the templated Project's order
+    const double k3_r4 = k[4] * r2 * r2;
+    radial += k3_r4 * r2;
+    c += 6.0 * k3_r4;
+  }
   *xd = xn * radial + 2.0 * p1 * xy + p2 * (r2 + 2.0 * xx);
   *yd = yn * radial + p1 * (r2 + 2.0 * yy) + 2.0 * p2 * xy;
   *a = radial + c * xx + 2.0 * p1 * yn + 6.0 * p2 * xn;
@@ -110,8 +154,25 @@ bool FromString(const std::string& name, CameraModel* model) {
                       model);
 }
 
-int NumDistortionCoeffs(CameraModel model) {
-  return model == CameraModel::kPinhole ? 0 : 4;
+std::string DistortionCountMismatch(CameraModel model, size_t count) {
+  // The accepted counts are min_count..max_count.
+  size_t min_count = 4;
+  size_t max_count = 4;
+  switch (model) {
+    case CameraModel::kPinhole:
+      min_count = max_count = 0;
+      break;
+    case CameraModel::kRadTan:
+      max_count = 5;
+      break;
+    case CameraModel::kKannalaBrandt:
+      break;
+  }
+  if (count >= min_count && count <= max_count) return "";
+  return "camera model " + ToString(model) + " takes " +
+         std::to_string(min_count) +
+         (max_count > min_count ? " or " + std::to_string(max_count) : "") +
+         " distortion coefficients, got " + std::to_string(count);
 }
 
 Camera::Camera(CameraModel model, int width, int height,
@@ -136,14 +197,13 @@ Camera::Camera(CameraModel model, int width, int height,
     if (!std::isfinite(x))
       throw std::invalid_argument("distortion must be finite");
   }
-  if (static_cast<int>(distortion.size()) != NumDistortionCoeffs(model)) {
-    throw std::invalid_argument("camera model " + ToString(model) + " takes " +
-                                std::to_string(NumDistortionCoeffs(model)) +
-                                " distortion coefficients, got " +
-                                std::to_string(distortion.size()));
-  }
+  const std::string count_mismatch =
+      DistortionCountMismatch(model, distortion.size());
+  if (!count_mismatch.empty()) throw std::invalid_argument(count_mismatch);
   if (model == CameraModel::kRadTan) {
-    max_radius2_ = RadTanMaxRadius2(distortion[0], distortion[1]);
+    max_radius2_ =
+        RadTanMaxRadius2(distortion[0], distortion[1],
+                         distortion.size() == 5 ? distortion[4] : 0.0);
   } else if (model == CameraModel::kKannalaBrandt) {
     max_theta_ = FisheyeMaxTheta(distortion);
   }

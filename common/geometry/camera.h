@@ -1,10 +1,12 @@
 // Camera models with fixed intrinsics: pinhole, radtan (OpenCV/EuRoC
-// radial-tangential k1 k2 p1 p2) and kannala_brandt (4-coefficient
-// equidistant fisheye, OpenCV fisheye). Pixel origin at the centre of the
-// top-left pixel, u right, v down (docs/map_format.md).
+// radial-tangential k1 k2 p1 p2, optionally k3: OpenCV's plumb bob) and
+// kannala_brandt (4-coefficient equidistant fisheye, OpenCV fisheye). Pixel
+// origin at the centre of the top-left pixel, u right, v down
+// (docs/map_format.md).
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <limits>
 #include <string>
 #include <vector>
@@ -18,15 +20,18 @@ enum class CameraModel { kPinhole, kRadTan, kKannalaBrandt };
 // "pinhole" | "radtan" | "kannala_brandt"; FromString is false on unknown.
 std::string ToString(CameraModel model);
 bool FromString(const std::string& name, CameraModel* model);
-// Number of distortion coefficients the model takes: 0, 4 or 4.
-int NumDistortionCoeffs(CameraModel model);
+// "" when `count` distortion coefficients fit the model (pinhole 0, radtan 4
+// or 5, kannala_brandt 4), otherwise the error "camera model radtan takes 4
+// or 5 distortion coefficients, got 6".
+std::string DistortionCountMismatch(CameraModel model, size_t count);
 
 class Camera {
  public:
   Camera() = default;
-  // intrinsics = fx, fy, cx, cy; distortion has NumDistortionCoeffs(model)
-  // entries. Throws std::invalid_argument on a wrong count or a non-positive
-  // size or focal length.
+  // intrinsics = fx, fy, cx, cy; distortion = pinhole: none; radtan: k1 k2
+  // p1 p2 or k1 k2 p1 p2 k3; kannala_brandt: k1 k2 k3 k4. Throws
+  // std::invalid_argument on a wrong count (DistortionCountMismatch) or a
+  // non-positive size or focal length.
   Camera(CameraModel model, int width, int height,
          const std::array<double, 4>& intrinsics,
          const std::vector<double>& distortion);
@@ -43,10 +48,11 @@ class Camera {
   //
   // Valid domain: pinhole and radtan need z > kMinDepth; radtan also needs the
   // normalised radius (x/z, y/z) inside the region where the radial
-  // distortion r (1 + k1 r^2 + k2 r^4) is increasing, so that far-off points
-  // cannot fold back into the image. kannala_brandt accepts any direction
-  // (also z <= 0) with the angle to the optical axis theta < max_theta(): the
-  // first zero of d(theta_d)/d(theta), capped at kMaxFisheyeTheta.
+  // distortion r (1 + k1 r^2 + k2 r^4 + k3 r^6) is increasing (k3 = 0 with
+  // 4 coefficients), so that far-off points cannot fold back into the image.
+  // kannala_brandt accepts any direction (also z <= 0) with the angle to the
+  // optical axis theta < max_theta(): the first zero of d(theta_d)/d(theta),
+  // capped at kMaxFisheyeTheta.
   template <typename T>
   bool Project(const T* point_cam, T* uv) const;
 

@@ -37,7 +37,9 @@ bool Camera::Project(const T* point_cam, T* uv) const {
       const T xy = xn * yn;
       const T r2 = xx + yy;
       if (!(r2 < max_radius2_)) return false;
-      const T radial = 1.0 + r2 * (k1 + k2 * r2);
+      T radial = 1.0 + r2 * (k1 + k2 * r2);
+      // + k3 r^6 with 5 coefficients (4 skip its Jet products).
+      if (distortion_.size() == 5) radial += distortion_[4] * r2 * r2 * r2;
       const T xd = xn * radial + 2.0 * p1 * xy + p2 * (r2 + 2.0 * xx);
       const T yd = yn * radial + p1 * (r2 + 2.0 * yy) + 2.0 * p2 * xy;
       uv[0] = fx * xd + cx;

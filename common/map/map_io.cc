@@ -277,9 +277,16 @@ Camera ReadCamera(const YAML::Node& node, const std::string& file) {
       RequiredKey(node, "intrinsics", file, "camera.");
   const std::vector<double> intrinsics =
       ReadNumbers(intrinsics_node, file, "camera.intrinsics", 4);
-  const std::vector<double> distortion =
-      ReadNumbers(RequiredKey(node, "distortion", file, "camera."), file,
-                  "camera.distortion", NumDistortionCoeffs(model));
+  const YAML::Node distortion_node =
+      RequiredKey(node, "distortion", file, "camera.");
+  const std::vector<double> distortion = ReadNumbers(
+      distortion_node, file, "camera.distortion", distortion_node.size());
+  const std::string count_mismatch =
+      DistortionCountMismatch(model, distortion.size());
+  if (!count_mismatch.empty()) {
+    ThrowInputError(file, YamlLine(distortion_node), "camera.distortion",
+                    count_mismatch);
+  }
   try {
     return Camera(model, width, height,
                   {intrinsics[0], intrinsics[1], intrinsics[2], intrinsics[3]},

@@ -1,5 +1,6 @@
 #include "common/map/trajectory.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -13,22 +14,28 @@ const std::vector<std::string> kTumColumns = {"timestamp", "tx", "ty", "tz",
 
 }  // namespace
 
-SE3 ParsePose(const RowParser& row, size_t first, double max_quat_norm_error) {
-  const Vec3 translation(row.Double(first), row.Double(first + 1),
-                         row.Double(first + 2));
-  const Quat q(row.Double(first + 6), row.Double(first + 3),
-               row.Double(first + 4), row.Double(first + 5));
+Quat ParseQuaternion(const RowParser& row, const std::array<size_t, 4>& wxyz,
+                     const std::string& field, double max_quat_norm_error) {
+  const Quat q(row.Double(wxyz[0]), row.Double(wxyz[1]), row.Double(wxyz[2]),
+               row.Double(wxyz[3]));
   const double norm = q.norm();
   if (!(std::abs(norm - 1.0) <= max_quat_norm_error)) {
-    row.Fail("qx..qw", "quaternion norm " + FormatDouble(norm) +
-                           " differs from 1 by more than " +
-                           FormatDouble(max_quat_norm_error));
+    row.Fail(field, "quaternion norm " + FormatDouble(norm) +
+                        " differs from 1 by more than " +
+                        FormatDouble(max_quat_norm_error));
   }
+  const double kUnitToRounding = 8 * std::numeric_limits<double>::epsilon();
+  return std::abs(norm - 1.0) <= kUnitToRounding ? q : q.normalized();
+}
+
+SE3 ParsePose(const RowParser& row, size_t first, double max_quat_norm_error) {
   // Members are set directly: the SE3 constructor would normalise again.
   SE3 pose;
-  const double kUnitToRounding = 8 * std::numeric_limits<double>::epsilon();
-  pose.rotation = std::abs(norm - 1.0) <= kUnitToRounding ? q : q.normalized();
-  pose.translation = translation;
+  pose.translation =
+      Vec3(row.Double(first), row.Double(first + 1), row.Double(first + 2));
+  pose.rotation =
+      ParseQuaternion(row, {first + 6, first + 3, first + 4, first + 5},
+                      "qx..qw", max_quat_norm_error);
   return pose;
 }
 
@@ -60,6 +67,25 @@ void WriteTum(const std::string& path, const std::vector<TimedPose>& poses) {
             FormatPose(pose.world_from_cam, ' ') + '\n';
   }
   WriteFileAtomic(path, text);
+}
+
+std::optional<SE3> InterpolatePose(const std::vector<TimedPose>& sorted,
+                                   double t, double max_gap) {
+  const auto after = std::upper_bound(
+      sorted.begin(), sorted.end(), t,
+      [](double time, const TimedPose& pose) { return time < pose.timestamp; });
+  if (after == sorted.begin()) return std::nullopt;
+  const TimedPose& before = *(after - 1);
+  if (before.timestamp == t) return before.world_from_cam;
+  if (after == sorted.end() || after->timestamp - before.timestamp > max_gap) {
+    return std::nullopt;
+  }
+  const double alpha =
+      (t - before.timestamp) / (after->timestamp - before.timestamp);
+  const SE3& a = before.world_from_cam;
+  const SE3& b = after->world_from_cam;
+  return SE3(a.rotation.slerp(alpha, b.rotation),
+             (1.0 - alpha) * a.translation + alpha * b.translation);
 }
 
 }  // namespace dpba

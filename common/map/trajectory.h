@@ -1,7 +1,9 @@
 // TUM trajectory files: "timestamp tx ty tz qx qy qz qw", camera-to-world.
 #pragma once
 
+#include <array>
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,7 +27,19 @@ void WriteTum(const std::string& path, const std::vector<TimedPose>& poses);
 // that writing and reading a pose reproduces it exactly.
 SE3 ParsePose(const RowParser& row, size_t first, double max_quat_norm_error);
 
+// The quaternion in the columns `wxyz` (w, x, y, z) of `row`, checked and
+// normalised as ParsePose does; a norm error names `field`.
+Quat ParseQuaternion(const RowParser& row, const std::array<size_t, 4>& wxyz,
+                     const std::string& field, double max_quat_norm_error);
+
 // "tx ty tz qx qy qz qw", joined by `delimiter`, each value exact.
 std::string FormatPose(const SE3& pose, char delimiter);
+
+// The pose at time `t` of the trajectory `sorted` (by timestamp): the
+// sample at `t`, or between the two samples around it the translation
+// interpolated linearly and the rotation by slerp. None when `t` is outside
+// the samples' span or the two samples are more than `max_gap` (s) apart.
+std::optional<SE3> InterpolatePose(const std::vector<TimedPose>& sorted,
+                                   double t, double max_gap);
 
 }  // namespace dpba

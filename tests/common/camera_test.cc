@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include <ceres/jet.h>
@@ -55,10 +57,26 @@ double RelativeError(const Eigen::MatrixXd& actual,
   return (actual - expected).norm() / std::max(expected.norm(), 1e-300);
 }
 
-class CameraModels : public testing::TestWithParam<CameraModel> {};
+// TUM RGB-D fr1: radtan with k3 (OpenCV's 5-coefficient plumb bob).
+Camera TumFr1Camera() {
+  return Camera(CameraModel::kRadTan, 640, 480, {517.3, 516.5, 318.6, 255.3},
+                {0.2624, -0.9531, -0.0054, 0.0026, 1.1633});
+}
+
+// One camera per model, and radtan with k3.
+std::vector<Camera> TestCameras() {
+  std::vector<Camera> cameras;
+  for (CameraModel model : test_support::kCameraModels) {
+    cameras.push_back(MakeCamera(model));
+  }
+  cameras.push_back(TumFr1Camera());
+  return cameras;
+}
+
+class CameraModels : public testing::TestWithParam<Camera> {};
 
 TEST_P(CameraModels, UnprojectThenProjectRoundTripsOverWholeImage) {
-  const Camera camera = MakeCamera(GetParam());
+  const Camera& camera = GetParam();
   const double step = 4.0;
   int count = 0;
   for (double v = 0.0; v <= camera.height() - 1; v += step) {
@@ -84,7 +102,7 @@ TEST_P(CameraModels, UnprojectThenProjectRoundTripsOverWholeImage) {
 }
 
 TEST_P(CameraModels, ProjectThenUnprojectRecoversBearing) {
-  const Camera camera = MakeCamera(GetParam());
+  const Camera& camera = GetParam();
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> coord(-1.0, 1.0);
   int projected = 0;
@@ -102,7 +120,7 @@ TEST_P(CameraModels, ProjectThenUnprojectRecoversBearing) {
 }
 
 TEST_P(CameraModels, AnalyticJacobianMatchesCentralDifferences) {
-  const Camera camera = MakeCamera(GetParam());
+  const Camera& camera = GetParam();
   std::vector<Eigen::Vector3d> points = RandomVisiblePoints(camera, 300, 11);
   // On and very near the optical axis.
   points.emplace_back(0.0, 0.0, 2.0);
@@ -131,7 +149,7 @@ TEST_P(CameraModels, AnalyticJacobianMatchesCentralDifferences) {
 }
 
 TEST_P(CameraModels, TemplatedProjectMatchesAnalyticVersion) {
-  const Camera camera = MakeCamera(GetParam());
+  const Camera& camera = GetParam();
   for (const Eigen::Vector3d& point : RandomVisiblePoints(camera, 300, 13)) {
     Eigen::Vector2d uv, uv_with_jacobian;
     Eigen::Matrix<double, 2, 3> J;
@@ -147,7 +165,7 @@ TEST_P(CameraModels, TemplatedProjectMatchesAnalyticVersion) {
 
 TEST_P(CameraModels, JetProjectGivesAnalyticJacobian) {
   using Jet = ceres::Jet<double, 3>;
-  const Camera camera = MakeCamera(GetParam());
+  const Camera& camera = GetParam();
   std::vector<Eigen::Vector3d> points = RandomVisiblePoints(camera, 300, 17);
   points.emplace_back(0.0, 0.0, 2.0);
   points.emplace_back(1e-7, -2e-7, 1.0);
@@ -171,7 +189,7 @@ TEST_P(CameraModels, JetProjectGivesAnalyticJacobian) {
 }
 
 TEST_P(CameraModels, RejectsPointAtCameraCentre) {
-  const Camera camera = MakeCamera(GetParam());
+  const Camera& camera = GetParam();
   Eigen::Vector2d uv;
   Eigen::Matrix<double, 2, 3> J;
   EXPECT_FALSE(camera.Project(Eigen::Vector3d::Zero(), &uv));
@@ -179,16 +197,18 @@ TEST_P(CameraModels, RejectsPointAtCameraCentre) {
 }
 
 TEST_P(CameraModels, UnprojectRejectsNonFinitePixel) {
-  const Camera camera = MakeCamera(GetParam());
+  const Camera& camera = GetParam();
   Eigen::Vector3d bearing;
   EXPECT_FALSE(camera.Unproject(Eigen::Vector2d(NAN, 10.0), &bearing));
   EXPECT_FALSE(camera.Unproject(Eigen::Vector2d(10.0, INFINITY), &bearing));
 }
 
 INSTANTIATE_TEST_SUITE_P(AllModels, CameraModels,
-                         testing::ValuesIn(test_support::kCameraModels),
-                         [](const testing::TestParamInfo<CameraModel>& info) {
-                           return ToString(info.param);
+                         testing::ValuesIn(TestCameras()),
+                         [](const testing::TestParamInfo<Camera>& info) {
+                           return ToString(info.param.model()) +
+                                  (info.param.distortion().size() == 5 ? "_k3"
+                                                                       : "");
                          });
 
 // OpenCV's camera matrix of a camera.
@@ -227,6 +247,33 @@ TEST(Camera, RadTanMatchesOpenCvProjectPoints) {
   cv::projectPoints(ToCv(points), cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0),
                     CameraMatrix(camera), dist, cv_uv);
   ExpectMatchesOpenCv(camera, points, cv_uv);
+}
+
+TEST(Camera, RadTanWithK3MatchesOpenCvProjectPoints) {
+  const Camera camera = TumFr1Camera();
+  const std::vector<Eigen::Vector3d> points =
+      RandomVisiblePoints(camera, 500, 6);
+  std::vector<cv::Point2d> cv_uv;
+  cv::projectPoints(ToCv(points), cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0),
+                    CameraMatrix(camera), camera.distortion(), cv_uv);
+  ExpectMatchesOpenCv(camera, points, cv_uv);
+}
+
+TEST(Camera, RadTanWithZeroK3EqualsFourCoefficients) {
+  const Camera camera = MakeCamera(CameraModel::kRadTan);
+  std::vector<double> distortion = camera.distortion();
+  distortion.push_back(0.0);
+  const Camera with_k3(CameraModel::kRadTan, camera.width(), camera.height(),
+                       camera.intrinsics(), distortion);
+  EXPECT_EQ(with_k3.max_radius2(), camera.max_radius2());
+  for (const Eigen::Vector3d& point : RandomVisiblePoints(camera, 100, 8)) {
+    Eigen::Vector2d uv, uv_with_k3;
+    Eigen::Matrix<double, 2, 3> J, J_with_k3;
+    ASSERT_TRUE(camera.Project(point, &uv, &J));
+    ASSERT_TRUE(with_k3.Project(point, &uv_with_k3, &J_with_k3));
+    EXPECT_EQ(uv, uv_with_k3);
+    EXPECT_EQ(J, J_with_k3);
+  }
 }
 
 TEST(Camera, PinholeMatchesOpenCvProjectPoints) {
@@ -377,6 +424,77 @@ TEST(Camera, RadTanDomainEndsWhereDistortionFolds) {
       Eigen::Vector2d(320.0 + 300.0 * (rd_max - 1e-3), 240.0), &bearing));
   EXPECT_FALSE(camera.Unproject(
       Eigen::Vector2d(320.0 + 300.0 * (rd_max + 1e-3), 240.0), &bearing));
+}
+
+// r_d(r) = r (1 + k1 r^2 + k2 r^4 + k3 r^6), the radial function of radtan.
+double RadTanRadial(const std::vector<double>& k, double r) {
+  const double s = r * r;
+  return r * (1.0 + s * (k[0] + s * (k[1] + s * k[4])));
+}
+
+TEST(Camera, RadTanWithK3DomainEndsAtTheFirstFold) {
+  // dr_d/dr = 1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3 (s = r^2): (1 - 2s)(1 - 4s)
+  // (1 + s) folds at s = 0.25 and increases again beyond s = 0.5; 1 - s^3
+  // folds at s = 1.
+  for (const auto& [k, s_fold] :
+       {std::pair{std::vector<double>{-5.0 / 3.0, 0.4, 0.0, 0.0, 8.0 / 7.0},
+                  0.25},
+        std::pair{std::vector<double>{0.0, 0.0, 0.0, 0.0, -1.0 / 7.0}, 1.0}}) {
+    SCOPED_TRACE(s_fold);
+    const Camera camera(CameraModel::kRadTan, 640, 480,
+                        {300.0, 300.0, 320.0, 240.0}, k);
+    EXPECT_NEAR(camera.max_radius2(), s_fold, 1e-12);
+    const double r_fold = std::sqrt(s_fold);
+    EXPECT_LT(RadTanRadial(k, r_fold - 1e-3), RadTanRadial(k, r_fold));
+    EXPECT_GT(RadTanRadial(k, r_fold), RadTanRadial(k, r_fold + 1e-3));
+    Eigen::Vector2d uv;
+    Eigen::Matrix<double, 2, 3> J;
+    double uv_templated[2];
+    const Eigen::Vector3d inside(r_fold - 1e-3, 0.0, 1.0);
+    EXPECT_TRUE(camera.Project(inside, &uv, &J));
+    EXPECT_TRUE(camera.Project(inside.data(), uv_templated));
+    // Also beyond the second root, where r_d increases again.
+    for (double r : {r_fold + 1e-3, 1.1}) {
+      const Eigen::Vector3d outside(r, 0.0, 1.0);
+      EXPECT_FALSE(camera.Project(outside, &uv, &J)) << r;
+      EXPECT_FALSE(camera.Project(outside.data(), uv_templated)) << r;
+    }
+  }
+}
+
+TEST(Camera, TumFr1ImageLiesInsideTheRadTanDomain) {
+  // Its dr_d/dr is at least 1: 1 at s = 0, a local minimum 1.025 at s = 0.27.
+  const Camera camera = TumFr1Camera();
+  EXPECT_TRUE(std::isinf(camera.max_radius2()));
+  const double u_max = camera.width() - 1.0;
+  const double v_max = camera.height() - 1.0;
+  for (const Eigen::Vector2d& corner :
+       {Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(u_max, 0.0),
+        Eigen::Vector2d(0.0, v_max), Eigen::Vector2d(u_max, v_max)}) {
+    Eigen::Vector3d bearing;
+    ASSERT_TRUE(camera.Unproject(corner, &bearing)) << corner.transpose();
+    const double r2 = (bearing.x() * bearing.x() + bearing.y() * bearing.y()) /
+                      (bearing.z() * bearing.z());
+    EXPECT_LT(r2, camera.max_radius2());
+  }
+}
+
+TEST(Camera, RadTanTakesFourOrFiveCoefficients) {
+  for (size_t count : {3u, 6u}) {
+    EXPECT_THROW(
+        Camera(CameraModel::kRadTan, 640, 480, {517.3, 516.5, 318.6, 255.3},
+               std::vector<double>(count, 0.0)),
+        std::invalid_argument)
+        << count;
+  }
+  EXPECT_EQ(DistortionCountMismatch(CameraModel::kRadTan, 4), "");
+  EXPECT_EQ(DistortionCountMismatch(CameraModel::kRadTan, 5), "");
+  EXPECT_EQ(DistortionCountMismatch(CameraModel::kRadTan, 6),
+            "camera model radtan takes 4 or 5 distortion coefficients, got 6");
+  EXPECT_EQ(DistortionCountMismatch(CameraModel::kKannalaBrandt, 5),
+            "camera model kannala_brandt takes 4 distortion coefficients, got "
+            "5");
+  EXPECT_EQ(DistortionCountMismatch(CameraModel::kPinhole, 0), "");
 }
 
 TEST(Camera, PrincipalPointUnprojectsToOpticalAxis) {

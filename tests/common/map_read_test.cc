@@ -127,6 +127,33 @@ TEST(MapIo, ReadsTheBaseMap) {
   EXPECT_EQ(map.groundtruth.size(), 2u);
 }
 
+TEST(MapIo, ReadsRadTanWithK3) {
+  const ScopedTempDir dir(kTempPrefix);
+  WriteBaseMap(dir.path());
+  ReplaceLine(dir.path() / "map.yaml", 8,
+              "  distortion: [-0.1, 0.01, 0.001, -0.002, 0.05]");
+  const Map map = ReadMap(dir.path().string());
+  EXPECT_EQ(map.camera.distortion(),
+            (std::vector<double>{-0.1, 0.01, 0.001, -0.002, 0.05}));
+}
+
+TEST(MapIo, RejectsSixRadTanCoefficientsNamingTheAcceptedCounts) {
+  const ScopedTempDir dir(kTempPrefix);
+  WriteBaseMap(dir.path());
+  ReplaceLine(dir.path() / "map.yaml", 8,
+              "  distortion: [-0.1, 0.01, 0.001, -0.002, 0.05, 0.0]");
+  try {
+    ReadMap(dir.path().string());
+    ADD_FAILURE() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.what(),
+              FormatInputError(
+                  (dir.path() / "map.yaml").string(), 8, "camera.distortion",
+                  "camera model radtan takes 4 or 5 distortion coefficients, "
+                  "got 6"));
+  }
+}
+
 TEST(MapIo, ToleratesCarriageReturnsBlankLinesAndSpaces) {
   const ScopedTempDir dir(kTempPrefix);
   WriteBaseMap(dir.path());

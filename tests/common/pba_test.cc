@@ -12,10 +12,10 @@
 #include "common/map/evaluation.h"
 #include "common/map/map.h"
 #include "common/stages/augmentation.h"
+#include "common/synth/scene_generator.h"
 #include "tests/support/check_message.h"
 #include "tests/support/solvers.h"
 #include "tests/support/tiny_scene.h"
-#include "tools/synth/scene_generator.h"
 
 namespace dpba {
 namespace {

@@ -2,8 +2,10 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -137,6 +139,69 @@ INSTANTIATE_TEST_SUITE_P(
     [](const testing::TestParamInfo<MalformedTumCase>& info) {
       return info.param.name;
     });
+
+// Interpolation is exact to rounding.
+constexpr double kInterpolationTol = 1e-12;
+
+// A rotation of `angle` rad about z with the translation (x, 0, 0).
+SE3 TurnedAboutZ(double angle, double x) {
+  return SE3(Quat(Eigen::AngleAxisd(angle, Vec3::UnitZ())), Vec3(x, 0, 0));
+}
+
+TEST(InterpolatePose, LinearTranslationAndSlerpBetweenSamples) {
+  const std::vector<TimedPose> sorted = {{1.0, TurnedAboutZ(0.0, 0.0)},
+                                         {2.0, TurnedAboutZ(M_PI / 2, 2.0)},
+                                         {3.0, TurnedAboutZ(M_PI / 2, 4.0)}};
+  const std::optional<SE3> midpoint = InterpolatePose(sorted, 1.5, 1.0);
+  ASSERT_TRUE(midpoint);
+  EXPECT_NEAR((midpoint->translation - Vec3(1, 0, 0)).norm(), 0.0,
+              kInterpolationTol);
+  EXPECT_NEAR(midpoint->rotation.angularDistance(
+                  Quat(Eigen::AngleAxisd(M_PI / 4, Vec3::UnitZ()))),
+              0.0, kInterpolationTol);
+  // A quarter of the way the angle is a quarter too (slerp, not nlerp).
+  const std::optional<SE3> quarter = InterpolatePose(sorted, 1.25, 1.0);
+  ASSERT_TRUE(quarter);
+  EXPECT_NEAR((quarter->translation - Vec3(0.5, 0, 0)).norm(), 0.0,
+              kInterpolationTol);
+  EXPECT_NEAR(quarter->rotation.angularDistance(
+                  Quat(Eigen::AngleAxisd(M_PI / 8, Vec3::UnitZ()))),
+              0.0, kInterpolationTol);
+}
+
+TEST(InterpolatePose, ReturnsTheSampleAtItsStamp) {
+  const std::vector<TimedPose> sorted = {{1.0, TurnedAboutZ(0.1, 1.0)},
+                                         {5.0, TurnedAboutZ(0.2, 3.0)}};
+  // Also with neighbours further apart than max_gap.
+  for (const TimedPose& sample : sorted) {
+    const std::optional<SE3> pose =
+        InterpolatePose(sorted, sample.timestamp, 0.1);
+    ASSERT_TRUE(pose);
+    EXPECT_EQ(pose->translation, sample.world_from_cam.translation);
+    EXPECT_EQ(pose->rotation.coeffs(), sample.world_from_cam.rotation.coeffs());
+  }
+}
+
+TEST(InterpolatePose, TakesTheShorterArcForOppositeQuaternionSigns) {
+  const Quat q(Eigen::AngleAxisd(0.2, Vec3::UnitX()));
+  const Quat q_negated(-q.w(), -q.x(), -q.y(), -q.z());
+  const std::vector<TimedPose> sorted = {{0.0, SE3(q, Vec3::Zero())},
+                                         {1.0, SE3(q_negated, Vec3::Zero())}};
+  const std::optional<SE3> pose = InterpolatePose(sorted, 0.5, 1.0);
+  ASSERT_TRUE(pose);
+  EXPECT_NEAR(pose->rotation.angularDistance(q), 0.0, kInterpolationTol);
+}
+
+TEST(InterpolatePose, NoneOutsideTheSpanOrInAGap) {
+  const std::vector<TimedPose> sorted = {
+      {1.0, SE3()}, {1.01, SE3()}, {1.5, SE3()}, {1.51, SE3()}};
+  EXPECT_FALSE(InterpolatePose(sorted, 0.999, 0.1));
+  EXPECT_FALSE(InterpolatePose(sorted, 1.511, 0.1));
+  EXPECT_TRUE(InterpolatePose(sorted, 1.005, 0.1));
+  EXPECT_FALSE(InterpolatePose(sorted, 1.2, 0.1));  // 0.49 s between samples
+  EXPECT_TRUE(InterpolatePose(sorted, 1.2, 0.5));
+  EXPECT_FALSE(InterpolatePose({}, 1.0, 0.1));
+}
 
 }  // namespace
 }  // namespace dpba

@@ -21,9 +21,9 @@
 #include "common/map/trajectory.h"
 #include "common/stages/augmentation.h"
 #include "common/stages/pgo.h"
+#include "common/synth/scene_generator.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/tiny_scene.h"
-#include "tools/synth/scene_generator.h"
 
 namespace dpba {
 namespace {

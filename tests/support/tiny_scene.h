@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "common/geometry/image.h"
-#include "tools/synth/scene_generator.h"
+#include "common/synth/scene_generator.h"
 
 namespace dpba {
 namespace test_support {
