@@ -11,7 +11,6 @@
 #include "common/util/file_util.h"
 #include "common/util/options.h"
 #include "import/euroc_calibration.h"
-#include "import/tum_sequence.h"
 
 namespace dpba {
 namespace importer {

@@ -1,10 +1,12 @@
-// The images of a calibrated sequence, one folder per camera with files
-// named <timestamp_ns>.png or <timestamp_ns>.jpg, and their association
-// with a TUM trajectory by timestamp; the Sequence (import/sequence.h) of
-// such folders.
+// The images of a calibrated sequence and their association with poses by
+// timestamp, as every layout's reader needs them: folders of
+// <timestamp_ns>.png or .jpg files, image lists ("stamp file" rows, as TUM
+// RGB-D and EuRoC MAV publish them), and the poses to start from; the
+// Sequence (import/sequence.h) of such folders.
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -102,6 +104,49 @@ struct FolderSequence {
 // CheckDepthScale rejects depth_scale.
 Sequence ReadFolderSequence(const FolderSequence& folders,
                             const AssociationOptions& options);
+
+// The pieces the published layouts' readers share (import/tum_sequence.h,
+// import/euroc_sequence.h).
+
+// One image of an image list, and its line there.
+struct ListedImage {
+  SequenceImage image;
+  double timestamp = 0.0;  // s, the listed stamp
+  int line = 0;
+};
+
+enum class StampUnit { kSeconds, kNanoseconds };
+
+// The images listed in `list_path`, rows "stamp<delimiter>file" with the
+// file relative to `image_folder` ('#' lines and blank lines skipped),
+// sorted by stamp. Throws InputError naming the list, the line and the
+// field on a malformed row (a stamp in kNanoseconds must be an integer), a
+// file that does not exist or a stamp listed twice.
+std::vector<ListedImage> ReadImageList(const std::string& list_path,
+                                       char delimiter, StampUnit unit,
+                                       const std::string& image_folder);
+
+// An image of a sequence, its depth source's file, and its ground-truth
+// pose (camera-to-world) when the reference trajectory covers its stamp.
+struct SequenceImageWithGroundtruth {
+  SequenceImage image;
+  std::string depth;
+  std::optional<SE3> world_from_cam_groundtruth;
+};
+
+// Sets sequence->frames, groundtruth and num_images_without_pose from
+// `images` (by timestamp): each frame starts from the pose of nearest
+// timestamp in the TUM trajectory `poses_path` (AssociatePoses) or, when
+// `poses_path` is empty, from its ground truth (from `groundtruth_file`).
+// Throws InputError naming groundtruth_file when the ground truth is the
+// start and covers none of the images, and naming an image without a pose
+// to start from unless association.skip_images_without_pose;
+// std::invalid_argument when `images` is empty.
+void SetStartingPoses(const std::vector<SequenceImageWithGroundtruth>& images,
+                      const std::string& poses_path,
+                      const std::string& groundtruth_file,
+                      const AssociationOptions& association,
+                      Sequence* sequence);
 
 }  // namespace importer
 }  // namespace dpba

@@ -20,13 +20,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kImageListColumns = {"timestamp", "filename"};
-
-// Seconds whose nanoseconds fit an int64_t.
-constexpr double kMaxSeconds = 9.2e9;
-
-double Seconds(int64_t timestamp_ns) { return 1e-9 * timestamp_ns; }
-
 // For each image of `rgb`, the index of its depth image in `depth`, or -1:
 // as associate.py of the TUM RGB-D benchmark, every pair with
 // |t_rgb - (t_depth + offset)| < max_difference, the nearest first (ties by
@@ -72,112 +65,6 @@ bool TumSequenceOptions::Check(std::string* why) const {
          CheckDepthScale(depth_scale, why) &&
          CheckField(max_groundtruth_gap > 0.0, "max_groundtruth_gap", "> 0",
                     max_groundtruth_gap, why);
-}
-
-std::vector<ListedImage> ReadImageList(const std::string& list_path,
-                                       char delimiter, StampUnit unit,
-                                       const std::string& image_folder) {
-  std::vector<ListedImage> images;
-  for (const TextRow& text_row : ReadTextRows(list_path, delimiter, '#')) {
-    const RowParser row(list_path, text_row, kImageListColumns,
-                        kImageListColumns.size());
-    ListedImage listed;
-    listed.line = row.line();
-    if (unit == StampUnit::kSeconds) {
-      listed.timestamp = row.Double(0);
-      if (!(listed.timestamp >= 0.0 && listed.timestamp <= kMaxSeconds)) {
-        row.Fail(0, "expected seconds in [0, " + FormatDouble(kMaxSeconds) +
-                        "], got " + row.Text(0));
-      }
-      listed.image.timestamp_ns = std::llround(listed.timestamp * 1e9);
-    } else {
-      listed.image.timestamp_ns = row.Id(0);
-      listed.timestamp = Seconds(listed.image.timestamp_ns);
-    }
-    listed.image.path = (fs::path(image_folder) / row.Text(1)).string();
-    if (!fs::is_regular_file(listed.image.path)) {
-      row.Fail(1, "image file not found: " + listed.image.path);
-    }
-    images.push_back(std::move(listed));
-  }
-  if (images.empty()) ThrowInputError(list_path, 0, "", "lists no image");
-  std::stable_sort(images.begin(), images.end(),
-                   [](const ListedImage& a, const ListedImage& b) {
-                     return a.image.timestamp_ns < b.image.timestamp_ns;
-                   });
-  for (size_t i = 1; i < images.size(); ++i) {
-    if (images[i].image.timestamp_ns == images[i - 1].image.timestamp_ns) {
-      const auto [first, second] =
-          std::minmax(images[i - 1].line, images[i].line);
-      ThrowInputError(list_path, second, "timestamp",
-                      "the same stamp as line " + std::to_string(first));
-    }
-  }
-  return images;
-}
-
-void SetStartingPoses(const std::vector<SequenceImageWithGroundtruth>& images,
-                      const std::string& poses_path,
-                      const std::string& groundtruth_file,
-                      const AssociationOptions& association,
-                      Sequence* sequence) {
-  if (images.empty()) throw std::invalid_argument("SetStartingPoses: no image");
-  sequence->frames.clear();
-  sequence->groundtruth.clear();
-  sequence->num_images_without_pose = 0;
-  const auto add_frame = [sequence](const SequenceImageWithGroundtruth& image,
-                                    const SE3& world_from_cam) {
-    sequence->frames.push_back({image.image.timestamp_ns, image.image.path,
-                                image.depth, world_from_cam});
-    if (image.world_from_cam_groundtruth) {
-      sequence->groundtruth.push_back({Seconds(image.image.timestamp_ns),
-                                       *image.world_from_cam_groundtruth});
-    }
-  };
-  if (!poses_path.empty()) {
-    std::vector<SequenceImage> plain;
-    for (const SequenceImageWithGroundtruth& image : images) {
-      plain.push_back(image.image);
-    }
-    const Association posed =
-        AssociatePoses(plain, ReadTum(poses_path), poses_path, association);
-    if (posed.images.empty()) {
-      ThrowInputError(poses_path, 0, "",
-                      "no pose within " +
-                          FormatDouble(association.max_time_difference) +
-                          " s of any image's timestamp");
-    }
-    // The posed images are those of `images` with a pose, in order.
-    size_t k = 0;
-    for (const PosedImage& image : posed.images) {
-      while (images[k].image.timestamp_ns != image.image.timestamp_ns) ++k;
-      add_frame(images[k++], image.world_from_cam);
-    }
-    sequence->num_images_without_pose = posed.num_skipped;
-    return;
-  }
-  if (std::none_of(images.begin(), images.end(),
-                   [](const SequenceImageWithGroundtruth& image) {
-                     return image.world_from_cam_groundtruth.has_value();
-                   })) {
-    ThrowInputError(
-        groundtruth_file, 0, "",
-        "covers none of the " + std::to_string(images.size()) +
-            " images' timestamps (" +
-            FormatFixed(Seconds(images.front().image.timestamp_ns)) + " to " +
-            FormatFixed(Seconds(images.back().image.timestamp_ns)) + " s)");
-  }
-  for (const SequenceImageWithGroundtruth& image : images) {
-    if (image.world_from_cam_groundtruth) {
-      add_frame(image, *image.world_from_cam_groundtruth);
-    } else if (association.skip_images_without_pose) {
-      ++sequence->num_images_without_pose;
-    } else {
-      ThrowInputError(image.image.path, 0, "",
-                      "the ground truth in " + groundtruth_file +
-                          " does not cover the image's timestamp");
-    }
-  }
 }
 
 Sequence ReadTumSequence(const std::string& folder, const Camera& camera,

@@ -2,8 +2,6 @@
 // 2012, "File Formats"): rgb.txt and depth.txt list "timestamp filename"
 // (seconds, the file relative to the folder, '#' comments), groundtruth.txt
 // holds the motion capture at 100 Hz as a TUM trajectory (camera-to-world).
-// Also the pieces the other published layouts share with it
-// (import/euroc_sequence.h): image lists and the poses to start from.
 #pragma once
 
 #include <optional>
@@ -61,46 +59,6 @@ Sequence ReadTumSequence(const std::string& folder, const Camera& camera,
                          const std::string& poses_path,
                          const TumSequenceOptions& options,
                          const AssociationOptions& association);
-
-// One image of an image list, and its line there.
-struct ListedImage {
-  SequenceImage image;
-  double timestamp = 0.0;  // s, the listed stamp
-  int line = 0;
-};
-
-enum class StampUnit { kSeconds, kNanoseconds };
-
-// The images listed in `list_path`, rows "stamp<delimiter>file" with the
-// file relative to `image_folder` ('#' lines and blank lines skipped),
-// sorted by stamp. Throws InputError naming the list, the line and the
-// field on a malformed row (a stamp in kNanoseconds must be an integer), a
-// file that does not exist or a stamp listed twice.
-std::vector<ListedImage> ReadImageList(const std::string& list_path,
-                                       char delimiter, StampUnit unit,
-                                       const std::string& image_folder);
-
-// An image of a sequence, its depth source's file, and its ground-truth
-// pose (camera-to-world) when the reference trajectory covers its stamp.
-struct SequenceImageWithGroundtruth {
-  SequenceImage image;
-  std::string depth;
-  std::optional<SE3> world_from_cam_groundtruth;
-};
-
-// Sets sequence->frames, groundtruth and num_images_without_pose from
-// `images` (by timestamp): each frame starts from the pose of nearest
-// timestamp in the TUM trajectory `poses_path` (AssociatePoses) or, when
-// `poses_path` is empty, from its ground truth (from `groundtruth_file`).
-// Throws InputError naming groundtruth_file when the ground truth is the
-// start and covers none of the images, and naming an image without a pose
-// to start from unless association.skip_images_without_pose;
-// std::invalid_argument when `images` is empty.
-void SetStartingPoses(const std::vector<SequenceImageWithGroundtruth>& images,
-                      const std::string& poses_path,
-                      const std::string& groundtruth_file,
-                      const AssociationOptions& association,
-                      Sequence* sequence);
 
 }  // namespace importer
 }  // namespace dpba

@@ -119,9 +119,9 @@ add_dependencies(dpba_import_test dpba_import)
 # dpba_import on TUM RGB-D fr1_rpy as published (when the data is present):
 # keyframes, observations per point, loops per keyframe, one component; bad
 # --tum and --euroc inputs.
-dpba_add_test(tum_import_test import/tum_import_test.cc LINK dpba_map)
-add_dependencies(tum_import_test dpba_import)
-target_compile_definitions(tum_import_test PRIVATE
+dpba_add_test(published_layouts_test import/published_layouts_test.cc LINK dpba_import_lib)
+add_dependencies(published_layouts_test dpba_import)
+target_compile_definitions(published_layouts_test PRIVATE
   DPBA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # EuRoC V1_01 through dpba_import, pgo, augment, pba and dpba (3 clusters).
 dpba_add_test(euroc_pipeline_test import/euroc_pipeline_test.cc)

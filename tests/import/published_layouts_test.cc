@@ -1,7 +1,11 @@
 // dpba_import on sequences in their published layouts: TUM RGB-D fr1_rpy
 // (the shared data, when present) from the drifted ground truth with the
-// keyframes selected and loops on, and the bad inputs of --tum and --euroc.
+// keyframes selected and loops on; a EuRoC MAV mav0/ folder made of the
+// shared EuRoC keyframes, against the import of the same images as folders;
+// and the bad inputs of --tum and --euroc.
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -11,6 +15,8 @@
 
 #include "common/map/map_io.h"
 #include "common/map/observation_graph.h"
+#include "common/map/trajectory.h"
+#include "import/euroc_calibration.h"
 #include "tests/support/euroc_data.h"
 #include "tests/support/run_command.h"
 #include "tests/support/temp_dir.h"
@@ -159,6 +165,87 @@ TEST_F(TumBadInput, AFiveCoefficientCameraWithAWrongCount) {
                 Quoted(camera) + " --out " + Quoted(out()));
   ExpectCleanFailure(run, out(), camera.string() + ":6");
   EXPECT_NE(run.output.find("distortion"), std::string::npos) << run.output;
+}
+
+// Writes a EuRoC MAV mav0/ folder as published from the first
+// `num_images` shared keyframes: cam0/ and cam1/ with data.csv (the images
+// linked into data/) and sensor.yaml, and the body's ground truth in
+// state_groundtruth_estimate0/data.csv, world_from_body = world_from_cam0
+// inv(T_BS_cam0), at the cam0 ground truth's stamps.
+void WriteEurocMav0(const fs::path& mav0, size_t num_images) {
+  for (const char* cam : {"cam0", "cam1"}) {
+    fs::create_directories(mav0 / cam / "data");
+    fs::copy_file(kEurocDir / cam / "sensor.yaml", mav0 / cam / "sensor.yaml");
+    std::vector<fs::path> images;
+    for (const fs::directory_entry& entry :
+         fs::directory_iterator(kEurocDir / cam)) {
+      if (entry.path().extension() == ".jpg") images.push_back(entry.path());
+    }
+    std::sort(images.begin(), images.end());
+    images.resize(std::min(images.size(), num_images));
+    std::ofstream list(mav0 / cam / "data.csv");
+    list << "#timestamp [ns],filename\n";
+    for (const fs::path& image : images) {
+      fs::create_symlink(image, mav0 / cam / "data" / image.filename());
+      list << image.stem().string() << "," << image.filename().string() << "\n";
+    }
+  }
+  const SE3 body_from_cam0 =
+      *importer::ReadEurocCamera((kEurocDir / "cam0" / "sensor.yaml").string())
+           .body_from_sensor;
+  fs::create_directories(mav0 / "state_groundtruth_estimate0");
+  std::ofstream groundtruth(mav0 / "state_groundtruth_estimate0" / "data.csv");
+  groundtruth << "#timestamp,p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],"
+                 "q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z [],v_RS_R_x,v_RS_R_y,"
+                 "v_RS_R_z,b_w_RS_S_x,b_w_RS_S_y,b_w_RS_S_z,b_a_RS_S_x,"
+                 "b_a_RS_S_y,b_a_RS_S_z\n";
+  groundtruth.precision(17);
+  for (const TimedPose& pose :
+       ReadTum((kEurocDir / "groundtruth_cam0.tum").string())) {
+    const SE3 world_from_body = pose.world_from_cam * body_from_cam0.Inverse();
+    const Vec3& p = world_from_body.translation;
+    const Quat& q = world_from_body.rotation;
+    groundtruth << std::llround(pose.timestamp * 1e9) << "," << p.x() << ","
+                << p.y() << "," << p.z() << "," << q.w() << "," << q.x() << ","
+                << q.y() << "," << q.z() << ",0,0,0,0,0,0,0,0,0\n";
+  }
+}
+
+// --euroc reads the published layout: the stereo keyframes start at the
+// cam0 ground truth (converted back from the body's by T_BS, interpolated
+// over the keyframes' gaps to the image stamps, 0.1 us away), with points
+// from the stereo pair.
+TEST(EurocImport, Mav0AsPublished) {
+  DPBA_SKIP_WITHOUT_EUROC_DATA();
+  test_support::ScopedTempDir dir("euroc_layout_test");
+  constexpr size_t kImages = 20;  // the first has no ground truth
+  WriteEurocMav0(dir.path() / "mav0", kImages);
+  const CommandResult run = RunImport(
+      "--euroc " + Quoted(dir.path() / "mav0") + " --out " +
+      Quoted(dir.File("map")) +
+      " --max_points 50 --set keyframes.every=1 --set loops.enabled=false"
+      " --set association.skip_images_without_pose=true"
+      " --set euroc.max_groundtruth_gap=10");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const Map map = ReadMap(dir.File("map"));
+  ASSERT_EQ(map.frames.size(), kImages - 1);
+  EXPECT_GT(map.points.size(), 20 * map.frames.size());
+  EXPECT_FALSE(map.groundtruth.empty());
+  const std::vector<TimedPose> truth =
+      ReadTum((kEurocDir / "groundtruth_cam0.tum").string());
+  constexpr double kPoseTol = 1e-5;  // m and rad: 0.1 us of motion
+  for (const Frame& frame : map.frames) {
+    const auto nearest =
+        std::min_element(truth.begin(), truth.end(),
+                         [&](const TimedPose& x, const TimedPose& y) {
+                           return std::abs(x.timestamp - frame.timestamp) <
+                                  std::abs(y.timestamp - frame.timestamp);
+                         });
+    ASSERT_LT(std::abs(nearest->timestamp - frame.timestamp), 1e-6);
+    const SE3 difference = frame.cam_from_world * nearest->world_from_cam;
+    EXPECT_LT(difference.translation.norm(), kPoseTol) << frame.id;
+    EXPECT_LT(difference.rotation.vec().norm(), kPoseTol) << frame.id;
+  }
 }
 
 // A EuRoC mav0/ folder as published, made of the shared keyframes: cam0's
