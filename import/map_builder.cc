@@ -110,7 +110,7 @@ ImportedMap ReadKeyframes(const Sequence& sequence,
   map.groundtruth = sequence.groundtruth;
   KeyframeReference reference;  // the last keyframe's points
   ImportTimes& times = result.times;
-  ProgressLog progress("import: images",
+  ProgressLog progress("import: images (keyframes, depth, points)",
                        static_cast<int64_t>(sequence.frames.size()));
   for (size_t f = 0; f < sequence.frames.size(); ++f) {
     const SequenceFrame& frame_in = sequence.frames[f];

@@ -151,7 +151,9 @@ int64_t PrintedCount(const std::string& output, const std::string& pattern) {
 TEST(DpbaImport, HelpAndUsageErrors) {
   const CommandResult help = RunImport("--help");
   EXPECT_EQ(help.exit_code, 0) << help.output;
-  for (const char* option : {"--images",
+  for (const char* option : {"--tum",
+                             "--euroc",
+                             "--images",
                              "--stereo_images",
                              "--calibration",
                              "--stereo_calibration",
@@ -166,7 +168,12 @@ TEST(DpbaImport, HelpAndUsageErrors) {
                              "observations.max_view_angle_deg",
                              "observations.max_depth_difference",
                              "observations.max_shift_px",
+                             "observations.max_per_point",
+                             "keyframes.every",
+                             "tum.max_depth_time_difference",
                              "loops.enabled",
+                             "loops.candidates.max_per_keyframe",
+                             "loops.candidates.max_shared_observations",
                              "drift.rotation_sigma_deg",
                              "drift.translation_sigma",
                              "drift.frame_rotation_sigma_deg",
@@ -212,6 +219,22 @@ TEST(DpbaImport, HelpAndUsageErrors) {
       "--poses e --out f --set drift.translation_sigma=-0.1");
   EXPECT_EQ(bad_drift.exit_code, 2) << bad_drift.output;
   EXPECT_NE(bad_drift.output.find("translation_sigma"), std::string::npos);
+  // One layout: --tum (with its camera), --euroc or --images.
+  for (const auto& [args, named] :
+       std::vector<std::pair<std::string, std::string>>{
+           {"--out f", "--tum"},
+           {"--tum a --out f", "--calibration"},
+           {"--tum a --euroc b --calibration c --out f", "--euroc"},
+           {"--euroc b --calibration c --out f", "--calibration"},
+           {"--euroc b --stereo_images c --out f", "--images"},
+           {"--images a --calibration c --depth_images g --depth_scale 5000 "
+            "--out f",
+            "--poses"}}) {
+    const CommandResult run = RunImport(args);
+    EXPECT_EQ(run.exit_code, 2) << args << ": " << run.output;
+    EXPECT_NE(run.output.find(named), std::string::npos)
+        << args << ": " << run.output;
+  }
 }
 
 TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {

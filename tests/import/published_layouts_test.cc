@@ -5,6 +5,7 @@
 // and the bad inputs of --tum and --euroc.
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -16,6 +17,7 @@
 #include "common/map/map_io.h"
 #include "common/map/observation_graph.h"
 #include "common/map/trajectory.h"
+#include "common/util/timer.h"
 #include "import/euroc_calibration.h"
 #include "tests/support/euroc_data.h"
 #include "tests/support/run_command.h"
@@ -43,6 +45,9 @@ constexpr int kMinKeyframes = 30;
 constexpr int kMaxKeyframes = 120;
 constexpr int kMaxObservationsPerPoint = 8;  // observations.max_per_point
 constexpr int kLoopsPerKeyframe = 8;  // loops.candidates.max_per_keyframe
+// s; the import takes about 25 s on 2 cores, of which the loops 17.5 s
+// (8 per keyframe at most, 361 of 2,424 candidates).
+constexpr double kMaxImportSeconds = 240.0;
 
 CommandResult RunImport(const std::string& args) {
   return RunCommand(std::string("'") + DPBA_BINARY_DIR + "/bin/dpba_import' " +
@@ -63,10 +68,14 @@ TEST(TumImport, Fr1RpyInItsPublishedLayoutWithKeyframesAndLoops) {
   DPBA_SKIP_WITHOUT_TUM_DATA();
   test_support::ScopedTempDir dir("tum_import_test");
   const fs::path out = dir.File("map");
+  const auto start = std::chrono::steady_clock::now();
   const CommandResult run =
       RunImport("--tum " + Quoted(kTumFr1RpyDir) + " --calibration " +
                 Quoted(kTumFr1Camera) + " --out " + Quoted(out) + kDrift);
   ASSERT_EQ(run.exit_code, 0) << run.output;
+  // A guard against work that grows with the square of the keyframes, not
+  // a speed figure (bench/tum_import.sh measures it: about 25 s).
+  EXPECT_LT(SecondsSince(start), kMaxImportSeconds);
   // Every phase logs its progress to the end.
   for (const char* phase : {"import: images", "import: observations"}) {
     EXPECT_NE(run.output.find(std::string(phase) + " "), std::string::npos)
@@ -139,9 +148,14 @@ TEST_F(TumBadInput, AFolderWithoutRgbTxt) {
 }
 
 TEST_F(TumBadInput, ADepthListThatPairsNoImage) {
+  // Depth images that exist, at stamps a minute before every image.
   std::ofstream(dir_.path() / "depth.txt")
-      << "# depth maps\n1.0 depth/1.png\n2.0 depth/1.png\n";
-  ExpectCleanFailure(Import(), out(), (dir_.path() / "depth.txt").string());
+      << "# depth maps\n"
+         "1305031169.528784 depth/1305031229.528784.png\n"
+         "1305031169.596617 depth/1305031229.596617.png\n";
+  const CommandResult run = Import();
+  ExpectCleanFailure(run, out(), (dir_.path() / "depth.txt").string());
+  EXPECT_NE(run.output.find("pairs no image"), std::string::npos) << run.output;
 }
 
 TEST_F(TumBadInput, GroundTruthThatMissesTheImages) {
