@@ -63,7 +63,7 @@ for drift in "${drifts[@]}"; do
       echo "euroc_pipeline: $solver at drift $drift failed, see $run/$solver/run.log" >&2
       exit 1
     fi
-    python3 "$root/tools/dpba_plot.py" "$run/$solver/result" >/dev/null
+    /usr/bin/python3 "$root/tools/dpba_plot.py" "$run/$solver/result" >/dev/null
   done
   python3 - "$run" "$drift" "$import_s" >>"$csv" <<'PY'
 import json, re, sys
