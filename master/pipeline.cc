@@ -269,6 +269,16 @@ std::vector<double> RunPbaStage(const Context& run, Map* map,
       {"behind_camera_pixels", static_cast<double>(s.num_behind_camera)},
       {"inv_dist_raised_to_bound",
        static_cast<double>(result.num_inv_dist_raised)}};
+  // The coarser pyramid levels' solves (pba.pyramid), coarsest first.
+  for (const PbaLevelResult& level : result.coarse_levels) {
+    const PhotometricSolveSummary& ls = level.summary;
+    const std::string prefix = "level" + std::to_string(level.level) + "_";
+    stage.figures.push_back({prefix + "iterations", ls.num_iterations});
+    stage.figures.push_back({prefix + "final_cost", ls.final_photometric_cost});
+    stage.figures.push_back(
+        {prefix + "time_per_iteration_s",
+         ls.num_iterations > 0 ? ls.total_seconds / ls.num_iterations : 0.0});
+  }
   map->applied_stages.push_back("pba");
   FinishStage(run, *map, &stage);
   report->stages.push_back(std::move(stage));

@@ -365,4 +365,23 @@ bool Camera::IsInImage(const Eigen::Vector2d& uv, double margin) const {
          uv.x() <= width_ - 1 - margin && uv.y() <= height_ - 1 - margin;
 }
 
+Camera Camera::AtLevel(int level) const {
+  if (level < 0 || (width_ >> level) < 1 || (height_ >> level) < 1) {
+    throw std::invalid_argument(
+        "Camera::AtLevel: level " + std::to_string(level) + " of a " +
+        std::to_string(width_) + "x" + std::to_string(height_) + " camera");
+  }
+  const double scale = std::ldexp(1.0, -level);
+  const Eigen::Vector2d centre =
+      PixelAtLevel(Eigen::Vector2d(intrinsics_[2], intrinsics_[3]), level);
+  return Camera(
+      model_, width_ >> level, height_ >> level,
+      {intrinsics_[0] * scale, intrinsics_[1] * scale, centre.x(), centre.y()},
+      distortion_);
+}
+
+Eigen::Vector2d Camera::PixelAtLevel(const Eigen::Vector2d& uv, int level) {
+  return (uv.array() + 0.5) * std::ldexp(1.0, -level) - 0.5;
+}
+
 }  // namespace dpba

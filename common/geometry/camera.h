@@ -65,6 +65,16 @@ class Camera {
   // iteration does not converge.
   bool Unproject(const Eigen::Vector2d& uv, Eigen::Vector3d* bearing) const;
 
+  // The camera of the images at 1/2^level of the resolution
+  // (Image::HalfResolution applied `level` times): size and focal lengths
+  // halved per level, the principal point mapped as pixel centres are,
+  // c_l = (c + 0.5) / 2^level - 0.5; the distortion, in normalised
+  // coordinates or angles, is the same. Throws std::invalid_argument when
+  // level < 0 or the image would have no pixel.
+  Camera AtLevel(int level) const;
+  // A pixel of this camera in the camera AtLevel(level).
+  static Eigen::Vector2d PixelAtLevel(const Eigen::Vector2d& uv, int level);
+
   // True when margin <= u <= width-1-margin and likewise for v.
   bool IsInImage(const Eigen::Vector2d& uv, double margin) const;
   // "" when an image of width x height fits this camera, otherwise the

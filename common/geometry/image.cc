@@ -147,6 +147,22 @@ float Image::InterpolateIntensity(double u, double v) const {
                            : RawInterpolateIntensity(pixels8_.data(), u, v));
 }
 
+Image Image::HalfResolution() const {
+  cv::Mat half(height_ / 2, width_ / 2, CV_16UC1);
+  constexpr float kUnitsPerGrey = 65535.0f / 255.0f;
+  for (int y = 0; y < half.rows; ++y) {
+    for (int x = 0; x < half.cols; ++x) {
+      const float mean =
+          0.25f *
+          (Intensity(2 * x, 2 * y) + Intensity(2 * x + 1, 2 * y) +
+           Intensity(2 * x, 2 * y + 1) + Intensity(2 * x + 1, 2 * y + 1));
+      half.at<uint16_t>(y, x) =
+          static_cast<uint16_t>(std::lround(mean * kUnitsPerGrey));
+    }
+  }
+  return Image(half);
+}
+
 size_t Image::NumBytes() const {
   return pixels8_.size() * sizeof(uint8_t) +
          pixels16_.size() * sizeof(uint16_t);

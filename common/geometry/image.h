@@ -51,6 +51,12 @@ class Image {
   // InBounds(u, v, 0).
   float InterpolateIntensity(double u, double v) const;
 
+  // The image at half the resolution, for a coarse-to-fine pyramid: pixel
+  // (x, y) is the mean grey level of pixels 2x..2x+1, 2y..2y+1 (an odd last
+  // row or column is dropped), kept as 16-bit (1/257 grey level), so pixel
+  // centres map as u_half = (u + 0.5) / 2 - 0.5.
+  Image HalfResolution() const;
+
   // Bytes held by the pixel data (for memory reports).
   size_t NumBytes() const;
 

@@ -54,8 +54,15 @@ class IterationProgress {
 
 }  // namespace
 
+bool PyramidOptions::Check(std::string* why) const {
+  return CheckField(levels >= 1, "levels", ">= 1", levels, why) &&
+         CheckField(coarse_max_iterations >= 1, "coarse_max_iterations", ">= 1",
+                    coarse_max_iterations, why);
+}
+
 bool PbaOptions::Check(std::string* why) const {
-  return CheckField(max_iterations >= 1, "max_iterations", ">= 1",
+  return pyramid.Check(why) &&
+         CheckField(max_iterations >= 1, "max_iterations", ">= 1",
                     max_iterations, why) &&
          CheckField(function_tolerance >= 0.0, "function_tolerance", ">= 0",
                     function_tolerance, why) &&
@@ -72,12 +79,13 @@ bool PbaOptions::Check(std::string* why) const {
                     why);
 }
 
-PbaResult RunPba(const PbaOptions& options,
-                 const PhotometricOptions& photometric_options,
-                 const std::vector<Image>& images, Map* map,
-                 const PbaIterationCallback& on_iteration) {
-  std::string why;
-  if (!options.Check(&why)) throw std::invalid_argument("PbaOptions: " + why);
+namespace {
+
+// One level of RunPba: `map` and `images` at that level's resolution.
+PbaResult SolveLevel(const PbaOptions& options,
+                     const PhotometricOptions& photometric_options,
+                     const std::vector<Image>& images, Map* map,
+                     const PbaIterationCallback& on_iteration) {
   map->RebuildIndex();
   PhotometricProblemData data = MakeCentralProblemData(*map, images);
   std::vector<const Image*> image_pointers(images.size());
@@ -146,6 +154,60 @@ PbaResult RunPba(const PbaOptions& options,
   for (size_t q = 0; q < map->points.size(); ++q) {
     map->points[q].inv_dist_host = problem.inv_dist()[q];
   }
+  return result;
+}
+
+}  // namespace
+
+PbaResult RunPba(const PbaOptions& options,
+                 const PhotometricOptions& photometric_options,
+                 const std::vector<Image>& images, Map* map,
+                 const PbaIterationCallback& on_iteration) {
+  std::string why;
+  if (!options.Check(&why)) throw std::invalid_argument("PbaOptions: " + why);
+  std::vector<PbaLevelResult> coarse_levels;
+  if (options.pyramid.levels > 1) {
+    if (images.size() != map->frames.size()) {
+      throw std::invalid_argument(
+          "RunPba: " + std::to_string(images.size()) + " images for " +
+          std::to_string(map->frames.size()) + " frames");
+    }
+    // pyramid[l - 1]: the images at level l.
+    std::vector<std::vector<Image>> pyramid(options.pyramid.levels - 1);
+    for (int l = 1; l < options.pyramid.levels; ++l) {
+      const std::vector<Image>& finer = l == 1 ? images : pyramid[l - 2];
+      for (const Image& image : finer) {
+        pyramid[l - 1].push_back(image.HalfResolution());
+      }
+    }
+    PbaOptions level_options = options;
+    level_options.max_iterations = options.pyramid.coarse_max_iterations;
+    for (int l = options.pyramid.levels - 1; l >= 1; --l) {
+      Map level_map = *map;
+      level_map.camera = map->camera.AtLevel(l);
+      for (Point& point : level_map.points) {
+        point.uv_host = Camera::PixelAtLevel(point.uv_host, l);
+      }
+      spdlog::info("pba: pyramid level {} of {}: {}x{} images", l,
+                   options.pyramid.levels - 1, level_map.camera.width(),
+                   level_map.camera.height());
+      PbaLevelResult level{l, SolveLevel(level_options, photometric_options,
+                                         pyramid[l - 1], &level_map, {})
+                                  .summary};
+      if (level.summary.IsSolutionUsable()) {
+        map->frames = level_map.frames;  // only the state differs
+        for (size_t q = 0; q < map->points.size(); ++q) {
+          map->points[q].inv_dist_host = level_map.points[q].inv_dist_host;
+        }
+      }
+      coarse_levels.push_back(std::move(level));
+    }
+    spdlog::info("pba: pyramid level 0: {}x{} images", map->camera.width(),
+                 map->camera.height());
+  }
+  PbaResult result =
+      SolveLevel(options, photometric_options, images, map, on_iteration);
+  result.coarse_levels = std::move(coarse_levels);
   return result;
 }
 

@@ -21,6 +21,30 @@ namespace dpba {
 // stop when |Δcost| / cost < function_tolerance, when the max-norm of the
 // projected gradient < gradient_tolerance, or when the step is smaller than
 // parameter_tolerance × (|x| + parameter_tolerance).
+// Coarse to fine (`pba.pyramid`): the solve runs on an image pyramid,
+// coarsest level first, each level l with the images at 1/2^l of the
+// resolution (Image::HalfResolution), the camera at that level
+// (Camera::AtLevel), the host pixels mapped alike and DSO's pattern in the
+// level's pixels, the state (poses, a, b, d_q: all independent of the
+// resolution) carried to the next level. A coarse level sees a start some
+// pixels off as a fraction of them, widening the basin of eq. (1).
+struct PyramidOptions {
+  int levels = 1;  // >= 1; 1: full resolution only
+  // LM iterations on each coarser level, >= 1 (the full level takes
+  // pba.max_iterations); each level stops on pba's tolerances too.
+  int coarse_max_iterations = 40;
+
+  template <class Visitor>
+  void VisitFields(Visitor& v) {
+    v("levels", &levels,
+      "image pyramid levels, the coarsest solved first, >= 1; 1: full "
+      "resolution only");
+    v("coarse_max_iterations", &coarse_max_iterations,
+      "LM iterations on each level coarser than the full one, >= 1");
+  }
+  bool Check(std::string* why) const;
+};
+
 struct PbaOptions {
   int max_iterations = 100;           // LM iterations, >= 1
   double function_tolerance = 1e-6;   // relative cost change, >= 0
@@ -32,6 +56,7 @@ struct PbaOptions {
   SparseLibrary sparse_library = SparseLibrary::kEigen;
   double initial_trust_region_radius = 1e4;  // 1/λ, > 0 (Ceres' default)
   double min_inv_dist = 1e-6;                // 1/m, lower bound of d_q, > 0
+  PyramidOptions pyramid;
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
@@ -55,12 +80,20 @@ struct PbaOptions {
       "initial LM trust-region radius 1/lambda, > 0");
     v("min_inv_dist", &min_inv_dist,
       "1/m, lower bound of the inverse distances, > 0");
+    v("pyramid", &pyramid, "coarse-to-fine image pyramid");
   }
   bool Check(std::string* why) const;
 };
 
+// One coarse level's solve.
+struct PbaLevelResult {
+  int level = 0;  // images at 1/2^level of the resolution
+  PhotometricSolveSummary summary;
+};
+
 struct PbaResult {
-  PhotometricSolveSummary summary;  // costs in eq. (1) units
+  PhotometricSolveSummary summary;            // the full level's, eq. (1) units
+  std::vector<PbaLevelResult> coarse_levels;  // coarsest first
   int64_t num_frames = 0;
   int64_t num_points = 0;
   int64_t num_observations = 0;
@@ -79,8 +112,11 @@ using PbaIterationCallback = PhotometricIterationCallback;
 // Builds the central problem of `map` (images[k] belongs to map->frames[k]),
 // solves it, and, when the solution is usable (summary.IsSolutionUsable()),
 // writes the refined poses, a, b and inverse distances back into `map`;
-// otherwise `map` is unchanged. Logs one INFO line per LM iteration with its
-// progress. on_iteration may be empty. Throws std::invalid_argument on
+// otherwise `map` is unchanged. With pyramid levels > 1 the coarser levels
+// are solved first, each one's usable state carried on (a level without a
+// usable solution leaves the state as it was). Logs one INFO line per LM
+// iteration with its progress. on_iteration (may be empty) is called on the
+// full level's iterations. Throws std::invalid_argument on
 // failed options, an image count mismatch, an observation that names an
 // unknown point or frame, or an inverse distance that is not positive.
 PbaResult RunPba(const PbaOptions& options,

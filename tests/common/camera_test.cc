@@ -203,6 +203,27 @@ TEST_P(CameraModels, UnprojectRejectsNonFinitePixel) {
   EXPECT_FALSE(camera.Unproject(Eigen::Vector2d(10.0, INFINITY), &bearing));
 }
 
+// A point projects at level l where its full-resolution pixel maps to
+// (PixelAtLevel): the pyramid's cameras see the same rays.
+TEST_P(CameraModels, CameraAtLevelProjectsToThePixelAtLevel) {
+  const Camera& camera = GetParam();
+  for (int level = 1; level <= 3; ++level) {
+    const Camera coarse = camera.AtLevel(level);
+    EXPECT_EQ(coarse.width(), camera.width() >> level);
+    EXPECT_EQ(coarse.height(), camera.height() >> level);
+    for (const Eigen::Vector3d point :
+         {Eigen::Vector3d(0.1, -0.2, 1.5), Eigen::Vector3d(-0.4, 0.3, 2.0)}) {
+      Eigen::Vector2d uv, uv_coarse;
+      ASSERT_TRUE(camera.Project(point, &uv));
+      ASSERT_TRUE(coarse.Project(point, &uv_coarse));
+      EXPECT_LT((uv_coarse - Camera::PixelAtLevel(uv, level)).norm(), 1e-9)
+          << level;
+    }
+  }
+  EXPECT_THROW(camera.AtLevel(-1), std::invalid_argument);
+  EXPECT_THROW(camera.AtLevel(20), std::invalid_argument);
+}
+
 INSTANTIATE_TEST_SUITE_P(AllModels, CameraModels,
                          testing::ValuesIn(TestCameras()),
                          [](const testing::TestParamInfo<Camera>& info) {

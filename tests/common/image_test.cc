@@ -55,6 +55,30 @@ TEST(Image, DefaultAndEmptyMatAreEmpty) {
   EXPECT_EQ(image.NumBytes(), 0u);
 }
 
+// Each pixel of the half-resolution image is the mean of its 2x2 block, to
+// the 16-bit step; an odd last row and column are dropped.
+TEST(Image, HalfResolutionAveragesBlocks) {
+  cv::Mat mat(5, 7, CV_8UC1);
+  for (int y = 0; y < mat.rows; ++y) {
+    for (int x = 0; x < mat.cols; ++x) {
+      mat.at<uint8_t>(y, x) = static_cast<uint8_t>(13 * x + 31 * y);
+    }
+  }
+  const Image image(mat);
+  const Image half = image.HalfResolution();
+  ASSERT_EQ(half.width(), 3);
+  ASSERT_EQ(half.height(), 2);
+  for (int y = 0; y < half.height(); ++y) {
+    for (int x = 0; x < half.width(); ++x) {
+      const float mean = 0.25f * (image.Intensity(2 * x, 2 * y) +
+                                  image.Intensity(2 * x + 1, 2 * y) +
+                                  image.Intensity(2 * x, 2 * y + 1) +
+                                  image.Intensity(2 * x + 1, 2 * y + 1));
+      EXPECT_NEAR(half.Intensity(x, y), mean, 0.5f * 255.0f / 65535.0f);
+    }
+  }
+}
+
 TEST(Image, IntensityEqualsPixels) {
   const cv::Mat mat = RandomImage8U(23, 17, 1);
   const Image image(mat);

@@ -39,6 +39,10 @@ constexpr double kOdometryTranslationRpeRatio = 1.0;
 constexpr double kOdometryCostRatio = 0.5;
 // Final costs after the same iterations with exact and CG Schur steps.
 constexpr double kSolverPathRelTol = 0.02;
+// m: the ATE the pyramid reaches from a start several pixels off, about
+// what pba reaches from a sub-pixel start on this scene (5 mm; the cost's
+// minimum lies some mm from the ground truth at 160x120).
+constexpr double kPyramidAte = 0.01;
 
 // Ground truth with independent per-frame noise of `rotation_rad`,
 // `translation` (m, per axis) and relative depth noise `inv_dist_rel`.
@@ -268,6 +272,38 @@ TEST(Pba, SparseLibrariesTakeTheSameSteps) {
   }
 }
 
+// A start several pixels off (3.4 deg, 8 cm per axis, 15 % depth; f = 100 px
+// in the 160x120 images, so 6 px of rotation per axis): the full level
+// alone does not come back (measured: 232 mm ATE at the start, 251 mm after
+// 60 iterations), coarse to fine over 3 levels does (5.0 mm, as from a
+// sub-pixel start: 4.7 mm after 60 iterations from 1.1 deg and 3 cm).
+TEST(Pba, PyramidWidensTheBasin) {
+  TinyScene scene = MakeTinyScene(16);
+  SetPerturbedGroundTruth(scene.synthetic, 6e-2, 8e-2, 0.15, 2,
+                          &scene.synthetic.map);
+  ASSERT_GT(AugmentMap(AugmentationOptions(), &scene.synthetic.map).num_added,
+            0);
+  double scale = 1.0;
+  const double ate_start = Ate(scene.synthetic.map, &scale);
+  Map single = scene.synthetic.map;
+  PbaOptions options;
+  options.max_iterations = 60;
+  ASSERT_TRUE(RunPba(options, PhotometricOptions(), scene.images, &single)
+                  .summary.IsSolutionUsable());
+  Map pyramid = scene.synthetic.map;
+  options.max_iterations = 20;
+  options.pyramid.levels = 3;
+  options.pyramid.coarse_max_iterations = 20;
+  const PbaResult result =
+      RunPba(options, PhotometricOptions(), scene.images, &pyramid);
+  ASSERT_TRUE(result.summary.IsSolutionUsable());
+  ASSERT_EQ(result.coarse_levels.size(), 2u);
+  EXPECT_EQ(result.coarse_levels[0].level, 2);
+  EXPECT_EQ(result.coarse_levels[1].level, 1);
+  EXPECT_GT(Ate(single, &scale), 0.5 * ate_start);
+  EXPECT_LT(Ate(pyramid, &scale), kPyramidAte);
+}
+
 TEST(PbaOptions, CheckRejectsOutOfRangeValues) {
   std::string why;
   EXPECT_TRUE(PbaOptions().Check(&why));
@@ -281,6 +317,12 @@ TEST(PbaOptions, CheckRejectsOutOfRangeValues) {
   options = PbaOptions();
   options.initial_trust_region_radius = -1.0;
   EXPECT_TRUE(CheckRejects(options, "initial_trust_region_radius"));
+  options = PbaOptions();
+  options.pyramid.levels = 0;
+  EXPECT_TRUE(CheckRejects(options, "levels"));
+  options = PbaOptions();
+  options.pyramid.coarse_max_iterations = 0;
+  EXPECT_TRUE(CheckRejects(options, "coarse_max_iterations"));
   LinearSolver solver = LinearSolver::kSparseSchur;
   EXPECT_TRUE(FromString("iterative_schur", &solver));
   EXPECT_EQ(ToString(solver), "iterative_schur");
