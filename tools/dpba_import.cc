@@ -268,8 +268,11 @@ int main(int argc, char** argv) {
       sequence =
           dpba::importer::ReadFolderSequence(folders, options.association);
     }
-    spdlog::info("import: {} images ({} without a pose skipped)",
-                 sequence.frames.size(), sequence.num_images_without_pose);
+    spdlog::info(
+        "import: {} images ({} without a pose skipped, {} without a depth "
+        "image dropped)",
+        sequence.frames.size(), sequence.num_images_without_pose,
+        sequence.num_images_without_depth);
     dpba::importer::ImportedMap imported =
         dpba::importer::ReadKeyframes(sequence, options.map);
     if (options.drift.Enabled()) {

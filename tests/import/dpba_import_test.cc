@@ -254,7 +254,7 @@ TEST(DpbaImport, WritesAMapOfTheEurocSequenceThatReadsBack) {
                 Quoted(out) + " --max_points " + std::to_string(kMaxPoints) +
                 " --set association.skip_images_without_pose=true");
   ASSERT_EQ(run.exit_code, 0) << run.output;
-  EXPECT_NE(run.output.find("(1 without a pose skipped)"), std::string::npos)
+  EXPECT_NE(run.output.find("(1 without a pose skipped,"), std::string::npos)
       << run.output;
   EXPECT_NE(run.output.find("connected components"), std::string::npos);
   EXPECT_NE(run.output.find("import: loops: "), std::string::npos)
