@@ -33,8 +33,8 @@ using test_support::kTumFr1RpyDir;
 
 const fs::path kTumFr1Camera =
     fs::path(DPBA_SOURCE_DIR) / "deploy" / "cameras" / "tum_fr1.yaml";
-// The drift of the fr1_rpy measurements: 0.05 deg and 2 mm per
-// keyframe step.
+// The drift of bench/tum_import.sh (docs/import.md, fr1_rpy): 0.05 deg and
+// 10 % of the step per keyframe step, 0.02 deg and 1 mm per frame.
 constexpr char kDrift[] =
     " --set drift.rotation_sigma_deg=0.05 --set drift.translation_sigma=0.1"
     " --set drift.frame_rotation_sigma_deg=0.02"
