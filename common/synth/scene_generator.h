@@ -255,17 +255,20 @@ struct ObservationOptions {
 };
 
 // Noise of the odometry-like initial map. The poses follow the random walk
-// of odometry_drift.h (without per-frame noise): per keyframe step k,
-// rotation noise ExpSO3(N(0, rotation_sigma^2 I)), translation noise
+// of odometry_drift.h: per keyframe step k, rotation noise
+// ExpSO3(N(0, rotation_sigma^2 I)), translation noise
 // N(0, (translation_sigma |t_k|)^2 I), scale log sigma_k = log sigma_{k-1} +
-// N(0, scale_sigma^2).
+// N(0, scale_sigma^2); then, off by default, per-frame noise that does not
+// accumulate, for starts several pixels off between neighbouring frames.
 struct DriftOptions {
-  double rotation_sigma_deg = 0.02;  // deg per step, per axis, >= 0
-  double translation_sigma = 0.005;  // fraction of the step length, >= 0
-  double scale_sigma = 0.002;        // log scale per step, >= 0
-  double inv_dist_sigma = 0.02;      // relative noise of inv_dist, >= 0
-  double a_sigma = 0.005;            // noise of frames.csv a, >= 0
-  double b_sigma = 0.3;              // grey levels, noise of frames.csv b
+  double rotation_sigma_deg = 0.02;       // deg per step, per axis, >= 0
+  double translation_sigma = 0.005;       // fraction of the step length, >= 0
+  double scale_sigma = 0.002;             // log scale per step, >= 0
+  double frame_rotation_sigma_deg = 0.0;  // deg per frame, per axis, [0, 10]
+  double frame_translation_sigma = 0.0;   // m per frame, per axis, >= 0
+  double inv_dist_sigma = 0.02;           // relative noise of inv_dist, >= 0
+  double a_sigma = 0.005;                 // noise of frames.csv a, >= 0
+  double b_sigma = 0.3;                   // grey levels, noise of frames.csv b
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
@@ -275,6 +278,11 @@ struct DriftOptions {
       "translation noise per step, as a fraction of the step length, >= 0");
     v("scale_sigma", &scale_sigma,
       "log-scale random walk per keyframe step, >= 0");
+    v("frame_rotation_sigma_deg", &frame_rotation_sigma_deg,
+      "deg per axis, rotation noise of each frame (not accumulated), "
+      "[0, 10]");
+    v("frame_translation_sigma", &frame_translation_sigma,
+      "m per axis, noise of each camera centre (not accumulated), >= 0");
     v("inv_dist_sigma", &inv_dist_sigma,
       "relative (log) noise of the points' inverse distances, >= 0");
     v("a_sigma", &a_sigma, "noise of the affine brightness a, >= 0");

@@ -124,6 +124,8 @@ OdometryDriftOptions DriftOptions::Odometry() const {
   odometry.rotation_sigma_deg = rotation_sigma_deg;
   odometry.translation_sigma = translation_sigma;
   odometry.scale_sigma = scale_sigma;
+  odometry.frame_rotation_sigma_deg = frame_rotation_sigma_deg;
+  odometry.frame_translation_sigma = frame_translation_sigma;
   return odometry;
 }
 
