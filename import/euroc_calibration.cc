@@ -83,16 +83,8 @@ EurocCamera ReadEurocCamera(const std::string& path) {
       ReadNumbers(intrinsics_node, path, "intrinsics", 4);
   RequireName(root, "camera_model", kPinhole, path);
   RequireName(root, "distortion_model", kRadTan, path);
-  const YAML::Node distortion_node =
-      RequiredKey(root, "distortion_coefficients", path, "");
-  const std::vector<double> distortion = ReadNumbers(
-      distortion_node, path, "distortion_coefficients", distortion_node.size());
-  const std::string count_mismatch =
-      DistortionCountMismatch(CameraModel::kRadTan, distortion.size());
-  if (!count_mismatch.empty()) {
-    ThrowInputError(path, YamlLine(distortion_node), "distortion_coefficients",
-                    count_mismatch);
-  }
+  const std::vector<double> distortion = ReadDistortion(
+      root, path, "", "distortion_coefficients", CameraModel::kRadTan);
   EurocCamera result;
   try {
     result.camera =

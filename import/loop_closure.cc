@@ -25,20 +25,6 @@ SE3 FromRodrigues(const cv::Mat& rvec, const cv::Mat& tvec) {
              Vec3(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
 }
 
-// The observations between frames i and j of the graph, both ways.
-int64_t SharedObservations(const ObservationGraph& graph, size_t i, size_t j) {
-  const std::vector<ObservationGraphEdge>& edges =
-      graph.edges(static_cast<int64_t>(i));
-  const auto edge =
-      std::lower_bound(edges.begin(), edges.end(), static_cast<int64_t>(j),
-                       [](const ObservationGraphEdge& e, int64_t frame) {
-                         return e.neighbor < frame;
-                       });
-  return edge != edges.end() && edge->neighbor == static_cast<int64_t>(j)
-             ? edge->num_residuals
-             : 0;
-}
-
 }  // namespace
 
 bool LoopCandidateOptions::Check(std::string* why) const {
@@ -128,7 +114,8 @@ std::vector<std::pair<size_t, size_t>> FindLoopCandidates(
       }
       ++counts.num_candidates;
       if (options.max_shared_observations >= 0 &&
-          SharedObservations(observations, i, j) >
+          observations.SharedResiduals(static_cast<int64_t>(i),
+                                       static_cast<int64_t>(j)) >
               options.max_shared_observations) {
         ++counts.num_covisible;
       } else {

@@ -14,7 +14,6 @@
 #include <Eigen/Dense>
 
 #include "common/geometry/image.h"
-#include "common/map/trajectory.h"
 #include "common/util/options.h"
 #include "common/util/progress.h"
 #include "common/util/timer.h"
@@ -122,14 +121,13 @@ ImportedMap ReadKeyframes(const Sequence& sequence,
     start = std::chrono::steady_clock::now();
     const SE3 cam_from_world = frame_in.world_from_cam.Inverse();
     Image frame_image(image);
-    bool is_keyframe = f == 0;
-    if (!is_keyframe && options.keyframes.every > 0) {
-      is_keyframe = f % static_cast<size_t>(options.keyframes.every) == 0;
-    } else if (!is_keyframe) {
-      is_keyframe = PassesKeyframeThreshold(
-          MeasureMotion(reference, cam_from_world, frame_image, map.camera),
-          options.keyframes, map.camera);
-    }
+    const bool is_keyframe =
+        f == 0 ||
+        (options.keyframes.every > 0
+             ? f % static_cast<size_t>(options.keyframes.every) == 0
+             : PassesKeyframeThreshold(MeasureMotion(reference, cam_from_world,
+                                                     frame_image, map.camera),
+                                       options.keyframes, map.camera));
     times.keyframes += SecondsSince(start);
     if (!is_keyframe) continue;
 
@@ -210,13 +208,10 @@ void ConnectKeyframes(const MapBuilderOptions& options, ImportedMap* imported) {
   for (const Frame& frame : map.frames) {
     centres.push_back(frame.cam_from_world.Inverse().translation);
   }
-  std::vector<Vec3> points_world;
-  for (const Point& point : map.points) {
-    Vec3 bearing;
-    map.camera.Unproject(point.uv_host, &bearing);  // succeeded for the depth
-    points_world.push_back(
-        map.frames[static_cast<size_t>(point.host)].cam_from_world.Inverse() *
-        (bearing / point.inv_dist_host));
+  map.RebuildIndex();
+  std::vector<Vec3> points_world(map.points.size());
+  for (size_t q = 0; q < map.points.size(); ++q) {
+    PointInWorld(map, map.points[q], &points_world[q]);  // had a depth
   }
 
   const auto observations_start = std::chrono::steady_clock::now();
@@ -352,7 +347,6 @@ void ConnectKeyframes(const MapBuilderOptions& options, ImportedMap* imported) {
                                    grey, options.loops, &map);
     imported->times.loops = SecondsSince(start);
   }
-  map.RebuildIndex();
 }
 
 }  // namespace importer

@@ -149,7 +149,7 @@ ImportedMap ReadKeyframes(const Sequence& sequence,
 
 // The second half, at the keyframes' poses in imported->map: the points'
 // observations, the keyframes' brightness offsets and, when enabled, the
-// loop closures (replacing any the map had).
+// loop closures (replacing any the map had); indexes the map.
 void ConnectKeyframes(const MapBuilderOptions& options, ImportedMap* imported);
 
 }  // namespace importer

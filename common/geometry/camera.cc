@@ -366,7 +366,8 @@ bool Camera::IsInImage(const Eigen::Vector2d& uv, double margin) const {
 }
 
 Camera Camera::AtLevel(int level) const {
-  if (level < 0 || (width_ >> level) < 1 || (height_ >> level) < 1) {
+  if (level < 0 || level >= 31 || (width_ >> level) < 1 ||
+      (height_ >> level) < 1) {
     throw std::invalid_argument(
         "Camera::AtLevel: level " + std::to_string(level) + " of a " +
         std::to_string(width_) + "x" + std::to_string(height_) + " camera");

@@ -277,16 +277,8 @@ Camera ReadCamera(const YAML::Node& node, const std::string& file) {
       RequiredKey(node, "intrinsics", file, "camera.");
   const std::vector<double> intrinsics =
       ReadNumbers(intrinsics_node, file, "camera.intrinsics", 4);
-  const YAML::Node distortion_node =
-      RequiredKey(node, "distortion", file, "camera.");
-  const std::vector<double> distortion = ReadNumbers(
-      distortion_node, file, "camera.distortion", distortion_node.size());
-  const std::string count_mismatch =
-      DistortionCountMismatch(model, distortion.size());
-  if (!count_mismatch.empty()) {
-    ThrowInputError(file, YamlLine(distortion_node), "camera.distortion",
-                    count_mismatch);
-  }
+  const std::vector<double> distortion =
+      ReadDistortion(node, file, "camera.", "distortion", model);
   try {
     return Camera(model, width, height,
                   {intrinsics[0], intrinsics[1], intrinsics[2], intrinsics[3]},
@@ -608,6 +600,21 @@ void WriteImages(const Map& map, const fs::path& directory,
 }
 
 }  // namespace
+
+std::vector<double> ReadDistortion(const YAML::Node& parent,
+                                   const std::string& file,
+                                   const std::string& prefix,
+                                   const std::string& key, CameraModel model) {
+  const YAML::Node node = RequiredKey(parent, key, file, prefix);
+  std::vector<double> distortion =
+      ReadNumbers(node, file, prefix + key, node.size());
+  const std::string count_mismatch =
+      DistortionCountMismatch(model, distortion.size());
+  if (!count_mismatch.empty()) {
+    ThrowInputError(file, YamlLine(node), prefix + key, count_mismatch);
+  }
+  return distortion;
+}
 
 Camera ReadCameraBlock(const std::string& yaml_file) {
   const YAML::Node root = LoadYamlFile(yaml_file);

@@ -10,6 +10,9 @@
 namespace cv {
 class Mat;
 }
+namespace YAML {
+class Node;
+}
 
 namespace dpba {
 
@@ -32,6 +35,16 @@ Map ReadMap(const std::string& directory, const MapReadOptions& options = {});
 // a file holding only that block. Throws InputError naming the file, line
 // and field.
 Camera ReadCameraBlock(const std::string& yaml_file);
+
+// The distortion coefficients under `parent[key]` of a YAML `file`: a
+// list of finite numbers of a count that `model` takes
+// (DistortionCountMismatch). Throws InputError naming the file, the line
+// and the field prefix + key otherwise. Used by map.yaml's camera block and
+// EuRoC's sensor.yaml.
+std::vector<double> ReadDistortion(const YAML::Node& parent,
+                                   const std::string& file,
+                                   const std::string& prefix,
+                                   const std::string& key, CameraModel model);
 
 // The images of map.frames, in map order, from map.directory (logged with
 // the time it took). Throws InputError naming an image that cannot be read.

@@ -71,13 +71,14 @@ bool ObservationGraph::HasObservation(int64_t point, int64_t target) const {
          targets_end(point);
 }
 
-bool ObservationGraph::Adjacent(int64_t i, int64_t j) const {
+int64_t ObservationGraph::SharedResiduals(int64_t i, int64_t j) const {
   const std::vector<ObservationGraphEdge>& list = edges_[i];
-  return std::binary_search(
-      list.begin(), list.end(), ObservationGraphEdge{j, 0},
-      [](const ObservationGraphEdge& x, const ObservationGraphEdge& y) {
-        return x.neighbor < y.neighbor;
-      });
+  const auto edge =
+      std::lower_bound(list.begin(), list.end(), j,
+                       [](const ObservationGraphEdge& e, int64_t frame) {
+                         return e.neighbor < frame;
+                       });
+  return edge != list.end() && edge->neighbor == j ? edge->num_residuals : 0;
 }
 
 std::vector<int64_t> ObservationGraph::ComponentLabels(

@@ -55,7 +55,11 @@ class ObservationGraph {
     return edges_[frame];
   }
   int64_t num_edges() const { return num_edges_; }
-  bool Adjacent(int64_t i, int64_t j) const;
+  // The observations between frames i and j, both ways (0: no edge).
+  int64_t SharedResiduals(int64_t i, int64_t j) const;
+  bool Adjacent(int64_t i, int64_t j) const {
+    return SharedResiduals(i, j) > 0;
+  }
 
   // Connected-component label of every frame, labels 0, 1, ... in order of
   // their smallest frame; `num_components` receives their number.

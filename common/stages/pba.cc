@@ -167,11 +167,6 @@ PbaResult RunPba(const PbaOptions& options,
   if (!options.Check(&why)) throw std::invalid_argument("PbaOptions: " + why);
   std::vector<PbaLevelResult> coarse_levels;
   if (options.pyramid.levels > 1) {
-    if (images.size() != map->frames.size()) {
-      throw std::invalid_argument(
-          "RunPba: " + std::to_string(images.size()) + " images for " +
-          std::to_string(map->frames.size()) + " frames");
-    }
     // pyramid[l - 1]: the images at level l.
     std::vector<std::vector<Image>> pyramid(options.pyramid.levels - 1);
     for (int l = 1; l < options.pyramid.levels; ++l) {
@@ -194,11 +189,11 @@ PbaResult RunPba(const PbaOptions& options,
       PbaLevelResult level{l, SolveLevel(level_options, photometric_options,
                                          pyramid[l - 1], &level_map, {})
                                   .summary};
-      if (level.summary.IsSolutionUsable()) {
-        map->frames = level_map.frames;  // only the state differs
-        for (size_t q = 0; q < map->points.size(); ++q) {
-          map->points[q].inv_dist_host = level_map.points[q].inv_dist_host;
-        }
+      // SolveLevel left level_map's state as it was when the level found
+      // no usable solution; only the state differs from *map.
+      map->frames = level_map.frames;
+      for (size_t q = 0; q < map->points.size(); ++q) {
+        map->points[q].inv_dist_host = level_map.points[q].inv_dist_host;
       }
       coarse_levels.push_back(std::move(level));
     }

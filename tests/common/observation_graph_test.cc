@@ -66,6 +66,12 @@ TEST(ObservationGraph, EdgesCountResidualsBothWaysAndAreSorted) {
   EXPECT_TRUE(graph.Adjacent(2, 0));
   EXPECT_FALSE(graph.Adjacent(2, 4));
   for (int64_t i = 0; i < graph.num_frames(); ++i) {
+    for (int64_t j = 0; j < graph.num_frames(); ++j) {
+      EXPECT_EQ(graph.SharedResiduals(i, j), Residuals(graph, i, j))
+          << i << ", " << j;
+    }
+  }
+  for (int64_t i = 0; i < graph.num_frames(); ++i) {
     const auto& edges = graph.edges(i);
     for (size_t k = 1; k < edges.size(); ++k) {
       EXPECT_LT(edges[k - 1].neighbor, edges[k].neighbor);
