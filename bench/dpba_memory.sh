@@ -12,7 +12,8 @@
 #   default: small euroc (generated when missing; euroc takes minutes).
 #   DPBA_BIN_DIR overrides build/bin; DPBA_MEMORY_CLUSTERS the list of L;
 #   DPBA_MEMORY_OUTER the outer iterations per dpba run (2), DPBA_MEMORY_PBA
-#   the central run's LM iterations (3).
+#   the central run's LM iterations (3), DPBA_MEMORY_LEVELS the image
+#   pyramid levels of the measured runs (pba.pyramid.levels, 1).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 bin=${DPBA_BIN_DIR:-$root/build/bin}
@@ -23,6 +24,7 @@ maps=("$@")
 clusters=(${DPBA_MEMORY_CLUSTERS:-3 5 10 15 30})
 outer=${DPBA_MEMORY_OUTER:-2}
 pba_iterations=${DPBA_MEMORY_PBA:-3}
+levels=${DPBA_MEMORY_LEVELS:-1}
 source "$root/deploy/mpi_env.sh"
 mkdir -p "$out"
 [ -x /usr/bin/time ] || { echo "dpba_memory: GNU time (/usr/bin/time) is missing" >&2; exit 1; }
@@ -57,13 +59,14 @@ for spec in "${maps[@]}"; do
 
   central=$out/$name/L1
   mkdir -p "$central"
-  printf 'map: %s\noutput: result\nsolver: pba\npba:\n  max_iterations: %s\n' "$refined" "$pba_iterations" >"$central/config.yaml"
+  printf 'map: %s\noutput: result\nsolver: pba\npba:\n  max_iterations: %s\n  pyramid:\n    levels: %s\n    coarse_max_iterations: 1\n' \
+    "$refined" "$pba_iterations" "$levels" >"$central/config.yaml"
   run "$central" 1
   for L in "${clusters[@]}"; do
     dir=$out/$name/L$L
     mkdir -p "$dir"
-    printf 'map: %s\noutput: result\nclustering:\n  num_clusters: %s\ndpba:\n  max_outer_iterations: %s\n' \
-      "$refined" "$L" "$outer" >"$dir/config.yaml"
+    printf 'map: %s\noutput: result\nclustering:\n  num_clusters: %s\ndpba:\n  max_outer_iterations: %s\n  coarse_outer_iterations: 1\npba:\n  pyramid:\n    levels: %s\n' \
+      "$refined" "$L" "$outer" "$levels" >"$dir/config.yaml"
     if [ "$L" = 5 ]; then
       # GNU time's maximum resident set size (KiB) of every rank.
       run "$dir" $((L + 1)) sh -c 'exec /usr/bin/time -f %M -o "$0.$OMPI_COMM_WORLD_RANK" "$@"' "$dir/gnu_time"

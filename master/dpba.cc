@@ -65,16 +65,22 @@ bool DpbaOptions::Check(std::string* why) const {
          CheckField(
              std::isfinite(function_tolerance) && function_tolerance >= 0.0,
              "function_tolerance", ">= 0", function_tolerance, why) &&
+         CheckField(coarse_outer_iterations >= 1, "coarse_outer_iterations",
+                    ">= 1", coarse_outer_iterations, why) &&
          consensus.Check(why) && local.Check(why);
 }
 
 DpbaResult RunDpba(const DpbaOptions& options,
                    const PhotometricOptions& photometric_options,
                    const std::vector<int>& cluster_of_frame, int num_clusters,
-                   Map* map, proto::Communicator& comm,
+                   int pyramid_levels, Map* map, proto::Communicator& comm,
                    const DpbaIterationCallback& on_iteration) {
   std::string why;
   if (!options.Check(&why)) throw std::invalid_argument("DpbaOptions: " + why);
+  if (pyramid_levels < 1) {
+    throw std::invalid_argument("dpba: pyramid levels " +
+                                std::to_string(pyramid_levels) + " (>= 1)");
+  }
   const int num_workers = comm.size() - 1;
   if (num_workers < 1) throw std::invalid_argument("dpba needs workers");
   const auto start = Clock::now();
@@ -116,6 +122,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
   settings.max_initial_lambda = options.local.max_initial_lambda;
   settings.jacobians = ToString(photometric_options.jacobians);
   settings.solver = ToString(options.local.solver);
+  settings.pyramid_levels = pyramid_levels;
   std::vector<std::vector<int64_t>> consensus_frames(num_clusters);
   for (int l = 0; l < num_clusters; ++l) {
     proto::ClusterSetup setup;
@@ -141,9 +148,20 @@ DpbaResult RunDpba(const DpbaOptions& options,
   std::vector<FrameParameters> state = std::move(data.frames);
   std::vector<Gauge> gauges(num_clusters, Gauge::Identity());
   const auto solve_start = Clock::now();
+  // The coarse-to-fine schedule: `level` is that of the next outer
+  // iteration's updates; a coarse level ends after coarse_outer_iterations
+  // or when its cost converges, the full level after max_outer_iterations
+  // or when its cost converges.
+  int level = pyramid_levels - 1;
+  int iterations_at_level = 0;
+  bool level_converged = false;
+  const int planned_iterations =
+      options.max_outer_iterations +
+      (pyramid_levels - 1) * options.coarse_outer_iterations;
   // The cluster commands of the current globals and gauges.
   const auto cluster_commands = [&](const PenaltyWeights& rho) {
     std::vector<proto::IterationCommand> commands(num_workers);
+    for (proto::IterationCommand& command : commands) command.level = level;
     for (int l = 0; l < num_clusters; ++l) {
       proto::ClusterCommand command;
       command.cluster = l;
@@ -155,10 +173,11 @@ DpbaResult RunDpba(const DpbaOptions& options,
     return commands;
   };
   // The workers evaluate the global cost (eq. 1) at the globals they are
-  // sent, so the cost of iteration k's result arrives with iteration k+1's
-  // replies (or the final points); its record is completed then.
-  bool converged = false;
-  const auto complete_record = [&](double global_cost) {
+  // sent, at the command's level, so the cost of iteration k's result
+  // arrives with iteration k+1's replies (or the final points); its record
+  // is completed then. Costs are compared only at one level.
+  int previous_cost_level = level;
+  const auto complete_record = [&](double global_cost, int cost_level) {
     DpbaIterationRecord& record = result.iterations.back();
     record.global_cost = global_cost;
     result.final_global_cost = global_cost;
@@ -170,23 +189,40 @@ DpbaResult RunDpba(const DpbaOptions& options,
                                      : 0.0;
     if (on_iteration) on_iteration(&record, *map);
     spdlog::info(
-        "dpba outer {}/{}: global cost {:.6e}, local cost {:.6e}, "
+        "dpba outer {}/{}{}: global cost {:.6e}, local cost {:.6e}, "
         "rho_R {:.3e}{}, {:.2f} s, at most {:.0f} s left",
-        record.iteration, options.max_outer_iterations, record.global_cost,
-        record.local_cost, record.rho_rotation,
+        record.iteration, planned_iterations,
+        pyramid_levels > 1 ? fmt::format(" (level {})", record.level) : "",
+        record.global_cost, record.local_cost, record.rho_rotation,
         record.ate_rmse ? fmt::format(", ATE {:.6f} m", *record.ate_rmse) : "",
         record.time_seconds - previous_time,
         record.time_seconds / record.iteration *
-            (options.max_outer_iterations - record.iteration));
-    if (options.function_tolerance > 0.0 &&
+            (planned_iterations - record.iteration));
+    const bool same_level = cost_level == previous_cost_level;
+    previous_cost_level = cost_level;
+    if (same_level && options.function_tolerance > 0.0 &&
         std::abs(previous_cost - global_cost) <
             options.function_tolerance * previous_cost) {
-      spdlog::info("dpba: global cost changed by less than {} relative",
-                   options.function_tolerance);
-      converged = true;
+      spdlog::info("dpba: global cost changed by less than {} relative{}",
+                   options.function_tolerance,
+                   record.level > 0
+                       ? fmt::format(" on pyramid level {}", record.level)
+                       : "");
+      level_converged = record.level == level;
     }
   };
-  for (int k = 0; k < options.max_outer_iterations && !converged; ++k) {
+  for (int k = 0;; ++k) {
+    const int level_iterations = level > 0 ? options.coarse_outer_iterations
+                                           : options.max_outer_iterations;
+    if (level_converged || iterations_at_level == level_iterations) {
+      if (level == 0) break;
+      --level;
+      iterations_at_level = 0;
+      level_converged = false;
+      spdlog::info("dpba: pyramid level {} from outer iteration {}", level,
+                   k + 1);
+    }
+    ++iterations_at_level;
     const PenaltyWeights rho =
         ConsensusPenaltyWeights(options.consensus, result.kappa, k);
     SendToWorkers(comm, cluster_commands(rho));
@@ -195,6 +231,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
                                                   proto::Tag::kIterationReply);
     DpbaIterationRecord record;
     record.iteration = k + 1;
+    record.level = level;
     record.rho_rotation = rho.rotation;
     double global_cost = 0.0;
     std::vector<ClusterCopies> copies(num_clusters);
@@ -220,7 +257,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
     if (k == 0) {
       result.initial_global_cost = global_cost;
     } else {
-      complete_record(global_cost);
+      complete_record(global_cost, level);
     }
     const auto consensus_start = Clock::now();
     const ConsensusResult consensus = RunConsensus(
@@ -251,6 +288,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
 
   // Finish: the global cost at the final globals and the owned points after
   // the last gauge (eq. 12).
+  level = 0;
   std::vector<proto::IterationCommand> finish = cluster_commands({});
   for (proto::IterationCommand& command : finish) {
     command.action = proto::IterationAction::kFinish;
@@ -286,7 +324,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
       }
     }
   }
-  complete_record(final_global_cost);
+  complete_record(final_global_cost, 0);
   return result;
 }
 

@@ -24,6 +24,10 @@ struct DpbaOptions {
   // Stop when the global cost changes by less than this, relative, between
   // outer iterations; 0: run all max_outer_iterations.
   double function_tolerance = 0.0;
+  // With pba.pyramid.levels > 1: outer iterations on each level coarser than
+  // the full one, >= 1 (the full level runs max_outer_iterations); a level
+  // also ends on function_tolerance.
+  int coarse_outer_iterations = 20;
   ConsensusOptions consensus;
   LocalUpdateOptions local;
 
@@ -34,6 +38,9 @@ struct DpbaOptions {
     v("function_tolerance", &function_tolerance,
       "relative change of the global cost between outer iterations that "
       "stops dpba, >= 0 (0: never)");
+    v("coarse_outer_iterations", &coarse_outer_iterations,
+      "outer iterations on each image pyramid level coarser than the full "
+      "one (pba.pyramid.levels), >= 1");
     v("consensus", &consensus, "the global and gauge updates (eq. 10-37)");
     v("local", &local, "the workers' local updates (eq. 9)");
   }
@@ -42,8 +49,11 @@ struct DpbaOptions {
 
 // One outer iteration as the master saw it.
 struct DpbaIterationRecord {
-  int iteration = 0;         // 1-based
-  double global_cost = 0.0;  // eq. (1) at the globals after this iteration
+  int iteration = 0;  // 1-based
+  int level = 0;      // the pyramid level of its local updates (0: full)
+  // Eq. (1) at the globals after this iteration, at the level of the next
+  // iteration (the final cost at full resolution).
+  double global_cost = 0.0;
   double local_cost = 0.0;  // Σ_l Σ w F after the local updates (eq. 7 w/o P)
   double rho_rotation = 0.0;
   double time_seconds = 0.0;  // since the solve started
@@ -61,8 +71,9 @@ struct DpbaIterationRecord {
 
 struct DpbaResult {
   std::vector<DpbaIterationRecord> iterations;
-  double initial_global_cost = 0.0;  // eq. (1) at the input state
-  double final_global_cost = 0.0;    // at the final globals
+  // Eq. (1) at the input state, at the first level (the coarsest).
+  double initial_global_cost = 0.0;
+  double final_global_cost = 0.0;  // at the final globals
   double final_local_cost = 0.0;
   // Grey level at each point's host pixel (from the workers), for points.ply.
   std::vector<double> host_intensity;
@@ -80,13 +91,17 @@ using DpbaIterationCallback =
 
 // Runs dpba on `map` (frames of cluster cluster_of_frame[i]) with the
 // workers of `comm` (ranks 1..size-1; cluster l goes to rank 1 + l % workers)
-// and writes the refined frames and points back into `map`. Throws
+// and writes the refined frames and points back into `map`. With
+// pyramid_levels > 1 the outer iterations run coarse to fine as pba's
+// (docs/design.md "Coarse to fine"): coarse_outer_iterations on each
+// coarser level, coarsest first, then the full level; the penalty schedule
+// and the consensus go on across a level change. Throws
 // std::runtime_error naming the rank when a worker fails; the workers are
 // then back in their control loop.
 DpbaResult RunDpba(const DpbaOptions& options,
                    const PhotometricOptions& photometric_options,
                    const std::vector<int>& cluster_of_frame, int num_clusters,
-                   Map* map, proto::Communicator& comm,
+                   int pyramid_levels, Map* map, proto::Communicator& comm,
                    const DpbaIterationCallback& on_iteration = {});
 
 }  // namespace dpba

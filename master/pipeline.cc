@@ -306,9 +306,10 @@ std::vector<double> RunDpbaStage(const Context& run, const Partition& partition,
     }
     convergence->Add(row);
   };
-  const DpbaResult result = RunDpba(
-      run.config.dpba, run.config.photometric, partition.cluster_of_frame,
-      partition.num_clusters, map, comm, on_iteration);
+  const DpbaResult result =
+      RunDpba(run.config.dpba, run.config.photometric,
+              partition.cluster_of_frame, partition.num_clusters,
+              run.config.pba.pyramid.levels, map, comm, on_iteration);
   stage.time_s = SecondsSince(start);
   double slowest_local = 0.0, consensus = 0.0, local_wall = 0.0,
          preprocessor = 0.0;
@@ -332,6 +333,15 @@ std::vector<double> RunDpbaStage(const Context& run, const Partition& partition,
        local_wall > 0.0 ? preprocessor / local_wall : 0.0},
       {"scale_fallbacks", result.num_scale_fallbacks},
       {"degenerate_clusters", result.num_degenerate_clusters}};
+  // The outer iterations on each coarser pyramid level (pba.pyramid).
+  for (int l = run.config.pba.pyramid.levels - 1; l >= 1; --l) {
+    stage.figures.push_back(
+        {"level" + std::to_string(l) + "_outer_iterations",
+         std::count_if(result.iterations.begin(), result.iterations.end(),
+                       [l](const DpbaIterationRecord& record) {
+                         return record.level == l;
+                       })});
+  }
   map->applied_stages.push_back("dpba");
   FinishStage(run, *map, &stage);
   report->stages.push_back(std::move(stage));

@@ -25,7 +25,7 @@
 
 namespace dpba::proto {
 
-constexpr uint32_t kProtocolVersion = 8;
+constexpr uint32_t kProtocolVersion = 9;
 
 // MPI tags, one per message type.
 enum class Tag : int {
@@ -103,12 +103,14 @@ struct LocalSolveSettings {
   double max_initial_lambda = 1e-4;            // λ_max^init, > 0
   std::string jacobians = "analytic";          // ToString(PhotometricJacobians)
   std::string solver = "native";               // ToString(PhotometricSolver)
+  // Image pyramid levels the worker builds (pba.pyramid.levels), >= 1.
+  int32_t pyramid_levels = 1;
 
   template <class Archive>
   void serialize(Archive& ar) {
     ar(max_iterations, max_successful_iterations, num_threads, min_inv_dist,
        huber_gamma, target_margin_px, outlier_threshold, linear_solver,
-       sparse_library, max_initial_lambda, jacobians, solver);
+       sparse_library, max_initial_lambda, jacobians, solver, pyramid_levels);
   }
 };
 
@@ -166,12 +168,17 @@ struct IterationCommand {
   uint32_t version = kProtocolVersion;
   IterationAction action = IterationAction::kIterate;
   std::string reason;  // for kAbort: the master's error message
+  // For kIterate and kFinish: the pyramid level (0: full resolution, <
+  // pyramid_levels) of this command's global costs and local updates; a
+  // worker moves its clusters there first. Levels only go finer during a
+  // solve (docs/design.md "Coarse to fine").
+  int32_t level = 0;
   // For kIterate and kFinish: every cluster the worker holds.
   std::vector<ClusterCommand> clusters;
 
   template <class Archive>
   void serialize(Archive& ar) {
-    ar(version, action, reason, clusters);
+    ar(version, action, reason, level, clusters);
   }
 };
 

@@ -64,23 +64,44 @@ InjectedFault InjectedFaultOf(int rank) {
   return fault;
 }
 
+// One level of a cluster's image pyramid (docs/design.md "Coarse to
+// fine"): the camera there, the images of the local frames that a local
+// residual targets (empty for the others) and, until the cluster moves to
+// the level, the host patches made there.
+struct ClusterLevel {
+  Camera camera;
+  std::vector<Image> images;
+  std::vector<HostPatch> patches;
+};
+
 // One cluster's local problem and the images it reads.
 struct LocalCluster {
   int cluster = 0;
-  // Per local frame; sized once (the problem holds pointers), empty for the
-  // frames that are no target of a local residual.
-  std::vector<Image> images;
-  // Grey level at the host pixel of each owned point, in the order of
-  // LocalUpdate::GetOwnedPoints.
+  // Per level, 0 the full resolution; the problem holds pointers to the
+  // images of `level`, and the finer levels wait to be moved to.
+  std::vector<ClusterLevel> levels;
+  int level = 0;
+  // Grey level at the host pixel of each owned point at full resolution, in
+  // the order of LocalUpdate::GetOwnedPoints.
   std::vector<float> owned_host_intensity;
   std::unique_ptr<LocalUpdate> update;
 };
 
-// Decodes the images of `setup`, makes the host patches from them and keeps
-// only the images of target frames.
-void DecodeImages(proto::ClusterSetup* setup, LocalCluster* local) {
+std::vector<const Image*> ImagePointers(const std::vector<Image>& images) {
+  std::vector<const Image*> pointers(images.size(), nullptr);
+  for (size_t k = 0; k < images.size(); ++k) {
+    if (!images[k].empty()) pointers[k] = &images[k];
+  }
+  return pointers;
+}
+
+// Decodes the images of `setup`, builds `num_levels` levels of the pyramid
+// from them with their host patches, and keeps only the images of target
+// frames.
+void BuildLevels(int num_levels, proto::ClusterSetup* setup,
+                 LocalCluster* local) {
   const ClusterScope& scope = setup->problem.scope;
-  const Camera& camera = setup->problem.data.camera;
+  const PhotometricProblemData& data = setup->problem.data;
   const std::string where = "cluster " + std::to_string(local->cluster);
   if (setup->image_files.size() != scope.frames.size() ||
       setup->image_names.size() != scope.frames.size()) {
@@ -89,45 +110,91 @@ void DecodeImages(proto::ClusterSetup* setup, LocalCluster* local) {
         " images and " + std::to_string(setup->image_names.size()) +
         " image names for " + std::to_string(scope.frames.size()) + " frames");
   }
-  local->images.resize(scope.frames.size());
-  std::vector<const Image*> images(scope.frames.size(), nullptr);
+  local->levels.resize(num_levels);
+  std::vector<Image>& full = local->levels[0].images;
+  full.resize(scope.frames.size());
   for (size_t k = 0; k < scope.frames.size(); ++k) {
     if (!scope.frame_needs_image[k]) continue;
     const std::string& name = setup->image_names[k];
-    Image& image = local->images[k] = DecodeImage(setup->image_files[k], name);
+    full[k] = DecodeImage(setup->image_files[k], name);
     setup->image_files[k] = std::string();
     const std::string mismatch =
-        camera.ImageSizeMismatch(name, image.width(), image.height());
+        data.camera.ImageSizeMismatch(name, full[k].width(), full[k].height());
     if (!mismatch.empty()) throw std::invalid_argument(where + ": " + mismatch);
-    images[k] = &image;
-  }
-  PhotometricProblemData& data = setup->problem.data;
-  MakeHostPatches(images, &data);
-  for (size_t k = 0; k < scope.points.size(); ++k) {
-    if (!scope.point_is_owned[k]) continue;
-    const HostPatch& patch = data.patches[k];
-    local->owned_host_intensity.push_back(
-        (patch.valid_mask >> kPatternCentre) & 1u
-            ? patch.intensity_host[kPatternCentre]
-            : 0.0f);
   }
   std::vector<bool> is_target(scope.frames.size(), false);
   for (const PhotometricObservation& obs : data.observations) {
     is_target[obs.target] = true;
   }
-  for (size_t k = 0; k < scope.frames.size(); ++k) {
-    if (!is_target[k]) local->images[k] = Image();
+  std::vector<Eigen::Vector2d> host_pixels = data.host_pixels;
+  for (int l = 0; l < num_levels; ++l) {
+    ClusterLevel& level = local->levels[l];
+    if (l > 0) {
+      level.images.resize(scope.frames.size());
+      for (size_t k = 0; k < scope.frames.size(); ++k) {
+        const Image& finer = local->levels[l - 1].images[k];
+        if (!finer.empty()) level.images[k] = finer.HalfResolution();
+      }
+      for (Eigen::Vector2d& uv : host_pixels) uv = Camera::PixelAtLevel(uv, 1);
+    }
+    level.camera = data.camera.AtLevel(l);
+    level.patches = MakeHostPatches(level.camera, ImagePointers(level.images),
+                                    data.point_hosts, host_pixels);
+    // The next level is made from this one's images, hosts included.
+    if (l > 0) {
+      for (size_t k = 0; k < scope.frames.size(); ++k) {
+        if (!is_target[k]) local->levels[l - 1].images[k] = Image();
+      }
+    }
   }
+  for (size_t k = 0; k < scope.frames.size(); ++k) {
+    if (!is_target[k]) local->levels[num_levels - 1].images[k] = Image();
+  }
+  const std::vector<HostPatch>& full_patches = local->levels[0].patches;
+  for (size_t k = 0; k < scope.points.size(); ++k) {
+    if (!scope.point_is_owned[k]) continue;
+    const HostPatch& patch = full_patches[k];
+    local->owned_host_intensity.push_back(
+        (patch.valid_mask >> kPatternCentre) & 1u
+            ? patch.intensity_host[kPatternCentre]
+            : 0.0f);
+  }
+}
+
+// Moves `local` to pyramid level `level`, which may not be coarser than its
+// current one, and frees the coarser levels.
+void MoveToLevel(int level, LocalCluster* local) {
+  if (level == local->level) return;
+  if (level > local->level || level < 0) {
+    throw std::invalid_argument(
+        "cluster " + std::to_string(local->cluster) + ": pyramid level " +
+        std::to_string(level) + " after level " + std::to_string(local->level) +
+        " (levels go from coarse to fine, 0 the finest)");
+  }
+  ClusterLevel& target = local->levels[level];
+  local->update->SetResolution(target.camera, ImagePointers(target.images),
+                               std::move(target.patches));
+  target.patches = std::vector<HostPatch>();
+  local->levels.resize(level + 1);
+  local->level = level;
 }
 
 std::unique_ptr<LocalCluster> BuildCluster(proto::ClusterSetup setup) {
   auto local = std::make_unique<LocalCluster>();
   local->cluster = setup.cluster();
-  DecodeImages(&setup, local.get());
-  std::vector<const Image*> images(local->images.size(), nullptr);
-  for (size_t k = 0; k < images.size(); ++k) {
-    if (!local->images[k].empty()) images[k] = &local->images[k];
+  const int num_levels = setup.settings.pyramid_levels;
+  if (num_levels < 1) {
+    throw std::invalid_argument("pyramid_levels " + std::to_string(num_levels) +
+                                " (>= 1)");
   }
+  BuildLevels(num_levels, &setup, local.get());
+  // The solve starts on the coarsest level.
+  local->level = num_levels - 1;
+  ClusterLevel& coarsest = local->levels[local->level];
+  setup.problem.data.camera = coarsest.camera;
+  setup.problem.data.patches = std::move(coarsest.patches);
+  coarsest.patches = std::vector<HostPatch>();
+  std::vector<const Image*> images = ImagePointers(coarsest.images);
   PhotometricOptions photometric;
   photometric.huber_gamma = setup.settings.huber_gamma;
   photometric.target_margin_px = setup.settings.target_margin_px;
@@ -250,8 +317,9 @@ LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm,
       if (error.empty()) {
         try {
           for (const proto::ClusterCommand& cluster : command.clusters) {
-            final_points.clusters.push_back(
-                FinalPointsOf(find(cluster.cluster), cluster));
+            LocalCluster& local = find(cluster.cluster);
+            MoveToLevel(command.level, &local);
+            final_points.clusters.push_back(FinalPointsOf(local, cluster));
           }
         } catch (const std::exception& e) {
           error = e.what();
@@ -276,8 +344,9 @@ LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm,
           }
         }
         for (const proto::ClusterCommand& cluster : command.clusters) {
-          reply.clusters.push_back(
-              Iterate(*find(cluster.cluster).update, cluster));
+          LocalCluster& local = find(cluster.cluster);
+          MoveToLevel(command.level, &local);
+          reply.clusters.push_back(Iterate(*local.update, cluster));
           times.local_update_cpu_seconds += reply.clusters.back().cpu_seconds;
           times.local_update_wall_seconds += reply.clusters.back().wall_seconds;
         }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 #include <utility>
 
@@ -100,8 +101,9 @@ LocalUpdate::LocalUpdate(ClusterProblem cluster,
       consensus_frames_(ConsensusFrames(scope_, cluster.data)),
       owned_observations_(OwnedObservations(scope_, cluster.data)),
       photometric_options_(photometric_options),
-      problem_(std::move(cluster.data), std::move(images), photometric_options,
-               options.min_inv_dist, options.solver),
+      problem_(std::make_unique<PhotometricProblem>(
+          std::move(cluster.data), std::move(images), photometric_options,
+          options.min_inv_dist, options.solver)),
       initial_lambda_(options.max_initial_lambda) {}
 
 LocalUpdateResult LocalUpdate::Step(
@@ -113,14 +115,14 @@ LocalUpdateResult LocalUpdate::Step(
     Invalid("Step: need one global per consensus frame");
   }
   // Line 8 of Algorithm 1: eq. (11)-(12) on every frame and point.
-  std::vector<FrameParameters> frames = problem_.frames();
-  std::vector<double> inv_dist = problem_.inv_dist();
+  std::vector<FrameParameters> frames = problem_->frames();
+  std::vector<double> inv_dist = problem_->inv_dist();
   ApplyGauge(gauge, &frames, &inv_dist);
   // Lines 5 and 9: the new Θ_i and ρ of eq. (8).
   for (size_t k = 0; k < consensus_frames_.size(); ++k) {
-    problem_.SetPenalty(k, globals_of_consensus_frames[k], rho);
+    problem_->SetPenalty(k, globals_of_consensus_frames[k], rho);
   }
-  problem_.SetState(frames, inv_dist);
+  problem_->SetState(frames, inv_dist);
 
   // Line 3: plain LM on eq. (9).
   PhotometricSolveOptions solve_options;
@@ -134,13 +136,30 @@ LocalUpdateResult LocalUpdate::Step(
   solve_options.line_search = false;
   LocalUpdateResult result;
   result.initial_lambda = initial_lambda_;
-  result.summary = problem_.Solve(solve_options);
+  result.summary = problem_->Solve(solve_options);
   initial_lambda_ = NextInitialLambda(options_.max_initial_lambda,
                                       initial_lambda_, result.summary);
-  result.copies = MakeClusterCopies(scope_, problem_.frames());
+  result.copies = MakeClusterCopies(scope_, problem_->frames());
   result.wall_seconds = SecondsSince(wall_start);
   result.cpu_seconds = ProcessCpuSeconds() - cpu_start;
   return result;
+}
+
+void LocalUpdate::SetResolution(const Camera& camera,
+                                std::vector<const Image*> images,
+                                std::vector<HostPatch> patches) {
+  if (patches.size() != scope_.points.size()) {
+    Invalid("SetResolution: " + std::to_string(patches.size()) +
+            " host patches for " + std::to_string(scope_.points.size()) +
+            " points");
+  }
+  PhotometricProblemData data = std::move(*problem_).ReleaseData();
+  problem_.reset();
+  data.camera = camera;
+  data.patches = std::move(patches);
+  problem_ = std::make_unique<PhotometricProblem>(
+      std::move(data), std::move(images), photometric_options_,
+      options_.min_inv_dist, options_.solver);
 }
 
 PhotometricCostSummary LocalUpdate::GlobalCostShare(
@@ -151,15 +170,15 @@ PhotometricCostSummary LocalUpdate::GlobalCostShare(
             " globals for " + std::to_string(consensus_frames_.size()) +
             " consensus frames");
   }
-  std::vector<FrameParameters> frames = problem_.frames();
-  std::vector<double> inv_dist = problem_.inv_dist();
+  std::vector<FrameParameters> frames = problem_->frames();
+  std::vector<double> inv_dist = problem_->inv_dist();
   ApplyGauge(gauge, &frames, &inv_dist);
   size_t next = 0;
   for (size_t k = 0; k < frames.size(); ++k) {
     if (scope_.frame_is_shared[k]) frames[k] = consensus_globals[next++];
   }
-  const PhotometricProblemData& data = problem_.data();
-  return EvaluatePhotometricCost(data.camera, problem_.images(), frames,
+  const PhotometricProblemData& data = problem_->data();
+  return EvaluatePhotometricCost(data.camera, problem_->images(), frames,
                                  data.patches, inv_dist, owned_observations_,
                                  photometric_options_, options_.num_threads);
 }
@@ -169,7 +188,7 @@ LocalUpdate::OwnedFrames LocalUpdate::GetOwnedFrames() const {
   for (size_t k = 0; k < scope_.frames.size(); ++k) {
     if (!scope_.frame_in_partition[k]) continue;
     owned.frames.push_back(scope_.frames[k]);
-    owned.local.push_back(problem_.frames()[k]);
+    owned.local.push_back(problem_->frames()[k]);
   }
   return owned;
 }
@@ -179,7 +198,7 @@ LocalUpdate::OwnedPoints LocalUpdate::GetOwnedPoints() const {
   for (size_t k = 0; k < scope_.points.size(); ++k) {
     if (!scope_.point_is_owned[k]) continue;
     owned.points.push_back(scope_.points[k]);
-    owned.inv_dist.push_back(problem_.inv_dist()[k]);
+    owned.inv_dist.push_back(problem_->inv_dist()[k]);
   }
   return owned;
 }

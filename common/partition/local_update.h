@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -103,6 +104,16 @@ class LocalUpdate {
       const std::vector<FrameParameters>& globals_of_consensus_frames,
       const Gauge& gauge, const PenaltyWeights& rho);
 
+  // Moves the cluster to another level of the image pyramid (docs/design.md
+  // "Coarse to fine"): `camera` at that level, images[k] local frame k's
+  // image there (as for the constructor) and the host patches made from
+  // them (one per scope point). The state, the penalties and the next
+  // first λ are kept; the problem's structure is built anew. Throws
+  // std::invalid_argument on a size mismatch (the update is unusable after
+  // a throw from the problem's constructor).
+  void SetResolution(const Camera& camera, std::vector<const Image*> images,
+                     std::vector<HostPatch> patches);
+
   // This cluster's share of eq. (1): the residuals of the points it owns
   // (point_is_owned; all their targets are in its scope, eq. 4) with the
   // whole problem's weight (1 in eq. 1), at the global variables: Θ_i of
@@ -138,7 +149,7 @@ class LocalUpdate {
   // The first λ of the next Step.
   double initial_lambda() const { return initial_lambda_; }
   // The cluster problem at its current state (eq. 9).
-  const PhotometricProblem& problem() const { return problem_; }
+  const PhotometricProblem& problem() const { return *problem_; }
 
  private:
   LocalUpdateOptions options_;
@@ -147,7 +158,7 @@ class LocalUpdate {
   // The owned points' observations with the whole problem's weight.
   std::vector<PhotometricObservation> owned_observations_;
   PhotometricOptions photometric_options_;
-  PhotometricProblem problem_;
+  std::unique_ptr<PhotometricProblem> problem_;
   double initial_lambda_;
 };
 

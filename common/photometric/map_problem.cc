@@ -54,27 +54,37 @@ PhotometricProblemData MakeMapProblemData(const Map& map) {
   return data;
 }
 
+std::vector<HostPatch> MakeHostPatches(
+    const Camera& camera, const std::vector<const Image*>& images,
+    const std::vector<int64_t>& point_hosts,
+    const std::vector<Eigen::Vector2d>& host_pixels) {
+  if (host_pixels.size() != point_hosts.size()) {
+    throw std::invalid_argument(
+        "MakeHostPatches: " + std::to_string(host_pixels.size()) +
+        " host pixels for " + std::to_string(point_hosts.size()) + " points");
+  }
+  std::vector<HostPatch> patches(point_hosts.size());
+  for (size_t q = 0; q < point_hosts.size(); ++q) {
+    const int64_t host = point_hosts[q];
+    if (host < 0 || host >= static_cast<int64_t>(images.size()) ||
+        images[host] == nullptr) {
+      throw std::invalid_argument("MakeHostPatches: no image for host frame " +
+                                  std::to_string(host));
+    }
+    patches[q] = MakeHostPatch(camera, *images[host], host_pixels[q]);
+  }
+  return patches;
+}
+
 void MakeHostPatches(const std::vector<const Image*>& images,
                      PhotometricProblemData* data) {
-  const size_t num_points = data->point_hosts.size();
-  if (images.size() != data->frames.size() ||
-      data->host_pixels.size() != num_points) {
+  if (images.size() != data->frames.size()) {
     throw std::invalid_argument(
         "MakeHostPatches: " + std::to_string(images.size()) + " images for " +
-        std::to_string(data->frames.size()) + " frames, " +
-        std::to_string(data->host_pixels.size()) + " host pixels for " +
-        std::to_string(num_points) + " points");
+        std::to_string(data->frames.size()) + " frames");
   }
-  data->patches.resize(num_points);
-  for (size_t q = 0; q < num_points; ++q) {
-    const Image* host_image = images[data->point_hosts[q]];
-    if (host_image == nullptr) {
-      throw std::invalid_argument("MakeHostPatches: no image for host frame " +
-                                  std::to_string(data->point_hosts[q]));
-    }
-    data->patches[q] =
-        MakeHostPatch(data->camera, *host_image, data->host_pixels[q]);
-  }
+  data->patches = MakeHostPatches(data->camera, images, data->point_hosts,
+                                  data->host_pixels);
 }
 
 PhotometricProblemData MakeCentralProblemData(

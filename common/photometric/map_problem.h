@@ -35,6 +35,15 @@ ProblemStructure MakeProblemStructure(const ObservationGraph& graph);
 // std::invalid_argument on an observation naming an unknown point or frame.
 PhotometricProblemData MakeMapProblemData(const Map& map);
 
+// The host patches of the points hosted in frames point_hosts[q] at pixels
+// host_pixels[q] of `camera` (images[k] belongs to frame k; only the hosts
+// are read). Throws std::invalid_argument when a host's image is missing or
+// the sizes differ.
+std::vector<HostPatch> MakeHostPatches(
+    const Camera& camera, const std::vector<const Image*>& images,
+    const std::vector<int64_t>& point_hosts,
+    const std::vector<Eigen::Vector2d>& host_pixels);
+
 // Makes data->patches from data->host_pixels and the host images
 // (images[k] belongs to frame k; only the hosts are read). Throws
 // std::invalid_argument when a host's image is missing or the sizes differ.

@@ -24,6 +24,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <ceres/problem.h>
@@ -282,6 +283,9 @@ class PhotometricProblem {
   void SetPenaltyWeights(const PenaltyWeights& rho);
 
   const PhotometricProblemData& data() const { return data_; }
+  // Moves the data, at the current state, out of the problem, which may
+  // only be destroyed afterwards.
+  PhotometricProblemData ReleaseData() && { return std::move(data_); }
   const std::vector<const Image*>& images() const { return images_; }
   // Inverse distances raised to min_inv_dist so far (constructor and
   // SetState).

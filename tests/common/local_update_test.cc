@@ -473,6 +473,63 @@ TEST_F(LocalUpdateTinyScene, OwnedVariablesCoverTheMapOnce) {
   }
 }
 
+// Moving to pyramid level 1 (docs/design.md "Coarse to fine") keeps the
+// state and the next first λ, and from there the update is the one built at
+// level 1 from that state: the same costs and the same step.
+TEST_F(LocalUpdateTinyScene, SetResolutionIsAnUpdateBuiltAtThatLevel) {
+  const auto moved = MakeUpdate(OvershootingCluster(0));
+  const std::vector<FrameParameters> globals =
+      ConsensusGlobals(*moved, central_->frames);
+  moved->Step(globals, Gauge::Identity(), Rho(0));
+  const std::vector<FrameParameters> frames = moved->problem().frames();
+  const std::vector<double> inv_dist = moved->problem().inv_dist();
+  const double initial_lambda = moved->initial_lambda();
+
+  ClusterProblem coarse = Cluster(0);
+  std::vector<Image> half_images(coarse.scope.frames.size());
+  std::vector<const Image*> half(coarse.scope.frames.size(), nullptr);
+  const std::vector<const Image*> full =
+      ClusterImages(coarse.scope, scene_->images);
+  for (size_t k = 0; k < full.size(); ++k) {
+    if (full[k] == nullptr) continue;
+    half_images[k] = full[k]->HalfResolution();
+    half[k] = &half_images[k];
+  }
+  const Camera camera = coarse.data.camera.AtLevel(1);
+  std::vector<Eigen::Vector2d> host_pixels = coarse.data.host_pixels;
+  for (Eigen::Vector2d& uv : host_pixels) uv = Camera::PixelAtLevel(uv, 1);
+  const std::vector<HostPatch> patches =
+      MakeHostPatches(camera, half, coarse.data.point_hosts, host_pixels);
+  EXPECT_THROW(moved->SetResolution(camera, half, {}), std::invalid_argument);
+  moved->SetResolution(camera, half, patches);
+  EXPECT_EQ(moved->problem().frames(), frames);
+  EXPECT_EQ(moved->problem().inv_dist(), inv_dist);
+  EXPECT_EQ(moved->initial_lambda(), initial_lambda);
+  EXPECT_EQ(moved->problem().data().camera.width(), camera.width());
+
+  coarse.data.camera = camera;
+  coarse.data.patches = patches;
+  coarse.data.frames = frames;
+  coarse.data.inv_dist = inv_dist;
+  LocalUpdateOptions options;
+  options.max_initial_lambda = initial_lambda;
+  const auto built = std::make_unique<LocalUpdate>(
+      std::move(coarse), half, PhotometricOptions(), options);
+  const double moved_share =
+      moved->GlobalCostShare(globals, Gauge::Identity()).cost;
+  ASSERT_GT(moved_share, 0.0);
+  ExpectRelNear(moved_share,
+                built->GlobalCostShare(globals, Gauge::Identity()).cost,
+                kCostRelTol);
+  const LocalUpdateResult moved_step =
+      moved->Step(globals, Gauge::Identity(), Rho(1));
+  const LocalUpdateResult built_step =
+      built->Step(globals, Gauge::Identity(), Rho(1));
+  EXPECT_GT(moved_step.summary.num_successful_iterations, 0);
+  ExpectRelNear(moved_step.summary.final_photometric_cost,
+                built_step.summary.final_photometric_cost, kCostRelTol);
+}
+
 TEST_F(LocalUpdateTinyScene, RejectsInconsistentInput) {
   LocalUpdateOptions bad;
   bad.max_iterations = 0;

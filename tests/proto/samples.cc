@@ -125,6 +125,7 @@ proto::LocalSolveSettings SampleLocalSolveSettings() {
   settings.max_initial_lambda = 3e-5;
   settings.jacobians = "autodiff";
   settings.solver = "ceres";
+  settings.pyramid_levels = 3;
   return settings;
 }
 
@@ -152,6 +153,7 @@ proto::IterationCommand SampleIterationCommand() {
   proto::IterationCommand command;
   command.action = proto::IterationAction::kAbort;
   command.reason = "worker 2 failed: cluster 4: out of memory";
+  command.level = 2;
   for (int l : {1, 4}) {
     proto::ClusterCommand cluster;
     cluster.cluster = l;
@@ -306,6 +308,7 @@ void ExpectSame(const proto::LocalSolveSettings& expected,
   EXPECT_EQ(actual.max_initial_lambda, expected.max_initial_lambda);
   EXPECT_EQ(actual.jacobians, expected.jacobians);
   EXPECT_EQ(actual.solver, expected.solver);
+  EXPECT_EQ(actual.pyramid_levels, expected.pyramid_levels);
 }
 
 void ExpectSame(const proto::ClusterSetup& expected,
@@ -330,6 +333,7 @@ void ExpectSame(const proto::IterationCommand& expected,
   EXPECT_EQ(actual.version, expected.version);
   EXPECT_EQ(actual.action, expected.action);
   EXPECT_EQ(actual.reason, expected.reason);
+  EXPECT_EQ(actual.level, expected.level);
   ExpectSameElements(expected.clusters, actual.clusters);
 }
 
