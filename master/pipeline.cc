@@ -333,14 +333,21 @@ std::vector<double> RunDpbaStage(const Context& run, const Partition& partition,
        local_wall > 0.0 ? preprocessor / local_wall : 0.0},
       {"scale_fallbacks", result.num_scale_fallbacks},
       {"degenerate_clusters", result.num_degenerate_clusters}};
-  // The outer iterations on each coarser pyramid level (pba.pyramid).
+  // The outer iterations on each coarser pyramid level (pba.pyramid) and
+  // their mean wall time.
   for (int l = run.config.pba.pyramid.levels - 1; l >= 1; --l) {
-    stage.figures.push_back(
-        {"level" + std::to_string(l) + "_outer_iterations",
-         std::count_if(result.iterations.begin(), result.iterations.end(),
-                       [l](const DpbaIterationRecord& record) {
-                         return record.level == l;
-                       })});
+    int count = 0;
+    double seconds = 0.0;
+    for (size_t k = 0; k < result.iterations.size(); ++k) {
+      if (result.iterations[k].level != l) continue;
+      ++count;
+      seconds += result.iterations[k].time_seconds -
+                 (k > 0 ? result.iterations[k - 1].time_seconds : 0.0);
+    }
+    const std::string prefix = "level" + std::to_string(l) + "_";
+    stage.figures.push_back({prefix + "outer_iterations", count});
+    stage.figures.push_back({prefix + "time_per_outer_iteration_s",
+                             count > 0 ? seconds / count : 0.0});
   }
   map->applied_stages.push_back("dpba");
   FinishStage(run, *map, &stage);

@@ -73,6 +73,12 @@ add_test(NAME dpba_master_end_to_end
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/master/dpba_master_test.sh"
           "${PROJECT_BINARY_DIR}/bin" "${CMAKE_CURRENT_BINARY_DIR}/dpba_master_test")
 set_tests_properties(dpba_master_end_to_end PROPERTIES TIMEOUT 600)
+# Coarse to fine from a start several pixels off: pba on the small preset,
+# dpba on the tiny one.
+add_test(NAME pyramid
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/master/pyramid_test.sh"
+          "${PROJECT_BINARY_DIR}/bin" "${CMAKE_CURRENT_BINARY_DIR}/pyramid_test")
+set_tests_properties(pyramid PROPERTIES TIMEOUT 900)
 add_test(NAME dpba_faults
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/master/dpba_faults_test.sh"
           "${PROJECT_BINARY_DIR}/bin" "${CMAKE_CURRENT_BINARY_DIR}/dpba_faults_test")
