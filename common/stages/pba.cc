@@ -1,8 +1,10 @@
 #include "common/stages/pba.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
@@ -57,7 +59,9 @@ class IterationProgress {
 bool PyramidOptions::Check(std::string* why) const {
   return CheckField(levels >= 1, "levels", ">= 1", levels, why) &&
          CheckField(coarse_max_iterations >= 1, "coarse_max_iterations", ">= 1",
-                    coarse_max_iterations, why);
+                    coarse_max_iterations, why) &&
+         CheckField(reassociation_threshold >= 0.0, "reassociation_threshold",
+                    ">= 0", reassociation_threshold, why);
 }
 
 bool PbaOptions::Check(std::string* why) const {
@@ -157,6 +161,46 @@ PbaResult SolveLevel(const PbaOptions& options,
   return result;
 }
 
+// The re-association of PyramidOptions: drops from `map` the observations
+// whose valid pattern pixels, at its state and at full resolution, cost
+// more than ρ(threshold) each on average; returns how many.
+int64_t DropDisagreeingObservations(
+    double threshold, const PhotometricOptions& photometric_options,
+    const std::vector<Image>& images, Map* map) {
+  map->RebuildIndex();
+  const PhotometricProblemData data = MakeCentralProblemData(*map, images);
+  std::vector<const Image*> image_pointers(images.size());
+  for (size_t i = 0; i < images.size(); ++i) image_pointers[i] = &images[i];
+  const double max_pixel_cost =
+      RobustNorm(threshold, photometric_options.huber_gamma,
+                 photometric_options.outlier_threshold);
+  // dropped[q]: the target frames of point q's dropped observations.
+  std::vector<std::vector<int64_t>> dropped(map->points.size());
+  std::vector<PhotometricObservation> one(1);
+  for (const PhotometricObservation& observation : data.observations) {
+    one[0] = observation;
+    const PhotometricCostSummary cost = EvaluatePhotometricCost(
+        data.camera, image_pointers, data.frames, data.patches, data.inv_dist,
+        one, photometric_options);
+    if (cost.cost > static_cast<double>(cost.num_valid) * max_pixel_cost) {
+      dropped[observation.point].push_back(observation.target);
+    }
+  }
+  const size_t before = map->observations.size();
+  std::vector<Observation>& observations = map->observations;
+  observations.erase(
+      std::remove_if(observations.begin(), observations.end(),
+                     [&](const Observation& observation) {
+                       const std::vector<int64_t>& targets =
+                           dropped[map->PointIndex(observation.point)];
+                       return std::find(targets.begin(), targets.end(),
+                                        map->FrameIndex(observation.target)) !=
+                              targets.end();
+                     }),
+      observations.end());
+  return static_cast<int64_t>(before - map->observations.size());
+}
+
 }  // namespace
 
 PbaResult RunPba(const PbaOptions& options,
@@ -165,6 +209,17 @@ PbaResult RunPba(const PbaOptions& options,
                  const PbaIterationCallback& on_iteration) {
   std::string why;
   if (!options.Check(&why)) throw std::invalid_argument("PbaOptions: " + why);
+  const double reassociation_threshold =
+      options.pyramid.reassociation_threshold;
+  const double outlier_threshold = photometric_options.outlier_threshold;
+  if (!CheckFields(
+          outlier_threshold == 0.0 ||
+              reassociation_threshold < outlier_threshold,
+          {{"pyramid.reassociation_threshold", reassociation_threshold},
+           {"photometric.outlier_threshold", outlier_threshold}},
+          "reassociation_threshold < outlier_threshold when it is on", &why)) {
+    throw std::invalid_argument("PbaOptions: " + why);
+  }
   std::vector<PbaLevelResult> coarse_levels;
   if (options.pyramid.levels > 1) {
     // pyramid[l - 1]: the images at level l.
@@ -200,9 +255,20 @@ PbaResult RunPba(const PbaOptions& options,
     spdlog::info("pba: pyramid level 0: {}x{} images", map->camera.width(),
                  map->camera.height());
   }
+  int64_t num_dropped = 0;
+  if (reassociation_threshold > 0.0) {
+    num_dropped = DropDisagreeingObservations(reassociation_threshold,
+                                              photometric_options, images, map);
+    spdlog::info(
+        "pba: re-association dropped {} of {} observations (pattern pixels "
+        "costing more than a residual of {} grey levels on average)",
+        num_dropped, map->observations.size() + num_dropped,
+        reassociation_threshold);
+  }
   PbaResult result =
       SolveLevel(options, photometric_options, images, map, on_iteration);
   result.coarse_levels = std::move(coarse_levels);
+  result.num_observations_dropped = num_dropped;
   return result;
 }
 

@@ -28,11 +28,21 @@ namespace dpba {
 // level's pixels, the state (poses, a, b, d_q: all independent of the
 // resolution) carried to the next level. A coarse level sees a start some
 // pixels off as a fraction of them, widening the basin of eq. (1).
+// Re-association (reassociation_threshold > 0), as LDSO and COLMAP filter
+// observations between BA rounds: before the full level, at the state the
+// coarse levels reached (the start with levels 1), an observation whose
+// pattern pixels cost more than ρ(reassociation_threshold) each on average
+// (eq. 2's Huber norm, capped at photometric.outlier_threshold; the valid
+// pixels at full resolution) is dropped from the map, an occlusion or a
+// wrong match.
 struct PyramidOptions {
   int levels = 1;  // >= 1; 1: full resolution only
   // LM iterations on each coarser level, >= 1 (the full level takes
   // pba.max_iterations); each level stops on pba's tolerances too.
   int coarse_max_iterations = 40;
+  // Grey levels, >= 0 and below photometric.outlier_threshold when that is
+  // on (no pixel costs more); 0: off.
+  double reassociation_threshold = 0.0;
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
@@ -41,6 +51,10 @@ struct PyramidOptions {
       "resolution only");
     v("coarse_max_iterations", &coarse_max_iterations,
       "LM iterations on each level coarser than the full one, >= 1");
+    v("reassociation_threshold", &reassociation_threshold,
+      "grey levels, >= 0, below photometric.outlier_threshold when it is on; "
+      "before the full level, drop the observations whose pattern pixels "
+      "cost more than the Huber norm of this residual on average; 0: off");
   }
   bool Check(std::string* why) const;
 };
@@ -96,7 +110,9 @@ struct PbaResult {
   std::vector<PbaLevelResult> coarse_levels;  // coarsest first
   int64_t num_frames = 0;
   int64_t num_points = 0;
-  int64_t num_observations = 0;
+  int64_t num_observations = 0;  // the full level's
+  // Dropped by the re-association before the full level.
+  int64_t num_observations_dropped = 0;
   // Inverse distances below min_inv_dist raised to it when the problem was
   // built.
   int64_t num_inv_dist_raised = 0;
@@ -114,11 +130,13 @@ using PbaIterationCallback = PhotometricIterationCallback;
 // writes the refined poses, a, b and inverse distances back into `map`;
 // otherwise `map` is unchanged. With pyramid levels > 1 the coarser levels
 // are solved first, each one's usable state carried on (a level without a
-// usable solution leaves the state as it was). Logs one INFO line per LM
+// usable solution leaves the state as it was); the re-association then
+// removes the observations it drops from `map`. Logs one INFO line per LM
 // iteration with its progress. on_iteration (may be empty) is called on the
 // full level's iterations. Throws std::invalid_argument on
-// failed options, an image count mismatch, an observation that names an
-// unknown point or frame, or an inverse distance that is not positive.
+// failed options (a reassociation_threshold at or above an outlier
+// threshold that is on), an image count mismatch, an observation that names
+// an unknown point or frame, or an inverse distance that is not positive.
 PbaResult RunPba(const PbaOptions& options,
                  const PhotometricOptions& photometric_options,
                  const std::vector<Image>& images, Map* map,

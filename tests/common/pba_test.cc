@@ -1,11 +1,15 @@
 #include "common/stages/pba.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
 
 #include "common/geometry/geometry.h"
 #include "common/geometry/image.h"
@@ -304,6 +308,47 @@ TEST(Pba, PyramidWidensTheBasin) {
   EXPECT_LT(Ate(pyramid, &scale), kPyramidAte);
 }
 
+// An occluder: frame `occluded`'s image black. At the ground truth the
+// re-association drops the observations that involve it (as host or target)
+// and keeps the others.
+TEST(Pba, ReassociationDropsObservationsThatDisagree) {
+  TinyScene scene = MakeTinyScene(17);
+  test_support::SetGroundTruthState(&scene.synthetic);
+  Map& map = scene.synthetic.map;
+  const size_t occluded = map.frames.size() / 2;
+  scene.images[occluded] =
+      Image(cv::Mat::zeros(scene.synthetic.images[occluded].size(), CV_8UC1));
+  const FrameId occluded_id = map.frames[occluded].id;
+  const auto involves_occluded = [&](const Observation& observation) {
+    return observation.target == occluded_id ||
+           map.PointById(observation.point).host == occluded_id;
+  };
+  const std::vector<Observation> before = map.observations;
+  const auto num_involving = static_cast<int64_t>(
+      std::count_if(before.begin(), before.end(), involves_occluded));
+  ASSERT_GT(num_involving, 0);
+
+  PbaOptions options;
+  options.max_iterations = 1;
+  options.pyramid.reassociation_threshold = 10.0;
+  const PbaResult result =
+      RunPba(options, PhotometricOptions(), scene.images, &map);
+  EXPECT_EQ(result.num_observations_dropped,
+            static_cast<int64_t>(before.size() - map.observations.size()));
+  EXPECT_EQ(result.num_observations,
+            static_cast<int64_t>(map.observations.size()));
+  const auto num_kept_involving = static_cast<int64_t>(std::count_if(
+      map.observations.begin(), map.observations.end(), involves_occluded));
+  const int64_t num_others =
+      static_cast<int64_t>(before.size()) - num_involving;
+  const int64_t num_kept_others =
+      static_cast<int64_t>(map.observations.size()) - num_kept_involving;
+  EXPECT_LT(num_kept_involving, num_involving / 10)
+      << num_kept_involving << " of " << num_involving;
+  EXPECT_GT(num_kept_others, num_others * 95 / 100)
+      << num_kept_others << " of " << num_others;
+}
+
 TEST(PbaOptions, CheckRejectsOutOfRangeValues) {
   std::string why;
   EXPECT_TRUE(PbaOptions().Check(&why));
@@ -323,6 +368,17 @@ TEST(PbaOptions, CheckRejectsOutOfRangeValues) {
   options = PbaOptions();
   options.pyramid.coarse_max_iterations = 0;
   EXPECT_TRUE(CheckRejects(options, "coarse_max_iterations"));
+  options = PbaOptions();
+  options.pyramid.reassociation_threshold = -1.0;
+  EXPECT_TRUE(CheckRejects(options, "reassociation_threshold"));
+  // No pattern pixel costs more than the outlier threshold's cap.
+  TinyScene scene = MakeTinyScene(18);
+  options = PbaOptions();
+  options.pyramid.reassociation_threshold = 7.0;
+  PhotometricOptions photometric;
+  photometric.outlier_threshold = 7.0;
+  EXPECT_THROW(RunPba(options, photometric, scene.images, &scene.synthetic.map),
+               std::invalid_argument);
   LinearSolver solver = LinearSolver::kSparseSchur;
   EXPECT_TRUE(FromString("iterative_schur", &solver));
   EXPECT_EQ(ToString(solver), "iterative_schur");
