@@ -5,22 +5,23 @@
 # (60 LM iterations) or a 3-level pyramid (40 per coarse level, 60 at full
 # resolution).
 #   policy: from the drifted start of bench/tum_import.sh (drift seeds 1
-#     and 2), the import's
-#     grey-level check (default), no check (observations.
-#     max_intensity_difference=1e9: depth and visibility only), and no check
-#     with pba's re-association before the full level
+#     and 2), the import's grey-level check (default), no check
+#     (observations.max_intensity_difference=1e9: depth and visibility
+#     only), and no check with pba's re-association before the full level
 #     (pba.pyramid.reassociation_threshold 5 and 6).
 #   minimum: from the ground truth, where the cost's minimum lies: single
 #     level (60 iterations, and to convergence: function_tolerance 0, 300
-#     at most), 2 levels, 3 levels with 10 and 40 iterations per coarse
-#     level on the whole map, then
-#     the pyramid on parts of it (bench/map_subset.py): the top and bottom
-#     half of the rows (rolling shutter), the keyframes turning slower and
-#     faster than 55 deg/s (rolling shutter, motion blur), the pixels within
-#     160 px of the principal point (lens distortion) and a random fifth of
-#     the observations (the control for a part of that size); each result's
-#     error against the ground truth shifted in time (clock offset) and
-#     against the angular speed (bench/tum_pose_error.py, in RUN.error.txt).
+#     at most), 2 levels, and 3 levels with 10 and 40 iterations per coarse
+#     level on the whole map; then 3 levels on parts of it
+#     (bench/map_subset.py): the top and bottom half of the rows (rolling
+#     shutter), the keyframes turning slower and faster than 55 deg/s
+#     (rolling shutter, motion blur), the pixels within 160 px of the
+#     principal point (lens distortion), a random fifth of the observations
+#     (the control for a part of that size), and on the map with every
+#     image a keyframe. Each result's error against the ground truth
+#     shifted in time (clock offset), against the angular speed, and the
+#     coupling of relative rotation and translation errors
+#     (bench/tum_pose_error.py) goes to RUN.error.txt.
 # Prints and writes (tum_pba.csv) per run: part, run, start, observations
 # after pba, ATE at the start, after the coarse levels and after pba (m),
 # final cost (eq. 1, over the run's own observations), LM iterations at
@@ -138,6 +139,8 @@ for part in "${parts[@]}"; do
           $arguments --groundtruth "$tum/groundtruth.txt" >/dev/null
         run minimum "gt_${name}_pyramid" pyramid "gt_$name" gt
       done
+      import_map gt_every1 --set keyframes.every=1
+      run minimum gt_every1_pyramid pyramid gt_every1 gt
       ;;
     *)
       echo "tum_pba.sh: unknown part $part (policy, minimum)" >&2
