@@ -85,6 +85,13 @@ bool PbaOptions::Check(std::string* why) const {
 
 namespace {
 
+// The images as PhotometricProblem and EvaluatePhotometricCost take them.
+std::vector<const Image*> ImagePointers(const std::vector<Image>& images) {
+  std::vector<const Image*> pointers(images.size());
+  for (size_t i = 0; i < images.size(); ++i) pointers[i] = &images[i];
+  return pointers;
+}
+
 // One level of RunPba: `map` and `images` at that level's resolution.
 PbaResult SolveLevel(const PbaOptions& options,
                      const PhotometricOptions& photometric_options,
@@ -92,14 +99,12 @@ PbaResult SolveLevel(const PbaOptions& options,
                      const PbaIterationCallback& on_iteration) {
   map->RebuildIndex();
   PhotometricProblemData data = MakeCentralProblemData(*map, images);
-  std::vector<const Image*> image_pointers(images.size());
-  for (size_t i = 0; i < images.size(); ++i) image_pointers[i] = &images[i];
 
   PbaResult result;
   result.num_frames = static_cast<int64_t>(data.frames.size());
   result.num_points = static_cast<int64_t>(data.inv_dist.size());
   result.num_observations = static_cast<int64_t>(data.observations.size());
-  PhotometricProblem problem(std::move(data), std::move(image_pointers),
+  PhotometricProblem problem(std::move(data), ImagePointers(images),
                              photometric_options, options.min_inv_dist,
                              options.solver);
 
@@ -169,8 +174,7 @@ int64_t DropDisagreeingObservations(
     const std::vector<Image>& images, Map* map) {
   map->RebuildIndex();
   const PhotometricProblemData data = MakeCentralProblemData(*map, images);
-  std::vector<const Image*> image_pointers(images.size());
-  for (size_t i = 0; i < images.size(); ++i) image_pointers[i] = &images[i];
+  const std::vector<const Image*> image_pointers = ImagePointers(images);
   const double max_pixel_cost =
       RobustNorm(threshold, photometric_options.huber_gamma,
                  photometric_options.outlier_threshold);
