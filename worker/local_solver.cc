@@ -87,14 +87,6 @@ struct LocalCluster {
   std::unique_ptr<LocalUpdate> update;
 };
 
-std::vector<const Image*> ImagePointers(const std::vector<Image>& images) {
-  std::vector<const Image*> pointers(images.size(), nullptr);
-  for (size_t k = 0; k < images.size(); ++k) {
-    if (!images[k].empty()) pointers[k] = &images[k];
-  }
-  return pointers;
-}
-
 // Decodes the images of `setup`, builds `num_levels` levels of the pyramid
 // from them with their host patches, and keeps only the images of target
 // frames.

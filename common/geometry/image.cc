@@ -163,6 +163,14 @@ Image Image::HalfResolution() const {
   return Image(half);
 }
 
+std::vector<const Image*> ImagePointers(const std::vector<Image>& images) {
+  std::vector<const Image*> pointers(images.size(), nullptr);
+  for (size_t k = 0; k < images.size(); ++k) {
+    if (!images[k].empty()) pointers[k] = &images[k];
+  }
+  return pointers;
+}
+
 size_t Image::NumBytes() const {
   return pixels8_.size() * sizeof(uint8_t) +
          pixels16_.size() * sizeof(uint16_t);

@@ -83,6 +83,10 @@ class Image {
 // OpenCV. Throws InputError naming `name` when it does not decode.
 Image DecodeImage(const std::string& bytes, const std::string& name);
 
+// Pointers to images[k], null where images[k] is empty (the form the
+// photometric problem takes its images in).
+std::vector<const Image*> ImagePointers(const std::vector<Image>& images);
+
 // Reads and decodes an image file. Throws InputError naming the path when it
 // is missing or unreadable.
 Image LoadImage(const std::string& path);

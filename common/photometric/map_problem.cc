@@ -95,10 +95,7 @@ PhotometricProblemData MakeCentralProblemData(
         " images for " + std::to_string(map.frames.size()) + " frames");
   }
   PhotometricProblemData data = MakeMapProblemData(map);
-  std::vector<const Image*> image_of_frame;
-  image_of_frame.reserve(images.size());
-  for (const Image& image : images) image_of_frame.push_back(&image);
-  MakeHostPatches(image_of_frame, &data);
+  MakeHostPatches(ImagePointers(images), &data);
   return data;
 }
 

@@ -85,13 +85,6 @@ bool PbaOptions::Check(std::string* why) const {
 
 namespace {
 
-// The images as PhotometricProblem and EvaluatePhotometricCost take them.
-std::vector<const Image*> ImagePointers(const std::vector<Image>& images) {
-  std::vector<const Image*> pointers(images.size());
-  for (size_t i = 0; i < images.size(); ++i) pointers[i] = &images[i];
-  return pointers;
-}
-
 // One level of RunPba: `map` and `images` at that level's resolution.
 PbaResult SolveLevel(const PbaOptions& options,
                      const PhotometricOptions& photometric_options,

@@ -487,14 +487,12 @@ TEST_F(LocalUpdateTinyScene, SetResolutionIsAnUpdateBuiltAtThatLevel) {
 
   ClusterProblem coarse = Cluster(0);
   std::vector<Image> half_images(coarse.scope.frames.size());
-  std::vector<const Image*> half(coarse.scope.frames.size(), nullptr);
   const std::vector<const Image*> full =
       ClusterImages(coarse.scope, scene_->images);
   for (size_t k = 0; k < full.size(); ++k) {
-    if (full[k] == nullptr) continue;
-    half_images[k] = full[k]->HalfResolution();
-    half[k] = &half_images[k];
+    if (full[k] != nullptr) half_images[k] = full[k]->HalfResolution();
   }
+  const std::vector<const Image*> half = ImagePointers(half_images);
   const Camera camera = coarse.data.camera.AtLevel(1);
   std::vector<Eigen::Vector2d> host_pixels = coarse.data.host_pixels;
   for (Eigen::Vector2d& uv : host_pixels) uv = Camera::PixelAtLevel(uv, 1);
