@@ -59,7 +59,14 @@ void WarnAboutUnusedKeys(const RunConfig& config, int num_workers,
     const bool distributed = UsesDpba(config, num_workers);
     if (in("clustering") && num_workers == 0) return "the run has no workers";
     if (in("dpba") && !distributed) return "the solver is pba";
-    if (in("pba") && distributed) return "the solver is dpba (see dpba.local)";
+    if (in("pba") && distributed && key != "pba.pyramid.levels") {
+      return "the solver is dpba (see dpba.local)";
+    }
+    if ((key == "dpba.coarse_outer_iterations" ||
+         (in("pba.pyramid") && key != "pba.pyramid.levels")) &&
+        config.pba.pyramid.levels == 1) {
+      return "pba.pyramid.levels is 1";
+    }
     if (key == "points_colour" &&
         config.points_colour == PointsColour::kCluster && num_workers == 0) {
       return "the run has no workers, so no clusters (intensity is used)";

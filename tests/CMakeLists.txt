@@ -129,6 +129,12 @@ dpba_add_test(published_layouts_test import/published_layouts_test.cc LINK dpba_
 add_dependencies(published_layouts_test dpba_import)
 target_compile_definitions(published_layouts_test PRIVATE
   DPBA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# TUM RGB-D fr1_rpy through dpba_import and pba, from the ground truth and
+# from a drifted start.
+dpba_add_test(tum_pipeline_test import/tum_pipeline_test.cc)
+add_dependencies(tum_pipeline_test dpba_import dpba_master)
+target_compile_definitions(tum_pipeline_test PRIVATE
+  DPBA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # EuRoC V1_01 through dpba_import, pgo, augment, pba and dpba (3 clusters).
 dpba_add_test(euroc_pipeline_test import/euroc_pipeline_test.cc)
 add_dependencies(euroc_pipeline_test dpba_import dpba_master)

@@ -57,8 +57,6 @@ CommandResult RunImport(const std::string& args) {
                     args);
 }
 
-std::string Quoted(const fs::path& path) { return "'" + path.string() + "'"; }
-
 // The ATE RMSE of the import summary, m; -1 when it is not printed.
 double PrintedAte(const std::string& output) {
   const std::regex ate(

@@ -46,30 +46,13 @@ constexpr double kDpbaAteRelTol = 0.1;
 // dpba's outer iterations here (Table 4's 250 in the benchmark).
 constexpr int kOuterIterations = 40;
 
-std::string Quoted(const fs::path& path) { return "'" + path.string() + "'"; }
-
-// The rmse column of a stage's row in dpba_master's result table, m; -1
-// when the row is missing.
-double StageAte(const std::string& output, const std::string& stage) {
-  const std::regex row("\\n  " + stage + " +([0-9.]+) ");
-  std::smatch match;
-  return std::regex_search(output, match, row) ? std::stod(match[1]) : -1.0;
-}
-
-// dpba_master on `ranks` ranks with deploy/configs/euroc.yaml as the
-// config, `map` and `output` from --set, and the `solver_sets`
-// (" --set key=value ..."), as docs/import.md "Solver options for real
-// images" runs it.
+// dpba_master with deploy/configs/euroc.yaml as the config, as
+// docs/import.md "Solver options for real images" runs it.
 CommandResult RunMaster(int ranks, const fs::path& map, const fs::path& output,
                         const std::string& solver_sets) {
-  const fs::path options =
-      fs::path(DPBA_SOURCE_DIR) / "deploy" / "configs" / "euroc.yaml";
-  return RunCommand(
-      "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
-      "OMPI_MCA_rmaps_base_oversubscribe=1 mpirun -np " +
-      std::to_string(ranks) + " '" + DPBA_BINARY_DIR + "/bin/dpba_master' " +
-      Quoted(options) + " --set " + Quoted("map=" + map.string()) + " --set " +
-      Quoted("output=" + output.string()) + solver_sets);
+  return dpba::RunMaster(
+      ranks, fs::path(DPBA_SOURCE_DIR) / "deploy" / "configs" / "euroc.yaml",
+      map, output, solver_sets);
 }
 
 TEST(EurocPipeline, LoopsAndPgoCorrectTheDriftAndDpbaMatchesPba) {

@@ -54,8 +54,6 @@ CommandResult RunImport(const std::string& args) {
                     args);
 }
 
-std::string Quoted(const fs::path& path) { return "'" + path.string() + "'"; }
-
 // The integer after `pattern`'s one group in `output`; -1 when absent.
 long long Count(const std::string& output, const std::string& pattern) {
   std::smatch match;

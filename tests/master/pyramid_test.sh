@@ -64,8 +64,11 @@ for level in (3, 2, 1):
 PY
 
 check "dpba_synth writes the wide tiny scene" synth tiny_wide tiny 3 3.4 0.08
-run 3 tiny_wide 1 dpba_single --set dpba.max_outer_iterations=40
+run 3 tiny_wide 1 dpba_single --set dpba.max_outer_iterations=40 \
+  --set dpba.coarse_outer_iterations=20
 check "single-level dpba exits 0" test $? -eq 0
+check "a coarse level's iterations without a pyramid are a warning" \
+  contains dpba_single.err "dpba.coarse_outer_iterations has no effect: pba.pyramid.levels is 1"
 run 3 tiny_wide 3 dpba_pyramid --set dpba.max_outer_iterations=40 \
   --set dpba.coarse_outer_iterations=20
 check "dpba on 3 levels exits 0 ($(tail -n 2 dpba_pyramid.err | tr '\n' ' '))" test $? -eq 0
@@ -82,4 +85,5 @@ assert dpba["level1_outer_iterations"] == 20, dpba
 assert dpba["outer_iterations"] == 80, dpba
 PY
 check "dpba logs the level changes" contains dpba_pyramid.err "pyramid level 0 from outer iteration 41"
+check "dpba uses pba.pyramid.levels" not_contains dpba_pyramid.err "pba.pyramid.levels has no effect"
 finish_checks pyramid_test

@@ -5,6 +5,8 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <filesystem>
+#include <regex>
 #include <string>
 
 namespace dpba {
@@ -26,6 +28,34 @@ inline CommandResult RunCommand(const std::string& command) {
   const int status = pclose(pipe);
   if (WIFEXITED(status)) result.exit_code = WEXITSTATUS(status);
   return result;
+}
+
+// `path` in single quotes, for a shell command line.
+inline std::string Quoted(const std::filesystem::path& path) {
+  return "'" + path.string() + "'";
+}
+
+// The rmse column of a stage's row in dpba_master's result table, m; -1
+// when the row is missing.
+inline double StageAte(const std::string& output, const std::string& stage) {
+  const std::regex row("\\n  " + stage + " +([0-9.]+) ");
+  std::smatch match;
+  return std::regex_search(output, match, row) ? std::stod(match[1]) : -1.0;
+}
+
+// dpba_master on `ranks` ranks (mpirun, allowed as root and oversubscribed)
+// with `config`, `map` and `output` set by --set, and `sets` appended
+// (" --set key=value ...").
+inline CommandResult RunMaster(int ranks, const std::filesystem::path& config,
+                               const std::filesystem::path& map,
+                               const std::filesystem::path& output,
+                               const std::string& sets) {
+  return RunCommand(
+      "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+      "OMPI_MCA_rmaps_base_oversubscribe=1 mpirun -np " +
+      std::to_string(ranks) + " '" + DPBA_BINARY_DIR + "/bin/dpba_master' " +
+      Quoted(config) + " --set " + Quoted("map=" + map.string()) + " --set " +
+      Quoted("output=" + output.string()) + sets);
 }
 
 }  // namespace dpba

@@ -27,10 +27,6 @@ CommandResult RunEval(const std::string& args) {
                     args);
 }
 
-std::string Quoted(const std::filesystem::path& path) {
-  return "'" + path.string() + "'";
-}
-
 // "name value" lines of the tool's output.
 std::map<std::string, double> ParseFigures(const std::string& output) {
   std::map<std::string, double> figures;
