@@ -147,6 +147,31 @@ float Image::InterpolateIntensity(double u, double v) const {
                            : RawInterpolateIntensity(pixels8_.data(), u, v));
 }
 
+void Image::Prefetch(double u, double v, int radius) const {
+  if (!(std::isfinite(u) && std::isfinite(v)) || empty()) return;
+  // Interpolate's cell and its central differences reach 1 px before the
+  // cell and 2 px after its corner.
+  const auto clamp = [](double x, int size) {
+    return static_cast<int>(std::clamp(x, 0.0, size - 1.0));
+  };
+  const int x_first = clamp(std::floor(u) - radius - 1, width_);
+  const int x_last = clamp(std::floor(u) + radius + 2, width_);
+  const int y_first = clamp(std::floor(v) - radius - 1, height_);
+  const int y_last = clamp(std::floor(v) + radius + 2, height_);
+  const auto prefetch_rows = [&](const auto* pixels) {
+    for (int y = y_first; y <= y_last; ++y) {
+      const auto* row = pixels + static_cast<size_t>(y) * width_;
+      __builtin_prefetch(row + x_first);
+      __builtin_prefetch(row + x_last);
+    }
+  };
+  if (pixels8_.empty()) {
+    prefetch_rows(pixels16_.data());
+  } else {
+    prefetch_rows(pixels8_.data());
+  }
+}
+
 Image Image::HalfResolution() const {
   cv::Mat half(height_ / 2, width_ / 2, CV_16UC1);
   constexpr float kUnitsPerGrey = 65535.0f / 255.0f;

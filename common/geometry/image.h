@@ -51,6 +51,13 @@ class Image {
   // InBounds(u, v, 0).
   float InterpolateIntensity(double u, double v) const;
 
+  // Asks the memory system for the pixels Interpolate reads at points within
+  // `radius` px of (u, v) (any u, v; those outside the image are clamped to
+  // it), without waiting for them: a hint that changes no result. Called
+  // some work ahead of the reads, it overlaps their cache misses with that
+  // work.
+  void Prefetch(double u, double v, int radius) const;
+
   // The image at half the resolution, for a coarse-to-fine pyramid: pixel
   // (x, y) is the mean grey level of pixels 2x..2x+1, 2y..2y+1 (an odd last
   // row or column is dropped), kept as 16-bit (1/257 grey level), so pixel

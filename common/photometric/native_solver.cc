@@ -116,7 +116,8 @@ NativeSolver::NativeSolver(PhotometricProblemData* data,
   // per host group, then over all.
   std::vector<int64_t> pairs, group_pairs;
   for (int64_t b = 0; b < num_blocks; ++b) pairs.push_back(b * num_blocks + b);
-  point_obs_begin_.push_back(0);
+  // The host group's observations with their target frames.
+  std::vector<std::pair<int64_t, TargetObservation>> group_obs;
   point_block_begin_.push_back(0);
   for (size_t p = 0; p < points_.size(); ++p) {
     const int64_t q = points_[p];
@@ -138,13 +139,20 @@ NativeSolver::NativeSolver(PhotometricProblemData* data,
     };
     add_block(host);
     for (int64_t k = obs_begin[q]; k < obs_begin[q + 1]; ++k) {
-      const int64_t n = obs_of_point[k];
-      point_obs_.push_back(n);
-      add_block(data_.observations[n].target);
-      const int64_t target_block = frame_block_[data_.observations[n].target];
-      if (target_block >= 0) group_targets_.push_back(target_block);
+      add_block(data_.observations[obs_of_point[k]].target);
     }
-    point_obs_begin_.push_back(static_cast<int64_t>(point_obs_.size()));
+    for (int64_t k = obs_begin[q]; k < obs_begin[q + 1]; ++k) {
+      const int64_t n = obs_of_point[k];
+      const int64_t target = data_.observations[n].target;
+      const int64_t target_block = frame_block_[target];
+      const int64_t target_slot =
+          target_block < 0 ? -1
+                           : std::find(point_blocks_.begin() + first_block,
+                                       point_blocks_.end(), target_block) -
+                                 point_blocks_.begin();
+      group_obs.emplace_back(
+          target, TargetObservation{n, static_cast<int64_t>(p), target_slot});
+    }
     point_block_begin_.push_back(static_cast<int64_t>(point_blocks_.size()));
     slot_point_.resize(point_blocks_.size(), static_cast<int64_t>(p));
     // Eliminating the point couples all its frames pairwise.
@@ -162,14 +170,22 @@ NativeSolver::NativeSolver(PhotometricProblemData* data,
                       group_pairs.end());
     pairs.insert(pairs.end(), group_pairs.begin(), group_pairs.end());
     group_pairs.clear();
-    const auto targets_begin =
-        group_targets_.begin() + group_target_begin_.back();
-    std::sort(targets_begin, group_targets_.end());
-    group_targets_.erase(std::unique(targets_begin, group_targets_.end()),
-                         group_targets_.end());
+    // By target frame, each target's in point order.
+    std::stable_sort(
+        group_obs.begin(), group_obs.end(),
+        [](const auto& x, const auto& y) { return x.first < y.first; });
+    for (size_t k = 0; k < group_obs.size(); ++k) {
+      if (k == 0 || group_obs[k].first != group_obs[k - 1].first) {
+        group_targets_.push_back(group_obs[k].first);
+        target_obs_begin_.push_back(static_cast<int64_t>(target_obs_.size()));
+      }
+      target_obs_.push_back(group_obs[k].second);
+    }
+    group_obs.clear();
   }
   group_point_begin_.push_back(static_cast<int64_t>(points_.size()));
   group_target_begin_.push_back(static_cast<int64_t>(group_targets_.size()));
+  target_obs_begin_.push_back(static_cast<int64_t>(target_obs_.size()));
   std::vector<int64_t>().swap(obs_of_point);
   std::sort(pairs.begin(), pairs.end(), [num_blocks](int64_t x, int64_t y) {
     // By column, then row.
@@ -244,82 +260,85 @@ int64_t NativeSolver::PairIndex(int64_t row_block, int64_t col_block) const {
   return std::lower_bound(first, last, row_block) - pair_rows_.begin();
 }
 
-double NativeSolver::AccumulateGroup(size_t g,
-                                     std::vector<int64_t>* target_entry) {
+double NativeSolver::AccumulateGroup(size_t g) {
   const int64_t host = group_host_[g];
   const int64_t host_block = frame_block_[host];
   HostSums& host_sums = host_sums_[g];
   host_sums.H_host.setZero();
   host_sums.g_host.setZero();
-  for (int64_t e = group_target_begin_[g]; e < group_target_begin_[g + 1];
-       ++e) {
-    (*target_entry)[group_targets_[e]] = e;
-    target_sums_[e].H_target.setZero();
-    target_sums_[e].H_target_host.setZero();
-    target_sums_[e].g_target.setZero();
+  for (int64_t p = group_point_begin_[g]; p < group_point_begin_[g + 1]; ++p) {
+    H_pp_[p] = 0.0;
+    g_p_[p] = 0.0;
+    std::fill(H_pf_.begin() + kTangent * point_block_begin_[p],
+              H_pf_.begin() + kTangent * point_block_begin_[p + 1], 0.0);
   }
   double cost = 0.0;
   PatternVector f, J_inv_dist;
-  RowJacobian J_host, J_target;
-  for (int64_t p = group_point_begin_[g]; p < group_point_begin_[g + 1]; ++p) {
-    const int64_t q = points_[p];
-    const auto first_slot = point_blocks_.begin() + point_block_begin_[p];
-    const auto last_slot = point_blocks_.begin() + point_block_begin_[p + 1];
-    auto H_pf_of = [&](int64_t block) {
-      const auto slot =
-          std::find(first_slot, last_slot, block) - point_blocks_.begin();
-      return Eigen::Map<Vec8>(&H_pf_[kTangent * slot]);
-    };
-    for (auto slot = first_slot; slot != last_slot; ++slot) {
-      Eigen::Map<Vec8>(&H_pf_[kTangent * (slot - point_blocks_.begin())])
-          .setZero();
-    }
-    double H_pp = 0.0;
-    double g_p = 0.0;
-    for (int64_t k = point_obs_begin_[p]; k < point_obs_begin_[p + 1]; ++k) {
-      const PhotometricObservation& obs = data_.observations[point_obs_[k]];
-      const PhotometricCostFunction cost_function(
-          &data_.patches[q], &targets_[obs.target], obs.weight);
-      const double* parameters[3] = {data_.frames[host].data(),
-                                     data_.frames[obs.target].data(),
-                                     &data_.inv_dist[q]};
-      double* jacobians[3] = {J_host.data(), J_target.data(),
-                              J_inv_dist.data()};
-      cost_function.Evaluate(parameters, f.data(), jacobians);
+  RowJacobian J_target;
+  for (int64_t e = group_target_begin_[g]; e < group_target_begin_[g + 1];
+       ++e) {
+    const int64_t target = group_targets_[e];
+    const bool target_variable = frame_block_[target] >= 0;
+    const bool frames_variable = target_variable || host_block >= 0;
+    const HostTargetPose pose(data_.frames[host].data(),
+                              data_.frames[target].data());
+    const Mat8 host_from_target = pose.HostFromTarget();
+    Mat8 H_target = Mat8::Zero();
+    Vec8 g_target = Vec8::Zero();
+    const int64_t end = target_obs_begin_[e + 1];
+    for (int64_t k = target_obs_begin_[e]; k < end; ++k) {
+      if (k + 1 < end) {
+        const int64_t next = points_[target_obs_[k + 1].point];
+        PrefetchPhotometricPatch(data_.patches[next], targets_[target], pose,
+                                 data_.inv_dist[next]);
+      }
+      const TargetObservation& entry = target_obs_[k];
+      const int64_t p = entry.point;
+      const int64_t q = points_[p];
+      const PhotometricPixelCounts counts = EvaluatePhotometricPatch(
+          data_.patches[q], targets_[target],
+          std::sqrt(data_.observations[entry.observation].weight), pose,
+          data_.inv_dist[q], f.data(), nullptr,
+          frames_variable ? J_target.data() : nullptr, J_inv_dist.data());
+      photometric_internal::CountInvalid(targets_[target].stats,
+                                         counts.num_out_of_image,
+                                         counts.num_behind_camera);
       cost += f.squaredNorm();
-      H_pp += J_inv_dist.squaredNorm();
-      g_p += J_inv_dist.dot(f);
+      H_pp_[p] += J_inv_dist.squaredNorm();
+      g_p_[p] += J_inv_dist.dot(f);
+      if (!frames_variable) continue;
       // Frame columns: the first 8 of 9 (FrameManifold's tangent).
-      const auto J_i = J_host.leftCols<kTangent>();
       const auto J_j = J_target.leftCols<kTangent>();
-      if (host_block >= 0) {
-        host_sums.H_host.noalias() += J_i.transpose() * J_i;
-        host_sums.g_host.noalias() += J_i.transpose() * f;
-        H_pf_of(host_block).noalias() += J_i.transpose() * J_inv_dist;
+      // lazyProduct: Eigen would run its general matrix products, built for
+      // large sizes, on these 8x8 ones.
+      H_target.noalias() += J_j.transpose().lazyProduct(J_j);
+      g_target.noalias() += J_j.transpose().lazyProduct(f);
+      const Vec8 H_target_point = J_j.transpose().lazyProduct(J_inv_dist);
+      if (target_variable) {
+        Eigen::Map<Vec8>(&H_pf_[kTangent * entry.target_slot]) +=
+            H_target_point;
       }
-      const int64_t target_block = frame_block_[obs.target];
-      if (target_block < 0) continue;
-      TargetSums& target_sums = target_sums_[(*target_entry)[target_block]];
-      target_sums.H_target.noalias() += J_j.transpose() * J_j;
-      target_sums.g_target.noalias() += J_j.transpose() * f;
-      H_pf_of(target_block).noalias() += J_j.transpose() * J_inv_dist;
       if (host_block >= 0) {
-        target_sums.H_target_host.noalias() += J_j.transpose() * J_i;
+        Eigen::Map<Vec8>(&H_pf_[kTangent * point_block_begin_[p]]).noalias() +=
+            host_from_target.lazyProduct(H_target_point);
       }
     }
-    H_pp_[p] = H_pp;
-    g_p_[p] = g_p;
+    TargetSums& target_sums = target_sums_[e];
+    target_sums.H_target = H_target;
+    target_sums.g_target = g_target;
+    if (host_block < 0) continue;
+    target_sums.H_target_host.noalias() =
+        H_target.lazyProduct(host_from_target.transpose());
+    host_sums.H_host.noalias() +=
+        host_from_target.lazyProduct(target_sums.H_target_host);
+    host_sums.g_host.noalias() += host_from_target.lazyProduct(g_target);
   }
   return cost;
 }
 
 double NativeSolver::Linearize(int num_threads) {
-  std::vector<std::vector<int64_t>> target_entry(
-      static_cast<size_t>(num_threads),
-      std::vector<int64_t>(static_cast<size_t>(num_frame_blocks())));
-  ParallelFor(group_host_.size(), num_threads, [&](size_t g, size_t thread) {
-    group_cost_[g] = AccumulateGroup(g, &target_entry[thread]);
-  });
+  ParallelFor(group_host_.size(), num_threads,
+              [&](size_t g, size_t) { group_cost_[g] = AccumulateGroup(g); });
 
   // The hosts' frame sums, in host order.
   for (Mat8& block : H_ff_) block.setZero();
@@ -334,7 +353,8 @@ double NativeSolver::Linearize(int num_threads) {
     }
     for (int64_t e = group_target_begin_[g]; e < group_target_begin_[g + 1];
          ++e) {
-      const int64_t target_block = group_targets_[e];
+      const int64_t target_block = frame_block_[group_targets_[e]];
+      if (target_block < 0) continue;
       const TargetSums& sums = target_sums_[e];
       H_ff_[pair_begin_[target_block]] += sums.H_target;
       g_f_.segment<kTangent>(kTangent * target_block) += sums.g_target;
@@ -500,18 +520,28 @@ double NativeSolver::EvaluateCost(const std::vector<FrameParameters>& frames,
   ParallelFor(group_host_.size(), num_threads, [&](size_t g, size_t) {
     const int64_t host = group_host_[g];
     double cost = 0.0;
-    double residuals[kPatternSize];
-    for (int64_t p = group_point_begin_[g]; p < group_point_begin_[g + 1];
-         ++p) {
-      const int64_t q = points_[p];
-      for (int64_t k = point_obs_begin_[p]; k < point_obs_begin_[p + 1]; ++k) {
-        const PhotometricObservation& obs = data_.observations[point_obs_[k]];
-        const PhotometricCostFunction cost_function(
-            &data_.patches[q], &targets_[obs.target], obs.weight);
-        const double* parameters[3] = {frames[host].data(),
-                                       frames[obs.target].data(), &inv_dist[q]};
-        cost_function.Evaluate(parameters, residuals, nullptr);
-        cost += Eigen::Map<const PatternVector>(residuals).squaredNorm();
+    PatternVector f;
+    for (int64_t e = group_target_begin_[g]; e < group_target_begin_[g + 1];
+         ++e) {
+      const int64_t target = group_targets_[e];
+      const HostTargetPose pose(frames[host].data(), frames[target].data());
+      const int64_t end = target_obs_begin_[e + 1];
+      for (int64_t k = target_obs_begin_[e]; k < end; ++k) {
+        if (k + 1 < end) {
+          const int64_t next = points_[target_obs_[k + 1].point];
+          PrefetchPhotometricPatch(data_.patches[next], targets_[target], pose,
+                                   inv_dist[next]);
+        }
+        const TargetObservation& entry = target_obs_[k];
+        const int64_t q = points_[entry.point];
+        const PhotometricPixelCounts counts = EvaluatePhotometricPatch(
+            data_.patches[q], targets_[target],
+            std::sqrt(data_.observations[entry.observation].weight), pose,
+            inv_dist[q], f.data());
+        photometric_internal::CountInvalid(targets_[target].stats,
+                                           counts.num_out_of_image,
+                                           counts.num_behind_camera);
+        cost += f.squaredNorm();
       }
     }
     group_cost_[g] = cost;

@@ -10,15 +10,22 @@
 // host-target and target-target) and its symbolic factorisation. State and
 // penalties change in place between solves; the structure stays.
 //
-// Per LM iteration (Linearize): one pass over the points evaluates each
-// observation's residuals and Jacobians with PhotometricCostFunction and
-// accumulates the point's H_pp = J_dᵀJ_d, g_p = J_dᵀf, its coupling
-// H_pf = J_dᵀJ_f to each of its frames, and the frame blocks H_ff, g_f;
-// the penalty blocks of eq. (8) add to H_ff and g_f directly. Per point
-// only H_pp, g_p and H_pf are kept (8 doubles per frame of the point), so
-// a rejected step re-reduces at the new λ without evaluating again.
+// Per LM iteration (Linearize): one pass over the host-target pairs (per
+// host frame, its points' observations by target frame, in point order, so
+// that each target image is read in one sweep) evaluates each observation's
+// residuals with the target frame's Jacobian J_j and ∂f/∂d_q
+// (EvaluatePhotometricPatch) and accumulates the point's H_pp = J_dᵀJ_d,
+// g_p = J_dᵀf, its coupling H_pf = J_dᵀJ_f to each of its frames, and per
+// pair J_jᵀJ_j and J_jᵀf. The host frame's Jacobian is J_i = M J_j with the
+// pair's M (HostTargetPose::HostFromTarget), so the host's blocks follow
+// once per pair, as DSO derives them: J_iᵀJ_i = M J_jᵀJ_j Mᵀ,
+// J_jᵀJ_i = J_jᵀJ_j Mᵀ, J_iᵀf = M J_jᵀf, and per observation
+// J_iᵀJ_d = M J_jᵀJ_d. The penalty blocks of eq. (8) add to H_ff and g_f
+// directly. Per point only H_pp, g_p and H_pf are kept (8 doubles per frame
+// of the point), so a rejected step re-reduces at the new λ without
+// evaluating again.
 //
-// Threads share the work by task: the point pass by host frame, each host's
+// Threads share the work by task: the pair pass by host frame, each host's
 // frame sums (its own block, and per target frame the target's block, the
 // host-target block and the target's gradient) in a buffer of its own,
 // added into H_ff and g_f in host order; the Schur elimination by block
@@ -138,8 +145,8 @@ class NativeSolver {
   template <class T>
   using AlignedVector = std::vector<T, Eigen::aligned_allocator<T>>;
   // One host's share of the frame sums: J_iᵀJ_i and J_iᵀf of its own block
-  // (zero for a constant host), and per variable target frame j of its
-  // points J_jᵀJ_j, J_jᵀJ_i (zero for a constant host) and J_jᵀf.
+  // (zero for a constant host), and per target frame j of its points
+  // J_jᵀJ_j, J_jᵀJ_i (zero for a constant host) and J_jᵀf.
   struct HostSums {
     Mat8 H_host;
     Vec8 g_host;
@@ -162,10 +169,9 @@ class NativeSolver {
   std::vector<int64_t> frame_block_;   // per frame, -1: not a variable
   std::vector<int64_t> block_frames_;  // per frame block, its frame
   std::vector<int64_t> points_;        // problem points, by host
-  // Per problem point p: observations point_obs_[point_obs_begin_[p] ..
-  // point_obs_begin_[p + 1]) and its distinct variable frame blocks
-  // point_blocks_[point_block_begin_[p] .. point_block_begin_[p + 1]).
-  std::vector<int64_t> point_obs_begin_, point_obs_;
+  // Per problem point p: its distinct variable frame blocks
+  // point_blocks_[point_block_begin_[p] .. point_block_begin_[p + 1]), its
+  // host's first when the host is variable.
   std::vector<int64_t> point_block_begin_, point_blocks_;
   // Per point_blocks_ entry (a slot), its problem point; per frame block b,
   // its slots block_slots_[block_slot_begin_[b] .. block_slot_begin_[b + 1]).
@@ -173,11 +179,20 @@ class NativeSolver {
   std::vector<int64_t> block_slot_begin_, block_slots_;
   // Per host group g (the problem points of one host frame): its host
   // frame, points points_[group_point_begin_[g] .. group_point_begin_[g +
-  // 1]) and the distinct variable target blocks of their observations,
-  // group_targets_[group_target_begin_[g] .. group_target_begin_[g + 1]),
-  // sorted.
+  // 1]) and its host-target pairs, the distinct target frames of their
+  // observations, group_targets_[group_target_begin_[g] ..
+  // group_target_begin_[g + 1]), sorted. Per group_targets_ entry e, its
+  // observations target_obs_[target_obs_begin_[e] .. target_obs_begin_[e +
+  // 1]), in point order.
+  struct TargetObservation {
+    int64_t observation;  // index into data_.observations
+    int64_t point;        // problem point
+    int64_t target_slot;  // the target block's slot, -1: constant target
+  };
   std::vector<int64_t> group_host_, group_point_begin_;
   std::vector<int64_t> group_target_begin_, group_targets_;
+  std::vector<int64_t> target_obs_begin_;
+  std::vector<TargetObservation> target_obs_;
   // Lower block pattern of S by block column c: row blocks
   // pair_rows_[pair_begin_[c] .. pair_begin_[c + 1]), sorted, first c.
   std::vector<int64_t> pair_begin_, pair_rows_;
@@ -197,10 +212,9 @@ class NativeSolver {
   std::vector<double> H_pp_damped_;
 
   double fixed_penalty_cost() const;
-  // The point pass of Linearize for host group g: writes its points' H_pp,
+  // The pair pass of Linearize for host group g: writes its points' H_pp,
   // g_p, H_pf, its HostSums and TargetSums; returns its points' Σ f².
-  // target_entry is scratch of num_frame_blocks() entries.
-  double AccumulateGroup(size_t g, std::vector<int64_t>* target_entry);
+  double AccumulateGroup(size_t g);
   int64_t PairIndex(int64_t row_block, int64_t col_block) const;
   // Σ f² of the variable terms at a state (no Jacobians).
   double EvaluateCost(const std::vector<FrameParameters>& frames,

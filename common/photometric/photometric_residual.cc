@@ -16,15 +16,7 @@ namespace {
 using Mat23 = Eigen::Matrix<double, 2, 3>;
 using RowJacobian = Eigen::Matrix<double, 1, kFrameAmbientSize>;
 
-struct PatchCounts {
-  int num_valid = 0;
-  int num_out_of_image = 0;
-  int num_behind_camera = 0;
-};
-
-// Residuals f_k of one block (header comment) and, with kJacobians, its
-// Jacobian rows in FrameManifold's tangent convention (row-major 8x9 for the
-// frames, 8x1 for d_q; each of J_host, J_target, J_inv_dist may be null).
+// EvaluatePhotometricPatch with the Jacobians (kJacobians) or without.
 //
 // With Y = R_ji f + d t_ji = d X_target and the row
 // w = sqrt(weight) s_k ∇I_j^T ∂Π/∂Y (∂f/∂Y):
@@ -37,25 +29,17 @@ struct PatchCounts {
 //   affine (eq. 2): ∂r/∂a_j = -e (I_i - b_i) = -∂r/∂a_i, ∂r/∂b_j = -1,
 //       ∂r/∂b_i = e, with e = exp(a_j - a_i).
 template <bool kJacobians>
-PatchCounts EvaluatePatch(const HostPatch& patch,
-                          const PhotometricTarget& target_data,
-                          double sqrt_weight, const double* host,
-                          const double* target, double inv_dist,
-                          double* residuals, double* J_host, double* J_target,
-                          double* J_inv_dist) {
+PhotometricPixelCounts EvaluatePatch(
+    const HostPatch& patch, const PhotometricTarget& target_data,
+    double sqrt_weight, const HostTargetPose& pose, double inv_dist,
+    double* residuals, double* J_host, double* J_target, double* J_inv_dist) {
   const Camera& camera = *target_data.camera;
   const Image& target_image = *target_data.image;
   const double gamma = target_data.huber_gamma;
-  const Eigen::Map<const Quat> rotation_i(host);
-  const Eigen::Map<const Quat> rotation_j(target);
-  const Eigen::Map<const Vec3> t_i(host + 4);
-  const Eigen::Map<const Vec3> t_j(target + 4);
-  const Mat3 R_ji = (rotation_j * rotation_i.conjugate()).toRotationMatrix();
-  const Vec3 t_ji = t_j - R_ji * t_i;
+  const Mat3& R_ji = pose.R_ji;
+  const Vec3& t_ji = pose.t_ji;
   const double d = inv_dist;
-  const double b_i = host[8];
-  const double b_j = target[8];
-  const double brightness = std::exp(target[7] - host[7]);
+  const double brightness = pose.brightness;
   const Vec3 d_t_ji = d * t_ji;
 
   // Three passes: project all pixels, then interpolate all of them (their
@@ -67,7 +51,7 @@ PatchCounts EvaluatePatch(const HostPatch& patch,
   // (I, dI/du, dI/dv) with kJacobians, else only I[k][0] is set.
   Eigen::Vector3f I[kPatternSize];
   bool valid[kPatternSize];
-  PatchCounts counts;
+  PhotometricPixelCounts counts;
   for (int k = 0; k < kPatternSize; ++k) {
     valid[k] = false;
     if (!(patch.valid_mask & (1u << k))) {
@@ -97,8 +81,8 @@ PatchCounts EvaluatePatch(const HostPatch& patch,
     }
   }
 
-  const Vec3 d_t_i = d * t_i;
-  const Vec3 d_t_j = d * t_j;
+  const Vec3 d_t_i = d * pose.t_i;
+  const Vec3 d_t_j = d * pose.t_j;
   for (int k = 0; k < kPatternSize; ++k) {
     if (!valid[k]) {
       residuals[k] = 0.0;
@@ -112,8 +96,8 @@ PatchCounts EvaluatePatch(const HostPatch& patch,
       if (J_inv_dist != nullptr) J_inv_dist[k] = 0.0;
       continue;
     }
-    const double host_term = patch.intensity_host[k] - b_i;
-    const double r = (I[k][0] - b_j) - brightness * host_term;
+    const double host_term = patch.intensity_host[k] - pose.b_i;
+    const double r = (I[k][0] - pose.b_j) - brightness * host_term;
     const double abs_r = std::abs(r);
     double f_k = r;
     double s_k = 1.0;
@@ -264,18 +248,62 @@ void CountInvalid(PhotometricStats* stats, int num_out_of_image,
 
 }  // namespace photometric_internal
 
+HostTargetPose::HostTargetPose(const double* host, const double* target) {
+  const Eigen::Map<const Quat> rotation_i(host);
+  const Eigen::Map<const Quat> rotation_j(target);
+  t_i = Eigen::Map<const Vec3>(host + 4);
+  t_j = Eigen::Map<const Vec3>(target + 4);
+  R_ji = (rotation_j * rotation_i.conjugate()).toRotationMatrix();
+  t_ji = t_j - R_ji * t_i;
+  brightness = std::exp(target[7] - host[7]);
+  b_i = host[8];
+  b_j = target[8];
+}
+
+Eigen::Matrix<double, kFrameTangentSize, kFrameTangentSize>
+HostTargetPose::HostFromTarget() const {
+  Eigen::Matrix<double, kFrameTangentSize, kFrameTangentSize> M;
+  M.setZero();
+  M.block<3, 3>(0, 0) = -R_ji.transpose();
+  M.block<3, 3>(3, 3) = -R_ji.transpose();
+  M(6, 6) = -1.0;
+  M(7, 7) = -brightness;
+  return M;
+}
+
+PhotometricPixelCounts EvaluatePhotometricPatch(
+    const HostPatch& patch, const PhotometricTarget& target, double sqrt_weight,
+    const HostTargetPose& pose, double inv_dist, double* residuals,
+    double* J_host, double* J_target, double* J_inv_dist) {
+  return J_host != nullptr || J_target != nullptr || J_inv_dist != nullptr
+             ? EvaluatePatch<true>(patch, target, sqrt_weight, pose, inv_dist,
+                                   residuals, J_host, J_target, J_inv_dist)
+             : EvaluatePatch<false>(patch, target, sqrt_weight, pose, inv_dist,
+                                    residuals, nullptr, nullptr, nullptr);
+}
+
+void PrefetchPhotometricPatch(const HostPatch& patch,
+                              const PhotometricTarget& target,
+                              const HostTargetPose& pose, double inv_dist) {
+  if (!(patch.valid_mask & (1u << kPatternCentre))) return;
+  const float* f = patch.bearing_host[kPatternCentre];
+  const Vec3 Y = pose.R_ji * Vec3(f[0], f[1], f[2]) + inv_dist * pose.t_ji;
+  Vec2 uv;
+  if (!target.camera->Project(Y.data(), uv.data())) return;
+  // The pattern's reach in the host image (kPattern).
+  constexpr int kPatternRadius = 2;
+  target.image->Prefetch(uv.x(), uv.y(), kPatternRadius);
+}
+
 bool PhotometricCostFunction::Evaluate(double const* const* parameters,
                                        double* residuals,
                                        double** jacobians) const {
-  const PatchCounts counts =
-      jacobians != nullptr
-          ? EvaluatePatch<true>(*data_.patch, *data_.target, data_.sqrt_weight,
-                                parameters[0], parameters[1], parameters[2][0],
-                                residuals, jacobians[0], jacobians[1],
-                                jacobians[2])
-          : EvaluatePatch<false>(*data_.patch, *data_.target, data_.sqrt_weight,
-                                 parameters[0], parameters[1], parameters[2][0],
-                                 residuals, nullptr, nullptr, nullptr);
+  const PhotometricPixelCounts counts = EvaluatePhotometricPatch(
+      *data_.patch, *data_.target, data_.sqrt_weight,
+      HostTargetPose(parameters[0], parameters[1]), parameters[2][0], residuals,
+      jacobians != nullptr ? jacobians[0] : nullptr,
+      jacobians != nullptr ? jacobians[1] : nullptr,
+      jacobians != nullptr ? jacobians[2] : nullptr);
   photometric_internal::CountInvalid(
       data_.target->stats, counts.num_out_of_image, counts.num_behind_camera);
   return true;
@@ -358,10 +386,10 @@ PhotometricCostSummary EvaluatePhotometricCost(
     double residuals[kPatternSize];
     for (size_t n = begin; n < end; ++n) {
       const PhotometricObservation& obs = observations[n];
-      const PatchCounts counts = EvaluatePatch<false>(
+      const PhotometricPixelCounts counts = EvaluatePhotometricPatch(
           patches[obs.point], targets[obs.target], std::sqrt(obs.weight),
-          frames[obs.host].data(), frames[obs.target].data(),
-          inv_dist[obs.point], residuals, nullptr, nullptr, nullptr);
+          HostTargetPose(frames[obs.host].data(), frames[obs.target].data()),
+          inv_dist[obs.point], residuals);
       for (double f : residuals) sum.cost += f * f;
       sum.num_valid += counts.num_valid;
       sum.num_out_of_image += counts.num_out_of_image;

@@ -175,6 +175,54 @@ struct PhotometricBlockData {
   double sqrt_weight;  // sqrt(1/n_iqj), eq. (6)
 };
 
+// The constants of eq. (2)-(3) that all observations of one host frame i in
+// one target frame j share.
+struct HostTargetPose {
+  // host, target: the frames' 9 ambient values (frame_manifold.h).
+  HostTargetPose(const double* host, const double* target);
+
+  // The host frame's Jacobian row from the target frame's, both in
+  // FrameManifold's tangent: ∂f/∂δ_i = M ∂f/∂δ_j with
+  // M = −diag(R_jiᵀ, R_jiᵀ, 1, e) (docs/design.md "Jacobians": the host's
+  // (δω, δt) columns are −R_jiᵀ times the target's, since
+  // Y − d t_j = R_ji (f − d t_i); ∂r/∂a_i = −∂r/∂a_j, ∂r/∂b_i = −e ∂r/∂b_j).
+  Eigen::Matrix<double, kFrameTangentSize, kFrameTangentSize> HostFromTarget()
+      const;
+
+  Eigen::Matrix3d R_ji;  // (R_ji, t_ji) = T_j T_i⁻¹ (eq. 3)
+  Eigen::Vector3d t_ji;
+  Eigen::Vector3d t_i;  // the frames' own translations
+  Eigen::Vector3d t_j;
+  double brightness;  // e = exp(a_j − a_i)
+  double b_i;
+  double b_j;
+};
+
+// Pattern pixels of one observation by kind.
+struct PhotometricPixelCounts {
+  int num_valid = 0;
+  int num_out_of_image = 0;  // also host pixels outside the host image
+  int num_behind_camera = 0;
+};
+
+// The residuals f_k of one observation (file comment) at the pose of its
+// host-target pair and d_q = inv_dist, and for each non-null pointer its
+// Jacobian rows: J_host and J_target row-major 8x9 in FrameManifold's
+// tangent convention (0 in the ninth column), J_inv_dist 8x1. Counts the
+// invalid pixels without adding them to any PhotometricStats.
+PhotometricPixelCounts EvaluatePhotometricPatch(
+    const HostPatch& patch, const PhotometricTarget& target, double sqrt_weight,
+    const HostTargetPose& pose, double inv_dist, double* residuals,
+    double* J_host = nullptr, double* J_target = nullptr,
+    double* J_inv_dist = nullptr);
+
+// Image::Prefetch of the target pixels of an observation's pattern, around
+// the projection of its centre pixel: called an observation ahead of
+// EvaluatePhotometricPatch, it hides the target image's cache misses.
+void PrefetchPhotometricPatch(const HostPatch& patch,
+                              const PhotometricTarget& target,
+                              const HostTargetPose& pose, double inv_dist);
+
 // Parameter blocks: host frame (9), target frame (9), [d_q] (1); see
 // frame_manifold.h. Jacobians are in FrameManifold's tangent convention:
 // the frame Jacobians are row-major 8x9 with ∂f/∂(δω, δt, δa, δb) in the
