@@ -404,8 +404,12 @@ void NativeSolver::Reduce(double lambda, int num_threads) {
   // its rank-th pair starts 8 rank values into the column, each of the 8
   // columns 8 × (pairs of c) values long.
   using BlockMap = Eigen::Map<Mat8, Eigen::Unaligned, Eigen::OuterStride<>>;
-  // Each block column is one task, its points in a fixed order.
-  auto reduce_column = [&](int64_t c) {
+  // Each block column is one task, its points in a fixed order. Per thread,
+  // the pair of each row block in the column at hand.
+  std::vector<std::vector<int64_t>> row_pairs(
+      static_cast<size_t>(num_threads),
+      std::vector<int64_t>(static_cast<size_t>(num_frame_blocks())));
+  auto reduce_column = [&](int64_t c, std::vector<int64_t>* row_pair) {
     double* column = values + outer[kTangent * c];
     const Eigen::OuterStride<> stride(outer[kTangent * c + 1] -
                                       outer[kTangent * c]);
@@ -414,6 +418,7 @@ void NativeSolver::Reduce(double lambda, int num_threads) {
     };
     for (int64_t pair = pair_begin_[c]; pair < pair_begin_[c + 1]; ++pair) {
       block(pair) = H_ff_[pair];
+      (*row_pair)[pair_rows_[pair]] = pair;
     }
     BlockMap diagonal = block(pair_begin_[c]);
     for (int k = 0; k < kTangent; ++k) {
@@ -431,16 +436,17 @@ void NativeSolver::Reduce(double lambda, int num_threads) {
            row_slot < point_block_begin_[p + 1]; ++row_slot) {
         const int64_t row = point_blocks_[row_slot];
         if (row < c) continue;
-        block(PairIndex(row, c)).noalias() -=
+        block((*row_pair)[row]).noalias() -=
             Eigen::Map<const Vec8>(&H_pf_[kTangent * row_slot]) *
             scaled_col.transpose();
       }
     }
     b_.segment<kTangent>(kTangent * c) = b_c;
   };
-  ParallelFor(
-      static_cast<size_t>(num_frame_blocks()), num_threads,
-      [&](size_t c, size_t) { reduce_column(static_cast<int64_t>(c)); });
+  ParallelFor(static_cast<size_t>(num_frame_blocks()), num_threads,
+              [&](size_t c, size_t thread) {
+                reduce_column(static_cast<int64_t>(c), &row_pairs[thread]);
+              });
 }
 
 bool NativeSolver::ComputeStep(double lambda, Eigen::VectorXd* frame_step,

@@ -21,9 +21,17 @@ void ReducedCameraFactorization::AnalyzePattern(
     const Eigen::SparseMatrix<double>& S) {
   if (cholmod_) {
     cholmod_->llt.analyzePattern(S);
-  } else {
-    ldlt_.analyzePattern(S);
+    return;
   }
+  int64_t lower_entries = 0;
+  for (int col = 0; col < S.outerSize(); ++col) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(S, col); it; ++it) {
+      if (it.row() >= col) ++lower_entries;
+    }
+  }
+  const double n = static_cast<double>(S.rows());
+  dense_ = lower_entries >= kDenseFraction * n * (n + 1.0) / 2.0;
+  if (!dense_) ldlt_.analyzePattern(S);
 }
 
 bool ReducedCameraFactorization::Factorize(
@@ -32,6 +40,10 @@ bool ReducedCameraFactorization::Factorize(
     cholmod_->llt.factorize(S);
     return cholmod_->llt.info() == Eigen::Success;
   }
+  if (dense_) {
+    dense_llt_.compute(Eigen::MatrixXd(S));
+    return dense_llt_.info() == Eigen::Success;
+  }
   ldlt_.factorize(S);
   return ldlt_.info() == Eigen::Success;
 }
@@ -39,6 +51,7 @@ bool ReducedCameraFactorization::Factorize(
 Eigen::VectorXd ReducedCameraFactorization::Solve(
     const Eigen::VectorXd& rhs) const {
   if (cholmod_) return cholmod_->llt.solve(rhs);
+  if (dense_) return dense_llt_.solve(rhs);
   return ldlt_.solve(rhs);
 }
 

@@ -4,6 +4,7 @@
 
 #include <memory>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
@@ -15,7 +16,10 @@ namespace dpba {
 // The sparse Cholesky of the reduced camera system: the pattern is analysed
 // once (fill-reducing ordering and symbolic factorisation), each LM step
 // only factors numerically. kEigen: Eigen's simplicial LDLᵀ (AMD
-// ordering); kSuiteSparse: CHOLMOD's supernodal LLᵀ. The matrix holds the
+// ordering), or its dense blocked LLᵀ when at least kDenseFraction of the
+// lower triangle's pattern is filled (every frame pair co-visible, as on
+// small real maps, where the simplicial factorisation is several times
+// slower); kSuiteSparse: CHOLMOD's supernodal LLᵀ. The matrix holds the
 // lower triangle; entries above the diagonal are ignored.
 class ReducedCameraFactorization {
  public:
@@ -24,6 +28,8 @@ class ReducedCameraFactorization {
   ReducedCameraFactorization(const ReducedCameraFactorization&) = delete;
   ReducedCameraFactorization& operator=(const ReducedCameraFactorization&) =
       delete;
+
+  static constexpr double kDenseFraction = 0.5;
 
   SparseLibrary library() const { return library_; }
   void AnalyzePattern(const Eigen::SparseMatrix<double>& S);
@@ -34,7 +40,9 @@ class ReducedCameraFactorization {
  private:
   struct Cholmod;
   SparseLibrary library_;
+  bool dense_ = false;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt_;
+  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> dense_llt_;
   std::unique_ptr<Cholmod> cholmod_;
 };
 
