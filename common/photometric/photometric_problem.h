@@ -142,7 +142,7 @@ struct PhotometricSolveOptions {
   // that raises the cost instead of rejecting it. false: plain LM, such a
   // step is rejected and λ increased (max_num_line_search_step_size_
   // iterations = 0; the bounds still hold, Ceres clips every step to them).
-  // The native solver is always plain LM.
+  // The native solver runs the same search (armijo_line_search.h).
   bool line_search = true;
 
   bool Check(std::string* why) const;

@@ -1,8 +1,9 @@
 // The central photometric bundle adjustment (pba, paper sec. 3.4 and 5):
 // all frames, points and observations of a map in one problem with weight
 // 1 and no penalties, solved by LM until convergence ("for our central pba
-// we let LM converge", sec. 5): the native solver's plain LM, or Ceres' LM
-// with its projected line search along steps that the bounds on d_q clip.
+// we let LM converge", sec. 5): the native solver's LM or Ceres' LM, both
+// with Ceres' projected line search along steps that the bounds on d_q
+// clip.
 #pragma once
 
 #include <functional>

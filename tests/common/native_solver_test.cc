@@ -38,6 +38,8 @@ constexpr double kCostRelTol = 1e-12;
 constexpr double kFirstIterationRelTol = 1e-6;
 constexpr double kFreeGaugeFirstIterationRelTol = 1e-5;
 constexpr double kFinalCostRelTol = 1e-3;
+// Both run to convergence (issue 22).
+constexpr double kConvergedCostRelTol = 5e-4;
 constexpr double kRadiusRelTol = 1e-6;
 constexpr double kPathStepRelTol = 1e-5;
 constexpr size_t kComparedIterations = 6;
@@ -373,6 +375,31 @@ TEST_P(NativeSolverVsCeres, SolveWithLineSearchMatchesCeresPath) {
   options.initial_trust_region_radius = std::get<1>(GetParam());
   ExpectSameSolve(MakeData(penalised), kMinInvDist, options,
                   penalised || options.initial_trust_region_radius <= 1e4);
+}
+
+// The central pba's solve run to convergence with pba's limits (100
+// iterations, Ceres' default tolerances): the native solver ends at Ceres'
+// minimum. (From a start several pixels off the two can settle in
+// different local minima: their paths part at round-off, and Ceres itself
+// ends 0.4 % apart with another sparse library, docs/design.md "Solver".)
+TEST(NativeSolver, ConvergesToTheCeresMinimum) {
+  PhotometricSolveOptions options;
+  options.max_iterations = 100;
+  const PhotometricProblemData data = MakeData(false);
+  PhotometricProblem ceres_problem(data, ImagePointers(Tiny()),
+                                   PhotometricOptions(), kMinInvDist,
+                                   PhotometricSolver::kCeres);
+  PhotometricProblem native(data, ImagePointers(Tiny()), PhotometricOptions(),
+                            kMinInvDist, PhotometricSolver::kNative);
+  const PhotometricSolveSummary expected = ceres_problem.Solve(options);
+  const PhotometricSolveSummary actual = native.Solve(options);
+  ASSERT_EQ(expected.termination_type, ceres::CONVERGENCE) << expected.message;
+  ASSERT_EQ(actual.termination_type, ceres::CONVERGENCE) << actual.message;
+  const double error = std::abs(actual.final_photometric_cost -
+                                expected.final_photometric_cost) /
+                       expected.final_photometric_cost;
+  ::testing::Test::RecordProperty("final_cost_rel_error", Scientific(error));
+  EXPECT_LT(error, kConvergedCostRelTol);
 }
 
 // The local update's solve (suppl. B): stop after 2 successful steps.
