@@ -227,12 +227,14 @@ TEST_F(PipelineTest, WritesTrajectoriesPointsConvergenceAndRefinedMap) {
 
 // Augmentation on the tiny scene after PGO, checked against the rules of
 // sec. 3.2 with the poses it ran on.
-// Issue 12: the central pipeline (pgo, augment, pba) with the native
-// solver and with Ceres from the same map: final pba cost within 0.1 % and
-// ATE within 1 %. Ceres runs its projected line search there, the native
-// solver plain LM, so the two take different paths to the optimum.
-constexpr double kSolverFinalCostRelTol = 1e-3;
-constexpr double kSolverAteRelTol = 1e-2;
+// The central pipeline (pgo, augment, pba) with the native solver and with
+// Ceres from the same map: final pba cost within 0.05 % and ATE within 3 %.
+// Both run the projected line search; their paths part at round-off (the
+// native solver sums in another order) and stop at different points of a
+// flat valley: on `small` the native solver ends 0.005 % lower in cost
+// (11330279 against 11330826) at 1.8 % more ATE (1.432 against 1.406 mm).
+constexpr double kSolverFinalCostRelTol = 5e-4;
+constexpr double kSolverAteRelTol = 3e-2;
 
 class PipelineSolvers : public ::testing::TestWithParam<std::string> {};
 
