@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <stdexcept>
 
 #include <spdlog/spdlog.h>
@@ -43,6 +44,53 @@ void SendToWorkers(proto::Communicator& comm,
   for (int rank = 1; rank < comm.size(); ++rank) {
     comm.Send(commands[rank - 1], rank, proto::Tag::kIterationCommand);
   }
+}
+
+// What is wrong with a worker's reply to kIterate, "" when nothing: it must
+// hold exactly the worker's clusters, each with one value per consensus
+// frame and its partition frames in range.
+std::string ReplyMismatch(
+    const proto::IterationReply& reply, const std::vector<int>& clusters,
+    const std::vector<std::vector<int64_t>>& consensus_frames,
+    int64_t num_frames) {
+  std::vector<int> received;
+  for (const proto::ClusterReply& cluster : reply.clusters) {
+    received.push_back(cluster.cluster);
+    const std::string where = "cluster " + std::to_string(cluster.cluster);
+    if (std::find(clusters.begin(), clusters.end(), cluster.cluster) ==
+        clusters.end()) {
+      return "a reply for " + where + ", which this worker does not hold";
+    }
+    const size_t expected = consensus_frames[cluster.cluster].size();
+    if (cluster.consensus_frames.size() != expected) {
+      return where + ": " + std::to_string(cluster.consensus_frames.size()) +
+             " consensus frames in the reply, " + std::to_string(expected) +
+             " in the setup";
+    }
+    if (cluster.partition_frame_values.size() !=
+        cluster.partition_frames.size()) {
+      return where + ": " +
+             std::to_string(cluster.partition_frame_values.size()) +
+             " values for " + std::to_string(cluster.partition_frames.size()) +
+             " partition frames";
+    }
+    for (int64_t i : cluster.partition_frames) {
+      if (i < 0 || i >= num_frames) {
+        return where + ": partition frame " + std::to_string(i) +
+               " out of range";
+      }
+    }
+  }
+  std::sort(received.begin(), received.end());
+  if (received != clusters) {
+    for (int l : clusters) {
+      if (!std::binary_search(received.begin(), received.end(), l)) {
+        return "cluster " + std::to_string(l) + " is missing from the reply";
+      }
+    }
+    return "a cluster appears twice in the reply";
+  }
+  return "";
 }
 
 // Ends the exchange on every worker and throws the first worker error.
@@ -101,6 +149,17 @@ DpbaResult RunDpba(const DpbaOptions& options,
   for (int l = 0; l < num_clusters; ++l) {
     clusters_of_worker[rank_of(l) - 1].push_back(l);
   }
+  // An image file that is gone is found before the exchange starts, where
+  // the run can still fail cleanly.
+  for (const Frame& frame : map->frames) {
+    const std::string path = map->directory + "/" + frame.image;
+    std::error_code error;
+    if (!std::filesystem::is_regular_file(path, error)) {
+      ThrowInputError(
+          path, 0, "",
+          "image of frame " + std::to_string(frame.id) + " does not exist");
+    }
+  }
   for (int rank = 1; rank <= num_workers; ++rank) {
     proto::ControlMessage solve;
     solve.command = proto::Command::kSolve;
@@ -124,11 +183,14 @@ DpbaResult RunDpba(const DpbaOptions& options,
   settings.solver = ToString(options.local.solver);
   settings.pyramid_levels = pyramid_levels;
   std::vector<std::vector<int64_t>> consensus_frames(num_clusters);
+  std::vector<size_t> owned_points(num_clusters, 0);  // per cluster
   for (int l = 0; l < num_clusters; ++l) {
     proto::ClusterSetup setup;
     setup.problem = MakeClusterProblem(data, decomposition, l);
     const ClusterScope& scope = setup.problem.scope;
     consensus_frames[l] = ConsensusFrames(scope);
+    owned_points[l] = static_cast<size_t>(std::count(
+        scope.point_is_owned.begin(), scope.point_is_owned.end(), true));
     setup.image_files.resize(scope.frames.size());
     setup.image_names.resize(scope.frames.size());
     for (size_t k = 0; k < scope.frames.size(); ++k) {
@@ -237,12 +299,17 @@ DpbaResult RunDpba(const DpbaOptions& options,
     std::vector<ClusterCopies> copies(num_clusters);
     std::vector<const proto::ClusterReply*> reply_of(num_clusters, nullptr);
     for (size_t w = 0; w < replies.size(); ++w) {
+      const int rank = static_cast<int>(w) + 1;
+      for (const proto::ClusterReply& reply : replies[w].clusters) {
+        if (!reply.error.empty()) AbortWorkers(comm, rank, reply.error);
+      }
+      const std::string mismatch =
+          ReplyMismatch(replies[w], clusters_of_worker[w], consensus_frames,
+                        static_cast<int64_t>(state.size()));
+      if (!mismatch.empty()) AbortWorkers(comm, rank, mismatch);
       double cpu_seconds = 0.0;
       for (const proto::ClusterReply& reply : replies[w].clusters) {
-        if (!reply.error.empty()) {
-          AbortWorkers(comm, static_cast<int>(w) + 1, reply.error);
-        }
-        reply_of.at(reply.cluster) = &reply;
+        reply_of[reply.cluster] = &reply;
         global_cost += reply.global_cost_share;
         record.local_cost += reply.local_cost;
         cpu_seconds += reply.cpu_seconds;
@@ -304,18 +371,30 @@ DpbaResult RunDpba(const DpbaOptions& options,
       throw std::runtime_error("worker " + std::to_string(w + 1) + ": " +
                                points[w].error);
     }
+    std::vector<int> received;
+    for (const proto::ClusterPoints& cluster : points[w].clusters) {
+      received.push_back(cluster.cluster);
+    }
+    std::sort(received.begin(), received.end());
+    if (received != clusters_of_worker[w]) {
+      throw std::runtime_error("worker " + std::to_string(w + 1) +
+                               ": the final points are not those of the "
+                               "clusters it holds");
+    }
     for (const proto::ClusterPoints& cluster : points[w].clusters) {
       final_global_cost += cluster.global_cost_share;
-      if (cluster.inv_dist.size() != cluster.points.size() ||
+      if (cluster.points.size() != owned_points[cluster.cluster] ||
+          cluster.inv_dist.size() != cluster.points.size() ||
           cluster.host_intensity.size() != cluster.points.size()) {
         throw std::runtime_error(
             "worker " + std::to_string(w + 1) + ": cluster " +
             std::to_string(cluster.cluster) + " sent " +
+            std::to_string(cluster.points.size()) + " points, " +
             std::to_string(cluster.inv_dist.size()) +
             " inverse distances and " +
             std::to_string(cluster.host_intensity.size()) +
-            " intensities for " + std::to_string(cluster.points.size()) +
-            " points");
+            " intensities for the " +
+            std::to_string(owned_points[cluster.cluster]) + " points it owns");
       }
       for (size_t n = 0; n < cluster.points.size(); ++n) {
         const auto q = static_cast<size_t>(cluster.points[n]);

@@ -28,9 +28,10 @@ constexpr int kFaultExitCode = 3;
 // "Faults"): DPBA_INJECT_FAULT=KIND:RANK[:ITERATION], KIND one of
 // `setup` (an allocation failure while building the local problems),
 // `iterate` (an exception in the local update of outer iteration ITERATION,
-// default 1) and `exit` (the process ends there without a word).
+// default 1), `reply` (that iteration's reply leaves out the worker's last
+// cluster) and `exit` (the process ends there without a word).
 struct InjectedFault {
-  enum Kind { kNone, kSetup, kIterate, kExit } kind = kNone;
+  enum Kind { kNone, kSetup, kIterate, kReply, kExit } kind = kNone;
   int iteration = 0;
 };
 
@@ -54,11 +55,13 @@ InjectedFault InjectedFaultOf(int rank) {
     fault.kind = InjectedFault::kSetup;
   } else if (kind == "iterate") {
     fault.kind = InjectedFault::kIterate;
+  } else if (kind == "reply") {
+    fault.kind = InjectedFault::kReply;
   } else if (kind == "exit") {
     fault.kind = InjectedFault::kExit;
   } else {
     throw std::invalid_argument("DPBA_INJECT_FAULT: unknown kind '" + kind +
-                                "' (setup, iterate or exit)");
+                                "' (setup, iterate, reply or exit)");
   }
   spdlog::warn("DPBA_INJECT_FAULT: {} fault injected", kind);
   return fault;
@@ -349,6 +352,9 @@ LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm,
     if (!error.empty()) {
       reply.clusters.assign(1, proto::ClusterReply{});
       reply.clusters[0].error = error;
+    } else if (iteration == fault.iteration &&
+               fault.kind == InjectedFault::kReply) {
+      reply.clusters.pop_back();
     }
     reply.peak_rss_bytes = PeakRssBytes();
     comm.Send(reply, kMasterRank, proto::Tag::kIterationReply);

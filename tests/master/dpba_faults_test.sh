@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Faults in dpba (docs/design.md "Faults"): a worker made to fail while
-# building its local problem, in a local update, or by dying, and a bad
-# fault specification. Each run must exit nonzero within seconds, the master
-# must name the worker and its error where the worker could report it, no
-# rank may be left running, and the outputs of an earlier run must be
-# untouched. Usage: dpba_faults_test.sh BIN_DIR WORK_DIR
+# building its local problem, in a local update, by a reply without one of
+# its clusters, or by dying, and a bad fault specification. Each run must
+# exit nonzero within seconds, the master must name the worker and its
+# error where the worker could report it, no rank may be left running, and
+# the outputs of an earlier run must be untouched. Usage: dpba_faults_test.sh BIN_DIR WORK_DIR
 set -uo pipefail
 bin=$1
 work=$2
@@ -44,6 +44,7 @@ before=$(outputs_digest)
 cases=(
   "iterate|iterate:2:3|worker 2: injected fault in outer iteration 3"
   "setup|setup:1|worker 1: building the local problem: std::bad_alloc"
+  "reply|reply:1:2|worker 1: cluster 0 is missing from the reply"
   "exit|exit:3:2|"
   "bad_spec|bogus:1|worker 1: DPBA_INJECT_FAULT: unknown kind 'bogus'"
 )
