@@ -46,6 +46,35 @@ void SendToWorkers(proto::Communicator& comm,
   }
 }
 
+// What is wrong with the clusters of a worker's message (`what`, "the
+// reply" or "the final points"), "" when nothing: they must be exactly the
+// clusters it holds (ascending).
+template <class ClusterMessage>
+std::string ClusterSetMismatch(const std::vector<ClusterMessage>& messages,
+                               const std::vector<int>& held,
+                               const std::string& what) {
+  std::vector<int> received;
+  for (const ClusterMessage& message : messages) {
+    received.push_back(message.cluster);
+  }
+  std::sort(received.begin(), received.end());
+  for (size_t n = 0; n < received.size(); ++n) {
+    const std::string where = "cluster " + std::to_string(received[n]);
+    if (!std::binary_search(held.begin(), held.end(), received[n])) {
+      return where + ", which this worker does not hold, is in " + what;
+    }
+    if (n > 0 && received[n] == received[n - 1]) {
+      return where + " appears twice in " + what;
+    }
+  }
+  for (int l : held) {
+    if (!std::binary_search(received.begin(), received.end(), l)) {
+      return "cluster " + std::to_string(l) + " is missing from " + what;
+    }
+  }
+  return "";
+}
+
 // What is wrong with a worker's reply to kIterate, "" when nothing: it must
 // hold exactly the worker's clusters, each with one value per consensus
 // frame and its partition frames in range.
@@ -53,14 +82,11 @@ std::string ReplyMismatch(
     const proto::IterationReply& reply, const std::vector<int>& clusters,
     const std::vector<std::vector<int64_t>>& consensus_frames,
     int64_t num_frames) {
-  std::vector<int> received;
+  const std::string mismatch =
+      ClusterSetMismatch(reply.clusters, clusters, "the reply");
+  if (!mismatch.empty()) return mismatch;
   for (const proto::ClusterReply& cluster : reply.clusters) {
-    received.push_back(cluster.cluster);
     const std::string where = "cluster " + std::to_string(cluster.cluster);
-    if (std::find(clusters.begin(), clusters.end(), cluster.cluster) ==
-        clusters.end()) {
-      return "a reply for " + where + ", which this worker does not hold";
-    }
     const size_t expected = consensus_frames[cluster.cluster].size();
     if (cluster.consensus_frames.size() != expected) {
       return where + ": " + std::to_string(cluster.consensus_frames.size()) +
@@ -80,15 +106,6 @@ std::string ReplyMismatch(
                " out of range";
       }
     }
-  }
-  std::sort(received.begin(), received.end());
-  if (received != clusters) {
-    for (int l : clusters) {
-      if (!std::binary_search(received.begin(), received.end(), l)) {
-        return "cluster " + std::to_string(l) + " is missing from the reply";
-      }
-    }
-    return "a cluster appears twice in the reply";
   }
   return "";
 }
@@ -371,15 +388,11 @@ DpbaResult RunDpba(const DpbaOptions& options,
       throw std::runtime_error("worker " + std::to_string(w + 1) + ": " +
                                points[w].error);
     }
-    std::vector<int> received;
-    for (const proto::ClusterPoints& cluster : points[w].clusters) {
-      received.push_back(cluster.cluster);
-    }
-    std::sort(received.begin(), received.end());
-    if (received != clusters_of_worker[w]) {
-      throw std::runtime_error("worker " + std::to_string(w + 1) +
-                               ": the final points are not those of the "
-                               "clusters it holds");
+    const std::string mismatch = ClusterSetMismatch(
+        points[w].clusters, clusters_of_worker[w], "the final points");
+    if (!mismatch.empty()) {
+      throw std::runtime_error("worker " + std::to_string(w + 1) + ": " +
+                               mismatch);
     }
     for (const proto::ClusterPoints& cluster : points[w].clusters) {
       final_global_cost += cluster.global_cost_share;

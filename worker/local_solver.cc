@@ -125,11 +125,7 @@ void BuildLevels(int num_levels, proto::ClusterSetup* setup,
   for (int l = 0; l < num_levels; ++l) {
     ClusterLevel& level = local->levels[l];
     if (l > 0) {
-      level.images.resize(scope.frames.size());
-      for (size_t k = 0; k < scope.frames.size(); ++k) {
-        const Image& finer = local->levels[l - 1].images[k];
-        if (!finer.empty()) level.images[k] = finer.HalfResolution();
-      }
+      level.images = HalfResolution(local->levels[l - 1].images);
       for (Eigen::Vector2d& uv : host_pixels) uv = Camera::PixelAtLevel(uv, 1);
     }
     level.camera = data.camera.AtLevel(l);

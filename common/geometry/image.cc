@@ -188,6 +188,14 @@ Image Image::HalfResolution() const {
   return Image(half);
 }
 
+std::vector<Image> HalfResolution(const std::vector<Image>& images) {
+  std::vector<Image> half(images.size());
+  for (size_t k = 0; k < images.size(); ++k) {
+    if (!images[k].empty()) half[k] = images[k].HalfResolution();
+  }
+  return half;
+}
+
 std::vector<const Image*> ImagePointers(const std::vector<Image>& images) {
   std::vector<const Image*> pointers(images.size(), nullptr);
   for (size_t k = 0; k < images.size(); ++k) {

@@ -90,6 +90,10 @@ class Image {
 // OpenCV. Throws InputError naming `name` when it does not decode.
 Image DecodeImage(const std::string& bytes, const std::string& name);
 
+// Every image at half resolution (Image::HalfResolution), one pyramid level
+// coarser; an empty image stays empty.
+std::vector<Image> HalfResolution(const std::vector<Image>& images);
+
 // Pointers to images[k], null where images[k] is empty (the form the
 // photometric problem takes its images in).
 std::vector<const Image*> ImagePointers(const std::vector<Image>& images);

@@ -222,10 +222,7 @@ PbaResult RunPba(const PbaOptions& options,
     // pyramid[l - 1]: the images at level l.
     std::vector<std::vector<Image>> pyramid(options.pyramid.levels - 1);
     for (int l = 1; l < options.pyramid.levels; ++l) {
-      const std::vector<Image>& finer = l == 1 ? images : pyramid[l - 2];
-      for (const Image& image : finer) {
-        pyramid[l - 1].push_back(image.HalfResolution());
-      }
+      pyramid[l - 1] = HalfResolution(l == 1 ? images : pyramid[l - 2]);
     }
     PbaOptions level_options = options;
     level_options.max_iterations = options.pyramid.coarse_max_iterations;
