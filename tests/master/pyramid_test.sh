@@ -2,13 +2,13 @@
 # Coarse to fine from a start several pixels off (docs/design.md "Coarse to
 # fine"), end to end through dpba_master:
 # - the small preset (seed 1) with per-frame noise of 1.5 deg and 2 cm
-#   (about 4.5 px): single-level pba does not come back (measured 150 mm
-#   ATE, 107x the sub-pixel start's), 4 levels end within 1.05x of pba from
-#   the preset's sub-pixel start (measured 1.36 against 1.41 mm; on seed 3
-#   they do not: 3.03 against 2.17 mm, docs/accuracy.md);
+#   (about 4.5 px): single-level pba does not come back (measured 144 mm
+#   ATE, 100x the sub-pixel start's), 4 levels end within 1.05x of pba from
+#   the preset's sub-pixel start (measured 1.39 against 1.43 mm; on seed 3
+#   they do not: 5.12 against 2.18 mm, docs/accuracy.md);
 # - the tiny preset (seed 3) with 3.4 deg and 8 cm per frame, dpba on 2
-#   workers: one level stays off (measured 266 mm), 3 levels (20 + 20 + 40
-#   outer iterations) come back (measured 11.6 mm).
+#   workers: one level stays off (measured 247 mm), 3 levels (20 + 20 + 40
+#   outer iterations) come back (measured 13.1 mm).
 # Usage: pyramid_test.sh BIN_DIR WORK_DIR
 set -uo pipefail
 bin=$1
