@@ -3,13 +3,19 @@
 bench/dpba_memory.sh).
 
 Usage:
-    dpba_report.py convergence OUT NAME:L:BETA:GAUGE...
-        OUT/pba/result and OUT/NAME/result are runs of dpba_master. Writes
-        OUT/convergence.csv (one row per variant: ATE as a fraction of pgo's
-        and of pba's, final global and local cost as fractions of pba's final
-        cost, time per outer iteration) and OUT/convergence.png (global and
-        local cost over pba's final cost per outer iteration, as the paper's
-        Fig. 5), and prints the CSV.
+    dpba_report.py convergence OUT NAME:L:SETTINGS...
+        OUT/pba/result and OUT/NAME/result are runs of dpba_master (SETTINGS:
+        the variant's dpba keys, comma-separated, for the table). Writes
+        OUT/convergence.csv (one row per variant: outer iterations, ATE as a
+        fraction of pgo's and of pba's, final global and local cost as
+        fractions of pba's final cost, the time to solution (the slowest
+        worker's local updates plus the consensus, summed; convergence.csv's
+        cpu_time_s) over pba's CPU time to its end and to the first cost at
+        or below dpba's final one, local LM iterations and successful steps
+        per outer iteration, outer iterations with a cluster that made no
+        step) and OUT/convergence.png (global cost over pba's final cost and
+        ATE per outer iteration and per second of time to solution, pba's
+        per CPU second beside them), and prints the CSV.
     dpba_report.py memory OUT NAME...
         OUT/NAME/L1/result is the central run on map NAME, OUT/NAME/L<k>/result
         dpba with k clusters (bench/dpba_memory.sh). Writes OUT/memory.csv
@@ -50,61 +56,85 @@ def load_metrics(run_dir):
         raise InputError("%s: %s" % (path, e))
 
 
-def load_costs(run_dir, stage):
-    """Global and local cost per outer iteration of `stage`."""
+def load_convergence(run_dir, stage):
+    """The rows of `stage` in the run's convergence.csv, numbers as floats
+    (empty fields NaN)."""
     path = os.path.join(run_dir, "result", "convergence.csv")
     rows = []
     try:
         with open(path, newline="") as f:
             for row in csv.DictReader(f):
                 if row["stage"] == stage:
-                    rows.append((int(row["iteration"]), float(row["global_cost"]),
-                                 float(row["local_cost"])))
+                    rows.append({k: float(v) if v.strip() else float("nan")
+                                 for k, v in row.items() if k != "stage"})
     except (OSError, KeyError, ValueError) as e:
         raise InputError("%s: %s" % (path, e))
+    if not rows:
+        raise InputError("%s: no %s rows" % (path, stage))
     return rows
 
 
 def convergence(out, specs):
-    central = load_metrics(os.path.join(out, "pba"))
+    central_dir = os.path.join(out, "pba")
+    central = load_metrics(central_dir)
     pba_cost = central["stages"]["pba"]["final_cost"]
     pba_ate = central["ate"]["pba"]["rmse"]
     pgo_ate = central["ate"]["pgo"]["rmse"]
-    header = ["variant", "clusters", "beta", "gauge", "outer_iterations", "ate_m",
+    pba_rows = load_convergence(central_dir, "pba")
+    pba_cpu = pba_rows[-1]["cpu_time_s"]
+    header = ["variant", "clusters", "settings", "outer_iterations", "ate_m",
               "ate_over_pgo", "ate_over_pba", "global_cost_over_pba",
-              "local_cost_over_pba", "s_per_outer_iteration",
-              "slowest_local_cpu_s", "consensus_s"]
-    table = [header, ["pba", 1, "", "", central["stages"]["pba"]["iterations"],
-                      pba_ate, pba_ate / pgo_ate, 1.0, 1.0, 1.0,
-                      central["stages"]["pba"]["time_per_iteration_s"], "", ""]]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+              "local_cost_over_pba", "time_to_solution_s",
+              "time_to_solution_over_pba_cpu",
+              "time_to_solution_over_pba_cpu_to_that_cost",
+              "local_iterations_per_outer", "successful_steps_per_outer",
+              "iterations_with_a_frozen_cluster"]
+    table = [header, ["pba", 1, "", int(central["stages"]["pba"]["iterations"]),
+                      pba_ate, pba_ate / pgo_ate, 1.0, 1.0, 1.0, pba_cpu, 1.0,
+                      1.0, "", "", ""]]
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8))
+    axes[0, 1].plot([r["cpu_time_s"] for r in pba_rows],
+                    [r["global_cost"] / pba_cost - 1.0 for r in pba_rows],
+                    "k--", label="pba")
+    axes[1, 1].plot([r["cpu_time_s"] for r in pba_rows],
+                    [r["ate"] * 1e3 for r in pba_rows], "k--", label="pba")
     for spec in specs:
         try:
-            name, clusters, beta, gauge = spec.split(":")
+            name, clusters, settings = spec.split(":")
         except ValueError:
-            raise InputError("variant '%s' is not NAME:L:BETA:GAUGE" % spec)
+            raise InputError("variant '%s' is not NAME:L:SETTINGS" % spec)
         run = os.path.join(out, name)
         metrics = load_metrics(run)
         dpba = metrics["stages"]["dpba"]
         ate = metrics["ate"]["dpba"]["rmse"]
+        rows = load_convergence(run, "dpba")
         n = dpba["outer_iterations"]
-        table.append([name, clusters, beta, gauge, int(n), ate, ate / pgo_ate,
-                      ate / pba_ate, dpba["final_global_cost"] / pba_cost,
-                      dpba["final_local_cost"] / pba_cost, dpba["time_s"] / n,
-                      dpba["slowest_local_update_cpu_s_per_iteration"],
-                      dpba["consensus_s_per_iteration"]])
-        costs = load_costs(run, "dpba")
-        its = [c[0] for c in costs]
-        axes[0].plot(its, [c[1] / pba_cost - 1.0 for c in costs], label=name)
-        axes[1].plot(its, [c[2] / pba_cost - 1.0 for c in costs], label=name)
-    for ax, title in zip(axes, ("global cost (eq. 1)", "local cost (eq. 7)")):
-        ax.set_yscale("symlog", linthresh=1e-4)
-        ax.axhline(0.0, color="k", lw=0.8)
-        ax.set_xlabel("outer iteration")
-        ax.set_title(title)
+        final_cost = dpba["final_global_cost"]
+        tts = rows[-1]["cpu_time_s"]
+        # pba's CPU time to the first cost at or below dpba's final one.
+        to_cost = next((r["cpu_time_s"] for r in pba_rows if r["global_cost"] <= final_cost),
+                       pba_cpu)
+        table.append([name, clusters, settings.replace(",", " "), int(n), ate,
+                      ate / pgo_ate, ate / pba_ate, final_cost / pba_cost,
+                      dpba["final_local_cost"] / pba_cost, tts, tts / pba_cpu,
+                      tts / to_cost if to_cost > 0 else "",
+                      sum(r["local_iterations"] for r in rows) / len(rows),
+                      sum(r["successful_local_steps"] for r in rows) / len(rows),
+                      sum(1 for r in rows if r["clusters_without_step"] > 0)])
+        for column, x in enumerate(("iteration", "cpu_time_s")):
+            xs = [r[x] for r in rows]
+            axes[0, column].plot(xs, [r["global_cost"] / pba_cost - 1.0 for r in rows],
+                                 label=name)
+            axes[1, column].plot(xs, [r["ate"] * 1e3 for r in rows], label=name)
+    for column, label in enumerate(("outer iteration", "time to solution [s] (pba: CPU)")):
+        axes[0, column].set_yscale("symlog", linthresh=1e-4)
+        axes[0, column].axhline(0.0, color="k", lw=0.8)
+        axes[0, column].set(xlabel=label, ylabel="global cost (eq. 1) / pba final cost - 1")
+        axes[1, column].set(xlabel=label, ylabel="ATE RMSE [mm]")
+        axes[1, column].axhline(pba_ate * 1e3, color="k", lw=0.8)
+    for ax in axes.flat:
         ax.grid(True, which="both", alpha=0.3)
-    axes[0].set_ylabel("cost / pba final cost - 1")
-    axes[1].legend()
+    axes[1, 1].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "convergence.png"), dpi=120)
     write_csv(os.path.join(out, "convergence.csv"), table)

@@ -16,14 +16,12 @@ source "$root/deploy/mpi_env.sh"
 if [ ! -f "$out/map/map.yaml" ]; then
   "$root/build/bin/dpba_synth" --preset small --seed 1 --out "$out/map"
 fi
-# dpba on the workers; 30 outer iterations keep the demo near a minute
-# (Table 4's 250 are the default). Then the central pba on the same map,
-# for the comparison.
+# dpba on the workers at its defaults (at most 60 outer iterations,
+# docs/design.md "Convergence"), then the central pba on the same map, for
+# the comparison.
 cat > "$out/config.yaml" <<CONFIG
 map: map
 output: result
-dpba:
-  max_outer_iterations: 30
 CONFIG
 cat > "$out/config_pba.yaml" <<CONFIG
 map: map

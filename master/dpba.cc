@@ -10,6 +10,7 @@
 
 #include "common/photometric/map_problem.h"
 #include "common/util/file_util.h"
+#include "common/util/memory.h"
 #include "common/util/options.h"
 #include "common/util/timer.h"
 
@@ -130,6 +131,8 @@ bool DpbaOptions::Check(std::string* why) const {
          CheckField(
              std::isfinite(function_tolerance) && function_tolerance >= 0.0,
              "function_tolerance", ">= 0", function_tolerance, why) &&
+         CheckField(tolerance_window >= 1, "tolerance_window", ">= 1",
+                    tolerance_window, why) &&
          CheckField(coarse_outer_iterations >= 1, "coarse_outer_iterations",
                     ">= 1", coarse_outer_iterations, why) &&
          consensus.Check(why) && local.Check(why);
@@ -137,8 +140,8 @@ bool DpbaOptions::Check(std::string* why) const {
 
 DpbaResult RunDpba(const DpbaOptions& options,
                    const PhotometricOptions& photometric_options,
-                   const std::vector<int>& cluster_of_frame, int num_clusters,
-                   int pyramid_levels, Map* map, proto::Communicator& comm,
+                   Decomposition decomposition, int pyramid_levels, Map* map,
+                   proto::Communicator& comm,
                    const DpbaIterationCallback& on_iteration) {
   std::string why;
   if (!options.Check(&why)) throw std::invalid_argument("DpbaOptions: " + why);
@@ -152,10 +155,15 @@ DpbaResult RunDpba(const DpbaOptions& options,
   map->RebuildIndex();
 
   // The whole problem's data without host patches (the workers make them
-  // from the images) and its decomposition (eq. 4-6).
+  // from the images).
   PhotometricProblemData data = MakeMapProblemData(*map);
-  const Decomposition decomposition =
-      Decompose(data, cluster_of_frame, num_clusters);
+  const int num_clusters = static_cast<int>(decomposition.clusters.size());
+  if (decomposition.copies_of_frame.size() != data.frames.size()) {
+    throw std::invalid_argument(
+        "dpba: the decomposition has " +
+        std::to_string(decomposition.copies_of_frame.size()) +
+        " frames, the map " + std::to_string(data.frames.size()));
+  }
   DpbaResult result;
   result.num_clusters = num_clusters;
   result.kappa = ConsensusKappa(decomposition);
@@ -199,6 +207,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
   settings.jacobians = ToString(photometric_options.jacobians);
   settings.solver = ToString(options.local.solver);
   settings.pyramid_levels = pyramid_levels;
+  settings.refit_iterations = options.local.refit_iterations;
   std::vector<std::vector<int64_t>> consensus_frames(num_clusters);
   std::vector<size_t> owned_points(num_clusters, 0);  // per cluster
   for (int l = 0; l < num_clusters; ++l) {
@@ -221,11 +230,24 @@ DpbaResult RunDpba(const DpbaOptions& options,
   }
   spdlog::info("dpba: {} clusters on {} workers sent in {:.2f} s, kappa {:.3f}",
                num_clusters, num_workers, SecondsSince(start), result.kappa);
+  result.peak_rss.push_back({"setup", PeakRssSinceResetBytes()});
+  ResetPeakRss();
 
   // The global state of every frame; consensus frames are overwritten by
   // the global update, single-copy frames by their cluster's local value.
+  // Of the problem and its decomposition only the copies of each frame are
+  // kept from here on.
   std::vector<FrameParameters> state = std::move(data.frames);
+  data = PhotometricProblemData();
+  const std::vector<int> copies_of_frame =
+      std::move(decomposition.copies_of_frame);
+  decomposition = Decomposition();
   std::vector<Gauge> gauges(num_clusters, Gauge::Identity());
+  // u_i^l per cluster and consensus frame, with consensus.multipliers.
+  std::vector<std::vector<CopyDual>> duals(num_clusters);
+  for (int l = 0; l < num_clusters; ++l) {
+    duals[l].resize(consensus_frames[l].size());
+  }
   const auto solve_start = Clock::now();
   // The coarse-to-fine schedule: `level` is that of the next outer
   // iteration's updates; a coarse level ends after coarse_outer_iterations
@@ -244,7 +266,13 @@ DpbaResult RunDpba(const DpbaOptions& options,
     for (int l = 0; l < num_clusters; ++l) {
       proto::ClusterCommand command;
       command.cluster = l;
-      for (int64_t i : consensus_frames[l]) command.globals.push_back(state[i]);
+      for (size_t k = 0; k < consensus_frames[l].size(); ++k) {
+        const FrameParameters& global = state[consensus_frames[l][k]];
+        command.globals.push_back(global);
+        if (options.consensus.multipliers) {
+          command.targets.push_back(ShiftedTarget(global, duals[l][k]));
+        }
+      }
       command.gauge = gauges[l];
       command.rho = rho;
       commands[rank_of(l) - 1].clusters.push_back(std::move(command));
@@ -255,14 +283,13 @@ DpbaResult RunDpba(const DpbaOptions& options,
   // sent, at the command's level, so the cost of iteration k's result
   // arrives with iteration k+1's replies (or the final points); its record
   // is completed then. Costs are compared only at one level.
-  int previous_cost_level = level;
+  // The global costs at the current level so far, from the one it started
+  // at (function_tolerance compares costs at one level only).
+  std::vector<double> level_costs;
   const auto complete_record = [&](double global_cost, int cost_level) {
     DpbaIterationRecord& record = result.iterations.back();
     record.global_cost = global_cost;
     result.final_global_cost = global_cost;
-    const double previous_cost = result.iterations.size() > 1
-                                     ? result.iterations.end()[-2].global_cost
-                                     : result.initial_global_cost;
     const double previous_time = result.iterations.size() > 1
                                      ? result.iterations.end()[-2].time_seconds
                                      : 0.0;
@@ -277,16 +304,24 @@ DpbaResult RunDpba(const DpbaOptions& options,
         record.time_seconds - previous_time,
         record.time_seconds / record.iteration *
             (planned_iterations - record.iteration));
-    const bool same_level = cost_level == previous_cost_level;
-    previous_cost_level = cost_level;
-    if (same_level && options.function_tolerance > 0.0 &&
-        std::abs(previous_cost - global_cost) <
-            options.function_tolerance * previous_cost) {
-      spdlog::info("dpba: global cost changed by less than {} relative{}",
-                   options.function_tolerance,
-                   record.level > 0
-                       ? fmt::format(" on pyramid level {}", record.level)
-                       : "");
+    if (cost_level != record.level) {  // the start of a finer level
+      level_costs.assign(1, global_cost);
+      return;
+    }
+    level_costs.push_back(global_cost);
+    const int window = options.tolerance_window;
+    if (options.function_tolerance <= 0.0 ||
+        static_cast<int>(level_costs.size()) <= window) {
+      return;
+    }
+    const double before = level_costs.end()[-1 - window];
+    if (before - global_cost < options.function_tolerance * window * before) {
+      spdlog::info(
+          "dpba: global cost fell by less than {} relative per outer "
+          "iteration over the last {}{}",
+          options.function_tolerance, window,
+          record.level > 0 ? fmt::format(" on pyramid level {}", record.level)
+                           : "");
       level_converged = record.level == level;
     }
   };
@@ -330,16 +365,24 @@ DpbaResult RunDpba(const DpbaOptions& options,
         global_cost += reply.global_cost_share;
         record.local_cost += reply.local_cost;
         cpu_seconds += reply.cpu_seconds;
+        record.local_iterations += reply.num_iterations;
+        record.successful_local_steps += reply.num_successful_iterations;
+        record.clusters_without_step +=
+            reply.num_successful_iterations == 0 ? 1 : 0;
         record.local_wall_seconds += reply.wall_seconds;
         record.preprocessor_seconds += reply.preprocessor_seconds;
-        copies[reply.cluster] = {consensus_frames[reply.cluster],
-                                 reply.consensus_frames};
+        copies[reply.cluster] = {
+            consensus_frames[reply.cluster], reply.consensus_frames, {}};
+        if (options.consensus.multipliers) {
+          copies[reply.cluster].duals = duals[reply.cluster];
+        }
       }
       record.slowest_local_cpu_seconds =
           std::max(record.slowest_local_cpu_seconds, cpu_seconds);
     }
     if (k == 0) {
       result.initial_global_cost = global_cost;
+      level_costs.assign(1, global_cost);
     } else {
       complete_record(global_cost, level);
     }
@@ -351,13 +394,24 @@ DpbaResult RunDpba(const DpbaOptions& options,
       const proto::ClusterReply& reply = *reply_of[l];
       for (size_t n = 0; n < reply.partition_frames.size(); ++n) {
         const int64_t i = reply.partition_frames[n];
-        if (decomposition.copies_of_frame[i] < 2) {
+        if (copies_of_frame[i] < 2) {
           state[i] =
               ApplyGauge(consensus.gauges[l], reply.partition_frame_values[n]);
         }
       }
     }
     gauges = consensus.gauges;
+    record.consensus_residual =
+        ComputeConsensusResidual(copies, gauges, consensus.globals);
+    if (options.consensus.multipliers) {
+      // ρ grows by β before the next local update: the scaled duals shrink
+      // by as much, so the multipliers ρ u carry over.
+      const double scale = 1.0 / options.consensus.beta;
+      for (int l = 0; l < num_clusters; ++l) {
+        UpdateDuals(gauges[l], state, scale, &copies[l]);
+        duals[l] = std::move(copies[l].duals);
+      }
+    }
     record.consensus_seconds = SecondsSince(consensus_start);
     record.num_scale_fallbacks = consensus.num_scale_fallbacks;
     record.time_seconds = SecondsSince(solve_start);
@@ -370,6 +424,8 @@ DpbaResult RunDpba(const DpbaOptions& options,
     }
   }
 
+  result.peak_rss.push_back({"outer_loop", PeakRssSinceResetBytes()});
+  ResetPeakRss();
   // Finish: the global cost at the final globals and the owned points after
   // the last gauge (eq. 12).
   level = 0;
@@ -414,9 +470,32 @@ DpbaResult RunDpba(const DpbaOptions& options,
         map->points.at(q).inv_dist_host = cluster.inv_dist[n];
         result.host_intensity[q] = cluster.host_intensity[n];
       }
+      if (cluster.partition_frame_values.size() !=
+          cluster.partition_frames.size()) {
+        throw std::runtime_error(
+            "worker " + std::to_string(w + 1) + ": cluster " +
+            std::to_string(cluster.cluster) + " sent " +
+            std::to_string(cluster.partition_frame_values.size()) +
+            " values for " + std::to_string(cluster.partition_frames.size()) +
+            " final partition frames");
+      }
+      // The refit single-copy frames, already in the globals' gauge.
+      for (size_t n = 0; n < cluster.partition_frames.size(); ++n) {
+        const int64_t i = cluster.partition_frames[n];
+        if (i < 0 || i >= static_cast<int64_t>(state.size())) {
+          throw std::runtime_error(
+              "worker " + std::to_string(w + 1) + ": cluster " +
+              std::to_string(cluster.cluster) + ": final partition frame " +
+              std::to_string(i) + " out of range");
+        }
+        if (copies_of_frame[i] < 2) {
+          SetFrameState(cluster.partition_frame_values[n], &map->frames[i]);
+        }
+      }
     }
   }
   complete_record(final_global_cost, 0);
+  result.peak_rss.push_back({"finish", PeakRssSinceResetBytes()});
   return result;
 }
 

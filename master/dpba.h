@@ -20,10 +20,13 @@ namespace dpba {
 
 // Config section `dpba`; the defaults are Table 4.
 struct DpbaOptions {
-  int max_outer_iterations = 250;  // N_max^outer, >= 1
-  // Stop when the global cost changes by less than this, relative, between
-  // outer iterations; 0: run all max_outer_iterations.
-  double function_tolerance = 0.0;
+  // N_max^outer, >= 1 (Table 4: 250; docs/design.md "Convergence").
+  int max_outer_iterations = 60;
+  // Stop a level when the global cost fell by less than this, relative, per
+  // outer iteration on average over the last tolerance_window iterations
+  // at that level; 0: run all max_outer_iterations.
+  double function_tolerance = 1e-5;
+  int tolerance_window = 10;  // >= 1
   // With pba.pyramid.levels > 1: outer iterations on each level coarser than
   // the full one, >= 1 (the full level runs max_outer_iterations); a level
   // also ends on function_tolerance.
@@ -34,10 +37,13 @@ struct DpbaOptions {
   template <class Visitor>
   void VisitFields(Visitor& v) {
     v("max_outer_iterations", &max_outer_iterations,
-      "outer iterations of Algorithm 1 (Table 4: 250), >= 1");
+      "outer iterations of Algorithm 1 at full resolution (Table 4: 250), "
+      ">= 1");
     v("function_tolerance", &function_tolerance,
-      "relative change of the global cost between outer iterations that "
-      "stops dpba, >= 0 (0: never)");
+      "mean relative decrease of the global cost per outer iteration over "
+      "the last tolerance_window ones that ends a level, >= 0 (0: never)");
+    v("tolerance_window", &tolerance_window,
+      "outer iterations function_tolerance averages over, >= 1");
     v("coarse_outer_iterations", &coarse_outer_iterations,
       "outer iterations on each image pyramid level coarser than the full "
       "one (pba.pyramid.levels), >= 1");
@@ -65,6 +71,13 @@ struct DpbaIterationRecord {
   double local_wall_seconds = 0.0;
   double preprocessor_seconds = 0.0;
   int num_scale_fallbacks = 0;
+  // Over the clusters' local updates: LM iterations, successful steps, and
+  // the clusters that made no successful step.
+  int local_iterations = 0;
+  int successful_local_steps = 0;
+  int clusters_without_step = 0;
+  // The copies' distance from the new globals (ComputeConsensusResidual).
+  ConsensusResidual consensus_residual;
   // ATE RMSE at this iteration's globals [m], when the callback measures it.
   std::optional<double> ate_rmse;
 };
@@ -81,6 +94,9 @@ struct DpbaResult {
   int num_scale_fallbacks = 0;
   int num_degenerate_clusters = 0;
   double kappa = 0.0;
+  // The master's peak RSS (bytes) in setup, outer_loop and finish, each
+  // from its start (ResetPeakRss).
+  std::vector<std::pair<std::string, int64_t>> peak_rss;
 };
 
 // Called after every outer iteration with its record and the map at the
@@ -89,19 +105,22 @@ struct DpbaResult {
 using DpbaIterationCallback =
     std::function<void(DpbaIterationRecord* record, const Map& map)>;
 
-// Runs dpba on `map` (frames of cluster cluster_of_frame[i]) with the
-// workers of `comm` (ranks 1..size-1; cluster l goes to rank 1 + l % workers)
-// and writes the refined frames and points back into `map`. With
-// pyramid_levels > 1 the outer iterations run coarse to fine as pba's
-// (docs/design.md "Coarse to fine"): coarse_outer_iterations on each
-// coarser level, coarsest first, then the full level; the penalty schedule
-// and the consensus go on across a level change. Throws
+// Runs dpba on `map` with the workers of `comm` (ranks 1..size-1; cluster l
+// goes to rank 1 + l % workers), its host frames partitioned as
+// `decomposition` says (Decompose of the map's problem structure, eq. 4-6),
+// and writes the refined frames and points back into `map`. After the
+// setup the master keeps of the map's problem only the frames' state, the
+// copies of each frame and the consensus lists (docs/design.md "Master
+// memory"). With pyramid_levels > 1 the outer iterations run coarse to
+// fine as pba's (docs/design.md "Coarse to fine"): coarse_outer_iterations
+// on each coarser level, coarsest first, then the full level; the penalty
+// schedule and the consensus go on across a level change. Throws
 // std::runtime_error naming the rank when a worker fails; the workers are
 // then back in their control loop.
 DpbaResult RunDpba(const DpbaOptions& options,
                    const PhotometricOptions& photometric_options,
-                   const std::vector<int>& cluster_of_frame, int num_clusters,
-                   int pyramid_levels, Map* map, proto::Communicator& comm,
+                   Decomposition decomposition, int pyramid_levels, Map* map,
+                   proto::Communicator& comm,
                    const DpbaIterationCallback& on_iteration = {});
 
 }  // namespace dpba

@@ -10,6 +10,7 @@
 #include "common/util/cli.h"
 #include "common/util/error.h"
 #include "common/util/file_util.h"
+#include "common/util/memory.h"
 #include "common/util/options.h"
 #include "common/util/timer.h"
 #include "master/config.h"
@@ -126,7 +127,9 @@ int Run(const CommandLine& command_line, proto::Communicator& comm,
   report.alignment = config.evaluation.alignment;
   spdlog::info("reading the map {}", config.map);
   const auto load_start = std::chrono::steady_clock::now();
+  report.master_peak_rss_per_stage = ResetPeakRss();
   Map map = ReadMap(config.map);
+  report.master_peak_rss.push_back({"read", PeakRssSinceResetBytes()});
   report.map_stats = ComputeMapStats(map);
   spdlog::info("loaded {} keyframes, {} points, {} observations in {:.2f} s",
                report.map_stats.num_frames, report.map_stats.num_points,

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <stdexcept>
 #include <system_error>
+#include <type_traits>
 
 #include "common/util/error.h"
 #include "common/util/file_util.h"
@@ -126,14 +127,30 @@ void WritePointsPly(const std::string& path, const Map& map,
 
 ConvergenceLog::ConvergenceLog(std::string path)
     : path_(std::move(path)),
-      text_("stage,iteration,wall_time_s,global_cost,local_cost,rho,ate\n") {}
+      text_(
+          "stage,iteration,wall_time_s,global_cost,local_cost,rho,ate,"
+          "cpu_time_s,local_iterations,successful_local_steps,"
+          "clusters_without_step,consensus_rotation,"
+          "consensus_translation_m\n") {}
 
 void ConvergenceLog::Add(const Row& row) {
+  const auto optional = [](const auto& value) {
+    if (!value) return std::string();
+    if constexpr (std::is_same_v<std::decay_t<decltype(*value)>, int>) {
+      return std::to_string(*value);
+    } else {
+      return FormatDouble(*value);
+    }
+  };
   text_ += row.stage + "," + std::to_string(row.iteration) + "," +
            FormatDouble(row.wall_time_s) + "," + FormatDouble(row.global_cost) +
-           "," + FormatDouble(row.local_cost) + "," +
-           (row.rho ? FormatDouble(*row.rho) : "") + "," +
-           (row.ate ? FormatDouble(*row.ate) : "") + "\n";
+           "," + FormatDouble(row.local_cost) + "," + optional(row.rho) + "," +
+           optional(row.ate) + "," + FormatDouble(row.cpu_time_s) + "," +
+           optional(row.local_iterations) + "," +
+           optional(row.successful_local_steps) + "," +
+           optional(row.clusters_without_step) + "," +
+           optional(row.consensus_rotation) + "," +
+           optional(row.consensus_translation_m) + "\n";
   WriteFileAtomic(path_, text_);
 }
 

@@ -61,6 +61,18 @@ class ConvergenceLog {
     double local_cost = 0.0;    // sum of local costs; = global for pba
     std::optional<double> rho;  // the penalty base factor (dpba only)
     std::optional<double> ate;  // m, when the map has ground truth
+    // CPU seconds to this iteration: pba's process CPU; dpba's time to
+    // solution (the slowest worker's local updates plus the consensus,
+    // summed over the outer iterations).
+    double cpu_time_s = 0.0;
+    // dpba only: over the clusters, LM iterations and successful steps of
+    // the local updates, the clusters without a successful step, and the
+    // consensus residual (ComputeConsensusResidual).
+    std::optional<int> local_iterations;
+    std::optional<int> successful_local_steps;
+    std::optional<int> clusters_without_step;
+    std::optional<double> consensus_rotation;
+    std::optional<double> consensus_translation_m;
   };
 
   explicit ConvergenceLog(std::string path);

@@ -16,6 +16,7 @@
 #include "common/stages/pba.h"
 #include "common/stages/pgo.h"
 #include "common/util/file_util.h"
+#include "common/util/memory.h"
 #include "common/util/timer.h"
 #include "master/dpba.h"
 #include "master/outputs.h"
@@ -127,11 +128,12 @@ StageReport RunAugmentationStage(const RunConfig& config, Map* map) {
   return stage;
 }
 
-// The host-frame partition and the owner cluster of each point.
+// The host-frame partition and its decomposition (eq. 4-6), which dpba
+// takes over; the owner cluster of each point stays, for the colours of
+// points.ply.
 struct Partition {
-  std::vector<int> cluster_of_frame;
-  int num_clusters = 0;
-  std::vector<int> owner_of_point;  // for the colours of points.ply
+  Decomposition decomposition;
+  std::vector<int> owner_of_point;
 };
 
 // Partitions the host frames for num_workers workers and reports the sizes
@@ -140,7 +142,7 @@ Partition RunClusteringStage(const Context& run, int num_workers,
                              const Map& map, StageReport* stage) {
   const ClusteringResult clustering =
       ClusterFrames(map, run.config.clustering, num_workers);
-  const Decomposition decomposition =
+  Decomposition decomposition =
       Decompose(MakeProblemStructure(ObservationGraph(map)),
                 clustering.cluster_of_frame, clustering.num_clusters);
   stage->time_s = clustering.seconds;
@@ -182,8 +184,8 @@ Partition RunClusteringStage(const Context& run, int num_workers,
       "camera, {} fusion(s)",
       ToString(clustering.strategy), num_clusters, *min_size, *max_size,
       copies_per_camera, clustering.fusions.size());
-  return {clustering.cluster_of_frame, num_clusters,
-          decomposition.owner_of_point};
+  std::vector<int> owner_of_point = decomposition.owner_of_point;
+  return {std::move(decomposition), std::move(owner_of_point)};
 }
 
 // The grey level at each point's host pixel, for points.ply.
@@ -223,6 +225,7 @@ std::vector<double> RunPbaStage(const Context& run, Map* map,
     row.iteration = record.iteration;
     row.wall_time_s = record.time_seconds;
     row.global_cost = row.local_cost = record.cost;
+    row.cpu_time_s = record.cpu_seconds;
     if (const auto ate = StageAte(*map, StateTrajectory(*map, problem),
                                   run.config.evaluation)) {
       row.ate = ate->rmse;
@@ -286,11 +289,12 @@ std::vector<double> RunPbaStage(const Context& run, Map* map,
 }
 
 // Runs dpba; returns the grey level at each point's host pixel.
-std::vector<double> RunDpbaStage(const Context& run, const Partition& partition,
+std::vector<double> RunDpbaStage(const Context& run, Partition* partition,
                                  Map* map, ConvergenceLog* convergence,
                                  proto::Communicator& comm, RunReport* report) {
   StageReport stage{"dpba"};
   const auto start = Clock::now();
+  double time_to_solution = 0.0;
   const auto on_iteration = [&](DpbaIterationRecord* record,
                                 const Map& current) {
     ConvergenceLog::Row row;
@@ -300,6 +304,14 @@ std::vector<double> RunDpbaStage(const Context& run, const Partition& partition,
     row.global_cost = record->global_cost;
     row.local_cost = record->local_cost;
     row.rho = record->rho_rotation;
+    time_to_solution +=
+        record->slowest_local_cpu_seconds + record->consensus_seconds;
+    row.cpu_time_s = time_to_solution;
+    row.local_iterations = record->local_iterations;
+    row.successful_local_steps = record->successful_local_steps;
+    row.clusters_without_step = record->clusters_without_step;
+    row.consensus_rotation = record->consensus_residual.rotation;
+    row.consensus_translation_m = record->consensus_residual.translation;
     if (const auto ate = StageAte(current, FrameTrajectory(current),
                                   run.config.evaluation)) {
       row.ate = record->ate_rmse = ate->rmse;
@@ -308,7 +320,7 @@ std::vector<double> RunDpbaStage(const Context& run, const Partition& partition,
   };
   const DpbaResult result =
       RunDpba(run.config.dpba, run.config.photometric,
-              partition.cluster_of_frame, partition.num_clusters,
+              std::move(partition->decomposition),
               run.config.pba.pyramid.levels, map, comm, on_iteration);
   stage.time_s = SecondsSince(start);
   double slowest_local = 0.0, consensus = 0.0, local_wall = 0.0,
@@ -349,17 +361,30 @@ std::vector<double> RunDpbaStage(const Context& run, const Partition& partition,
     stage.figures.push_back({prefix + "time_per_outer_iteration_s",
                              count > 0 ? seconds / count : 0.0});
   }
+  for (const auto& [part, bytes] : result.peak_rss) {
+    report->master_peak_rss.push_back({"dpba_" + part, bytes});
+  }
   map->applied_stages.push_back("dpba");
   FinishStage(run, *map, &stage);
   report->stages.push_back(std::move(stage));
   return result.host_intensity;
 }
 
-// Runs one stage; any error in it ends the run as that stage's failure.
+// Runs one stage and records the master's peak RSS in it (at least that of
+// the parts it recorded itself); any error in it ends the run as that
+// stage's failure.
 template <class Body>
 auto RunStage(const std::string& name, RunReport* report, Body body) {
   try {
-    return body();
+    ResetPeakRss();
+    const size_t first_part = report->master_peak_rss.size();
+    auto result = body();
+    int64_t peak = PeakRssSinceResetBytes();
+    for (size_t k = first_part; k < report->master_peak_rss.size(); ++k) {
+      peak = std::max(peak, report->master_peak_rss[k].second);
+    }
+    report->master_peak_rss.push_back({name, peak});
+    return result;
   } catch (const StageFailure&) {
     throw;
   } catch (const std::exception& e) {
@@ -399,7 +424,7 @@ void RunPipeline(const RunConfig& config, const std::string& output_dir,
       throw std::invalid_argument(
           "solver: dpba needs workers (mpirun -np 2 or more)");
     }
-    return RunDpbaStage(run, partition, map, &convergence, *comm, report);
+    return RunDpbaStage(run, &partition, map, &convergence, *comm, report);
   });
 
   const bool by_cluster = config.points_colour == PointsColour::kCluster &&

@@ -58,6 +58,11 @@ std::string RunReportToJson(const RunReport& report) {
   root["ate"] = ate;
   root["stages"] = stages;
   root["total_time_s"] = report.total_time_s;
+  json memory = {{"per_stage", report.master_peak_rss_per_stage}};
+  for (const auto& [stage, bytes] : report.master_peak_rss) {
+    memory[stage + "_peak_rss_bytes"] = bytes;
+  }
+  root["master_memory"] = memory;
   json ranks = json::array();
   for (const proto::WorkerReport& rank : report.ranks) {
     ranks.push_back({{"rank", rank.rank},

@@ -36,6 +36,13 @@ struct RunReport {
   MapStats map_stats;
   Alignment alignment = Alignment::kSim3;
   std::vector<StageReport> stages;
+  // The master's peak RSS in each stage, in bytes, in order: read (the
+  // map), init, pgo, augment, cluster, pba, or dpba_setup,
+  // dpba_outer_loop and dpba_finish (RunDpba) and dpba (all of it); each
+  // from the RSS at the stage's start when ResetPeakRss works, else the
+  // process's peak so far.
+  std::vector<std::pair<std::string, int64_t>> master_peak_rss;
+  bool master_peak_rss_per_stage = false;  // ResetPeakRss worked
   // Rank 0 first, then each worker as it reported itself.
   std::vector<proto::WorkerReport> ranks;
   double total_time_s = 0.0;

@@ -25,7 +25,7 @@
 
 namespace dpba::proto {
 
-constexpr uint32_t kProtocolVersion = 9;
+constexpr uint32_t kProtocolVersion = 10;
 
 // MPI tags, one per message type.
 enum class Tag : int {
@@ -92,7 +92,7 @@ struct WorkerReport {
 // "Distributed formulation", local update), as plain fields.
 struct LocalSolveSettings {
   int32_t max_iterations = 10;            // LM iterations per update, >= 1
-  int32_t max_successful_iterations = 2;  // stop after as many; 0: no limit
+  int32_t max_successful_iterations = 1;  // stop after as many; 0: no limit
   int32_t num_threads = 1;                // >= 1
   double min_inv_dist = 1e-6;             // 1/m, lower bound of d_q, > 0
   double huber_gamma = 5.0;        // grey levels, PhotometricOptions' meaning
@@ -105,12 +105,14 @@ struct LocalSolveSettings {
   std::string solver = "native";               // ToString(PhotometricSolver)
   // Image pyramid levels the worker builds (pba.pyramid.levels), >= 1.
   int32_t pyramid_levels = 1;
+  int32_t refit_iterations = 10;  // LocalUpdateOptions' meaning, >= 0
 
   template <class Archive>
   void serialize(Archive& ar) {
     ar(max_iterations, max_successful_iterations, num_threads, min_inv_dist,
        huber_gamma, target_margin_px, outlier_threshold, linear_solver,
-       sparse_library, max_initial_lambda, jacobians, solver, pyramid_levels);
+       sparse_library, max_initial_lambda, jacobians, solver, pyramid_levels,
+       refit_iterations);
   }
 };
 
@@ -151,15 +153,19 @@ enum class IterationAction : uint8_t {
 // One cluster's part of an IterationCommand.
 struct ClusterCommand {
   int32_t cluster = 0;  // l
-  // Θ_i of the consensus frames of C^l in local order: the targets of the
-  // cluster's penalties, in their order.
+  // Θ_i of the consensus frames of C^l in local order, at which the global
+  // cost is evaluated.
   std::vector<FrameParameters> globals;
+  // The penalties' targets Θ_i − u_i^l with multipliers
+  // (ShiftedTarget, consensus.h), one per entry of `globals`; empty: the
+  // globals themselves.
+  std::vector<FrameParameters> targets;
   Gauge gauge;         // ξ^l, applied to the local variables first
   PenaltyWeights rho;  // ρ of every penalty (eq. 8)
 
   template <class Archive>
   void serialize(Archive& ar) {
-    ar(cluster, globals, gauge, rho);
+    ar(cluster, globals, targets, gauge, rho);
   }
 };
 
@@ -235,13 +241,18 @@ struct ClusterPoints {
   // Grey level at each point's host pixel, per entry of `points` (the
   // master has no images; points.ply is coloured with it).
   std::vector<float> host_intensity;
+  // The frames of F^l (global indices, ascending) and their final values in
+  // the globals' gauge; the master keeps those of the single-copy frames.
+  std::vector<int64_t> partition_frames;
+  std::vector<FrameParameters> partition_frame_values;
   // The cluster's share of the global cost at the final globals (as in
-  // ClusterReply).
+  // ClusterReply), after the refit.
   double global_cost_share = 0.0;
 
   template <class Archive>
   void serialize(Archive& ar) {
-    ar(cluster, points, inv_dist, host_intensity, global_cost_share);
+    ar(cluster, points, inv_dist, host_intensity, partition_frames,
+       partition_frame_values, global_cost_share);
   }
 };
 

@@ -7,12 +7,17 @@ Usage:
 
 OUTPUT_DIR is the output folder of a run. The script reads
   convergence.csv           stage,iteration,wall_time_s,global_cost,local_cost,
-                            rho,ate (rho and ate may be empty; ate in m)
+                            rho,ate,cpu_time_s,local_iterations,
+                            successful_local_steps,clusters_without_step,
+                            consensus_rotation,consensus_translation_m (all
+                            but the first five and cpu_time_s may be empty;
+                            ate in m)
   trajectory_<stage>.tum    camera-to-world poses "t tx ty tz qx qy qz qw"
   map/groundtruth.tum       ground truth, unless --groundtruth is given
 and writes into --out (default OUTPUT_DIR):
-  convergence.<format>      cost per iteration (log scale) and, when the run
-                            has ground truth, ATE per iteration
+  convergence.<format>      cost (log scale) and, when the run has ground
+                            truth, ATE per iteration and per CPU second
+                            (dpba: time to solution)
   trajectory.<format>       top (x-y) and side (x-z) views of every stage,
                             Sim(3)-aligned to the ground truth (Umeyama) with
                             the ATE RMSE in the legend
@@ -38,7 +43,11 @@ try:
 except ImportError as e:
     sys.exit("dpba_plot: error: %s; install matplotlib and numpy (Debian: python3-matplotlib)" % e)
 
-HEADER = ["stage", "iteration", "wall_time_s", "global_cost", "local_cost", "rho", "ate"]
+HEADER = ["stage", "iteration", "wall_time_s", "global_cost", "local_cost", "rho", "ate",
+          "cpu_time_s", "local_iterations", "successful_local_steps", "clusters_without_step",
+          "consensus_rotation", "consensus_translation_m"]
+# The columns that may be empty (NaN).
+OPTIONAL = set(HEADER[5:]) - {"cpu_time_s"}
 STAGE_ORDER = ["init", "pgo", "pba", "dpba"]
 MAX_TIME_DIFFERENCE = 0.01  # s
 
@@ -68,7 +77,7 @@ def read_convergence(path):
                     if name == "iteration":
                         value = int(text)
                     else:  # rho and ate may be empty
-                        value = math.nan if name in ("rho", "ate") and not text.strip() else float(text)
+                        value = math.nan if name in OPTIONAL and not text.strip() else float(text)
                 except ValueError:
                     raise InputError("%s: %s %r is not a number" % (where, name, text)) from None
                 columns[name].append(value)
@@ -163,25 +172,31 @@ def save_atomic(fig, path, fmt):
 
 def plot_convergence(stages, path, fmt):
     has_ate = any(np.isfinite(s["ate"]).any() for s in stages.values())
-    fig, axes = plt.subplots(2 if has_ate else 1, 1, figsize=(8, 7 if has_ate else 4.5),
+    rows = 2 if has_ate else 1
+    fig, axes = plt.subplots(rows, 2, figsize=(13, 7 if has_ate else 4.5),
                              squeeze=False, constrained_layout=True)
-    cost_ax = axes[0, 0]
-    for i, (stage, s) in enumerate(stages.items()):
-        colour = "C%d" % i
-        cost_ax.plot(s["iteration"], np.where(s["global_cost"] > 0, s["global_cost"], np.nan),
-                     "o-", color=colour, ms=3, label=stage + " global")
-        if not np.allclose(s["local_cost"], s["global_cost"], rtol=1e-12, atol=0.0):
-            cost_ax.plot(s["iteration"], np.where(s["local_cost"] > 0, s["local_cost"], np.nan),
-                         "s--", color=colour, ms=3, label=stage + " local")
-        if has_ate and np.isfinite(s["ate"]).any():
-            axes[1, 0].plot(s["iteration"], s["ate"] * 1e3, "o-", color=colour, ms=3, label=stage)
-    cost_ax.set_yscale("log")
-    cost_ax.set(title="Cost per iteration", xlabel="iteration", ylabel="cost, eq. (1) [grey level²]")
-    for ax in axes[:, 0]:
+    for column, (x_name, x_label) in enumerate([("iteration", "iteration"),
+                                                 ("cpu_time_s", "CPU [s] (dpba: time to solution)")]):
+        cost_ax = axes[0, column]
+        for i, (stage, s) in enumerate(stages.items()):
+            colour = "C%d" % i
+            x = s[x_name]
+            cost_ax.plot(x, np.where(s["global_cost"] > 0, s["global_cost"], np.nan),
+                         "o-", color=colour, ms=3, label=stage + " global")
+            if not np.allclose(s["local_cost"], s["global_cost"], rtol=1e-12, atol=0.0):
+                cost_ax.plot(x, np.where(s["local_cost"] > 0, s["local_cost"], np.nan),
+                             "s--", color=colour, ms=3, label=stage + " local")
+            if has_ate and np.isfinite(s["ate"]).any():
+                axes[1, column].plot(x, s["ate"] * 1e3, "o-", color=colour, ms=3, label=stage)
+        cost_ax.set_yscale("log")
+        cost_ax.set(title="Cost per " + x_name.split("_")[0], xlabel=x_label,
+                    ylabel="cost, eq. (1) [grey level²]")
+        if has_ate:
+            axes[1, column].set(title="ATE per " + x_name.split("_")[0], xlabel=x_label,
+                                ylabel="ATE RMSE [mm]")
+    for ax in axes.flat:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend()
-    if has_ate:
-        axes[1, 0].set(title="ATE per iteration", xlabel="iteration", ylabel="ATE RMSE [mm]")
     save_atomic(fig, path, fmt)
 
 

@@ -196,6 +196,7 @@ std::unique_ptr<LocalCluster> BuildCluster(proto::ClusterSetup setup) {
   options.num_threads = setup.settings.num_threads;
   options.min_inv_dist = setup.settings.min_inv_dist;
   options.max_initial_lambda = setup.settings.max_initial_lambda;
+  options.refit_iterations = setup.settings.refit_iterations;
   if (!FromString(setup.settings.solver, &options.solver) ||
       !FromString(setup.settings.linear_solver, &options.linear_solver) ||
       !FromString(setup.settings.sparse_library, &options.sparse_library) ||
@@ -218,7 +219,8 @@ proto::ClusterReply Iterate(LocalUpdate& update,
   reply.global_cost_share =
       update.GlobalCostShare(command.globals, command.gauge).cost;
   const LocalUpdateResult result =
-      update.Step(command.globals, command.gauge, command.rho);
+      update.Step(command.targets.empty() ? command.globals : command.targets,
+                  command.gauge, command.rho);
   if (!result.summary.IsSolutionUsable()) {
     throw std::runtime_error(
         "cluster " + std::to_string(command.cluster) +
@@ -241,15 +243,20 @@ proto::ClusterReply Iterate(LocalUpdate& update,
 // The owned points after the last gauge (d ← d / s̃, eq. 12).
 proto::ClusterPoints FinalPointsOf(const LocalCluster& local,
                                    const proto::ClusterCommand& command) {
-  LocalUpdate::OwnedPoints owned = local.update->GetOwnedPoints();
+  LocalUpdate& update = *local.update;
+  update.AdoptGlobals(command.globals, command.gauge);
+  update.Refit();
+  LocalUpdate::OwnedPoints owned = update.GetOwnedPoints();
   proto::ClusterPoints points;
   points.cluster = command.cluster;
   points.points = std::move(owned.points);
   points.inv_dist = std::move(owned.inv_dist);
-  for (double& d : points.inv_dist) d /= command.gauge.s_tilde;
   points.host_intensity = local.owned_host_intensity;
+  LocalUpdate::OwnedFrames frames = update.GetOwnedFrames();
+  points.partition_frames = std::move(frames.frames);
+  points.partition_frame_values = std::move(frames.local);
   points.global_cost_share =
-      local.update->GlobalCostShare(command.globals, command.gauge).cost;
+      update.GlobalCostShare(command.globals, Gauge::Identity()).cost;
   return points;
 }
 

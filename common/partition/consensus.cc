@@ -34,6 +34,9 @@ void CheckSizes(const ClusterCopies& cluster, size_t num_globals,
   if (cluster.frames.size() != cluster.local.size()) {
     fail("need one local copy per frame");
   }
+  if (!cluster.duals.empty() && cluster.duals.size() != cluster.frames.size()) {
+    fail("need one dual per frame or none");
+  }
   for (int64_t i : cluster.frames) {
     if (i < 0 || static_cast<size_t>(i) >= num_globals) {
       fail("frame index " + std::to_string(i) + " out of range");
@@ -159,6 +162,12 @@ void UpdateGlobals(const std::vector<ClusterCopies>& clusters,
       sum.t += copy.t;
       sum.a += copy.a;
       sum.b += copy.b;
+      if (cluster.duals.empty()) continue;
+      const CopyDual& dual = cluster.duals[k];
+      sum.R += dual.R;
+      sum.t += dual.t;
+      sum.a += dual.a;
+      sum.b += dual.b;
     }
   }
   for (size_t i = 0; i < num_frames; ++i) {
@@ -169,6 +178,55 @@ void UpdateGlobals(const std::vector<ClusterCopies>& clusters,
     (*globals)[i] = ToParameters(ProjectToSO3(sum.R), sum.t / m_i, sum.a / m_i,
                                  sum.b / m_i);
   }
+}
+
+FrameParameters ShiftedTarget(const FrameParameters& global,
+                              const CopyDual& dual) {
+  const FrameState state = ToState(global);
+  return ToParameters(ProjectToSO3(state.R - dual.R), state.t - dual.t,
+                      state.a - dual.a, state.b - dual.b);
+}
+
+void UpdateDuals(const Gauge& gauge,
+                 const std::vector<FrameParameters>& globals, double scale,
+                 ClusterCopies* cluster) {
+  CheckSizes(*cluster, globals.size(), "UpdateDuals");
+  cluster->duals.resize(cluster->frames.size());
+  for (size_t k = 0; k < cluster->frames.size(); ++k) {
+    const FrameState copy = ToState(ApplyGauge(gauge, cluster->local[k]));
+    const FrameState global = ToState(globals[cluster->frames[k]]);
+    CopyDual& dual = cluster->duals[k];
+    dual.R = scale * dual.R + (copy.R - global.R);
+    dual.t = scale * dual.t + (copy.t - global.t);
+    dual.a = scale * dual.a + (copy.a - global.a);
+    dual.b = scale * dual.b + (copy.b - global.b);
+  }
+}
+
+ConsensusResidual ComputeConsensusResidual(
+    const std::vector<ClusterCopies>& clusters,
+    const std::vector<Gauge>& gauges,
+    const std::vector<FrameParameters>& globals) {
+  if (gauges.size() != clusters.size()) {
+    throw std::invalid_argument(
+        "ComputeConsensusResidual: need one gauge per cluster");
+  }
+  double rotation = 0.0, translation = 0.0;
+  size_t num_copies = 0;
+  for (size_t l = 0; l < clusters.size(); ++l) {
+    CheckSizes(clusters[l], globals.size(), "ComputeConsensusResidual");
+    for (size_t k = 0; k < clusters[l].frames.size(); ++k) {
+      const FrameState copy =
+          ToState(ApplyGauge(gauges[l], clusters[l].local[k]));
+      const FrameState global = ToState(globals[clusters[l].frames[k]]);
+      rotation += (copy.R - global.R).squaredNorm();
+      translation += (copy.t - global.t).squaredNorm();
+      ++num_copies;
+    }
+  }
+  if (num_copies == 0) return {};
+  const double n = static_cast<double>(num_copies);
+  return {std::sqrt(rotation / n), std::sqrt(translation / n)};
 }
 
 GaugeUpdate UpdateGauge(const ClusterCopies& cluster,
@@ -193,7 +251,12 @@ GaugeUpdate UpdateGauge(const ClusterCopies& cluster,
   double A22 = 0.0;
   for (size_t k = 0; k < n; ++k) {
     const FrameState local = ToState(cluster.local[k]);
-    const FrameState global = ToState(globals[cluster.frames[k]]);
+    FrameState global = ToState(globals[cluster.frames[k]]);
+    if (!cluster.duals.empty()) {
+      const CopyDual& dual = cluster.duals[k];
+      global = {global.R - dual.R, global.t - dual.t, global.a - dual.a,
+                global.b - dual.b};
+    }
     rotation_sum += local.R.transpose() * global.R;
     a_sum += global.a - local.a;
     u[k] = local.R.transpose() * local.t;

@@ -43,6 +43,9 @@ struct ConsensusOptions {
   double beta = 1.06;              // growth of ρ_• per outer iteration, >= 1
   int max_inner_iterations = 5;    // N_max^gauge: global/gauge rounds, >= 1
   bool gauge = true;               // false: nogauge, eq. (10) only
+  // Multiplier updates of the copies (augmented Lagrangian); false: the
+  // paper's pure penalty.
+  bool multipliers = true;
   // The scale of a cluster is undetermined (s̃ = 1) when the Schur
   // denominator A22 − A12ᵀA12/n is at most this times A22, i.e. its
   // consensus camera centres coincide to this relative precision; [0, 1).
@@ -63,6 +66,9 @@ struct ConsensusOptions {
       "rounds of global and gauge update per outer iteration, >= 1");
     v("gauge", &gauge,
       "gauge-aware consensus (eq. 13); false: nogauge, naive means (eq. 10)");
+    v("multipliers", &multipliers,
+      "scaled multipliers per copy (augmented Lagrangian, docs/design.md "
+      "\"Multipliers\"); false: the paper's pure penalty");
     v("scale_tolerance", &scale_tolerance,
       "relative Schur denominator below which a cluster's gauge keeps scale "
       "1, [0, 1)");
@@ -79,10 +85,22 @@ double ConsensusKappa(const Decomposition& decomposition);
 PenaltyWeights ConsensusPenaltyWeights(const ConsensusOptions& options,
                                        double kappa, int outer_iteration);
 
+// The scaled dual u_i^l of one copy (docs/design.md "Multipliers"): the
+// accumulated disagreement θ̃_i^l − Θ_i of eq. (8)'s penalty residuals, R as
+// a 3x3 difference of rotation matrices.
+struct CopyDual {
+  Mat3 R = Mat3::Zero();
+  Vec3 t = Vec3::Zero();
+  double a = 0.0;
+  double b = 0.0;
+};
+
 // The consensus frames S^l ⊆ C^l of one cluster and their local copies.
 struct ClusterCopies {
   std::vector<int64_t> frames;         // global frame indices, distinct
   std::vector<FrameParameters> local;  // θ_i^l, per entry of `frames`
+  // u_i^l per entry of `frames`; empty: all zero (the paper's penalty).
+  std::vector<CopyDual> duals;
 };
 
 // The entries of `scope` that are shared (frame_is_shared), from the
@@ -111,6 +129,31 @@ FrameParameters ApplyGauge(const Gauge& gauge, const FrameParameters& local);
 // Throws std::invalid_argument unless s̃ > 0.
 void ApplyGauge(const Gauge& gauge, std::vector<FrameParameters>* frames,
                 std::vector<double>* inv_dist);
+
+// The penalty target of a copy with dual u: Θ − u, its rotation projected
+// onto SO(3).
+FrameParameters ShiftedTarget(const FrameParameters& global,
+                              const CopyDual& dual);
+
+// u ← scale u + (θ̃ − Θ) for every copy of `cluster`, θ̃ after `gauge`;
+// scale = ρ_old / ρ_new keeps the unscaled multiplier ρ u. Sizes duals
+// to the frames first.
+void UpdateDuals(const Gauge& gauge,
+                 const std::vector<FrameParameters>& globals, double scale,
+                 ClusterCopies* cluster);
+
+// How far the copies are from consensus: the RMS over all copies of
+// eq. (8)'s residuals between θ̃_i^l (after the cluster's gauge) and Θ_i,
+// R as the chord ‖R̃ − R‖_F and t in m (the primal residual of consensus
+// ADMM); 0 without copies.
+struct ConsensusResidual {
+  double rotation = 0.0;
+  double translation = 0.0;
+};
+ConsensusResidual ComputeConsensusResidual(
+    const std::vector<ClusterCopies>& clusters,
+    const std::vector<Gauge>& gauges,
+    const std::vector<FrameParameters>& globals);
 
 // Eq. (22)-(25): for every frame of `clusters` (each must be listed by >= 2
 // clusters), R_i = Proj_SO3 of the mean of R_i^l R̃^l and t_i, a_i, b_i the

@@ -83,7 +83,9 @@ bool LocalUpdateOptions::Check(std::string* why) const {
          CheckField(num_threads >= 1, "num_threads", ">= 1", num_threads,
                     why) &&
          CheckField(std::isfinite(min_inv_dist) && min_inv_dist > 0.0,
-                    "min_inv_dist", "> 0 and finite", min_inv_dist, why);
+                    "min_inv_dist", "> 0 and finite", min_inv_dist, why) &&
+         CheckField(refit_iterations >= 0, "refit_iterations", ">= 0",
+                    refit_iterations, why);
 }
 
 double NextInitialLambda(double max_initial_lambda, double initial_lambda,
@@ -134,6 +136,8 @@ LocalUpdateResult LocalUpdate::Step(
   solve_options.sparse_library = options_.sparse_library;
   solve_options.count_invalid_pixels = false;
   solve_options.line_search = false;
+  solve_options.function_tolerance = 0.0;
+  solve_options.parameter_tolerance = 0.0;
   LocalUpdateResult result;
   result.initial_lambda = initial_lambda_;
   result.summary = problem_->Solve(solve_options);
@@ -162,25 +166,90 @@ void LocalUpdate::SetResolution(const Camera& camera,
       options_.min_inv_dist, options_.solver);
 }
 
+LocalUpdate::State LocalUpdate::StateAtGlobals(
+    const std::vector<FrameParameters>& consensus_globals, const Gauge& gauge,
+    const char* caller) const {
+  if (consensus_globals.size() != consensus_frames_.size()) {
+    Invalid(std::string(caller) + ": " +
+            std::to_string(consensus_globals.size()) + " globals for " +
+            std::to_string(consensus_frames_.size()) + " consensus frames");
+  }
+  State state{problem_->frames(), problem_->inv_dist()};
+  ApplyGauge(gauge, &state.frames, &state.inv_dist);
+  size_t next = 0;
+  for (size_t k = 0; k < state.frames.size(); ++k) {
+    if (scope_.frame_is_shared[k]) state.frames[k] = consensus_globals[next++];
+  }
+  return state;
+}
+
 PhotometricCostSummary LocalUpdate::GlobalCostShare(
     const std::vector<FrameParameters>& consensus_globals,
     const Gauge& gauge) const {
-  if (consensus_globals.size() != consensus_frames_.size()) {
-    Invalid("GlobalCostShare: " + std::to_string(consensus_globals.size()) +
-            " globals for " + std::to_string(consensus_frames_.size()) +
-            " consensus frames");
-  }
-  std::vector<FrameParameters> frames = problem_->frames();
-  std::vector<double> inv_dist = problem_->inv_dist();
-  ApplyGauge(gauge, &frames, &inv_dist);
-  size_t next = 0;
-  for (size_t k = 0; k < frames.size(); ++k) {
-    if (scope_.frame_is_shared[k]) frames[k] = consensus_globals[next++];
-  }
+  const State state =
+      StateAtGlobals(consensus_globals, gauge, "GlobalCostShare");
   const PhotometricProblemData& data = problem_->data();
-  return EvaluatePhotometricCost(data.camera, problem_->images(), frames,
-                                 data.patches, inv_dist, owned_observations_,
-                                 photometric_options_, options_.num_threads);
+  return EvaluatePhotometricCost(data.camera, problem_->images(), state.frames,
+                                 data.patches, state.inv_dist,
+                                 owned_observations_, photometric_options_,
+                                 options_.num_threads);
+}
+
+void LocalUpdate::AdoptGlobals(
+    const std::vector<FrameParameters>& consensus_globals, const Gauge& gauge) {
+  const State state = StateAtGlobals(consensus_globals, gauge, "AdoptGlobals");
+  problem_->SetState(state.frames, state.inv_dist);
+}
+
+PhotometricSolveSummary LocalUpdate::Refit() {
+  PhotometricSolveSummary summary;
+  if (options_.refit_iterations == 0 || owned_observations_.empty()) {
+    return summary;
+  }
+  // The owned points, renumbered, with their residuals; the consensus
+  // frames and the frames no owned residual reads held fixed.
+  const PhotometricProblemData& data = problem_->data();
+  PhotometricProblemData refit;
+  refit.camera = data.camera;
+  refit.frames = data.frames;
+  std::vector<int64_t> refit_point(scope_.points.size(), -1);
+  for (size_t q = 0; q < scope_.points.size(); ++q) {
+    if (!scope_.point_is_owned[q]) continue;
+    refit_point[q] = static_cast<int64_t>(refit.inv_dist.size());
+    refit.point_hosts.push_back(data.point_hosts[q]);
+    refit.patches.push_back(data.patches[q]);
+    refit.inv_dist.push_back(data.inv_dist[q]);
+  }
+  std::vector<bool> frame_is_read(scope_.frames.size(), false);
+  refit.observations = owned_observations_;
+  for (PhotometricObservation& obs : refit.observations) {
+    frame_is_read[obs.host] = frame_is_read[obs.target] = true;
+    obs.point = refit_point[obs.point];
+  }
+  for (size_t k = 0; k < scope_.frames.size(); ++k) {
+    if (scope_.frame_is_shared[k] || !frame_is_read[k]) {
+      refit.constant_frames.push_back(static_cast<int64_t>(k));
+    }
+  }
+  PhotometricProblem problem(std::move(refit), problem_->images(),
+                             photometric_options_, options_.min_inv_dist,
+                             options_.solver);
+  PhotometricSolveOptions solve_options;
+  solve_options.max_iterations = options_.refit_iterations;
+  solve_options.num_threads = options_.num_threads;
+  solve_options.linear_solver = options_.linear_solver;
+  solve_options.sparse_library = options_.sparse_library;
+  solve_options.count_invalid_pixels = false;
+  summary = problem.Solve(solve_options);
+  if (!summary.IsSolutionUsable()) {
+    throw std::runtime_error("refit failed: " + summary.message);
+  }
+  std::vector<double> inv_dist = data.inv_dist;
+  for (size_t q = 0; q < scope_.points.size(); ++q) {
+    if (refit_point[q] >= 0) inv_dist[q] = problem.inv_dist()[refit_point[q]];
+  }
+  problem_->SetState(problem.frames(), inv_dist);
+  return summary;
 }
 
 LocalUpdate::OwnedFrames LocalUpdate::GetOwnedFrames() const {

@@ -30,14 +30,18 @@ namespace dpba {
 
 // The local solver's options (defaults from suppl. B / Table 4).
 struct LocalUpdateOptions {
-  int max_iterations = 10;            // N_max^local: LM iterations, >= 1
-  int max_successful_iterations = 2;  // N_max^local success; 0: no limit
-  double max_initial_lambda = 1e-4;   // λ_max^init, > 0
-  int num_threads = 1;                // >= 1
+  int max_iterations = 10;  // N_max^local: LM iterations, >= 1
+  // N_max^local success (suppl. B: 2; docs/design.md "Convergence"); 0: no
+  // limit.
+  int max_successful_iterations = 1;
+  double max_initial_lambda = 1e-4;  // λ_max^init, > 0
+  int num_threads = 1;               // >= 1
   PhotometricSolver solver = PhotometricSolver::kNative;
   LinearSolver linear_solver = LinearSolver::kSparseSchur;  // solver kCeres
   SparseLibrary sparse_library = SparseLibrary::kEigen;
   double min_inv_dist = 1e-6;  // 1/m, lower bound of d_q, > 0
+  // LM iterations of the final refit (LocalUpdate::Refit), >= 0; 0: none.
+  int refit_iterations = 10;
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
@@ -58,6 +62,9 @@ struct LocalUpdateOptions {
       "simplicial LDLT or CHOLMOD; for ceres, with sparse_schur)");
     v("min_inv_dist", &min_inv_dist,
       "1/m, lower bound of the inverse distances, > 0");
+    v("refit_iterations", &refit_iterations,
+      "LM iterations of the final refit of the points and single-copy "
+      "frames to the final globals, >= 0 (0: none)");
   }
   bool Check(std::string* why) const;
 };
@@ -126,6 +133,21 @@ class LocalUpdate {
       const std::vector<FrameParameters>& consensus_globals,
       const Gauge& gauge) const;
 
+  // The end of the solve (docs/design.md "Finish"): transforms the local
+  // variables by `gauge` (eq. 11-12) and sets the consensus frames to
+  // `consensus_globals` (one per consensus frame, in scope order), so the
+  // state is in the globals' gauge. Throws std::invalid_argument on a size
+  // mismatch or s̃ <= 0.
+  void AdoptGlobals(const std::vector<FrameParameters>& consensus_globals,
+                    const Gauge& gauge);
+  // After AdoptGlobals: LM on this cluster's share of eq. (1) (the owned
+  // points' residuals, whole-problem weights) over the owned points and the
+  // single-copy frames, the consensus frames held at their globals; no
+  // other cluster's residual reads these variables, so each cluster's refit
+  // lowers eq. (1) by its own decrease. At most options.refit_iterations
+  // iterations (none when 0).
+  PhotometricSolveSummary Refit();
+
   // The frames of F^l (frame_in_partition) and their local values, in whole
   // problem indices: each frame is in exactly one F^l.
   struct OwnedFrames {
@@ -152,6 +174,16 @@ class LocalUpdate {
   const PhotometricProblem& problem() const { return *problem_; }
 
  private:
+  struct State {
+    std::vector<FrameParameters> frames;
+    std::vector<double> inv_dist;
+  };
+  // The local variables after `gauge` with the consensus frames at
+  // consensus_globals; throws std::invalid_argument naming `caller` on a
+  // size mismatch.
+  State StateAtGlobals(const std::vector<FrameParameters>& consensus_globals,
+                       const Gauge& gauge, const char* caller) const;
+
   LocalUpdateOptions options_;
   ClusterScope scope_;
   std::vector<int64_t> consensus_frames_;

@@ -803,11 +803,21 @@ PhotometricSolveSummary NativeSolver::Solve(
     if (relative_decrease > lm_options_.min_relative_decrease) {
       data_.frames = std::move(candidate_frames);
       data_.inv_dist = std::move(candidate_inv_dist);
-      cost = timed_linearize();
-      state_norm = StateNorm();
-      gradient_max_norm = GradientMaxNorm();
       successful = true;
       ++summary.num_successful_iterations;
+      // The solve ends here on its iteration limits: the new state's cost
+      // is the candidate's, and its Jacobians would go unused.
+      const bool last = iteration + 1 >= options.max_iterations ||
+                        (options.max_successful_iterations > 0 &&
+                         summary.num_successful_iterations >=
+                             options.max_successful_iterations);
+      if (last) {
+        cost = candidate_cost;
+      } else {
+        cost = timed_linearize();
+        state_norm = StateNorm();
+        gradient_max_norm = GradientMaxNorm();
+      }
       summary.last_successful_lambda = lambda;
       summary.min_successful_lambda =
           summary.num_successful_iterations == 1

@@ -1,5 +1,7 @@
 #include "common/util/memory.h"
 
+#include <algorithm>
+#include <atomic>
 #include <fstream>
 #include <string>
 
@@ -18,9 +20,23 @@ int64_t ReadStatusKilobytes(const std::string& key) {
   return 0;
 }
 
+// The largest VmHWM seen before a reset.
+std::atomic<int64_t> peak_before_reset{0};
+
 }  // namespace
 
-int64_t PeakRssBytes() { return ReadStatusKilobytes("VmHWM"); }
+int64_t PeakRssBytes() {
+  return std::max(peak_before_reset.load(), PeakRssSinceResetBytes());
+}
 int64_t CurrentRssBytes() { return ReadStatusKilobytes("VmRSS"); }
+int64_t PeakRssSinceResetBytes() { return ReadStatusKilobytes("VmHWM"); }
+
+bool ResetPeakRss() {
+  peak_before_reset = PeakRssBytes();
+  std::ofstream clear_refs("/proc/self/clear_refs");
+  clear_refs << "5";
+  clear_refs.flush();
+  return static_cast<bool>(clear_refs);
+}
 
 }  // namespace dpba

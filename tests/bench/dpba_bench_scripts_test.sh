@@ -43,12 +43,14 @@ check "dpba_convergence.sh writes convergence.png" test -s "$work/convergence/co
 check "dpba_convergence.sh's table has pba and every variant" python3 - "$work/convergence/convergence.csv" <<'PY'
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
-assert [r["variant"] for r in rows] == ["pba", "L5", "L5_nogauge", "L3", "L10", "L5_beta1.1",
-                                        "L5_beta1.2"], rows
+assert [r["variant"] for r in rows] == ["pba", "default", "paper", "no_multipliers", "no_refit",
+                                        "two_steps", "nogauge", "beta1.1", "L3", "L10"], rows
 for r in rows[1:]:
     assert int(r["outer_iterations"]) == 2, r
     assert 0.5 < float(r["global_cost_over_pba"]) < 5.0, r
     assert 0.0 < float(r["ate_over_pgo"]) < 10.0, r
+    assert 0.0 < float(r["time_to_solution_over_pba_cpu"]) < 100.0, r
+    assert float(r["successful_steps_per_outer"]) > 0, r
 PY
 
 finish_checks dpba_bench_scripts_test

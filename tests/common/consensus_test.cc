@@ -64,7 +64,7 @@ FrameParameters Perturb(const FrameParameters& frame, double rotation_rad,
       frame[7] + a * normal(*rng), frame[8] + b * normal(*rng));
 }
 
-TEST(ConsensusOptions, DefaultsAreTable4) {
+TEST(ConsensusOptions, DefaultsAreTable4WithMultipliers) {
   const ConsensusOptions options;
   std::string why;
   EXPECT_TRUE(options.Check(&why)) << why;
@@ -76,6 +76,7 @@ TEST(ConsensusOptions, DefaultsAreTable4) {
   EXPECT_EQ(options.beta, 1.06);
   EXPECT_EQ(options.max_inner_iterations, 5);
   EXPECT_TRUE(options.gauge);
+  EXPECT_TRUE(options.multipliers);  // docs/design.md "Multipliers"
 }
 
 TEST(ConsensusOptions, CheckRejectsEachBadValueNamingKeyAndValue) {
@@ -450,6 +451,17 @@ TEST(UpdateGlobals, RejectsInconsistentInput) {
   EXPECT_THROW(UpdateGlobals(no_copy, gauges, &globals), std::invalid_argument);
 }
 
+// `gauge` moved in each component by about `scale`.
+Gauge PerturbGauge(Gauge gauge, double scale, std::mt19937* rng) {
+  std::normal_distribution<double> normal(0.0, scale);
+  gauge.R_tilde =
+      ExpSO3(RandomVector(scale, rng)).toRotationMatrix() * gauge.R_tilde;
+  gauge.t_tilde += RandomVector(scale, rng);
+  gauge.s_tilde *= std::exp(normal(*rng));
+  gauge.a_tilde += normal(*rng);
+  return gauge;
+}
+
 TEST(UpdateGauge, MinimisesTheGaugeConsensusCostForFixedGlobals) {
   // Eq. (13) over ξ^l = (R̃, t̃, s̃, ã) for fixed globals (the b term is
   // constant in the gauge).
@@ -469,16 +481,169 @@ TEST(UpdateGauge, MinimisesTheGaugeConsensusCostForFixedGlobals) {
         [&](const Gauge& gauge) {
           return ClusterConsensusCost(cluster, gauge, globals, rho);
         },
-        [](Gauge gauge, double scale, std::mt19937* rng) {
-          std::normal_distribution<double> normal(0.0, scale);
-          gauge.R_tilde = ExpSO3(RandomVector(scale, rng)).toRotationMatrix() *
-                          gauge.R_tilde;
-          gauge.t_tilde += RandomVector(scale, rng);
-          gauge.s_tilde *= std::exp(normal(*rng));
-          gauge.a_tilde += normal(*rng);
-          return gauge;
-        });
+        PerturbGauge);
   }
+}
+
+// Random duals of the given size for every copy of `clusters`.
+void AddRandomDuals(double size, std::mt19937* rng,
+                    std::vector<ClusterCopies>* clusters) {
+  std::normal_distribution<double> normal(0.0, size);
+  for (ClusterCopies& cluster : *clusters) {
+    cluster.duals.resize(cluster.frames.size());
+    for (CopyDual& dual : cluster.duals) {
+      dual.R = Mat3::NullaryExpr([&] { return normal(*rng); });
+      dual.t = RandomVector(size, rng);
+      dual.a = normal(*rng);
+      dual.b = normal(*rng);
+    }
+  }
+}
+
+// Σ over the copies of ‖θ̃ + u − Θ‖² with eq. (8)'s residuals at unit
+// weights (R as a matrix): what the updates minimise with multipliers.
+double AugmentedConsensusCost(const std::vector<ClusterCopies>& clusters,
+                              const std::vector<Gauge>& gauges,
+                              const std::vector<FrameParameters>& globals) {
+  double cost = 0.0;
+  for (size_t l = 0; l < clusters.size(); ++l) {
+    const ClusterCopies& cluster = clusters[l];
+    for (size_t k = 0; k < cluster.frames.size(); ++k) {
+      const FrameParameters copy = ApplyGauge(gauges[l], cluster.local[k]);
+      const FrameParameters& global = globals[cluster.frames[k]];
+      const CopyDual& dual = cluster.duals[k];
+      cost += (Rotation(copy) + dual.R - Rotation(global)).squaredNorm() +
+              (Translation(copy) + dual.t - Translation(global)).squaredNorm() +
+              std::pow(copy[7] + dual.a - global[7], 2) +
+              std::pow(copy[8] + dual.b - global[8], 2);
+    }
+  }
+  return cost;
+}
+
+TEST(UpdateGlobals, WithDualsMinimisesTheAugmentedConsensusCost) {
+  Scenario scenario = MakeScenario(12, 0.1);
+  std::mt19937 rng(13);
+  AddRandomDuals(0.05, &rng, &scenario.clusters);
+  std::vector<Gauge> gauges;
+  for (size_t l = 0; l < scenario.clusters.size(); ++l) {
+    gauges.push_back(RandomGauge(&rng));
+  }
+  std::vector<FrameParameters> globals(scenario.truth.size());
+  UpdateGlobals(scenario.clusters, gauges, &globals);
+  ExpectMinimum(
+      globals,
+      [&](const std::vector<FrameParameters>& g) {
+        return AugmentedConsensusCost(scenario.clusters, gauges, g);
+      },
+      [](std::vector<FrameParameters> g, double scale, std::mt19937* rng) {
+        for (FrameParameters& frame : g) {
+          frame = Perturb(frame, scale, scale, scale, scale, rng);
+        }
+        return g;
+      });
+}
+
+TEST(UpdateGauge, WithDualsMinimisesTheAugmentedConsensusCost) {
+  Scenario scenario = MakeScenario(14, 0.1);
+  std::mt19937 rng(15);
+  AddRandomDuals(0.05, &rng, &scenario.clusters);
+  std::vector<FrameParameters> globals = scenario.truth;
+  for (FrameParameters& frame : globals) {
+    frame = Perturb(frame, 0.05, 0.1, 0.05, 1.0, &rng);
+  }
+  for (const ClusterCopies& cluster : scenario.clusters) {
+    const GaugeUpdate update = UpdateGauge(cluster, globals, 1e-10);
+    ASSERT_FALSE(update.degenerate);
+    ExpectMinimum(
+        update.gauge,
+        [&](const Gauge& gauge) {
+          return AugmentedConsensusCost({cluster}, {gauge}, globals);
+        },
+        PerturbGauge);
+  }
+}
+
+TEST(UpdateDuals, AddsTheDisagreementToTheScaledDuals) {
+  std::mt19937 rng(16);
+  const Gauge gauge = RandomGauge(&rng);
+  std::vector<FrameParameters> globals = {RandomFrame(&rng), RandomFrame(&rng)};
+  ClusterCopies cluster;
+  cluster.frames = {1, 0};
+  for (int64_t i : cluster.frames) {
+    cluster.local.push_back(
+        Perturb(Ungauged(gauge, globals[i]), 0.01, 0.02, 0.03, 0.04, &rng));
+  }
+  UpdateDuals(gauge, globals, 0.5, &cluster);  // from no duals: zero
+  ASSERT_EQ(cluster.duals.size(), 2u);
+  const std::vector<CopyDual> first = cluster.duals;
+  UpdateDuals(gauge, globals, 0.5, &cluster);
+  for (size_t k = 0; k < 2; ++k) {
+    const FrameParameters copy = ApplyGauge(gauge, cluster.local[k]);
+    const FrameParameters& global = globals[cluster.frames[k]];
+    const Mat3 dR = Rotation(copy) - Rotation(global);
+    const Vec3 dt = Translation(copy) - Translation(global);
+    EXPECT_LT((first[k].R - dR).norm(), kTransformTol);
+    EXPECT_LT((first[k].t - dt).norm(), kTransformTol);
+    EXPECT_NEAR(first[k].a, copy[7] - global[7], kTransformTol);
+    EXPECT_NEAR(first[k].b, copy[8] - global[8], kTransformTol);
+    EXPECT_LT((cluster.duals[k].R - 1.5 * dR).norm(), kTransformTol);
+    EXPECT_LT((cluster.duals[k].t - 1.5 * dt).norm(), kTransformTol);
+    EXPECT_NEAR(cluster.duals[k].a, 1.5 * (copy[7] - global[7]), kTransformTol);
+    EXPECT_NEAR(cluster.duals[k].b, 1.5 * (copy[8] - global[8]), kTransformTol);
+  }
+  cluster.duals.pop_back();
+  EXPECT_THROW(UpdateDuals(gauge, globals, 1.0, &cluster),
+               std::invalid_argument);
+}
+
+TEST(ShiftedTarget, SubtractsTheDualAndProjectsTheRotation) {
+  std::mt19937 rng(17);
+  const FrameParameters global = RandomFrame(&rng);
+  const FrameParameters same = ShiftedTarget(global, CopyDual());
+  EXPECT_LT((Rotation(same) - Rotation(global)).norm(), kTransformTol);
+  EXPECT_LT((Translation(same) - Translation(global)).norm(), kTransformTol);
+  CopyDual dual;
+  dual.R = 0.01 * Mat3::Ones();
+  dual.t = Vec3(0.1, -0.2, 0.3);
+  dual.a = 0.5;
+  dual.b = -2.0;
+  const FrameParameters shifted = ShiftedTarget(global, dual);
+  EXPECT_LT(
+      (Rotation(shifted) - ProjectToSO3(Rotation(global) - dual.R)).norm(),
+      kTransformTol);
+  EXPECT_LT((Translation(shifted) - (Translation(global) - dual.t)).norm(),
+            kTransformTol);
+  EXPECT_NEAR(shifted[7], global[7] - 0.5, kTransformTol);
+  EXPECT_NEAR(shifted[8], global[8] + 2.0, kTransformTol);
+}
+
+TEST(ComputeConsensusResidual, IsTheRmsDistanceOfTheCopies) {
+  std::mt19937 rng(18);
+  const Gauge gauge = RandomGauge(&rng);
+  const std::vector<FrameParameters> globals = {RandomFrame(&rng),
+                                                RandomFrame(&rng)};
+  ClusterCopies exact, moved;
+  exact.frames = moved.frames = {0, 1};
+  for (const FrameParameters& global : globals) {
+    exact.local.push_back(Ungauged(gauge, global));
+  }
+  const ConsensusResidual none =
+      ComputeConsensusResidual({exact}, {gauge}, globals);
+  EXPECT_LT(none.rotation, kRecoverTol);
+  EXPECT_LT(none.translation, kRecoverTol);
+  // One of four copies 0.3 m off in t: RMS 0.15 m.
+  const SE3 pose = CamFromWorld(globals[1]);
+  moved.local = {globals[0],
+                 ToFrameParameters(
+                     SE3(pose.rotation, pose.translation + Vec3(0.0, 0.3, 0.0)),
+                     globals[1][7], globals[1][8])};
+  const ConsensusResidual residual = ComputeConsensusResidual(
+      {exact, moved}, {gauge, Gauge::Identity()}, globals);
+  EXPECT_LT(residual.rotation, kRecoverTol);
+  EXPECT_NEAR(residual.translation, 0.15, kRecoverTol);
+  EXPECT_THROW(ComputeConsensusResidual({exact}, {}, globals),
+               std::invalid_argument);
 }
 
 TEST(UpdateGauge, RecoversAnExactGauge) {

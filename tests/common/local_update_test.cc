@@ -100,10 +100,13 @@ PhotometricCost PreparedObjective(const LocalUpdate& update,
   return cost;
 }
 
-TEST(LocalUpdateOptions, DefaultsAreSupplementB) {
+TEST(LocalUpdateOptions, DefaultsAreSupplementBsButOneStep) {
+  // docs/design.md "Convergence": one successful step per outer iteration
+  // instead of suppl. B's 2.
   const LocalUpdateOptions options;
   EXPECT_EQ(options.max_iterations, 10);
-  EXPECT_EQ(options.max_successful_iterations, 2);
+  EXPECT_EQ(options.max_successful_iterations, 1);
+  EXPECT_EQ(options.refit_iterations, 10);
   EXPECT_EQ(options.max_initial_lambda, 1e-4);
   EXPECT_EQ(options.num_threads, 1);
   EXPECT_EQ(options.linear_solver, LinearSolver::kSparseSchur);
@@ -131,6 +134,9 @@ TEST(LocalUpdateOptions, CheckRejectionsNameKeyAndValue) {
   options = LocalUpdateOptions();
   options.min_inv_dist = -1.0;
   EXPECT_TRUE(CheckRejects(options, "min_inv_dist", -1.0));
+  options = LocalUpdateOptions();
+  options.refit_iterations = -1;
+  EXPECT_TRUE(CheckRejects(options, "refit_iterations", -1));
 }
 
 TEST(NextInitialLambda, FollowsSupplementB) {
@@ -291,10 +297,13 @@ TEST_F(LocalUpdateTinyScene, NativeAndCeresLocalUpdatesAgree) {
 }
 
 TEST_F(LocalUpdateTinyScene, InitialLambdaFollowsThePreviousSolve) {
+  // Suppl. B's two successful steps per solve.
+  LocalUpdateOptions two_steps;
+  two_steps.max_successful_iterations = 2;
   // From the map's state: the first step at λ_max^init, the next at the
   // smallest successful λ of the first, which is below it.
   {
-    const auto update = MakeUpdate(Cluster(1));
+    const auto update = MakeUpdate(Cluster(1), two_steps);
     const std::vector<FrameParameters> targets =
         ConsensusGlobals(*update, central_->frames);
     const LocalUpdateResult first =
@@ -314,7 +323,7 @@ TEST_F(LocalUpdateTinyScene, InitialLambdaFollowsThePreviousSolve) {
   // From the cost-raising start, rejected steps raise λ above λ_max^init
   // before two succeed: the next step is capped at λ_max^init.
   {
-    const auto update = MakeUpdate(OvershootingCluster(0));
+    const auto update = MakeUpdate(OvershootingCluster(0), two_steps);
     const std::vector<FrameParameters> targets =
         MakeClusterCopies(update->scope(), update->problem().frames()).local;
     const LocalUpdateResult result =
@@ -437,6 +446,70 @@ TEST_F(LocalUpdateTinyScene, GlobalCostSharesSumToTheCentralCost) {
   }
 }
 
+TEST_F(LocalUpdateTinyScene, AdoptGlobalsPutsTheStateInTheGlobalsGauge) {
+  std::mt19937 rng(5);
+  const Gauge gauge = RandomGauge(&rng);
+  for (int l = 0; l < kNumClusters; ++l) {
+    SCOPED_TRACE("cluster " + std::to_string(l));
+    const auto update = MakeUpdate(OvershootingCluster(l));
+    const std::vector<FrameParameters> globals =
+        ConsensusGlobals(*update, central_->frames);
+    const double before = update->GlobalCostShare(globals, gauge).cost;
+    update->AdoptGlobals(globals, gauge);
+    ExpectRelNear(update->GlobalCostShare(globals, Gauge::Identity()).cost,
+                  before, kCostRelTol);
+    size_t next = 0;
+    for (size_t k = 0; k < update->scope().frames.size(); ++k) {
+      if (!update->scope().frame_is_shared[k]) continue;
+      ExpectFrameNear(update->problem().frames()[k], globals[next++],
+                      kNormaliseTol);
+    }
+  }
+}
+
+TEST_F(LocalUpdateTinyScene, RefitLowersTheCostShareWithTheConsensusFixed) {
+  LocalUpdateOptions no_refit;
+  no_refit.refit_iterations = 0;
+  for (int l = 0; l < kNumClusters; ++l) {
+    SCOPED_TRACE("cluster " + std::to_string(l));
+    // The single-copy frames off, the consensus frames at the truth.
+    const auto update = MakeUpdate(OvershootingCluster(l));
+    const std::vector<FrameParameters> globals =
+        ConsensusGlobals(*update, central_->frames);
+    update->AdoptGlobals(globals, Gauge::Identity());
+    const std::vector<FrameParameters> frames = update->problem().frames();
+    const std::vector<double> inv_dist = update->problem().inv_dist();
+    const double before =
+        update->GlobalCostShare(globals, Gauge::Identity()).cost;
+    const PhotometricSolveSummary summary = update->Refit();
+    ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+    EXPECT_GT(summary.num_successful_iterations, 0);
+    EXPECT_LE(summary.num_iterations, LocalUpdateOptions().refit_iterations);
+    const double after =
+        update->GlobalCostShare(globals, Gauge::Identity()).cost;
+    EXPECT_LT(after, 0.99 * before);
+    ExpectRelNear(summary.final_photometric_cost, after, 1e-6);
+    const ClusterScope& scope = update->scope();
+    for (size_t k = 0; k < scope.frames.size(); ++k) {
+      if (scope.frame_is_shared[k]) {
+        EXPECT_EQ(update->problem().frames()[k], frames[k]) << "frame " << k;
+      }
+    }
+    for (size_t q = 0; q < scope.points.size(); ++q) {
+      if (!scope.point_is_owned[q]) {
+        EXPECT_EQ(update->problem().inv_dist()[q], inv_dist[q])
+            << "point " << q;
+      }
+    }
+    // refit_iterations 0: nothing moves.
+    const auto kept = MakeUpdate(OvershootingCluster(l), no_refit);
+    kept->AdoptGlobals(globals, Gauge::Identity());
+    const std::vector<FrameParameters> kept_frames = kept->problem().frames();
+    EXPECT_EQ(kept->Refit().num_iterations, 0);
+    EXPECT_EQ(kept->problem().frames(), kept_frames);
+  }
+}
+
 TEST_F(LocalUpdateTinyScene, OwnedVariablesCoverTheMapOnce) {
   std::vector<int> frame_owners(central_->frames.size(), 0);
   std::vector<int> point_owners(central_->inv_dist.size(), 0);
@@ -544,6 +617,8 @@ TEST_F(LocalUpdateTinyScene, RejectsInconsistentInput) {
   EXPECT_THROW(update->Step(targets, Gauge::Identity(), Rho(0)),
                std::invalid_argument);
   EXPECT_THROW(update->GlobalCostShare({}, Gauge::Identity()),
+               std::invalid_argument);
+  EXPECT_THROW(update->AdoptGlobals(targets, Gauge::Identity()),
                std::invalid_argument);
 }
 

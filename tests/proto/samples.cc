@@ -126,6 +126,7 @@ proto::LocalSolveSettings SampleLocalSolveSettings() {
   settings.jacobians = "autodiff";
   settings.solver = "ceres";
   settings.pyramid_levels = 3;
+  settings.refit_iterations = 7;
   return settings;
 }
 
@@ -157,8 +158,10 @@ proto::IterationCommand SampleIterationCommand() {
   for (int l : {1, 4}) {
     proto::ClusterCommand cluster;
     cluster.cluster = l;
-    for (int k = 0; k < 2 + l; ++k)
+    for (int k = 0; k < 2 + l; ++k) {
       cluster.globals.push_back(SampleFrame(l + k));
+      cluster.targets.push_back(SampleFrame(2 * l + k));
+    }
     cluster.gauge = SampleGauge();
     cluster.gauge.s_tilde += l;
     cluster.rho = SamplePenaltyWeights();
@@ -204,6 +207,10 @@ proto::FinalPoints SampleFinalPoints() {
       cluster.points.push_back(100 * l + 3 * k);
       cluster.inv_dist.push_back(0.125 * (k + 1) + l);
       cluster.host_intensity.push_back(17.5f * k + l);
+    }
+    for (int k = 0; k < 3; ++k) {
+      cluster.partition_frames.push_back(10 * l + k);
+      cluster.partition_frame_values.push_back(SampleFrame(l + 2 * k));
     }
     cluster.global_cost_share = 1234.5 * l;
     final_points.clusters.push_back(cluster);
@@ -309,6 +316,7 @@ void ExpectSame(const proto::LocalSolveSettings& expected,
   EXPECT_EQ(actual.jacobians, expected.jacobians);
   EXPECT_EQ(actual.solver, expected.solver);
   EXPECT_EQ(actual.pyramid_levels, expected.pyramid_levels);
+  EXPECT_EQ(actual.refit_iterations, expected.refit_iterations);
 }
 
 void ExpectSame(const proto::ClusterSetup& expected,
@@ -324,6 +332,7 @@ void ExpectSame(const proto::ClusterCommand& expected,
                 const proto::ClusterCommand& actual) {
   EXPECT_EQ(actual.cluster, expected.cluster);
   EXPECT_EQ(actual.globals, expected.globals);
+  EXPECT_EQ(actual.targets, expected.targets);
   ExpectSame(expected.gauge, actual.gauge);
   ExpectSame(expected.rho, actual.rho);
 }
@@ -368,6 +377,8 @@ void ExpectSame(const proto::ClusterPoints& expected,
   EXPECT_EQ(actual.points, expected.points);
   EXPECT_EQ(actual.inv_dist, expected.inv_dist);
   EXPECT_EQ(actual.host_intensity, expected.host_intensity);
+  EXPECT_EQ(actual.partition_frames, expected.partition_frames);
+  EXPECT_EQ(actual.partition_frame_values, expected.partition_frame_values);
   EXPECT_EQ(actual.global_cost_share, expected.global_cost_share);
 }
 

@@ -67,10 +67,17 @@ write(run + "/map/groundtruth.tum", stamps, gt)
 write(run + "/trajectory_init.tum", stamps + 0.003, transformed(0.05))
 write(run + "/trajectory_pba.tum", stamps + 0.003, transformed(noise))
 with open(run + "/convergence.csv", "w") as f:
-    f.write("stage,iteration,wall_time_s,global_cost,local_cost,rho,ate\n")
+    f.write("stage,iteration,wall_time_s,global_cost,local_cost,rho,ate,cpu_time_s,"
+            "local_iterations,successful_local_steps,clusters_without_step,"
+            "consensus_rotation,consensus_translation_m\n")
     for i in range(6):
         cost = 1e6 * 0.3 ** i + 100.0
-        f.write("pba,%d,%.3f,%.6g,%.6g,,%.6g\n" % (i, 0.5 * i, cost, cost, 0.03 * 0.5 ** i + noise))
+        f.write("pba,%d,%.3f,%.6g,%.6g,,%.6g,%.3f,,,,,\n" % (i, 0.5 * i, cost, cost, 0.03 * 0.5 ** i + noise, 0.4 * i))
+    for i in range(1, 4):
+        cost = 1.1e6 * 0.3 ** i + 100.0
+        f.write("dpba,%d,%.3f,%.6g,%.6g,%.6g,%.6g,%.3f,%d,%d,%d,%.6g,%.6g\n" % (
+            i, 0.6 * i, cost, 0.9 * cost, 1e5 * 1.06 ** i, 0.03 * 0.5 ** i + noise, 0.2 * i,
+            12 - i, 5, i - 1, 1e-3 / i, 2e-3 / i))
 EOF
 
 # A successful run writes both plots.
