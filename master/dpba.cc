@@ -352,8 +352,8 @@ DpbaResult RunDpba(const DpbaOptions& options,
     std::vector<const proto::ClusterReply*> reply_of(num_clusters, nullptr);
     for (size_t w = 0; w < replies.size(); ++w) {
       const int rank = static_cast<int>(w) + 1;
-      for (const proto::ClusterReply& reply : replies[w].clusters) {
-        if (!reply.error.empty()) AbortWorkers(comm, rank, reply.error);
+      if (!replies[w].error.empty()) {
+        AbortWorkers(comm, rank, replies[w].error);
       }
       const std::string mismatch =
           ReplyMismatch(replies[w], clusters_of_worker[w], consensus_frames,

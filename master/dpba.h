@@ -14,7 +14,7 @@
 #include "common/partition/decomposition.h"
 #include "common/partition/local_update.h"
 #include "common/photometric/photometric_residual.h"
-#include "proto/mpi_comm.h"
+#include "proto/communicator.h"
 
 namespace dpba {
 

@@ -2,6 +2,7 @@
 // master, every other rank the worker loop.
 #include <iostream>
 
+#include "common/util/logging.h"
 #include "master/master.h"
 #include "proto/mpi_comm.h"
 #include "worker/worker.h"
@@ -9,10 +10,11 @@
 int main(int argc, char** argv) {
   try {
     dpba::proto::MpiEnvironment environment(&argc, &argv);
-    dpba::proto::Communicator comm;
+    dpba::proto::MpiCommunicator comm;
     if (comm.rank() == 0) {
       return dpba::RunMaster(argc, argv, comm);
     }
+    dpba::SetupLogging("worker", comm.rank(), dpba::LoggingOptions{});
     return dpba::RunWorker(comm);
   } catch (const std::exception& e) {
     std::cerr << "dpba_master: fatal: " << e.what() << std::endl;

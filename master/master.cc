@@ -34,9 +34,10 @@ void SendToAllWorkers(proto::Communicator& comm,
   }
 }
 
-// Tells the workers to finish and collects their reports, in rank order.
-std::vector<proto::WorkerReport> FinishWorkers(proto::Communicator& comm) {
-  SendToAllWorkers(comm, proto::ControlMessage{});
+// Every worker's report, in rank order; throws naming the first worker that
+// reports an error.
+std::vector<proto::WorkerReport> ReceiveWorkerReports(
+    proto::Communicator& comm) {
   std::vector<proto::WorkerReport> reports;
   for (int rank = 1; rank < comm.size(); ++rank) {
     proto::WorkerReport report =
@@ -48,6 +49,12 @@ std::vector<proto::WorkerReport> FinishWorkers(proto::Communicator& comm) {
     reports.push_back(std::move(report));
   }
   return reports;
+}
+
+// Tells the workers to finish and collects their reports.
+std::vector<proto::WorkerReport> FinishWorkers(proto::Communicator& comm) {
+  SendToAllWorkers(comm, proto::ControlMessage{});
+  return ReceiveWorkerReports(comm);
 }
 
 // Warns about keys the config sets that this run does not use.
@@ -117,6 +124,9 @@ int Run(const CommandLine& command_line, proto::Communicator& comm,
   configure.command = proto::Command::kConfigure;
   configure.log_level = config.logging.level;
   SendToAllWorkers(comm, configure);
+  // Each worker acknowledges the configuration or says why it cannot serve
+  // the run (another protocol version, say) before anything else is sent.
+  ReceiveWorkerReports(comm);
   const int num_workers = comm.size() - 1;
   spdlog::info("dpba_master on {} rank(s); config {}", comm.size(),
                command_line.config);

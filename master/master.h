@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "proto/mpi_comm.h"
+#include "proto/communicator.h"
 
 namespace dpba {
 

@@ -9,7 +9,7 @@
 #include "common/map/map.h"
 #include "master/config.h"
 #include "master/run_report.h"
-#include "proto/mpi_comm.h"
+#include "proto/communicator.h"
 
 namespace dpba {
 

@@ -25,7 +25,7 @@
 
 namespace dpba::proto {
 
-constexpr uint32_t kProtocolVersion = 10;
+constexpr uint32_t kProtocolVersion = 11;
 
 // MPI tags, one per message type.
 enum class Tag : int {
@@ -42,9 +42,11 @@ std::string ToString(Tag tag);
 
 // What the master tells a worker to do next.
 enum class Command : uint8_t {
-  kFinish = 0,     // report and exit normally
-  kAbort = 1,      // the run failed on the master; exit without output
-  kConfigure = 2,  // apply `log_level`, then wait for the next command
+  kFinish = 0,  // report and exit normally
+  kAbort = 1,   // the run failed on the master; exit without output
+  // Apply `log_level`, acknowledge with a WorkerReport (its error says why
+  // the worker cannot serve the run), then wait for the next command.
+  kConfigure = 2,
   // Receive `num_clusters` ClusterSetup messages, then serve
   // IterationCommands until kFinish or kAbort; then wait for the next command.
   kSolve = 3,
@@ -210,14 +212,12 @@ struct ClusterReply {
   double wall_seconds = 0.0;
   // Of wall_seconds: Ceres' preprocessing of the problem (once per Solve).
   double preprocessor_seconds = 0.0;
-  std::string error;  // non-empty: the worker failed on this cluster
 
   template <class Archive>
   void serialize(Archive& ar) {
     ar(cluster, consensus_frames, partition_frames, partition_frame_values,
        local_cost, global_cost_share, num_iterations, num_successful_iterations,
-       min_successful_lambda, cpu_seconds, wall_seconds, preprocessor_seconds,
-       error);
+       min_successful_lambda, cpu_seconds, wall_seconds, preprocessor_seconds);
   }
 };
 
@@ -226,10 +226,13 @@ struct IterationReply {
   uint32_t version = kProtocolVersion;
   std::vector<ClusterReply> clusters;  // every cluster the worker holds
   int64_t peak_rss_bytes = 0;          // the worker's, so far
+  // Non-empty: the worker failed (on one cluster or on all of them), and
+  // `clusters` is empty.
+  std::string error;
 
   template <class Archive>
   void serialize(Archive& ar) {
-    ar(version, clusters, peak_rss_bytes);
+    ar(version, clusters, peak_rss_bytes, error);
   }
 };
 
@@ -261,7 +264,7 @@ struct ClusterPoints {
 struct FinalPoints {
   uint32_t version = kProtocolVersion;
   std::vector<ClusterPoints> clusters;  // every cluster the worker holds
-  std::string error;                    // non-empty: the worker failed
+  std::string error;  // non-empty: the worker failed, `clusters` is empty
 
   template <class Archive>
   void serialize(Archive& ar) {

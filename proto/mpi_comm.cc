@@ -1,14 +1,10 @@
 #include "proto/mpi_comm.h"
 
 #include <mpi.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstdlib>
-#include <sstream>
 #include <stdexcept>
-
-#include "common/util/memory.h"
 
 namespace dpba::proto {
 namespace {
@@ -18,7 +14,7 @@ void CheckMpi(int code, const char* call) {
   char text[MPI_MAX_ERROR_STRING];
   int length = 0;
   MPI_Error_string(code, text, &length);
-  throw MpiError(std::string(call) + " failed: " + std::string(text, length));
+  throw CommError(std::string(call) + " failed: " + std::string(text, length));
 }
 
 // The size in bytes of the next MPI message from `source` under `tag`, which
@@ -32,34 +28,19 @@ int64_t ProbeBytes(int source, Tag tag) {
   return count;
 }
 
+int WorldRank() {
+  int rank = 0;
+  CheckMpi(MPI_Comm_rank(MPI_COMM_WORLD, &rank), "MPI_Comm_rank");
+  return rank;
+}
+
+int WorldSize() {
+  int size = 1;
+  CheckMpi(MPI_Comm_size(MPI_COMM_WORLD, &size), "MPI_Comm_size");
+  return size;
+}
+
 }  // namespace
-
-std::string DescribeOrigin(int source, Tag tag) {
-  return ToString(tag) + " message (tag " +
-         std::to_string(static_cast<int>(tag)) + ") from rank " +
-         std::to_string(source);
-}
-
-void CheckProtocolVersion(uint32_t version, int source, Tag tag) {
-  if (version == kProtocolVersion) return;
-  throw MpiError(DescribeOrigin(source, tag) + ": protocol version " +
-                 std::to_string(version) + ", expected " +
-                 std::to_string(kProtocolVersion));
-}
-
-uint32_t PeekProtocolVersion(const std::string& payload, int source, Tag tag) {
-  uint32_t version = 0;
-  if (payload.size() < sizeof(version)) {
-    throw MpiError(DescribeOrigin(source, tag) + ": the " +
-                   std::to_string(payload.size()) +
-                   "-byte payload is too short for a protocol version (" +
-                   std::to_string(sizeof(version)) + " bytes)");
-  }
-  std::istringstream stream(payload);
-  cereal::BinaryInputArchive archive(stream);
-  archive(version);
-  return version;
-}
 
 MpiEnvironment::MpiEnvironment(int* argc, char*** argv) {
   CheckMpi(MPI_Init(argc, argv), "MPI_Init");
@@ -69,12 +50,9 @@ MpiEnvironment::MpiEnvironment(int* argc, char*** argv) {
 
 MpiEnvironment::~MpiEnvironment() { MPI_Finalize(); }
 
-Communicator::Communicator() {
-  CheckMpi(MPI_Comm_rank(MPI_COMM_WORLD, &rank_), "MPI_Comm_rank");
-  CheckMpi(MPI_Comm_size(MPI_COMM_WORLD, &size_), "MPI_Comm_size");
-}
+MpiCommunicator::MpiCommunicator() : Communicator(WorldRank(), WorldSize()) {}
 
-void Communicator::set_max_chunk_bytes(int64_t bytes) {
+void MpiCommunicator::set_max_chunk_bytes(int64_t bytes) {
   if (bytes < 1 || bytes > kMaxChunkBytes) {
     throw std::invalid_argument("max_chunk_bytes must be in [1, " +
                                 std::to_string(kMaxChunkBytes) + "], got " +
@@ -83,13 +61,13 @@ void Communicator::set_max_chunk_bytes(int64_t bytes) {
   max_chunk_bytes_ = bytes;
 }
 
-void Communicator::Abort(int code) {
+void MpiCommunicator::Abort(int code) {
   MPI_Abort(MPI_COMM_WORLD, code);
   std::_Exit(code);  // MPI_Abort does not return; this is for the compiler
 }
 
-void Communicator::SendBytes(const std::string& bytes, int destination,
-                             Tag tag) {
+void MpiCommunicator::SendBytes(const std::string& bytes, int destination,
+                                Tag tag) {
   const uint64_t length = bytes.size();
   CheckMpi(MPI_Send(&length, 1, MPI_UINT64_T, destination,
                     static_cast<int>(tag), MPI_COMM_WORLD),
@@ -101,17 +79,17 @@ void Communicator::SendBytes(const std::string& bytes, int destination,
                       static_cast<int>(tag), MPI_COMM_WORLD),
              "MPI_Send");
   }
-  bytes_sent_ += static_cast<int64_t>(length + sizeof(length));
+  CountSent(static_cast<int64_t>(length + sizeof(length)));
 }
 
-std::string Communicator::RecvBytes(int source, Tag tag) {
+std::string MpiCommunicator::RecvBytes(int source, Tag tag) {
   uint64_t length = 0;
   constexpr int64_t kHeaderBytes = sizeof(length);
   const int64_t header_bytes = ProbeBytes(source, tag);
   if (header_bytes != kHeaderBytes) {
-    throw MpiError(DescribeOrigin(source, tag) + ": its length header has " +
-                   std::to_string(header_bytes) + " bytes, expected " +
-                   std::to_string(kHeaderBytes));
+    throw CommError(DescribeOrigin(source, tag) + ": its length header has " +
+                    std::to_string(header_bytes) + " bytes, expected " +
+                    std::to_string(kHeaderBytes));
   }
   CheckMpi(MPI_Recv(&length, 1, MPI_UINT64_T, source, static_cast<int>(tag),
                     MPI_COMM_WORLD, MPI_STATUS_IGNORE),
@@ -122,31 +100,19 @@ std::string Communicator::RecvBytes(int source, Tag tag) {
     const int count = static_cast<int>(std::min(chunk, length - offset));
     const int64_t arrived = ProbeBytes(source, tag);
     if (arrived != count) {
-      throw MpiError(DescribeOrigin(source, tag) + ": the chunk at byte " +
-                     std::to_string(offset) + " of its " +
-                     std::to_string(length) + "-byte payload has " +
-                     std::to_string(arrived) + " bytes, expected " +
-                     std::to_string(count) + " (chunks of at most " +
-                     std::to_string(chunk) + " bytes)");
+      throw CommError(DescribeOrigin(source, tag) + ": the chunk at byte " +
+                      std::to_string(offset) + " of its " +
+                      std::to_string(length) + "-byte payload has " +
+                      std::to_string(arrived) + " bytes, expected " +
+                      std::to_string(count) + " (chunks of at most " +
+                      std::to_string(chunk) + " bytes)");
     }
     CheckMpi(MPI_Recv(bytes.data() + offset, count, MPI_BYTE, source,
                       static_cast<int>(tag), MPI_COMM_WORLD, MPI_STATUS_IGNORE),
              "MPI_Recv");
   }
-  bytes_received_ += static_cast<int64_t>(length + sizeof(length));
+  CountReceived(static_cast<int64_t>(length + sizeof(length)));
   return bytes;
-}
-
-WorkerReport DescribeRank(const Communicator& comm) {
-  WorkerReport report;
-  report.rank = comm.rank();
-  char hostname[256] = {};
-  gethostname(hostname, sizeof(hostname) - 1);
-  report.hostname = hostname;
-  report.peak_rss_bytes = PeakRssBytes();
-  report.bytes_sent = comm.bytes_sent();
-  report.bytes_received = comm.bytes_received();
-  return report;
 }
 
 }  // namespace dpba::proto

@@ -2,18 +2,20 @@ include(GoogleTest)
 
 # tests/support/: what the tests and the benchmarks share, once each
 # (temporary directories, cameras, the rendered sphere, the tiny synthetic
-# scene, assertions on option messages; solvers.h: the two solvers as a
-# test parameter; euroc_data.h: the shared EuRoC sequence and the skip
-# without it).
+# scene, assertions on option messages, the in-process transport; solvers.h:
+# the two solvers as a test parameter; euroc_data.h: the shared EuRoC
+# sequence and the skip without it).
 add_library(dpba_test_support STATIC
   support/cameras.cc
   support/check_message.cc
+  support/in_process_comm.cc
   support/photometric_test_scene.cc
   support/random_gauge.cc
   support/sphere_scene.cc
   support/temp_dir.cc
   support/tiny_scene.cc)
-target_link_libraries(dpba_test_support PUBLIC dpba_synth_lib dpba_partition GTest::gtest)
+target_link_libraries(dpba_test_support PUBLIC dpba_synth_lib dpba_partition dpba_proto
+  GTest::gtest)
 
 # tests/proto/: sample values of what the messages carry, and field by
 # field expectations on them.
@@ -95,6 +97,7 @@ set_tests_properties(chunked_transfer PROPERTIES TIMEOUT 60 ENVIRONMENT
 dpba_add_test(photometric_problem_test common/photometric_problem_test.cc LINK dpba_stages dpba_synth_lib)
 dpba_add_test(pba_test common/pba_test.cc LINK dpba_stages dpba_synth_lib)
 dpba_add_test(pipeline_test master/pipeline_test.cc LINK dpba_master_lib dpba_synth_lib)
+dpba_add_test(dpba_loop_test master/dpba_loop_test.cc LINK dpba_master_lib dpba_synth_lib)
 dpba_add_test(clustering_test common/clustering_test.cc LINK dpba_partition)
 dpba_add_test(observation_graph_test common/observation_graph_test.cc LINK dpba_map)
 dpba_add_test(provenance_test common/provenance_test.cc LINK dpba_map)

@@ -1,10 +1,7 @@
 #include "worker/local_solver.h"
 
 #include <chrono>
-#include <cstdlib>
 #include <memory>
-#include <new>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -22,51 +19,6 @@ namespace dpba {
 namespace {
 
 constexpr int kMasterRank = 0;
-constexpr int kFaultExitCode = 3;
-
-// A fault to inject on this rank, for the fault tests (docs/design.md
-// "Faults"): DPBA_INJECT_FAULT=KIND:RANK[:ITERATION], KIND one of
-// `setup` (an allocation failure while building the local problems),
-// `iterate` (an exception in the local update of outer iteration ITERATION,
-// default 1), `reply` (that iteration's reply leaves out the worker's last
-// cluster) and `exit` (the process ends there without a word).
-struct InjectedFault {
-  enum Kind { kNone, kSetup, kIterate, kReply, kExit } kind = kNone;
-  int iteration = 0;
-};
-
-InjectedFault InjectedFaultOf(int rank) {
-  const char* text = std::getenv("DPBA_INJECT_FAULT");
-  if (text == nullptr || *text == '\0') return {};
-  std::istringstream fields(text);
-  std::string kind, rank_text, iteration_text;
-  std::getline(fields, kind, ':');
-  std::getline(fields, rank_text, ':');
-  std::getline(fields, iteration_text);
-  InjectedFault fault;
-  try {
-    if (std::stoi(rank_text) != rank) return {};
-    fault.iteration = iteration_text.empty() ? 1 : std::stoi(iteration_text);
-  } catch (const std::exception&) {
-    throw std::invalid_argument("DPBA_INJECT_FAULT '" + std::string(text) +
-                                "' is not KIND:RANK[:ITERATION]");
-  }
-  if (kind == "setup") {
-    fault.kind = InjectedFault::kSetup;
-  } else if (kind == "iterate") {
-    fault.kind = InjectedFault::kIterate;
-  } else if (kind == "reply") {
-    fault.kind = InjectedFault::kReply;
-  } else if (kind == "exit") {
-    fault.kind = InjectedFault::kExit;
-  } else {
-    throw std::invalid_argument("DPBA_INJECT_FAULT: unknown kind '" + kind +
-                                "' (setup, iterate, reply or exit)");
-  }
-  spdlog::warn("DPBA_INJECT_FAULT: {} fault injected", kind);
-  return fault;
-}
-
 // One level of a cluster's image pyramid (docs/design.md "Coarse to
 // fine"): the camera there, the images of the local frames that a local
 // residual targets (empty for the others) and, until the cluster moves to
@@ -267,18 +219,12 @@ LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm,
   comm.set_in_exchange(true);
   std::vector<std::unique_ptr<LocalCluster>> clusters;
   std::string error;
-  InjectedFault fault;
-  try {
-    fault = InjectedFaultOf(comm.rank());
-  } catch (const std::exception& e) {
-    error = e.what();
-  }
   for (int n = 0; n < num_clusters; ++n) {
     proto::ClusterSetup setup =
         comm.Recv<proto::ClusterSetup>(kMasterRank, proto::Tag::kClusterSetup);
     if (!error.empty()) continue;  // receive the rest, report the first error
+    const int cluster = setup.cluster();
     try {
-      if (fault.kind == InjectedFault::kSetup) throw std::bad_alloc();
       clusters.push_back(BuildCluster(std::move(setup)));
       spdlog::debug("cluster {}: {} frames, {} points, {} residuals",
                     clusters.back()->cluster,
@@ -286,7 +232,8 @@ LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm,
                     clusters.back()->update->scope().points.size(),
                     clusters.back()->update->scope().observations.size());
     } catch (const std::exception& e) {
-      error = "building the local problem: " + std::string(e.what());
+      error = "building the local problem of cluster " +
+              std::to_string(cluster) + ": " + e.what();
     }
   }
   const auto find = [&](int cluster) -> LocalCluster& {
@@ -301,7 +248,7 @@ LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm,
     times.num_observations +=
         static_cast<int64_t>(local->update->scope().observations.size());
   }
-  for (int iteration = 1;; ++iteration) {
+  while (true) {
     const auto wait_start = std::chrono::steady_clock::now();
     const proto::IterationCommand command = comm.Recv<proto::IterationCommand>(
         kMasterRank, proto::Tag::kIterationCommand);
@@ -324,7 +271,7 @@ LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm,
         }
       }
       if (!error.empty()) {
-        final_points.clusters.assign(1, proto::ClusterPoints{});
+        final_points.clusters.clear();
         final_points.error = error;
       }
       comm.Send(final_points, kMasterRank, proto::Tag::kFinalPoints);
@@ -334,13 +281,6 @@ LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm,
     proto::IterationReply reply;
     if (error.empty()) {
       try {
-        if (iteration == fault.iteration) {
-          if (fault.kind == InjectedFault::kExit) std::_Exit(kFaultExitCode);
-          if (fault.kind == InjectedFault::kIterate) {
-            throw std::runtime_error("injected fault in outer iteration " +
-                                     std::to_string(iteration));
-          }
-        }
         for (const proto::ClusterCommand& cluster : command.clusters) {
           LocalCluster& local = find(cluster.cluster);
           MoveToLevel(command.level, &local);
@@ -353,11 +293,8 @@ LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm,
       }
     }
     if (!error.empty()) {
-      reply.clusters.assign(1, proto::ClusterReply{});
-      reply.clusters[0].error = error;
-    } else if (iteration == fault.iteration &&
-               fault.kind == InjectedFault::kReply) {
-      reply.clusters.pop_back();
+      reply.clusters.clear();
+      reply.error = error;
     }
     reply.peak_rss_bytes = PeakRssBytes();
     comm.Send(reply, kMasterRank, proto::Tag::kIterationReply);

@@ -3,7 +3,7 @@
 // clusters the master deals to it.
 #pragma once
 
-#include "proto/mpi_comm.h"
+#include "proto/communicator.h"
 
 namespace dpba {
 

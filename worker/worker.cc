@@ -13,7 +13,6 @@ constexpr int kMasterRank = 0;
 }  // namespace
 
 int RunWorker(proto::Communicator& comm) {
-  SetupLogging("worker", comm.rank(), LoggingOptions{});
   LocalSolverTimes times;
   const auto describe = [&] {
     proto::WorkerReport report = proto::DescribeRank(comm);
@@ -35,6 +34,7 @@ int RunWorker(proto::Communicator& comm) {
         if (!logging.Check(&why)) throw std::invalid_argument(why);
         SetupLogging("worker", comm.rank(), logging);
         spdlog::debug("log level {}", logging.level);
+        comm.Send(describe(), kMasterRank, proto::Tag::kWorkerReport);
         continue;
       }
       if (control.command == proto::Command::kSolve) {

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# Faults in dpba (docs/design.md "Faults"): a worker made to fail while
-# building its local problem, in a local update, by a reply without one of
-# its clusters, or by dying, and a bad fault specification. Each run must
-# exit nonzero within seconds, the master must name the worker and its
-# error where the worker could report it, no rank may be left running, and
-# the outputs of an earlier run must be untouched. Usage: dpba_faults_test.sh BIN_DIR WORK_DIR
+# What only mpirun shows of dpba's faults (docs/design.md "Faults"; the
+# faults a worker reports, replies that do not fit or do not decode and a
+# worker that ends are tests/master/dpba_loop_test.cc, in one process): a
+# worker rank killed (SIGKILL) in the middle of the outer loop. The job must
+# exit nonzero within seconds, mpirun must name the rank, no rank may be
+# left running, the outputs of an earlier run must be untouched, and the
+# next run must work. Usage: dpba_faults_test.sh BIN_DIR WORK_DIR
 set -uo pipefail
 bin=$1
 work=$2
@@ -12,22 +13,32 @@ here=$(cd "$(dirname "$0")" && pwd)
 source "$here/../../deploy/mpi_env.sh"
 
 source "$here/../support/checks.sh"
-# run_master NAME FAULT: 4 ranks on config.yaml with DPBA_INJECT_FAULT=FAULT;
-# sets `code` (124: it hung) and `seconds`.
+# run_master NAME [--set KEY=VALUE...]: 4 ranks on config.yaml; sets `code`
+# (124: it hung).
 run_master() {
-  local name=$1 fault=$2 start=$SECONDS
-  DPBA_INJECT_FAULT=$fault timeout 60 mpirun -np 4 --oversubscribe \
-    "$bin/dpba_master" "$work/config.yaml" >"$work/$name.out" 2>"$work/$name.err"
+  local name=$1
+  shift
+  timeout 120 mpirun -np 4 --oversubscribe "$bin/dpba_master" "$work/config.yaml" "$@" \
+    >"$work/$name.out" 2>"$work/$name.err"
   code=$?
-  seconds=$((SECONDS - start))
 }
-# The committed outputs: not failed_run/, nor the staging folder .running/ a
-# killed run leaves (the next run replaces it).
+# The committed outputs: not the staging folder .running/ a killed run
+# leaves (the next run replaces it).
 outputs_digest() {
-  (cd "$work/out" && find . -type f ! -path './failed_run/*' ! -path './.running/*' -print0 |
+  (cd "$work/out" && find . -type f ! -path './.running/*' -print0 |
     sort -z | xargs -0 md5sum)
 }
 no_rank_left() { ! pgrep -f "$bin/dpba_master" >/dev/null; }
+# The pid of the dpba_master process of MPI rank $1, "" when none.
+pid_of_rank() {
+  local pid
+  for pid in $(pgrep -f "$bin/dpba_master"); do
+    if tr '\0' '\n' <"/proc/$pid/environ" 2>/dev/null | grep -qx "OMPI_COMM_WORLD_RANK=$1"; then
+      echo "$pid"
+      return
+    fi
+  done
+}
 
 rm -rf "$work"
 mkdir -p "$work"
@@ -36,36 +47,40 @@ mkdir -p "$work"
   exit 1
 }
 printf 'map: map\noutput: out\ndpba:\n  max_outer_iterations: 4\n' >"$work/config.yaml"
-run_master good ""
-check "a run without a fault exits 0 (got $code)" test "$code" -eq 0
+run_master good
+check "a run exits 0 (got $code)" test "$code" -eq 0
 before=$(outputs_digest)
 
-# name, fault, what the master must report ("" where the worker cannot).
-cases=(
-  "iterate|iterate:2:3|worker 2: injected fault in outer iteration 3"
-  "setup|setup:1|worker 1: building the local problem: std::bad_alloc"
-  "reply|reply:1:2|worker 1: cluster 0 is missing from the reply"
-  "exit|exit:3:2|"
-  "bad_spec|bogus:1|worker 1: DPBA_INJECT_FAULT: unknown kind 'bogus'"
-)
-for entry in "${cases[@]}"; do
-  IFS='|' read -r name fault message <<<"$entry"
-  run_master "$name" "$fault"
-  check "$name: exits nonzero without hanging (got $code after $seconds s)" \
-    test "$code" -ne 0 -a "$code" -ne 124
-  check "$name: ends within 30 s (took $seconds s)" test "$seconds" -le 30
-  if [ -n "$message" ]; then
-    check "$name: the master reports '$message' ($(tail -n 2 "$work/$name.err" | tr '\n' ' '))" \
-      contains "$work/$name.err" "dpba_master: error: dpba failed: $message"
-    check "$name: the failed run's outputs are kept aside" test -d "$work/out/failed_run"
+# A long run (no stopping rule) whose worker rank 2 is killed once the
+# master logged its second outer iteration.
+timeout 120 mpirun -np 4 --oversubscribe "$bin/dpba_master" "$work/config.yaml" \
+  --set dpba.max_outer_iterations=100000 --set dpba.function_tolerance=0 \
+  >"$work/killed.out" 2>"$work/killed.err" &
+job=$!
+killed=""
+for _ in $(seq 1 600); do
+  if grep -q "dpba outer 2/" "$work/killed.out" "$work/killed.err" 2>/dev/null; then
+    killed=$(pid_of_rank 2)
+    [ -n "$killed" ] && kill -KILL "$killed"
+    break
   fi
-  check "$name: no rank is left running" no_rank_left
-  check "$name: the earlier outputs are untouched" test "$(outputs_digest)" = "$before"
+  sleep 0.1
 done
+kill_time=$SECONDS
+wait "$job"
+code=$?
+seconds=$((SECONDS - kill_time))
+check "the run reached its second outer iteration and rank 2 was killed" test -n "$killed"
+check "killed: exits nonzero without hanging (got $code)" test "$code" -ne 0 -a "$code" -ne 124
+check "killed: ends within 30 s of the kill (took $seconds s)" test "$seconds" -le 30
+check "killed: mpirun names the killed rank ($(grep -i "rank" "$work/killed.err" | head -n 2 | tr '\n' ' '))" \
+  contains "$work/killed.err" "rank 2"
+check "killed: no rank is left running" no_rank_left
+check "killed: the earlier outputs are untouched" test "$(outputs_digest)" = "$before"
 
-# A run after the faults works and leaves no staging folder behind.
-run_master good_again ""
-check "a run after the faults exits 0 (got $code)" test "$code" -eq 0
-check "a run after the faults leaves no staging folder" test ! -e "$work/out/.running"
+# A run after the kill works and leaves no staging folder behind.
+run_master good_again
+check "a run after the kill exits 0 (got $code)" test "$code" -eq 0
+check "a run after the kill leaves no staging folder" test ! -e "$work/out/.running"
 
 finish_checks dpba_faults_test

@@ -1,8 +1,8 @@
-// The framing of proto::Communicator between two ranks, with chunks forced
+// The framing of proto::MpiCommunicator between two ranks, with chunks forced
 // down to 7 bytes (docs/design.md "Messages"): a multi-kilobyte ClusterSetup
 // and an IterationReply arrive intact, so do empty payloads and payloads of
 // whole chunks, and a mismatched chunk, a mismatched length header and
-// another protocol version are MpiErrors that name the message. Run as
+// another protocol version are CommErrors that name the message. Run as
 // `mpirun -np 2 chunked_transfer_test`; exits 1 on any mismatch.
 #include <mpi.h>
 
@@ -29,15 +29,15 @@ class Checks {
     ++failures_;
   }
 
-  // That `receive` throws an MpiError whose message contains each of
+  // That `receive` throws an CommError whose message contains each of
   // `parts`.
   template <class Receive>
-  void ExpectMpiError(const Receive& receive,
-                      const std::vector<std::string>& parts,
-                      const std::string& what) {
+  void ExpectCommError(const Receive& receive,
+                       const std::vector<std::string>& parts,
+                       const std::string& what) {
     try {
       receive();
-    } catch (const MpiError& e) {
+    } catch (const CommError& e) {
       const std::string error = e.what();
       for (const std::string& part : parts) {
         Expect(error.find(part) != std::string::npos,
@@ -45,7 +45,7 @@ class Checks {
       }
       return;
     }
-    Expect(false, what + ": no MpiError");
+    Expect(false, what + ": no CommError");
   }
 
   int failures() const { return failures_; }
@@ -69,7 +69,7 @@ void Drain(int source, Tag tag, int count) {
   }
 }
 
-void RunRank0(Communicator& comm, Checks& checks) {
+void RunRank0(MpiCommunicator& comm, Checks& checks) {
   const ClusterSetup setup = test_support::SampleClusterSetup(8, 40, 500);
   std::cout << "ClusterSetup of " << Serialize(setup).size() << " bytes in "
             << kChunkBytes << "-byte chunks\n";
@@ -94,7 +94,7 @@ void RunRank0(Communicator& comm, Checks& checks) {
   comm.Send(later_version, 1, Tag::kFinalPoints);
 }
 
-void RunRank1(Communicator& comm, Checks& checks) {
+void RunRank1(MpiCommunicator& comm, Checks& checks) {
   const ClusterSetup expected = test_support::SampleClusterSetup(8, 40, 500);
   const ClusterSetup setup = comm.Recv<ClusterSetup>(0, Tag::kClusterSetup);
   const std::string payload = Serialize(expected);
@@ -113,19 +113,19 @@ void RunRank1(Communicator& comm, Checks& checks) {
   comm.Send(test_support::SampleIterationReply(), 0, Tag::kIterationReply);
 
   comm.set_max_chunk_bytes(5);
-  checks.ExpectMpiError([&] { comm.RecvBytes(0, Tag::kClusterSetup); },
-                        {"cluster_setup message (tag 3) from rank 0",
-                         "chunk at byte 0 of its 20-byte payload has 7 bytes, "
-                         "expected 5"},
-                        "a 7-byte chunk where 5 bytes are expected");
+  checks.ExpectCommError([&] { comm.RecvBytes(0, Tag::kClusterSetup); },
+                         {"cluster_setup message (tag 3) from rank 0",
+                          "chunk at byte 0 of its 20-byte payload has 7 bytes, "
+                          "expected 5"},
+                         "a 7-byte chunk where 5 bytes are expected");
   Drain(0, Tag::kClusterSetup, 3);
   comm.set_max_chunk_bytes(kChunkBytes);
-  checks.ExpectMpiError([&] { comm.RecvBytes(0, Tag::kIterationReply); },
-                        {"iteration_reply message (tag 5) from rank 0",
-                         "length header has 3 bytes, expected 8"},
-                        "a 3-byte length header");
+  checks.ExpectCommError([&] { comm.RecvBytes(0, Tag::kIterationReply); },
+                         {"iteration_reply message (tag 5) from rank 0",
+                          "length header has 3 bytes, expected 8"},
+                         "a 3-byte length header");
   Drain(0, Tag::kIterationReply, 1);
-  checks.ExpectMpiError(
+  checks.ExpectCommError(
       [&] { comm.Recv<FinalPoints>(0, Tag::kFinalPoints); },
       {"final_points message (tag 6) from rank 0",
        "protocol version " + std::to_string(kProtocolVersion + 1) +
@@ -135,14 +135,14 @@ void RunRank1(Communicator& comm, Checks& checks) {
 
 int Run(int argc, char** argv) {
   MpiEnvironment environment(&argc, &argv);
-  Communicator comm;
+  MpiCommunicator comm;
   if (comm.size() != 2) {
     std::cerr << "chunked_transfer_test: run with mpirun -np 2, got "
               << comm.size() << " ranks\n";
     return 2;
   }
   Checks checks(comm.rank());
-  for (int64_t bad : {int64_t{0}, Communicator::kMaxChunkBytes + 1}) {
+  for (int64_t bad : {int64_t{0}, MpiCommunicator::kMaxChunkBytes + 1}) {
     try {
       comm.set_max_chunk_bytes(bad);
       checks.Expect(false, "set_max_chunk_bytes(" + std::to_string(bad) +

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "proto/mpi_comm.h"
+#include "proto/communicator.h"
 #include "tests/proto/samples.h"
 
 namespace dpba::proto {
@@ -113,15 +113,15 @@ TEST(Deserialize, TruncatedPayloadThrows) {
   EXPECT_THROW(Deserialize<WorkerReport>(bytes), cereal::Exception);
 }
 
-// The MpiError that `decode` throws; fails the test when it throws none.
+// The CommError that `decode` throws; fails the test when it throws none.
 template <class Decode>
-std::string MpiErrorOf(const Decode& decode) {
+std::string CommErrorOf(const Decode& decode) {
   try {
     decode();
-  } catch (const MpiError& e) {
+  } catch (const CommError& e) {
     return e.what();
   }
-  ADD_FAILURE() << "no MpiError";
+  ADD_FAILURE() << "no CommError";
   return "";
 }
 
@@ -139,7 +139,7 @@ TEST(Tag, NamesEveryTag) {
 
 TEST(CheckProtocolVersion, NamesTagRankAndBothVersions) {
   EXPECT_NO_THROW(CheckProtocolVersion(kProtocolVersion, 1, Tag::kControl));
-  const std::string error = MpiErrorOf(
+  const std::string error = CommErrorOf(
       [] { CheckProtocolVersion(kProtocolVersion + 5, 4, Tag::kControl); });
   EXPECT_NE(error.find("control message (tag 1) from rank 4"),
             std::string::npos)
@@ -162,7 +162,7 @@ TEST(DecodeMessage, ReportsAnotherVersionBeforeItsLayout) {
   message.version = kProtocolVersion + 1;
   // A later version may carry anything after its version.
   const std::string payload = Serialize(message).substr(0, 5);
-  const std::string error = MpiErrorOf(
+  const std::string error = CommErrorOf(
       [&] { DecodeMessage<ControlMessage>(payload, 1, Tag::kControl); });
   EXPECT_NE(error.find("control message (tag 1) from rank 1"),
             std::string::npos)
@@ -178,7 +178,7 @@ TEST(DecodeMessage, NamesATruncatedPayloadAndItsSize) {
   report.hostname = "a-rather-long-host-name";
   std::string payload = Serialize(report);
   payload.resize(payload.size() - 3);
-  const std::string error = MpiErrorOf(
+  const std::string error = CommErrorOf(
       [&] { DecodeMessage<WorkerReport>(payload, 6, Tag::kWorkerReport); });
   EXPECT_NE(error.find("worker_report message (tag 2) from rank 6"),
             std::string::npos)
@@ -198,7 +198,7 @@ TEST(DecodeMessage, NamesAGarbledClusterSetup) {
                               Serialize(setup.problem.scope).size() +
                               sizeof(CameraModel);
   payload.replace(width_offset, sizeof(int), sizeof(int), '\0');
-  const std::string error = MpiErrorOf(
+  const std::string error = CommErrorOf(
       [&] { DecodeMessage<ClusterSetup>(payload, 2, Tag::kClusterSetup); });
   EXPECT_NE(error.find("cluster_setup message (tag 3) from rank 2: the " +
                        std::to_string(payload.size()) +
@@ -208,8 +208,8 @@ TEST(DecodeMessage, NamesAGarbledClusterSetup) {
 }
 
 TEST(DecodeMessage, NamesAPayloadTooShortForAVersion) {
-  const std::string error =
-      MpiErrorOf([] { DecodeMessage<ControlMessage>("ab", 2, Tag::kControl); });
+  const std::string error = CommErrorOf(
+      [] { DecodeMessage<ControlMessage>("ab", 2, Tag::kControl); });
   EXPECT_NE(error.find("control message (tag 1) from rank 2: the 2-byte "
                        "payload is too short for a protocol version"),
             std::string::npos)
@@ -219,7 +219,7 @@ TEST(DecodeMessage, NamesAPayloadTooShortForAVersion) {
 TEST(DecodeMessage, NamesBytesLeftOverAfterTheMessage) {
   const std::string control = Serialize(ControlMessage{});
   const std::string payload = control + "trailing bytes";
-  const std::string error = MpiErrorOf(
+  const std::string error = CommErrorOf(
       [&] { DecodeMessage<ControlMessage>(payload, 1, Tag::kControl); });
   EXPECT_NE(error.find("control message (tag 1) from rank 1: the message "
                        "ends after " +

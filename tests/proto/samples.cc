@@ -191,10 +191,10 @@ proto::IterationReply SampleIterationReply() {
     cluster.cpu_seconds = 3.75;
     cluster.wall_seconds = 1.125;
     cluster.preprocessor_seconds = 0.375;
-    cluster.error = l == 3 ? "cluster 3: Ceres failed" : "";
     reply.clusters.push_back(cluster);
   }
   reply.peak_rss_bytes = int64_t{3} << 32;
+  reply.error = "cluster 3: Ceres failed";
   return reply;
 }
 
@@ -361,7 +361,6 @@ void ExpectSame(const proto::ClusterReply& expected,
   EXPECT_EQ(actual.cpu_seconds, expected.cpu_seconds);
   EXPECT_EQ(actual.wall_seconds, expected.wall_seconds);
   EXPECT_EQ(actual.preprocessor_seconds, expected.preprocessor_seconds);
-  EXPECT_EQ(actual.error, expected.error);
 }
 
 void ExpectSame(const proto::IterationReply& expected,
@@ -369,6 +368,7 @@ void ExpectSame(const proto::IterationReply& expected,
   EXPECT_EQ(actual.version, expected.version);
   ExpectSameElements(expected.clusters, actual.clusters);
   EXPECT_EQ(actual.peak_rss_bytes, expected.peak_rss_bytes);
+  EXPECT_EQ(actual.error, expected.error);
 }
 
 void ExpectSame(const proto::ClusterPoints& expected,

@@ -4,7 +4,7 @@
 
 #include <stdexcept>
 
-#include "proto/mpi_comm.h"
+#include "proto/communicator.h"
 #include "tests/proto/samples.h"
 
 namespace dpba {

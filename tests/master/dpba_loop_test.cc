@@ -1,0 +1,404 @@
+// The master's outer loop (RunDpba) with 1-4 workers in one process, over
+// the in-process transport: the result does not depend on how the clusters
+// are dealt, and every fault a worker can report, a reply that does not fit
+// the setup, a reply that does not decode, a worker that ends and an image
+// that vanished end the run with an error naming the worker, the cluster or
+// the file, with no thread left waiting (docs/design.md "Faults"). What only
+// mpirun shows, a killed rank, stays in dpba_faults_test.sh.
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/map/map.h"
+#include "common/map/map_io.h"
+#include "common/map/observation_graph.h"
+#include "common/partition/clustering.h"
+#include "common/partition/decomposition.h"
+#include "common/photometric/map_problem.h"
+#include "common/synth/scene_generator.h"
+#include "master/dpba.h"
+#include "master/master.h"
+#include "tests/support/in_process_comm.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/tiny_scene.h"
+#include "worker/worker.h"
+
+namespace dpba {
+namespace {
+
+namespace fs = std::filesystem;
+using proto::Tag;
+using test_support::InProcessAbort;
+using test_support::InProcessNetwork;
+
+constexpr int kNumClusters = 4;
+constexpr int kOuterIterations = 4;
+
+// The tiny scene written once for every test of the binary.
+class DpbaLoopTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test_support::ScopedTempDir("dpba_loop_test");
+    synth::WriteSyntheticMap(
+        synth::GenerateSyntheticMap(test_support::TinySceneOptions(3)),
+        dir_->File("map"));
+  }
+  static void TearDownTestSuite() { delete dir_; }
+
+  // The map as read, and its decomposition into kNumClusters clusters.
+  static Map ReadTinyMap() { return ReadMap(dir_->File("map")); }
+  static Decomposition DecomposeTinyMap(const Map& map) {
+    ClusteringOptions clustering;
+    clustering.num_clusters = kNumClusters;
+    const ClusteringResult result = ClusterFrames(map, clustering, 0);
+    return Decompose(MakeProblemStructure(ObservationGraph(map)),
+                     result.cluster_of_frame, result.num_clusters);
+  }
+  static DpbaOptions Options() {
+    DpbaOptions options;
+    options.max_outer_iterations = kOuterIterations;
+    options.function_tolerance = 0.0;
+    return options;
+  }
+
+  static test_support::ScopedTempDir* dir_;
+};
+test_support::ScopedTempDir* DpbaLoopTest::dir_ = nullptr;
+
+// RunWorker on ranks 1..size-1 of `network`, each in its own thread, until
+// Join; a rank's thread closes it when it returns or throws.
+class WorkerThreads {
+ public:
+  // `serve` replaces RunWorker on the ranks it returns true for.
+  using Serve = std::function<bool(proto::Communicator& comm)>;
+  explicit WorkerThreads(InProcessNetwork* network, const Serve& serve = {})
+      : network_(network), exit_codes_(network->size(), -1) {
+    for (int r = 1; r < network->size(); ++r) {
+      threads_.emplace_back([this, r, serve] {
+        proto::Communicator& comm = network_->rank(r);
+        try {
+          exit_codes_[r] = serve && serve(comm) ? 1 : RunWorker(comm);
+        } catch (const InProcessAbort& abort) {
+          exit_codes_[r] = abort.code;
+        }
+        network_->Close(r);
+      });
+    }
+  }
+  ~WorkerThreads() { Join(); }
+
+  // Sends every worker `command` (as the master's control loop does after
+  // a run), then waits for the threads: none may be left waiting.
+  void Stop(proto::Command command) {
+    proto::Communicator& master = network_->rank(0);
+    proto::ControlMessage control;
+    control.command = command;
+    for (int r = 1; r < network_->size(); ++r) {
+      master.Send(control, r, Tag::kControl);
+      if (command == proto::Command::kFinish) {
+        const auto report =
+            master.Recv<proto::WorkerReport>(r, Tag::kWorkerReport);
+        EXPECT_EQ(report.error, "") << "worker " << r;
+      }
+    }
+    Join();
+  }
+  void Join() {
+    for (std::thread& thread : threads_) {
+      if (thread.joinable()) thread.join();
+    }
+  }
+  int exit_code(int r) const { return exit_codes_.at(r); }
+
+ private:
+  InProcessNetwork* network_;
+  std::vector<int> exit_codes_;
+  std::vector<std::thread> threads_;
+};
+
+// Rewrites the messages of type Message under `tag` that rank `source`
+// sends to `destination` (every one when destination < 0) with `change`.
+template <class Message>
+void FilterMessages(InProcessNetwork* network, int source, int destination,
+                    Tag tag, std::function<void(Message*)> change) {
+  network->SetSendFilter(source, [=](int to, Tag sent_tag, std::string* bytes) {
+    if (sent_tag != tag || (destination >= 0 && to != destination)) return;
+    Message message = proto::Deserialize<Message>(*bytes);
+    change(&message);
+    *bytes = proto::Serialize(message);
+  });
+}
+
+// RunDpba on rank 0 of `network`, its workers started by the caller; the
+// error it throws, "" when none. The map keeps the result.
+std::string RunDpbaOn(InProcessNetwork* network, const DpbaOptions& options,
+                      Decomposition decomposition, Map* map,
+                      DpbaResult* result = nullptr) {
+  try {
+    DpbaResult run =
+        RunDpba(options, PhotometricOptions{}, std::move(decomposition), 1, map,
+                network->rank(0));
+    if (result) *result = std::move(run);
+    return "";
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+}
+
+TEST_F(DpbaLoopTest, ResultDoesNotDependOnTheNumberOfWorkers) {
+  std::vector<Map> results;
+  for (int num_workers : {1, 2, 4}) {
+    SCOPED_TRACE(std::to_string(num_workers) + " workers");
+    Map map = ReadTinyMap();
+    InProcessNetwork network(1 + num_workers);
+    WorkerThreads workers(&network);
+    DpbaResult result;
+    ASSERT_EQ(
+        RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map, &result),
+        "");
+    workers.Stop(proto::Command::kFinish);
+    for (int r = 1; r <= num_workers; ++r) EXPECT_EQ(workers.exit_code(r), 0);
+    EXPECT_EQ(result.num_clusters, kNumClusters);
+    ASSERT_EQ(result.iterations.size(), static_cast<size_t>(kOuterIterations));
+    EXPECT_LT(result.final_global_cost, 0.9 * result.initial_global_cost);
+    for (const DpbaIterationRecord& record : result.iterations) {
+      EXPECT_EQ(record.clusters_without_step, 0) << record.iteration;
+    }
+    EXPECT_GT(network.rank(0).bytes_sent(), 0);
+    results.push_back(std::move(map));
+  }
+  // Each cluster's local update is the same wherever it runs, and the
+  // consensus takes the clusters in one order.
+  for (size_t n = 1; n < results.size(); ++n) {
+    for (size_t i = 0; i < results[0].frames.size(); ++i) {
+      const Frame& a = results[0].frames[i];
+      const Frame& b = results[n].frames[i];
+      EXPECT_EQ(a.cam_from_world.translation, b.cam_from_world.translation)
+          << "frame " << i;
+      EXPECT_EQ(a.cam_from_world.rotation.coeffs(),
+                b.cam_from_world.rotation.coeffs())
+          << "frame " << i;
+      EXPECT_EQ(a.a, b.a);
+      EXPECT_EQ(a.b, b.b);
+    }
+    for (size_t q = 0; q < results[0].points.size(); ++q) {
+      EXPECT_EQ(results[0].points[q].inv_dist_host,
+                results[n].points[q].inv_dist_host)
+          << "point " << q;
+    }
+  }
+}
+
+// A worker's error in a local update (here: a command for a cluster it does
+// not hold, in the third outer iteration) comes back in its reply; the
+// master stops every worker and names the worker.
+TEST_F(DpbaLoopTest, WorkerErrorInALocalUpdateNamesTheWorker) {
+  Map map = ReadTinyMap();
+  InProcessNetwork network(3);
+  int commands = 0;
+  FilterMessages<proto::IterationCommand>(
+      &network, 0, 2, Tag::kIterationCommand,
+      [&](proto::IterationCommand* command) {
+        if (++commands == 3) command->clusters[0].cluster = 99;
+      });
+  WorkerThreads workers(&network);
+  EXPECT_EQ(RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map),
+            "worker 2: cluster 99 is not held by this worker");
+  EXPECT_FALSE(network.rank(0).in_exchange());
+  workers.Stop(proto::Command::kAbort);
+  EXPECT_EQ(workers.exit_code(1), 1);
+  EXPECT_EQ(workers.exit_code(2), 1);
+}
+
+// An image that does not decode fails the worker's setup; the error comes
+// with its first reply and names the worker, the cluster and the image.
+TEST_F(DpbaLoopTest, ImageThatDoesNotDecodeNamesWorkerClusterAndImage) {
+  Map map = ReadTinyMap();
+  InProcessNetwork network(3);
+  std::string image;
+  FilterMessages<proto::ClusterSetup>(
+      &network, 0, 1, Tag::kClusterSetup, [&](proto::ClusterSetup* setup) {
+        for (size_t k = 0; k < setup->image_files.size(); ++k) {
+          if (image.empty() && !setup->image_files[k].empty()) {
+            setup->image_files[k] = "not an image";
+            image = setup->image_names[k];
+          }
+        }
+      });
+  WorkerThreads workers(&network);
+  const std::string error =
+      RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map);
+  ASSERT_FALSE(image.empty());
+  // Worker 1 holds clusters 0 and 2.
+  EXPECT_EQ(
+      error.rfind("worker 1: building the local problem of cluster 0: ", 0), 0u)
+      << error;
+  EXPECT_NE(error.find(image + ": cannot decode the image"), std::string::npos)
+      << error;
+  workers.Stop(proto::Command::kAbort);
+}
+
+// A reply without one of the worker's clusters does not fit the setup.
+TEST_F(DpbaLoopTest, ReplyWithoutOneOfItsClustersNamesWorkerAndCluster) {
+  Map map = ReadTinyMap();
+  InProcessNetwork network(3);
+  FilterMessages<proto::IterationReply>(
+      &network, 1, 0, Tag::kIterationReply,
+      [](proto::IterationReply* reply) { reply->clusters.pop_back(); });
+  WorkerThreads workers(&network);
+  EXPECT_EQ(RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map),
+            "worker 1: cluster 2 is missing from the reply");
+  workers.Stop(proto::Command::kAbort);
+}
+
+// Final points for another number of points than the cluster owns.
+TEST_F(DpbaLoopTest, FinalPointsThatDoNotFitNameWorkerAndCluster) {
+  Map map = ReadTinyMap();
+  InProcessNetwork network(3);
+  FilterMessages<proto::FinalPoints>(&network, 2, 0, Tag::kFinalPoints,
+                                     [](proto::FinalPoints* points) {
+                                       points->clusters[0].points.pop_back();
+                                     });
+  WorkerThreads workers(&network);
+  const std::string error =
+      RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map);
+  EXPECT_EQ(error.rfind("worker 2: cluster 1 sent ", 0), 0u) << error;
+  workers.Stop(proto::Command::kAbort);
+}
+
+// A worker-wide error in the finish (the final command names a cluster the
+// worker does not hold) arrives in the final points' error field.
+TEST_F(DpbaLoopTest, WorkerErrorInTheFinishNamesTheWorker) {
+  Map map = ReadTinyMap();
+  InProcessNetwork network(3);
+  FilterMessages<proto::IterationCommand>(
+      &network, 0, 1, Tag::kIterationCommand,
+      [](proto::IterationCommand* command) {
+        if (command->action == proto::IterationAction::kFinish) {
+          command->clusters[0].cluster = 7;
+        }
+      });
+  WorkerThreads workers(&network);
+  EXPECT_EQ(RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map),
+            "worker 1: cluster 7 is not held by this worker");
+  workers.Stop(proto::Command::kAbort);
+}
+
+// A reply that does not decode is an error outside the reply path: the
+// master throws a CommError naming the message, and (as dpba_master does
+// inside the exchange) ends the job, which ends every worker.
+TEST_F(DpbaLoopTest, ReplyThatDoesNotDecodeEndsTheJob) {
+  Map map = ReadTinyMap();
+  InProcessNetwork network(4);
+  network.SetSendFilter(3, [](int, Tag tag, std::string* bytes) {
+    if (tag == Tag::kIterationReply) bytes->resize(bytes->size() / 2);
+  });
+  WorkerThreads workers(&network);
+  const std::string error =
+      RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map);
+  EXPECT_EQ(error.rfind("iteration_reply message (tag ", 0), 0u) << error;
+  EXPECT_NE(error.find("from rank 3"), std::string::npos) << error;
+  ASSERT_TRUE(network.rank(0).in_exchange());
+  EXPECT_THROW(network.rank(0).Abort(1), InProcessAbort);
+  workers.Join();
+  for (int r = 1; r <= 3; ++r) EXPECT_EQ(workers.exit_code(r), 1) << r;
+}
+
+// A worker that ends without a word after its setup: the master's receive
+// from it fails instead of waiting.
+TEST_F(DpbaLoopTest, WorkerThatEndsIsFoundByTheMaster) {
+  Map map = ReadTinyMap();
+  InProcessNetwork network(3);
+  WorkerThreads workers(&network, [](proto::Communicator& comm) {
+    if (comm.rank() != 2) return false;
+    comm.Recv<proto::ControlMessage>(0, Tag::kControl);  // kSolve
+    return true;
+  });
+  const std::string error =
+      RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map);
+  EXPECT_NE(error.find("rank 2 has ended"), std::string::npos) << error;
+  EXPECT_THROW(network.rank(0).Abort(1), InProcessAbort);
+  workers.Join();
+  EXPECT_EQ(workers.exit_code(1), 1);
+}
+
+// An image file that is gone after the map was read is found before the
+// exchange starts: the workers are still in their control loop.
+TEST_F(DpbaLoopTest, ImageThatVanishedIsFoundBeforeTheExchange) {
+  Map map = ReadTinyMap();
+  const test_support::ScopedTempDir copy("dpba_loop_test_copy");
+  fs::copy(map.directory, copy.path(), fs::copy_options::recursive);
+  map.directory = copy.path().string();
+  const std::string vanished = map.directory + "/" + map.frames[5].image;
+  fs::remove(vanished);
+  InProcessNetwork network(3);
+  WorkerThreads workers(&network);
+  const std::string error =
+      RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map);
+  EXPECT_NE(error.find(vanished), std::string::npos) << error;
+  EXPECT_NE(error.find("does not exist"), std::string::npos) << error;
+  EXPECT_FALSE(network.rank(0).in_exchange());
+  workers.Stop(proto::Command::kAbort);
+  EXPECT_EQ(workers.exit_code(1), 1);
+}
+
+// dpba_master's rank 0 (RunMaster) with its workers in one process: a whole
+// run, and a worker that cannot serve the run because the configure message
+// carries another protocol version, found before anything else is sent.
+int RunMasterOn(InProcessNetwork* network, const std::string& config) {
+  std::vector<std::string> args = {"dpba_master", config};
+  std::vector<char*> argv;
+  for (std::string& arg : args) argv.push_back(arg.data());
+  return RunMaster(static_cast<int>(argv.size()), argv.data(),
+                   network->rank(0));
+}
+
+TEST_F(DpbaLoopTest, MasterRunsWithItsWorkersInOneProcess) {
+  const test_support::ScopedTempDir out("dpba_loop_test_out");
+  const std::string config = out.File("config.yaml");
+  std::ofstream(config) << "map: " << dir_->File("map")
+                        << "\noutput: " << out.File("out")
+                        << "\ndpba:\n  max_outer_iterations: 3\n";
+  InProcessNetwork network(4);
+  WorkerThreads workers(&network);
+  EXPECT_EQ(RunMasterOn(&network, config), 0);
+  workers.Join();
+  for (int r = 1; r <= 3; ++r) EXPECT_EQ(workers.exit_code(r), 0) << r;
+  EXPECT_TRUE(fs::is_regular_file(out.File("out/metrics.json")));
+  EXPECT_TRUE(fs::is_regular_file(out.File("out/convergence.csv")));
+}
+
+TEST_F(DpbaLoopTest, MasterFindsAWorkerOfAnotherProtocolVersion) {
+  const test_support::ScopedTempDir out("dpba_loop_test_out");
+  const std::string config = out.File("config.yaml");
+  std::ofstream(config) << "map: " << dir_->File("map")
+                        << "\noutput: " << out.File("out") << "\n";
+  InProcessNetwork network(3);
+  FilterMessages<proto::ControlMessage>(
+      &network, 0, 1, Tag::kControl, [](proto::ControlMessage* control) {
+        if (control->command == proto::Command::kConfigure) {
+          control->version = proto::kProtocolVersion + 1;
+        }
+      });
+  WorkerThreads workers(&network);
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(RunMasterOn(&network, config), 1);
+  const std::string stderr_text = testing::internal::GetCapturedStderr();
+  workers.Join();
+  EXPECT_NE(stderr_text.find("dpba_master: error: worker 1 failed: control "
+                             "message (tag 1) from rank 0: protocol version " +
+                             std::to_string(proto::kProtocolVersion + 1)),
+            std::string::npos)
+      << stderr_text;
+  EXPECT_EQ(workers.exit_code(1), 1);
+  EXPECT_EQ(workers.exit_code(2), 1);
+  EXPECT_FALSE(fs::exists(out.File("out/metrics.json")));
+}
+
+}  // namespace
+}  // namespace dpba
