@@ -23,8 +23,9 @@ Usage:
         ratios to the central run too, residuals per worker, time per outer
         iteration against one central LM iteration (both CPU time, Ceres'
         preprocessing left out of the central one), Ceres' preprocessing
-        share, and GNU time's check where OUT/NAME/L<k>/gnu_time.<rank>
-        exist) and OUT/memory.png (peak RSS against L, as the paper's
+        share, GNU time's check where OUT/NAME/L<k>/gnu_time.<rank>
+        exist, and the master's base RSS, its peaks in the dpba setup and
+        outer loop and the outer loop's over the base) and OUT/memory.png (peak RSS against L, as the paper's
         Fig. 2), and prints the CSV.
 
 Exit status: 0 success, 1 bad input, 2 usage error.
@@ -155,12 +156,29 @@ def gnu_time_check(run_dir, metrics):
     return max(diffs) if diffs else ""
 
 
+def master_stages(metrics):
+    """The master's base RSS, its peaks in the dpba setup and outer loop and
+    the outer loop's over the base, MB ("" where the run has no such stage
+    or the kernel did not reset the peak per stage)."""
+    mb = 1e6
+    memory = metrics.get("master_memory", {})
+    base = memory.get("base_rss_bytes")
+    setup = memory.get("dpba_setup_peak_rss_bytes")
+    loop = memory.get("dpba_outer_loop_peak_rss_bytes")
+    if not memory.get("per_stage"):
+        setup = loop = None
+    return [base / mb if base else "", setup / mb if setup else "",
+            loop / mb if loop else "", (loop - base) / mb if loop and base else ""]
+
+
 def memory(out, names):
     mb = 1e6
     header = ["map", "clusters", "workers", "master_peak_rss_mb", "worker_mean_peak_rss_mb",
               "worker_max_peak_rss_mb", "worker_mean_observations", "master_over_central",
               "worker_mean_over_central", "worker_max_over_central", "s_per_iteration",
-              "iteration_over_central", "ceres_preprocessor_share", "gnu_time_max_rel_diff"]
+              "iteration_over_central", "ceres_preprocessor_share", "gnu_time_max_rel_diff",
+              "master_base_rss_mb", "master_setup_peak_mb", "master_outer_loop_peak_mb",
+              "master_outer_loop_over_base_mb"]
     table = [header]
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
     for name in names:
@@ -171,7 +189,7 @@ def memory(out, names):
         central_iteration = central["stages"]["pba"]["cpu_s_per_iteration"]
         table.append([name, 1, 0, central_rss / mb, "", "", central["map"]["observations"],
                       1.0, "", "", central_iteration, 1.0, "",
-                      gnu_time_check(central_dir, central)])
+                      gnu_time_check(central_dir, central)] + master_stages(central))
         runs = []
         for run_dir in glob.glob(os.path.join(out, name, "L*")):
             L = int(os.path.basename(run_dir)[1:])
@@ -190,7 +208,7 @@ def memory(out, names):
                    max(rss) / mb, sum(r["observations"] for r in workers) / len(workers),
                    m["ranks"][0]["peak_rss_bytes"] / central_rss, mean / central_rss,
                    max(rss) / central_rss, iteration, iteration / central_iteration,
-                   dpba["ceres_preprocessor_share"], gnu_time_check(run_dir, m)]
+                   dpba["ceres_preprocessor_share"], gnu_time_check(run_dir, m)] + master_stages(m)
             rows.append(row)
             table.append(row)
         L = [r[1] for r in rows]

@@ -194,20 +194,9 @@ DpbaResult RunDpba(const DpbaOptions& options,
   }
   comm.set_in_exchange(true);
   proto::LocalSolveSettings settings;
-  settings.max_iterations = options.local.max_iterations;
-  settings.max_successful_iterations = options.local.max_successful_iterations;
-  settings.num_threads = options.local.num_threads;
-  settings.min_inv_dist = options.local.min_inv_dist;
-  settings.huber_gamma = photometric_options.huber_gamma;
-  settings.target_margin_px = photometric_options.target_margin_px;
-  settings.outlier_threshold = photometric_options.outlier_threshold;
-  settings.linear_solver = ToString(options.local.linear_solver);
-  settings.sparse_library = ToString(options.local.sparse_library);
-  settings.max_initial_lambda = options.local.max_initial_lambda;
-  settings.jacobians = ToString(photometric_options.jacobians);
-  settings.solver = ToString(options.local.solver);
+  settings.local = options.local;
+  settings.photometric = photometric_options;
   settings.pyramid_levels = pyramid_levels;
-  settings.refit_iterations = options.local.refit_iterations;
   std::vector<std::vector<int64_t>> consensus_frames(num_clusters);
   std::vector<size_t> owned_points(num_clusters, 0);  // per cluster
   for (int l = 0; l < num_clusters; ++l) {
@@ -217,16 +206,22 @@ DpbaResult RunDpba(const DpbaOptions& options,
     consensus_frames[l] = ConsensusFrames(scope);
     owned_points[l] = static_cast<size_t>(std::count(
         scope.point_is_owned.begin(), scope.point_is_owned.end(), true));
-    setup.image_files.resize(scope.frames.size());
     setup.image_names.resize(scope.frames.size());
     for (size_t k = 0; k < scope.frames.size(); ++k) {
-      if (!scope.frame_needs_image[k]) continue;
-      setup.image_names[k] = map->frames[scope.frames[k]].image;
-      setup.image_files[k] =
-          ReadFileBytes(map->directory + "/" + setup.image_names[k]);
+      if (scope.frame_needs_image[k]) {
+        setup.image_names[k] = map->frames[scope.frames[k]].image;
+      }
     }
     setup.settings = settings;
     comm.Send(setup, rank_of(l), proto::Tag::kClusterSetup);
+    for (size_t k = 0; k < scope.frames.size(); ++k) {
+      if (!scope.frame_needs_image[k]) continue;
+      proto::ImageFile image;
+      image.cluster = l;
+      image.frame = static_cast<int64_t>(k);
+      image.bytes = ReadFileBytes(map->directory + "/" + setup.image_names[k]);
+      comm.Send(image, rank_of(l), proto::Tag::kImageFile);
+    }
   }
   spdlog::info("dpba: {} clusters on {} workers sent in {:.2f} s, kappa {:.3f}",
                num_clusters, num_workers, SecondsSince(start), result.kappa);

@@ -137,6 +137,7 @@ int Run(const CommandLine& command_line, proto::Communicator& comm,
   report.alignment = config.evaluation.alignment;
   spdlog::info("reading the map {}", config.map);
   const auto load_start = std::chrono::steady_clock::now();
+  report.master_base_rss = CurrentRssBytes();
   report.master_peak_rss_per_stage = ResetPeakRss();
   Map map = ReadMap(config.map);
   report.master_peak_rss.push_back({"read", PeakRssSinceResetBytes()});

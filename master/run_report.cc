@@ -58,7 +58,8 @@ std::string RunReportToJson(const RunReport& report) {
   root["ate"] = ate;
   root["stages"] = stages;
   root["total_time_s"] = report.total_time_s;
-  json memory = {{"per_stage", report.master_peak_rss_per_stage}};
+  json memory = {{"per_stage", report.master_peak_rss_per_stage},
+                 {"base_rss_bytes", report.master_base_rss}};
   for (const auto& [stage, bytes] : report.master_peak_rss) {
     memory[stage + "_peak_rss_bytes"] = bytes;
   }

@@ -43,6 +43,8 @@ struct RunReport {
   // process's peak so far.
   std::vector<std::pair<std::string, int64_t>> master_peak_rss;
   bool master_peak_rss_per_stage = false;  // ResetPeakRss worked
+  // The master's RSS before it read the map (the process's base), bytes.
+  int64_t master_base_rss = 0;
   // Rank 0 first, then each worker as it reported itself.
   std::vector<proto::WorkerReport> ranks;
   double total_time_s = 0.0;

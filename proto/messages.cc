@@ -16,6 +16,8 @@ std::string ToString(Tag tag) {
       return "iteration_reply";
     case Tag::kFinalPoints:
       return "final_points";
+    case Tag::kImageFile:
+      return "image_file";
   }
   return "unknown";
 }

@@ -35,6 +35,7 @@ enum class Tag : int {
   kIterationCommand = 4,
   kIterationReply = 5,
   kFinalPoints = 6,
+  kImageFile = 7,
 };
 // "control", "worker_report", "cluster_setup", ...; "unknown" for a value
 // without a name.
@@ -91,44 +92,29 @@ struct WorkerReport {
 };
 
 // The options of a worker's local update, LM on eq. (9) (docs/design.md
-// "Distributed formulation", local update), as plain fields.
+// "Distributed formulation", local update): the structs themselves, which
+// cross the wire through their one declaration (serialize.h).
 struct LocalSolveSettings {
-  int32_t max_iterations = 10;            // LM iterations per update, >= 1
-  int32_t max_successful_iterations = 1;  // stop after as many; 0: no limit
-  int32_t num_threads = 1;                // >= 1
-  double min_inv_dist = 1e-6;             // 1/m, lower bound of d_q, > 0
-  double huber_gamma = 5.0;        // grey levels, PhotometricOptions' meaning
-  double target_margin_px = 2.0;   // px, PhotometricOptions' meaning
-  double outlier_threshold = 0.0;  // grey levels, PhotometricOptions' meaning
-  std::string linear_solver = "sparse_schur";  // ToString(LinearSolver)
-  std::string sparse_library = "eigen";        // ToString(SparseLibrary)
-  double max_initial_lambda = 1e-4;            // λ_max^init, > 0
-  std::string jacobians = "analytic";          // ToString(PhotometricJacobians)
-  std::string solver = "native";               // ToString(PhotometricSolver)
+  LocalUpdateOptions local;        // dpba.local
+  PhotometricOptions photometric;  // photometric
   // Image pyramid levels the worker builds (pba.pyramid.levels), >= 1.
   int32_t pyramid_levels = 1;
-  int32_t refit_iterations = 10;  // LocalUpdateOptions' meaning, >= 0
 
   template <class Archive>
   void serialize(Archive& ar) {
-    ar(max_iterations, max_successful_iterations, num_threads, min_inv_dist,
-       huber_gamma, target_margin_px, outlier_threshold, linear_solver,
-       sparse_library, max_initial_lambda, jacobians, solver, pyramid_levels,
-       refit_iterations);
+    ar(local, photometric, pyramid_levels);
   }
 };
 
-// Master -> worker, once per cluster the worker holds: the cluster problem
-// and the images its residuals read.
+// Master -> worker, once per cluster the worker holds: the cluster problem;
+// the images its residuals read follow it as ImageFile messages.
 struct ClusterSetup {
   uint32_t version = kProtocolVersion;
   // Scope C^l and local data (MakeClusterProblem) with the host pixels but
   // no host patches: the worker makes them from the images.
   ClusterProblem problem;
   // Per local frame, when scope.frame_needs_image (empty otherwise): the
-  // frame's image file as read from disk, still encoded (the worker decodes
-  // it), and its name in the map, for error messages.
-  std::vector<std::string> image_files;
+  // name of the frame's image in the map, for error messages.
   std::vector<std::string> image_names;
   LocalSolveSettings settings;
 
@@ -136,7 +122,22 @@ struct ClusterSetup {
 
   template <class Archive>
   void serialize(Archive& ar) {
-    ar(version, problem, image_files, image_names, settings);
+    ar(version, problem, image_names, settings);
+  }
+};
+
+// Master -> worker, after each ClusterSetup: one per local frame with
+// scope.frame_needs_image, in local order, so that the master holds one
+// image file at a time.
+struct ImageFile {
+  uint32_t version = kProtocolVersion;
+  int32_t cluster = 0;  // l
+  int64_t frame = 0;    // the frame's position in the cluster's scope
+  std::string bytes;    // the file as read from disk, still encoded
+
+  template <class Archive>
+  void serialize(Archive& ar) {
+    ar(version, cluster, frame, bytes);
   }
 };
 

@@ -6,18 +6,24 @@
 #pragma once
 
 #include <array>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
 #include <vector>
 
 #include <Eigen/Core>
 #include <cereal/cereal.hpp>
 #include <cereal/types/array.hpp>
+#include <cereal/types/string.hpp>
 #include <cereal/types/vector.hpp>
 
 #include "common/geometry/camera.h"
 #include "common/partition/consensus.h"
 #include "common/partition/decomposition.h"
+#include "common/partition/local_update.h"
 #include "common/photometric/photometric_problem.h"
 #include "common/photometric/photometric_residual.h"
+#include "common/util/options.h"
 
 namespace cereal {
 
@@ -30,6 +36,78 @@ void serialize(Archive& ar, Eigen::Vector2d& v) {
 }  // namespace cereal
 
 namespace dpba {
+
+// An options struct (common/util/options.h) crosses the wire through its
+// VisitFields, the one declaration of its fields: each field in that order,
+// nested options structs in place, enums as their names (ToString), so that
+// a new option needs no edit here. Loading an unknown enum name throws
+// std::invalid_argument naming the key; the receiver checks the options.
+template <class Archive>
+struct OptionsSaver {
+  Archive& ar;
+  template <class F>
+  void operator()(const char*, F* field, const char*) {
+    if constexpr (HasVisitFields<F>::value) {
+      field->VisitFields(*this);
+    } else if constexpr (std::is_enum_v<F>) {
+      ar(ToString(*field));
+    } else {
+      ar(*field);
+    }
+  }
+};
+
+template <class Archive>
+struct OptionsLoader {
+  Archive& ar;
+  template <class F>
+  void operator()(const char* key, F* field, const char*) {
+    if constexpr (HasVisitFields<F>::value) {
+      field->VisitFields(*this);
+    } else if constexpr (std::is_enum_v<F>) {
+      std::string name;
+      ar(name);
+      if (!FromString(name, field)) {
+        throw std::invalid_argument(std::string(key) + ": unknown value '" +
+                                    name + "'");
+      }
+    } else {
+      ar(*field);
+    }
+  }
+};
+
+template <class Archive, class Options>
+void SaveOptionsFields(Archive& ar, Options options) {  // a copy: VisitFields
+  OptionsSaver<Archive> saver{ar};  // takes non-const fields
+  options.VisitFields(saver);
+}
+
+template <class Archive, class Options>
+void LoadOptionsFields(Archive& ar, Options& options) {
+  OptionsLoader<Archive> loader{ar};
+  options.VisitFields(loader);
+}
+
+template <class Archive>
+void save(Archive& ar, const PhotometricOptions& options) {
+  SaveOptionsFields(ar, options);
+}
+
+template <class Archive>
+void load(Archive& ar, PhotometricOptions& options) {
+  LoadOptionsFields(ar, options);
+}
+
+template <class Archive>
+void save(Archive& ar, const LocalUpdateOptions& options) {
+  SaveOptionsFields(ar, options);
+}
+
+template <class Archive>
+void load(Archive& ar, LocalUpdateOptions& options) {
+  LoadOptionsFields(ar, options);
+}
 
 // Model, size, intrinsics and distortion. Loading rebuilds the camera with
 // its constructor, which derives the model's valid domain and rejects bad

@@ -42,29 +42,54 @@ struct LocalCluster {
   std::unique_ptr<LocalUpdate> update;
 };
 
-// Decodes the images of `setup`, builds `num_levels` levels of the pyramid
-// from them with their host patches, and keeps only the images of target
-// frames.
-void BuildLevels(int num_levels, proto::ClusterSetup* setup,
-                 LocalCluster* local) {
-  const ClusterScope& scope = setup->problem.scope;
-  const PhotometricProblemData& data = setup->problem.data;
+// Receives the image files that follow the setup of `scope` (one per frame
+// with frame_needs_image, in local order): the encoded bytes per local
+// frame, empty for the others. Throws CommError when a file is not the one
+// due.
+std::vector<std::string> ReceiveImageFiles(proto::Communicator& comm,
+                                           const ClusterScope& scope) {
+  std::vector<std::string> files(scope.frame_needs_image.size());
+  for (size_t k = 0; k < files.size(); ++k) {
+    if (!scope.frame_needs_image[k]) continue;
+    proto::ImageFile file =
+        comm.Recv<proto::ImageFile>(kMasterRank, proto::Tag::kImageFile);
+    if (file.cluster != scope.cluster ||
+        file.frame != static_cast<int64_t>(k)) {
+      throw proto::CommError(
+          proto::DescribeOrigin(kMasterRank, proto::Tag::kImageFile) +
+          ": the image of cluster " + std::to_string(file.cluster) +
+          ", frame " + std::to_string(file.frame) + " where that of cluster " +
+          std::to_string(scope.cluster) + ", frame " + std::to_string(k) +
+          " was due");
+    }
+    files[k] = std::move(file.bytes);
+  }
+  return files;
+}
+
+// Decodes `image_files` (per local frame of `setup`, freed as they are
+// decoded), builds `num_levels` levels of the pyramid from them with their
+// host patches, and keeps only the images of target frames.
+void BuildLevels(int num_levels, const proto::ClusterSetup& setup,
+                 std::vector<std::string>* image_files, LocalCluster* local) {
+  const ClusterScope& scope = setup.problem.scope;
+  const PhotometricProblemData& data = setup.problem.data;
   const std::string where = "cluster " + std::to_string(local->cluster);
-  if (setup->image_files.size() != scope.frames.size() ||
-      setup->image_names.size() != scope.frames.size()) {
+  if (image_files->size() != scope.frames.size() ||
+      setup.image_names.size() != scope.frames.size()) {
     throw std::invalid_argument(
-        where + ": " + std::to_string(setup->image_files.size()) +
-        " images and " + std::to_string(setup->image_names.size()) +
-        " image names for " + std::to_string(scope.frames.size()) + " frames");
+        where + ": " + std::to_string(image_files->size()) + " images and " +
+        std::to_string(setup.image_names.size()) + " image names for " +
+        std::to_string(scope.frames.size()) + " frames");
   }
   local->levels.resize(num_levels);
   std::vector<Image>& full = local->levels[0].images;
   full.resize(scope.frames.size());
   for (size_t k = 0; k < scope.frames.size(); ++k) {
     if (!scope.frame_needs_image[k]) continue;
-    const std::string& name = setup->image_names[k];
-    full[k] = DecodeImage(setup->image_files[k], name);
-    setup->image_files[k] = std::string();
+    const std::string& name = setup.image_names[k];
+    full[k] = DecodeImage((*image_files)[k], name);
+    (*image_files)[k] = std::string();
     const std::string mismatch =
         data.camera.ImageSizeMismatch(name, full[k].width(), full[k].height());
     if (!mismatch.empty()) throw std::invalid_argument(where + ": " + mismatch);
@@ -122,7 +147,8 @@ void MoveToLevel(int level, LocalCluster* local) {
   local->level = level;
 }
 
-std::unique_ptr<LocalCluster> BuildCluster(proto::ClusterSetup setup) {
+std::unique_ptr<LocalCluster> BuildCluster(
+    proto::ClusterSetup setup, std::vector<std::string> image_files) {
   auto local = std::make_unique<LocalCluster>();
   local->cluster = setup.cluster();
   const int num_levels = setup.settings.pyramid_levels;
@@ -130,7 +156,7 @@ std::unique_ptr<LocalCluster> BuildCluster(proto::ClusterSetup setup) {
     throw std::invalid_argument("pyramid_levels " + std::to_string(num_levels) +
                                 " (>= 1)");
   }
-  BuildLevels(num_levels, &setup, local.get());
+  BuildLevels(num_levels, setup, &image_files, local.get());
   // The solve starts on the coarsest level.
   local->level = num_levels - 1;
   ClusterLevel& coarsest = local->levels[local->level];
@@ -138,29 +164,14 @@ std::unique_ptr<LocalCluster> BuildCluster(proto::ClusterSetup setup) {
   setup.problem.data.patches = std::move(coarsest.patches);
   coarsest.patches = std::vector<HostPatch>();
   std::vector<const Image*> images = ImagePointers(coarsest.images);
-  PhotometricOptions photometric;
-  photometric.huber_gamma = setup.settings.huber_gamma;
-  photometric.target_margin_px = setup.settings.target_margin_px;
-  photometric.outlier_threshold = setup.settings.outlier_threshold;
-  LocalUpdateOptions options;
-  options.max_iterations = setup.settings.max_iterations;
-  options.max_successful_iterations = setup.settings.max_successful_iterations;
-  options.num_threads = setup.settings.num_threads;
-  options.min_inv_dist = setup.settings.min_inv_dist;
-  options.max_initial_lambda = setup.settings.max_initial_lambda;
-  options.refit_iterations = setup.settings.refit_iterations;
-  if (!FromString(setup.settings.solver, &options.solver) ||
-      !FromString(setup.settings.linear_solver, &options.linear_solver) ||
-      !FromString(setup.settings.sparse_library, &options.sparse_library) ||
-      !FromString(setup.settings.jacobians, &photometric.jacobians)) {
-    throw std::invalid_argument(
-        "unknown solver '" + setup.settings.solver + "', linear solver '" +
-        setup.settings.linear_solver + "', sparse library '" +
-        setup.settings.sparse_library + "' or Jacobians '" +
-        setup.settings.jacobians + "'");
+  std::string why;
+  if (!setup.settings.local.Check(&why) ||
+      !setup.settings.photometric.Check(&why)) {
+    throw std::invalid_argument("the local update's settings: " + why);
   }
   local->update = std::make_unique<LocalUpdate>(
-      std::move(setup.problem), std::move(images), photometric, options);
+      std::move(setup.problem), std::move(images), setup.settings.photometric,
+      setup.settings.local);
   return local;
 }
 
@@ -222,10 +233,13 @@ LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm,
   for (int n = 0; n < num_clusters; ++n) {
     proto::ClusterSetup setup =
         comm.Recv<proto::ClusterSetup>(kMasterRank, proto::Tag::kClusterSetup);
+    std::vector<std::string> image_files =
+        ReceiveImageFiles(comm, setup.problem.scope);
     if (!error.empty()) continue;  // receive the rest, report the first error
     const int cluster = setup.cluster();
     try {
-      clusters.push_back(BuildCluster(std::move(setup)));
+      clusters.push_back(
+          BuildCluster(std::move(setup), std::move(image_files)));
       spdlog::debug("cluster {}: {} frames, {} points, {} residuals",
                     clusters.back()->cluster,
                     clusters.back()->update->scope().frames.size(),

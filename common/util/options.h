@@ -85,12 +85,19 @@ struct ProbeVisitor {
   template <class F>
   void operator()(const char*, F*, const char*) {}
 };
+
+}  // namespace options_internal
+
+// True for an options struct (one with VisitFields): what visitors recurse
+// into, as a nested mapping.
 template <class T, class = void>
 struct HasVisitFields : std::false_type {};
 template <class T>
 struct HasVisitFields<T, std::void_t<decltype(std::declval<T&>().VisitFields(
-                             std::declval<ProbeVisitor&>()))>>
+                             std::declval<options_internal::ProbeVisitor&>()))>>
     : std::true_type {};
+
+namespace options_internal {
 
 class LoadVisitor {
  public:

@@ -219,24 +219,24 @@ TEST_F(DpbaLoopTest, WorkerErrorInALocalUpdateNamesTheWorker) {
 // with its first reply and names the worker, the cluster and the image.
 TEST_F(DpbaLoopTest, ImageThatDoesNotDecodeNamesWorkerClusterAndImage) {
   Map map = ReadTinyMap();
+  const Decomposition decomposition = DecomposeTinyMap(map);
   InProcessNetwork network(3);
   std::string image;
-  FilterMessages<proto::ClusterSetup>(
-      &network, 0, 1, Tag::kClusterSetup, [&](proto::ClusterSetup* setup) {
-        for (size_t k = 0; k < setup->image_files.size(); ++k) {
-          if (image.empty() && !setup->image_files[k].empty()) {
-            setup->image_files[k] = "not an image";
-            image = setup->image_names[k];
-          }
-        }
+  FilterMessages<proto::ImageFile>(
+      &network, 0, 1, Tag::kImageFile, [&](proto::ImageFile* file) {
+        if (!image.empty()) return;
+        file->bytes = "not an image";
+        const ClusterScope& scope = decomposition.clusters[file->cluster];
+        image = map.frames[scope.frames[file->frame]].image;
       });
   WorkerThreads workers(&network);
   const std::string error =
       RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map);
   ASSERT_FALSE(image.empty());
   // Worker 1 holds clusters 0 and 2.
-  EXPECT_EQ(
-      error.rfind("worker 1: building the local problem of cluster 0: ", 0), 0u)
+  EXPECT_EQ(error.rfind("worker 1: building the local problem of cluster 0: ",
+                        0),
+            0u)
       << error;
   EXPECT_NE(error.find(image + ": cannot decode the image"), std::string::npos)
       << error;

@@ -70,7 +70,7 @@ void Drain(int source, Tag tag, int count) {
 }
 
 void RunRank0(MpiCommunicator& comm, Checks& checks) {
-  const ClusterSetup setup = test_support::SampleClusterSetup(8, 40, 500);
+  const ClusterSetup setup = test_support::SampleClusterSetup(8, 40);
   std::cout << "ClusterSetup of " << Serialize(setup).size() << " bytes in "
             << kChunkBytes << "-byte chunks\n";
   comm.Send(setup, 1, Tag::kClusterSetup);
@@ -95,7 +95,7 @@ void RunRank0(MpiCommunicator& comm, Checks& checks) {
 }
 
 void RunRank1(MpiCommunicator& comm, Checks& checks) {
-  const ClusterSetup expected = test_support::SampleClusterSetup(8, 40, 500);
+  const ClusterSetup expected = test_support::SampleClusterSetup(8, 40);
   const ClusterSetup setup = comm.Recv<ClusterSetup>(0, Tag::kClusterSetup);
   const std::string payload = Serialize(expected);
   checks.Expect(Serialize(setup) == payload,

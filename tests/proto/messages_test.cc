@@ -67,7 +67,7 @@ Message WithOtherVersion(Message message) {
 
 TEST(ClusterSetup, RoundTrip) {
   const ClusterSetup setup =
-      WithOtherVersion(test_support::SampleClusterSetup(6, 9, 300));
+      WithOtherVersion(test_support::SampleClusterSetup(6, 9));
   ExpectSame(setup, Deserialize<ClusterSetup>(Serialize(setup)));
   EXPECT_EQ(setup.cluster(), setup.problem.scope.cluster);
 }
@@ -75,6 +75,32 @@ TEST(ClusterSetup, RoundTrip) {
 TEST(ClusterSetup, DefaultRoundTrip) {
   const ClusterSetup empty;
   ExpectSame(empty, Deserialize<ClusterSetup>(Serialize(empty)));
+}
+
+TEST(LocalSolveSettings, RoundTripsEveryOptionField) {
+  const LocalSolveSettings settings = test_support::SampleLocalSolveSettings();
+  ExpectSame(settings,
+             Deserialize<LocalSolveSettings>(Serialize(settings)));
+}
+
+// Enums cross the wire as their names; one the receiver does not know
+// fails the load naming the key.
+TEST(LocalSolveSettings, UnknownEnumNameFailsTheLoad) {
+  std::string bytes = Serialize(test_support::SampleLocalSolveSettings());
+  const size_t at = bytes.find("ceres");
+  ASSERT_NE(at, std::string::npos);
+  bytes.replace(at, 5, "xeres");
+  try {
+    Deserialize<LocalSolveSettings>(bytes);
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "solver: unknown value 'xeres'");
+  }
+}
+
+TEST(ImageFile, RoundTrip) {
+  const ImageFile image = WithOtherVersion(test_support::SampleImageFile(700));
+  ExpectSame(image, Deserialize<ImageFile>(Serialize(image)));
 }
 
 TEST(IterationCommand, RoundTrip) {
@@ -132,6 +158,7 @@ TEST(Tag, NamesEveryTag) {
   EXPECT_EQ(ToString(Tag::kIterationCommand), "iteration_command");
   EXPECT_EQ(ToString(Tag::kIterationReply), "iteration_reply");
   EXPECT_EQ(ToString(Tag::kFinalPoints), "final_points");
+  EXPECT_EQ(ToString(Tag::kImageFile), "image_file");
   EXPECT_EQ(ToString(static_cast<Tag>(99)), "unknown");
   EXPECT_EQ(DescribeOrigin(3, Tag::kWorkerReport),
             "worker_report message (tag 2) from rank 3");
@@ -152,7 +179,7 @@ TEST(CheckProtocolVersion, NamesTagRankAndBothVersions) {
 }
 
 TEST(DecodeMessage, RoundTrip) {
-  const ClusterSetup setup = test_support::SampleClusterSetup(4, 6, 100);
+  const ClusterSetup setup = test_support::SampleClusterSetup(4, 6);
   ExpectSame(setup, DecodeMessage<ClusterSetup>(Serialize(setup), 1,
                                                 Tag::kClusterSetup));
 }
@@ -192,7 +219,7 @@ TEST(DecodeMessage, NamesATruncatedPayloadAndItsSize) {
 TEST(DecodeMessage, NamesAGarbledClusterSetup) {
   // A camera that its constructor rejects, of width 0: the width follows
   // the version, the scope and the camera model.
-  const ClusterSetup setup = test_support::SampleClusterSetup(4, 6, 100);
+  const ClusterSetup setup = test_support::SampleClusterSetup(4, 6);
   std::string payload = Serialize(setup);
   const size_t width_offset = sizeof(setup.version) +
                               Serialize(setup.problem.scope).size() +

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "common/util/options.h"
+
 namespace dpba {
 namespace test_support {
 namespace {
@@ -113,41 +115,45 @@ Gauge SampleGauge() {
 
 proto::LocalSolveSettings SampleLocalSolveSettings() {
   proto::LocalSolveSettings settings;
-  settings.max_iterations = 7;
-  settings.max_successful_iterations = 3;
-  settings.num_threads = 4;
-  settings.min_inv_dist = 2.5e-5;
-  settings.huber_gamma = 9.0;
-  settings.outlier_threshold = 14.0;
-  settings.target_margin_px = 3.5;
-  settings.linear_solver = "iterative_schur";
-  settings.sparse_library = "suite_sparse";
-  settings.max_initial_lambda = 3e-5;
-  settings.jacobians = "autodiff";
-  settings.solver = "ceres";
+  // Every field off its default, so that a field the wire drops shows.
+  settings.local.max_iterations = 7;
+  settings.local.max_successful_iterations = 3;
+  settings.local.max_initial_lambda = 3e-5;
+  settings.local.num_threads = 4;
+  settings.local.solver = PhotometricSolver::kCeres;
+  settings.local.linear_solver = LinearSolver::kIterativeSchur;
+  settings.local.sparse_library = SparseLibrary::kSuiteSparse;
+  settings.local.min_inv_dist = 2.5e-5;
+  settings.local.refit_iterations = 6;
+  settings.photometric.huber_gamma = 9.0;
+  settings.photometric.target_margin_px = 3.5;
+  settings.photometric.outlier_threshold = 14.0;
+  settings.photometric.jacobians = PhotometricJacobians::kAutodiff;
   settings.pyramid_levels = 3;
-  settings.refit_iterations = 7;
   return settings;
 }
 
-proto::ClusterSetup SampleClusterSetup(int num_frames, int num_points,
-                                       int image_bytes) {
+proto::ClusterSetup SampleClusterSetup(int num_frames, int num_points) {
   proto::ClusterSetup setup;
   setup.problem = SampleClusterProblem(num_frames, num_points);
   const ClusterScope& scope = setup.problem.scope;
   for (size_t i = 0; i < scope.frames.size(); ++i) {
-    std::string file;
-    if (scope.frame_needs_image[i]) {
-      for (int k = 0; k < image_bytes; ++k) {
-        file.push_back(static_cast<char>((31 * k + 7 * i) % 256));
-      }
-    }
-    setup.image_files.push_back(file);
-    setup.image_names.push_back(
-        file.empty() ? std::string() : "images/" + std::to_string(i) + ".png");
+    setup.image_names.push_back(scope.frame_needs_image[i]
+                                    ? "images/" + std::to_string(i) + ".png"
+                                    : std::string());
   }
   setup.settings = SampleLocalSolveSettings();
   return setup;
+}
+
+proto::ImageFile SampleImageFile(int bytes) {
+  proto::ImageFile image;
+  image.cluster = 3;
+  image.frame = 5;
+  for (int k = 0; k < bytes; ++k) {
+    image.bytes.push_back(static_cast<char>((31 * k + 7) % 256));
+  }
+  return image;
 }
 
 proto::IterationCommand SampleIterationCommand() {
@@ -302,30 +308,27 @@ void ExpectSame(const Gauge& expected, const Gauge& actual) {
 
 void ExpectSame(const proto::LocalSolveSettings& expected,
                 const proto::LocalSolveSettings& actual) {
-  EXPECT_EQ(actual.max_iterations, expected.max_iterations);
-  EXPECT_EQ(actual.max_successful_iterations,
-            expected.max_successful_iterations);
-  EXPECT_EQ(actual.num_threads, expected.num_threads);
-  EXPECT_EQ(actual.min_inv_dist, expected.min_inv_dist);
-  EXPECT_EQ(actual.huber_gamma, expected.huber_gamma);
-  EXPECT_EQ(actual.outlier_threshold, expected.outlier_threshold);
-  EXPECT_EQ(actual.target_margin_px, expected.target_margin_px);
-  EXPECT_EQ(actual.linear_solver, expected.linear_solver);
-  EXPECT_EQ(actual.sparse_library, expected.sparse_library);
-  EXPECT_EQ(actual.max_initial_lambda, expected.max_initial_lambda);
-  EXPECT_EQ(actual.jacobians, expected.jacobians);
-  EXPECT_EQ(actual.solver, expected.solver);
+  // Every field, as the config would write it.
+  proto::LocalSolveSettings e = expected, a = actual;
+  EXPECT_EQ(OptionsToYaml(a.local), OptionsToYaml(e.local));
+  EXPECT_EQ(OptionsToYaml(a.photometric), OptionsToYaml(e.photometric));
   EXPECT_EQ(actual.pyramid_levels, expected.pyramid_levels);
-  EXPECT_EQ(actual.refit_iterations, expected.refit_iterations);
 }
 
 void ExpectSame(const proto::ClusterSetup& expected,
                 const proto::ClusterSetup& actual) {
   EXPECT_EQ(actual.version, expected.version);
   ExpectSame(expected.problem, actual.problem);
-  EXPECT_EQ(actual.image_files, expected.image_files);
   EXPECT_EQ(actual.image_names, expected.image_names);
   ExpectSame(expected.settings, actual.settings);
+}
+
+void ExpectSame(const proto::ImageFile& expected,
+                const proto::ImageFile& actual) {
+  EXPECT_EQ(actual.version, expected.version);
+  EXPECT_EQ(actual.cluster, expected.cluster);
+  EXPECT_EQ(actual.frame, expected.frame);
+  EXPECT_EQ(actual.bytes, expected.bytes);
 }
 
 void ExpectSame(const proto::ClusterCommand& expected,

@@ -30,11 +30,11 @@ ClusterProblem SampleClusterProblem(int num_frames, int num_points);
 Gauge SampleGauge();
 
 proto::LocalSolveSettings SampleLocalSolveSettings();
-// SampleClusterProblem(num_frames, num_points) with image files of
-// image_bytes bytes (every byte value, NUL included) for the frames that
-// need one.
-proto::ClusterSetup SampleClusterSetup(int num_frames, int num_points,
-                                       int image_bytes);
+// SampleClusterProblem(num_frames, num_points) with image names for the
+// frames that need one.
+proto::ClusterSetup SampleClusterSetup(int num_frames, int num_points);
+// An image file of `bytes` bytes (every byte value, NUL included).
+proto::ImageFile SampleImageFile(int bytes);
 // Two clusters each.
 proto::IterationCommand SampleIterationCommand();
 proto::IterationReply SampleIterationReply();
@@ -55,6 +55,8 @@ void ExpectSame(const proto::LocalSolveSettings& expected,
                 const proto::LocalSolveSettings& actual);
 void ExpectSame(const proto::ClusterSetup& expected,
                 const proto::ClusterSetup& actual);
+void ExpectSame(const proto::ImageFile& expected,
+                const proto::ImageFile& actual);
 void ExpectSame(const proto::ClusterCommand& expected,
                 const proto::ClusterCommand& actual);
 void ExpectSame(const proto::IterationCommand& expected,
