@@ -11,6 +11,15 @@ endif()
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
+# AddressSanitizer and UndefinedBehaviorSanitizer on every target
+# (deploy/sanitize_tests.sh); any UB report ends the process.
+option(DPBA_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(DPBA_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+    -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d)

@@ -253,7 +253,7 @@ LmFigures RunLm(PhotometricProblemData data,
   const auto start = std::chrono::steady_clock::now();
   const int64_t heap_before = HeapBytesInUse();
   PhotometricProblem problem(std::move(data), images, photometric,
-                             PbaOptions().min_inv_dist, choice.solver,
+                             PbaOptions().lm.min_inv_dist, choice.solver,
                              make_cost);
   figures.build_heap_bytes = HeapBytesInUse() - heap_before;
   figures.build_seconds = SecondsSince(start);

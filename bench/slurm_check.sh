@@ -184,17 +184,18 @@ exit_code=$(job_field "$job" ExitCode)
 [ "$exit_code" = 0:0 ] || die "job $job: exit code $exit_code, not 0:0"
 [ -f "$log" ] || die "job $job: no log $log"
 grep -q "slurm_job: dpba_master exited with 0" "$log" || die "job $job: $log lacks the exit line"
-if ! grep -q "^dpba result for $work/run/map" "$log" || ! grep -qE '^ +pba +[0-9]' "$log"; then
-  die "job $job: $log lacks the result table (its pba row)"
+# With workers the solver is dpba: its row in the table, its trajectory.
+if ! grep -q "^dpba result for $work/run/map" "$log" || ! grep -qE '^ +dpba +[0-9]' "$log"; then
+  die "job $job: $log lacks the result table (its dpba row)"
 fi
 result=$work/run/result
-[ -s "$result/trajectory_pba.tum" ] || die "no $result/trajectory_pba.tum"
+[ -s "$result/trajectory_dpba.tum" ] || die "no $result/trajectory_dpba.tum"
 [ -f "$result/metrics.json" ] || die "no $result/metrics.json"
 metrics_ranks=$(python3 -c 'import json, sys; print(len(json.load(open(sys.argv[1]))["ranks"]))' \
   "$result/metrics.json") || die "$result/metrics.json unreadable"
 [ "$metrics_ranks" -eq "$ranks" ] || die "metrics.json lists $metrics_ranks ranks, not $ranks"
 say "job $job: $state, exit code $exit_code, $job_seconds s; $metrics_ranks ranks in metrics.json," \
-  "trajectory_pba.tum $(wc -l <"$result/trajectory_pba.tum") poses, log dpba-$job.log $(wc -l <"$log") lines"
+  "trajectory_dpba.tum $(wc -l <"$result/trajectory_dpba.tum") poses, log dpba-$job.log $(wc -l <"$log") lines"
 
 submit "$work/run/missing.yaml"
 bad_job=$job bad_status=$status

@@ -44,8 +44,8 @@ bool RunConfig::Check(std::string* why) const {
     return false;
   }
   if (photometric.jacobians != PhotometricJacobians::kAnalytic &&
-      (pba.solver != PhotometricSolver::kCeres ||
-       dpba.local.solver != PhotometricSolver::kCeres)) {
+      (pba.lm.solver != PhotometricSolver::kCeres ||
+       dpba.local.lm.solver != PhotometricSolver::kCeres)) {
     *why = "'photometric.jacobians: " + ToString(photometric.jacobians) +
            "' needs the Ceres solver: set 'pba.solver' and "
            "'dpba.local.solver' to ceres";

@@ -111,6 +111,43 @@ std::string ReplyMismatch(
   return "";
 }
 
+// What keeps `checkpoint` from continuing on this decomposition, "" when
+// nothing: one state per frame, one gauge, multipliers and local state per
+// cluster and consensus frame, one record per outer iteration run.
+std::string ResumeMismatch(
+    const DpbaCheckpoint& checkpoint, size_t num_frames,
+    const std::vector<std::vector<int64_t>>& consensus_frames) {
+  const size_t num_clusters = consensus_frames.size();
+  if (checkpoint.clusters.size() != num_clusters ||
+      checkpoint.gauges.size() != num_clusters ||
+      checkpoint.duals.size() != num_clusters) {
+    return "the checkpoint has " + std::to_string(checkpoint.clusters.size()) +
+           " clusters, this run " + std::to_string(num_clusters) +
+           " (with clustering.num_clusters 0 the clusters follow the number "
+           "of workers: set it to the checkpoint's)";
+  }
+  if (checkpoint.state.size() != num_frames) {
+    return "the checkpoint has " + std::to_string(checkpoint.state.size()) +
+           " frames, the map " + std::to_string(num_frames);
+  }
+  if (checkpoint.next_iteration < 1 ||
+      checkpoint.iterations.size() !=
+          static_cast<size_t>(checkpoint.next_iteration)) {
+    return "the checkpoint holds " +
+           std::to_string(checkpoint.iterations.size()) +
+           " records for outer iteration " +
+           std::to_string(checkpoint.next_iteration);
+  }
+  for (size_t l = 0; l < num_clusters; ++l) {
+    if (checkpoint.clusters[l].cluster != static_cast<int>(l) ||
+        checkpoint.duals[l].size() != consensus_frames[l].size()) {
+      return "cluster " + std::to_string(l) +
+             " of the checkpoint does not fit this run's";
+    }
+  }
+  return "";
+}
+
 // Ends the exchange on every worker and throws the first worker error.
 [[noreturn]] void AbortWorkers(proto::Communicator& comm, int rank,
                                const std::string& error) {
@@ -135,6 +172,8 @@ bool DpbaOptions::Check(std::string* why) const {
                     tolerance_window, why) &&
          CheckField(coarse_outer_iterations >= 1, "coarse_outer_iterations",
                     ">= 1", coarse_outer_iterations, why) &&
+         CheckField(checkpoint_every >= 0, "checkpoint_every", ">= 0",
+                    checkpoint_every, why) &&
          consensus.Check(why) && local.Check(why);
 }
 
@@ -142,7 +181,9 @@ DpbaResult RunDpba(const DpbaOptions& options,
                    const PhotometricOptions& photometric_options,
                    Decomposition decomposition, int pyramid_levels, Map* map,
                    proto::Communicator& comm,
-                   const DpbaIterationCallback& on_iteration) {
+                   const DpbaIterationCallback& on_iteration,
+                   const DpbaCheckpoint* resume,
+                   const DpbaCheckpointCallback& on_checkpoint) {
   std::string why;
   if (!options.Check(&why)) throw std::invalid_argument("DpbaOptions: " + why);
   if (pyramid_levels < 1) {
@@ -185,11 +226,23 @@ DpbaResult RunDpba(const DpbaOptions& options,
           "image of frame " + std::to_string(frame.id) + " does not exist");
     }
   }
+  std::vector<std::vector<int64_t>> consensus_frames(num_clusters);
+  for (int l = 0; l < num_clusters; ++l) {
+    consensus_frames[l] = ConsensusFrames(decomposition.clusters[l]);
+  }
+  if (resume) {
+    const std::string mismatch =
+        ResumeMismatch(*resume, data.frames.size(), consensus_frames);
+    if (!mismatch.empty()) {
+      throw std::invalid_argument("dpba: cannot resume: " + mismatch);
+    }
+  }
   for (int rank = 1; rank <= num_workers; ++rank) {
     proto::ControlMessage solve;
     solve.command = proto::Command::kSolve;
     solve.num_clusters =
         static_cast<int32_t>(clusters_of_worker[rank - 1].size());
+    solve.restore = resume != nullptr;
     comm.Send(solve, rank, proto::Tag::kControl);
   }
   comm.set_in_exchange(true);
@@ -197,13 +250,11 @@ DpbaResult RunDpba(const DpbaOptions& options,
   settings.local = options.local;
   settings.photometric = photometric_options;
   settings.pyramid_levels = pyramid_levels;
-  std::vector<std::vector<int64_t>> consensus_frames(num_clusters);
   std::vector<size_t> owned_points(num_clusters, 0);  // per cluster
   for (int l = 0; l < num_clusters; ++l) {
     proto::ClusterSetup setup;
     setup.problem = MakeClusterProblem(data, decomposition, l);
     const ClusterScope& scope = setup.problem.scope;
-    consensus_frames[l] = ConsensusFrames(scope);
     owned_points[l] = static_cast<size_t>(std::count(
         scope.point_is_owned.begin(), scope.point_is_owned.end(), true));
     setup.image_names.resize(scope.frames.size());
@@ -221,6 +272,15 @@ DpbaResult RunDpba(const DpbaOptions& options,
       image.frame = static_cast<int64_t>(k);
       image.bytes = ReadFileBytes(map->directory + "/" + setup.image_names[k]);
       comm.Send(image, rank_of(l), proto::Tag::kImageFile);
+    }
+  }
+  if (resume) {
+    std::vector<proto::ClusterStates> states(num_workers);
+    for (const proto::ClusterState& state : resume->clusters) {
+      states[rank_of(state.cluster) - 1].clusters.push_back(state);
+    }
+    for (int rank = 1; rank <= num_workers; ++rank) {
+      comm.Send(states[rank - 1], rank, proto::Tag::kClusterState);
     }
   }
   spdlog::info("dpba: {} clusters on {} workers sent in {:.2f} s, kappa {:.3f}",
@@ -251,6 +311,35 @@ DpbaResult RunDpba(const DpbaOptions& options,
   int level = pyramid_levels - 1;
   int iterations_at_level = 0;
   bool level_converged = false;
+  // The global costs at the current level so far, from the one it started
+  // at (function_tolerance compares costs at one level only).
+  std::vector<double> level_costs;
+  int first_iteration = 0;
+  double time_offset = 0.0;  // the solve time before a resume
+  if (resume) {
+    state = resume->state;
+    gauges = resume->gauges;
+    duals = resume->duals;
+    level = resume->level;
+    iterations_at_level = resume->iterations_at_level;
+    level_converged = resume->level_converged;
+    level_costs = resume->level_costs;
+    first_iteration = resume->next_iteration;
+    result.initial_global_cost = resume->initial_global_cost;
+    result.num_scale_fallbacks = resume->num_scale_fallbacks;
+    result.iterations = resume->iterations;
+    time_offset = result.iterations.back().time_seconds;
+    for (size_t i = 0; i < state.size(); ++i) {
+      SetFrameState(state[i], &map->frames[i]);
+    }
+    // The completed records again; the last one completes below.
+    if (on_iteration) {
+      for (size_t n = 0; n + 1 < result.iterations.size(); ++n) {
+        on_iteration(&result.iterations[n], *map);
+      }
+    }
+    spdlog::info("dpba: resumed at outer iteration {}", first_iteration + 1);
+  }
   const int planned_iterations =
       options.max_outer_iterations +
       (pyramid_levels - 1) * options.coarse_outer_iterations;
@@ -278,9 +367,6 @@ DpbaResult RunDpba(const DpbaOptions& options,
   // sent, at the command's level, so the cost of iteration k's result
   // arrives with iteration k+1's replies (or the final points); its record
   // is completed then. Costs are compared only at one level.
-  // The global costs at the current level so far, from the one it started
-  // at (function_tolerance compares costs at one level only).
-  std::vector<double> level_costs;
   const auto complete_record = [&](double global_cost, int cost_level) {
     DpbaIterationRecord& record = result.iterations.back();
     record.global_cost = global_cost;
@@ -320,7 +406,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
       level_converged = record.level == level;
     }
   };
-  for (int k = 0;; ++k) {
+  for (int k = first_iteration;; ++k) {
     const int level_iterations = level > 0 ? options.coarse_outer_iterations
                                            : options.max_outer_iterations;
     if (level_converged || iterations_at_level == level_iterations) {
@@ -357,8 +443,6 @@ DpbaResult RunDpba(const DpbaOptions& options,
       double cpu_seconds = 0.0;
       for (const proto::ClusterReply& reply : replies[w].clusters) {
         reply_of[reply.cluster] = &reply;
-        global_cost += reply.global_cost_share;
-        record.local_cost += reply.local_cost;
         cpu_seconds += reply.cpu_seconds;
         record.local_iterations += reply.num_iterations;
         record.successful_local_steps += reply.num_successful_iterations;
@@ -374,6 +458,11 @@ DpbaResult RunDpba(const DpbaOptions& options,
       }
       record.slowest_local_cpu_seconds =
           std::max(record.slowest_local_cpu_seconds, cpu_seconds);
+    }
+    // Summed in cluster order, whichever worker holds a cluster.
+    for (const proto::ClusterReply* reply : reply_of) {
+      global_cost += reply->global_cost_share;
+      record.local_cost += reply->local_cost;
     }
     if (k == 0) {
       result.initial_global_cost = global_cost;
@@ -409,13 +498,52 @@ DpbaResult RunDpba(const DpbaOptions& options,
     }
     record.consensus_seconds = SecondsSince(consensus_start);
     record.num_scale_fallbacks = consensus.num_scale_fallbacks;
-    record.time_seconds = SecondsSince(solve_start);
+    record.time_seconds = time_offset + SecondsSince(solve_start);
     result.num_scale_fallbacks += consensus.num_scale_fallbacks;
     result.num_degenerate_clusters = consensus.num_degenerate_clusters;
     result.final_local_cost = record.local_cost;
     result.iterations.push_back(record);
     for (size_t i = 0; i < state.size(); ++i) {
       SetFrameState(state[i], &map->frames[i]);
+    }
+    if (on_checkpoint && options.checkpoint_every > 0 &&
+        (k + 1) % options.checkpoint_every == 0) {
+      const auto checkpoint_start = Clock::now();
+      proto::IterationCommand command;
+      command.action = proto::IterationAction::kCheckpoint;
+      SendToWorkers(comm,
+                    std::vector<proto::IterationCommand>(num_workers, command));
+      std::vector<proto::ClusterStates> states =
+          ReceiveFromWorkers<proto::ClusterStates>(comm,
+                                                   proto::Tag::kClusterState);
+      DpbaCheckpoint checkpoint;
+      checkpoint.clusters.resize(num_clusters);
+      for (size_t w = 0; w < states.size(); ++w) {
+        const int rank = static_cast<int>(w) + 1;
+        if (!states[w].error.empty()) {
+          AbortWorkers(comm, rank, states[w].error);
+        }
+        const std::string mismatch = ClusterSetMismatch(
+            states[w].clusters, clusters_of_worker[w], "the checkpoint");
+        if (!mismatch.empty()) AbortWorkers(comm, rank, mismatch);
+        for (proto::ClusterState& cluster : states[w].clusters) {
+          checkpoint.clusters[cluster.cluster] = std::move(cluster);
+        }
+      }
+      checkpoint.next_iteration = k + 1;
+      checkpoint.level = level;
+      checkpoint.iterations_at_level = iterations_at_level;
+      checkpoint.level_converged = level_converged;
+      checkpoint.level_costs = level_costs;
+      checkpoint.initial_global_cost = result.initial_global_cost;
+      checkpoint.num_scale_fallbacks = result.num_scale_fallbacks;
+      checkpoint.state = state;
+      checkpoint.gauges = gauges;
+      checkpoint.duals = duals;
+      checkpoint.iterations = result.iterations;
+      on_checkpoint(checkpoint);
+      spdlog::info("dpba: checkpoint after outer iteration {} in {:.2f} s",
+                   k + 1, SecondsSince(checkpoint_start));
     }
   }
 
@@ -433,7 +561,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
       ReceiveFromWorkers<proto::FinalPoints>(comm, proto::Tag::kFinalPoints);
   comm.set_in_exchange(false);
   result.host_intensity.assign(map->points.size(), 0.0);
-  double final_global_cost = 0.0;
+  std::vector<double> final_cost_shares(num_clusters, 0.0);
   for (size_t w = 0; w < points.size(); ++w) {
     if (!points[w].error.empty()) {
       throw std::runtime_error("worker " + std::to_string(w + 1) + ": " +
@@ -446,7 +574,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
                                mismatch);
     }
     for (const proto::ClusterPoints& cluster : points[w].clusters) {
-      final_global_cost += cluster.global_cost_share;
+      final_cost_shares[cluster.cluster] = cluster.global_cost_share;
       if (cluster.points.size() != owned_points[cluster.cluster] ||
           cluster.inv_dist.size() != cluster.points.size() ||
           cluster.host_intensity.size() != cluster.points.size()) {
@@ -489,6 +617,8 @@ DpbaResult RunDpba(const DpbaOptions& options,
       }
     }
   }
+  double final_global_cost = 0.0;  // in cluster order, as above
+  for (double share : final_cost_shares) final_global_cost += share;
   complete_record(final_global_cost, 0);
   result.peak_rss.push_back({"finish", PeakRssSinceResetBytes()});
   return result;

@@ -31,6 +31,9 @@ struct DpbaOptions {
   // the full one, >= 1 (the full level runs max_outer_iterations); a level
   // also ends on function_tolerance.
   int coarse_outer_iterations = 20;
+  // Write a checkpoint every this many outer iterations, >= 0; 0: never
+  // (docs/design.md "Checkpoints").
+  int checkpoint_every = 10;
   ConsensusOptions consensus;
   LocalUpdateOptions local;
 
@@ -47,6 +50,9 @@ struct DpbaOptions {
     v("coarse_outer_iterations", &coarse_outer_iterations,
       "outer iterations on each image pyramid level coarser than the full "
       "one (pba.pyramid.levels), >= 1");
+    v("checkpoint_every", &checkpoint_every,
+      "outer iterations between checkpoints that dpba_master --resume "
+      "continues from, >= 0 (0: none)");
     v("consensus", &consensus, "the global and gauge updates (eq. 10-37)");
     v("local", &local, "the workers' local updates (eq. 9)");
   }
@@ -99,6 +105,26 @@ struct DpbaResult {
   std::vector<std::pair<std::string, int64_t>> peak_rss;
 };
 
+// What a bit-identical continuation of dpba after an outer iteration needs
+// (docs/design.md "Checkpoints"): the master's state and every cluster's
+// local state, with the records so far.
+struct DpbaCheckpoint {
+  int next_iteration = 0;  // 0-based k of the next outer iteration
+  // The coarse-to-fine schedule and the stopping rule's costs.
+  int level = 0;
+  int iterations_at_level = 0;
+  bool level_converged = false;
+  std::vector<double> level_costs;
+  double initial_global_cost = 0.0;
+  int num_scale_fallbacks = 0;
+  std::vector<FrameParameters> state;  // every frame's global state
+  std::vector<Gauge> gauges;           // per cluster
+  std::vector<std::vector<CopyDual>> duals;
+  std::vector<proto::ClusterState> clusters;  // per cluster, in order
+  // The records so far; the last one's global cost arrives after resuming.
+  std::vector<DpbaIterationRecord> iterations;
+};
+
 // Called after every outer iteration with its record and the map at the
 // current globals (frames; points keep their input values until the end),
 // before the iteration is logged; it may set record->ate_rmse.
@@ -117,10 +143,20 @@ using DpbaIterationCallback =
 // schedule and the consensus go on across a level change. Throws
 // std::runtime_error naming the rank when a worker fails; the workers are
 // then back in their control loop.
+//
+// Every options.checkpoint_every outer iterations it gathers a checkpoint
+// and hands it to `on_checkpoint`. With `resume` it continues from that
+// checkpoint instead of the start: the decomposition must be the one it was
+// made with (same clusters; the number of workers may differ), and the
+// result equals the uninterrupted run's; the restored records are passed to
+// on_iteration again, in order, with their ATE as recorded.
+using DpbaCheckpointCallback = std::function<void(const DpbaCheckpoint&)>;
 DpbaResult RunDpba(const DpbaOptions& options,
                    const PhotometricOptions& photometric_options,
                    Decomposition decomposition, int pyramid_levels, Map* map,
                    proto::Communicator& comm,
-                   const DpbaIterationCallback& on_iteration = {});
+                   const DpbaIterationCallback& on_iteration = {},
+                   const DpbaCheckpoint* resume = nullptr,
+                   const DpbaCheckpointCallback& on_checkpoint = {});
 
 }  // namespace dpba

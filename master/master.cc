@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include <spdlog/spdlog.h>
 
@@ -13,6 +15,7 @@
 #include "common/util/memory.h"
 #include "common/util/options.h"
 #include "common/util/timer.h"
+#include "master/checkpoint.h"
 #include "master/config.h"
 #include "master/outputs.h"
 #include "master/pipeline.h"
@@ -105,6 +108,7 @@ struct CommandLine {
   std::string config;
   std::vector<std::string> overrides;
   bool print_config = false;
+  bool resume = false;
 };
 
 int Run(const CommandLine& command_line, proto::Communicator& comm,
@@ -146,15 +150,41 @@ int Run(const CommandLine& command_line, proto::Communicator& comm,
                report.map_stats.num_frames, report.map_stats.num_points,
                report.map_stats.num_observations, SecondsSince(load_start));
 
+  // --resume: the checkpoint of the interrupted run, read before the new
+  // staging folder replaces its own, and written into the new one at once.
+  std::optional<DpbaCheckpoint> resume;
+  if (command_line.resume) {
+    const std::string path =
+        RunOutputs::StagingOf(config.output) + "/" + kCheckpointFile;
+    if (!std::filesystem::is_regular_file(path)) {
+      throw std::runtime_error("--resume: no checkpoint " + path +
+                               " of an interrupted run");
+    }
+    std::string checkpoint_config;
+    resume = ReadCheckpoint(path, &checkpoint_config);
+    const std::string difference =
+        ConfigDifference(checkpoint_config, RunConfigToYaml(config));
+    if (!difference.empty()) {
+      throw std::runtime_error(
+          "--resume: the config is not the interrupted run's: " + difference);
+    }
+    spdlog::info("resuming from {} (after outer iteration {})", path,
+                 resume->next_iteration);
+  }
   RunOutputs outputs(config.output);
   WriteFileAtomic(outputs.Path("config.yaml"), RunConfigToYaml(config));
+  if (resume) {
+    WriteCheckpoint(outputs.Path(kCheckpointFile), RunConfigToYaml(config),
+                    *resume);
+  }
   const auto finish_report = [&]() {
     report.total_time_s = SecondsSince(start);
     WriteFileAtomic(outputs.Path("metrics.json"), RunReportToJson(report));
     std::cout << RunReportToTable(report) << std::flush;
   };
   try {
-    RunPipeline(config, outputs.staging(), num_workers, &map, &report, &comm);
+    RunPipeline(config, outputs.staging(), num_workers, &map, &report, &comm,
+                resume ? &*resume : nullptr);
   } catch (const StageFailure& failure) {
     report.ranks.push_back(proto::DescribeRank(comm));
     finish_report();
@@ -190,6 +220,10 @@ int RunMaster(int argc, char** argv, proto::Communicator& comm) {
                  "override a config key: --set pba.max_iterations=20 (repeat "
                  "for more keys)")
       ->type_name("KEY=VALUE");
+  app.add_flag("--resume", command_line.resume,
+               "continue the interrupted dpba run of this config from its "
+               "last checkpoint (<output>/.running/" +
+                   std::string(kCheckpointFile) + ")");
   app.add_flag("--print-config", command_line.print_config,
                "print the effective config (every default written out) and "
                "exit without running");

@@ -51,11 +51,14 @@ void RemoveAll(const fs::path& path) {
 }  // namespace
 
 RunOutputs::RunOutputs(std::string output)
-    : output_(std::move(output)),
-      staging_((fs::path(output_) / kStagingName).string()) {
+    : output_(std::move(output)), staging_(StagingOf(output_)) {
   CreateDirectories(output_);
   RemoveAll(staging_);
   CreateDirectories(staging_);
+}
+
+std::string RunOutputs::StagingOf(const std::string& output) {
+  return (fs::path(output) / kStagingName).string();
 }
 
 std::string RunOutputs::Path(const std::string& name) const {

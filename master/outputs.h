@@ -24,6 +24,8 @@ class RunOutputs {
   explicit RunOutputs(std::string output);
 
   const std::string& staging() const { return staging_; }
+  // The staging folder of runs into `output` (a killed run leaves it).
+  static std::string StagingOf(const std::string& output);
   // The staged path of an output, e.g. Path("metrics.json").
   std::string Path(const std::string& name) const;
 

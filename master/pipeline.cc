@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <optional>
 #include <string>
 
@@ -18,6 +19,7 @@
 #include "common/util/file_util.h"
 #include "common/util/memory.h"
 #include "common/util/timer.h"
+#include "master/checkpoint.h"
 #include "master/dpba.h"
 #include "master/outputs.h"
 
@@ -239,7 +241,7 @@ std::vector<double> RunPbaStage(const Context& run, Map* map,
   stage.termination = ceres::TerminationTypeToString(s.termination_type);
   if (!s.IsSolutionUsable()) {
     Fail(stage,
-         "the " + ToString(run.config.pba.solver) +
+         "the " + ToString(run.config.pba.lm.solver) +
              " solver found no usable solution: " + s.message,
          report);
   }
@@ -291,7 +293,9 @@ std::vector<double> RunPbaStage(const Context& run, Map* map,
 // Runs dpba; returns the grey level at each point's host pixel.
 std::vector<double> RunDpbaStage(const Context& run, Partition* partition,
                                  Map* map, ConvergenceLog* convergence,
-                                 proto::Communicator& comm, RunReport* report) {
+                                 proto::Communicator& comm,
+                                 const DpbaCheckpoint* resume,
+                                 RunReport* report) {
   StageReport stage{"dpba"};
   const auto start = Clock::now();
   double time_to_solution = 0.0;
@@ -312,16 +316,24 @@ std::vector<double> RunDpbaStage(const Context& run, Partition* partition,
     row.clusters_without_step = record->clusters_without_step;
     row.consensus_rotation = record->consensus_residual.rotation;
     row.consensus_translation_m = record->consensus_residual.translation;
-    if (const auto ate = StageAte(current, FrameTrajectory(current),
-                                  run.config.evaluation)) {
+    if (record->ate_rmse) {  // a record restored from a checkpoint
+      row.ate = record->ate_rmse;
+    } else if (const auto ate = StageAte(current, FrameTrajectory(current),
+                                         run.config.evaluation)) {
       row.ate = record->ate_rmse = ate->rmse;
     }
     convergence->Add(row);
   };
-  const DpbaResult result =
-      RunDpba(run.config.dpba, run.config.photometric,
-              std::move(partition->decomposition),
-              run.config.pba.pyramid.levels, map, comm, on_iteration);
+  const std::string config_yaml = RunConfigToYaml(run.config);
+  const auto on_checkpoint = [&](const DpbaCheckpoint& checkpoint) {
+    WriteCheckpoint(run.Path(kCheckpointFile), config_yaml, checkpoint);
+  };
+  const DpbaResult result = RunDpba(run.config.dpba, run.config.photometric,
+                                    std::move(partition->decomposition),
+                                    run.config.pba.pyramid.levels, map, comm,
+                                    on_iteration, resume, on_checkpoint);
+  // A finished run needs no checkpoint among its outputs.
+  std::filesystem::remove(run.Path(kCheckpointFile));
   stage.time_s = SecondsSince(start);
   double slowest_local = 0.0, consensus = 0.0, local_wall = 0.0,
          preprocessor = 0.0;
@@ -396,7 +408,7 @@ auto RunStage(const std::string& name, RunReport* report, Body body) {
 
 void RunPipeline(const RunConfig& config, const std::string& output_dir,
                  int num_workers, Map* map, RunReport* report,
-                 proto::Communicator* comm) {
+                 proto::Communicator* comm, const DpbaCheckpoint* resume) {
   const Context run{config, output_dir};
   report->stages.push_back(RunStage("init", report, [&] {
     StageReport init{"init"};
@@ -419,12 +431,16 @@ void RunPipeline(const RunConfig& config, const std::string& output_dir,
   const std::string solver = distributed ? "dpba" : "pba";
   const std::vector<double> intensity = RunStage(solver, report, [&] {
     ConvergenceLog convergence(run.Path("convergence.csv"));
-    if (!distributed) return RunPbaStage(run, map, &convergence, report);
+    if (!distributed) {
+      if (resume) throw std::invalid_argument("--resume: the solver is pba");
+      return RunPbaStage(run, map, &convergence, report);
+    }
     if (num_workers == 0 || comm == nullptr) {
       throw std::invalid_argument(
           "solver: dpba needs workers (mpirun -np 2 or more)");
     }
-    return RunDpbaStage(run, &partition, map, &convergence, *comm, report);
+    return RunDpbaStage(run, &partition, map, &convergence, *comm, resume,
+                        report);
   });
 
   const bool by_cluster = config.points_colour == PointsColour::kCluster &&

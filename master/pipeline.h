@@ -8,6 +8,7 @@
 
 #include "common/map/map.h"
 #include "master/config.h"
+#include "master/dpba.h"
 #include "master/run_report.h"
 #include "proto/communicator.h"
 
@@ -33,9 +34,11 @@ class StageFailure : public std::runtime_error {
 // skipped with a message. Throws StageFailure when a stage fails; its
 // report, marked failed, is then the last in report->stages.
 // The solver is dpba on the workers of `comm` or pba on rank 0 (config
-// key `solver`).
+// key `solver`); dpba writes its checkpoints into `output_dir` and, with
+// `resume`, continues from that one (docs/design.md "Checkpoints").
 void RunPipeline(const RunConfig& config, const std::string& output_dir,
                  int num_workers, Map* map, RunReport* report,
-                 proto::Communicator* comm = nullptr);
+                 proto::Communicator* comm = nullptr,
+                 const DpbaCheckpoint* resume = nullptr);
 
 }  // namespace dpba

@@ -18,6 +18,8 @@ std::string ToString(Tag tag) {
       return "final_points";
     case Tag::kImageFile:
       return "image_file";
+    case Tag::kClusterState:
+      return "cluster_state";
   }
   return "unknown";
 }

@@ -36,6 +36,7 @@ enum class Tag : int {
   kIterationReply = 5,
   kFinalPoints = 6,
   kImageFile = 7,
+  kClusterState = 8,
 };
 // "control", "worker_report", "cluster_setup", ...; "unknown" for a value
 // without a name.
@@ -48,8 +49,9 @@ enum class Command : uint8_t {
   // Apply `log_level`, acknowledge with a WorkerReport (its error says why
   // the worker cannot serve the run), then wait for the next command.
   kConfigure = 2,
-  // Receive `num_clusters` ClusterSetup messages, then serve
-  // IterationCommands until kFinish or kAbort; then wait for the next command.
+  // Receive `num_clusters` ClusterSetup messages (and with `restore` one
+  // ClusterStates), then serve IterationCommands until kFinish or kAbort;
+  // then wait for the next command.
   kSolve = 3,
 };
 
@@ -59,10 +61,13 @@ struct ControlMessage {
   std::string reason;        // for kAbort: the master's error message
   std::string log_level;     // for kConfigure: the run's logging.level
   int32_t num_clusters = 0;  // for kSolve: the clusters dealt to this worker
+  // For kSolve: the clusters' local states follow their setups, from a
+  // checkpoint (docs/design.md "Checkpoints").
+  bool restore = false;
 
   template <class Archive>
   void serialize(Archive& ar) {
-    ar(version, command, reason, log_level, num_clusters);
+    ar(version, command, reason, log_level, num_clusters, restore);
   }
 };
 
@@ -151,6 +156,8 @@ enum class IterationAction : uint8_t {
   kFinish = 1,
   // The run failed on the master: stop without a reply.
   kAbort = 2,
+  // Send every cluster's local state (ClusterStates) for a checkpoint.
+  kCheckpoint = 3,
 };
 
 // One cluster's part of an IterationCommand.
@@ -265,6 +272,35 @@ struct ClusterPoints {
 struct FinalPoints {
   uint32_t version = kProtocolVersion;
   std::vector<ClusterPoints> clusters;  // every cluster the worker holds
+  std::string error;  // non-empty: the worker failed, `clusters` is empty
+
+  template <class Archive>
+  void serialize(Archive& ar) {
+    ar(version, clusters, error);
+  }
+};
+
+// One cluster's local state, all that a bit-identical continuation of its
+// local updates needs (docs/design.md "Checkpoints").
+struct ClusterState {
+  int32_t cluster = 0;                  // l
+  int32_t level = 0;                    // its pyramid level
+  std::vector<FrameParameters> frames;  // θ_i^l, in scope order
+  std::vector<double> inv_dist;         // d_q^l, in scope order
+  double initial_lambda = 0.0;          // the next local update's first λ
+
+  template <class Archive>
+  void serialize(Archive& ar) {
+    ar(cluster, level, frames, inv_dist, initial_lambda);
+  }
+};
+
+// Worker -> master in reply to IterationAction::kCheckpoint, every cluster
+// the worker holds; master -> worker after the setups of a restored run, the
+// clusters dealt to it.
+struct ClusterStates {
+  uint32_t version = kProtocolVersion;
+  std::vector<ClusterState> clusters;
   std::string error;  // non-empty: the worker failed, `clusters` is empty
 
   template <class Archive>

@@ -225,8 +225,8 @@ proto::ClusterPoints FinalPointsOf(const LocalCluster& local,
 
 }  // namespace
 
-LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm,
-                                   int num_clusters) {
+LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm, int num_clusters,
+                                   bool restore) {
   comm.set_in_exchange(true);
   std::vector<std::unique_ptr<LocalCluster>> clusters;
   std::string error;
@@ -257,6 +257,22 @@ LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm,
     throw std::invalid_argument("cluster " + std::to_string(cluster) +
                                 " is not held by this worker");
   };
+  if (restore) {
+    const proto::ClusterStates states =
+        comm.Recv<proto::ClusterStates>(kMasterRank, proto::Tag::kClusterState);
+    if (error.empty()) {
+      try {
+        for (const proto::ClusterState& state : states.clusters) {
+          LocalCluster& local = find(state.cluster);
+          MoveToLevel(state.level, &local);
+          local.update->Restore(
+              {state.frames, state.inv_dist, state.initial_lambda});
+        }
+      } catch (const std::exception& e) {
+        error = "restoring the checkpoint: " + std::string(e.what());
+      }
+    }
+  }
   LocalSolverTimes times;
   for (const auto& local : clusters) {
     times.num_observations +=
@@ -270,6 +286,21 @@ LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm,
     if (command.action == proto::IterationAction::kAbort) {
       comm.set_in_exchange(false);
       return times;
+    }
+    if (command.action == proto::IterationAction::kCheckpoint) {
+      proto::ClusterStates states;
+      if (error.empty()) {
+        for (const auto& local : clusters) {
+          LocalUpdate::SavedState saved = local->update->Save();
+          states.clusters.push_back(
+              {local->cluster, local->level, std::move(saved.frames),
+               std::move(saved.inv_dist), saved.initial_lambda});
+        }
+      } else {
+        states.error = error;
+      }
+      comm.Send(states, kMasterRank, proto::Tag::kClusterState);
+      continue;
     }
     if (command.action == proto::IterationAction::kFinish) {
       proto::FinalPoints final_points;

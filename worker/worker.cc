@@ -39,7 +39,7 @@ int RunWorker(proto::Communicator& comm) {
       }
       if (control.command == proto::Command::kSolve) {
         const LocalSolverTimes solve =
-            ServeLocalUpdates(comm, control.num_clusters);
+            ServeLocalUpdates(comm, control.num_clusters, control.restore);
         times.local_update_cpu_seconds += solve.local_update_cpu_seconds;
         times.local_update_wall_seconds += solve.local_update_wall_seconds;
         times.wait_seconds += solve.wait_seconds;

@@ -80,10 +80,7 @@ bool LocalUpdateOptions::Check(std::string* why) const {
          CheckField(
              std::isfinite(max_initial_lambda) && max_initial_lambda > 0.0,
              "max_initial_lambda", "> 0 and finite", max_initial_lambda, why) &&
-         CheckField(num_threads >= 1, "num_threads", ">= 1", num_threads,
-                    why) &&
-         CheckField(std::isfinite(min_inv_dist) && min_inv_dist > 0.0,
-                    "min_inv_dist", "> 0 and finite", min_inv_dist, why) &&
+         lm.Check(why) &&
          CheckField(refit_iterations >= 0, "refit_iterations", ">= 0",
                     refit_iterations, why);
 }
@@ -105,7 +102,7 @@ LocalUpdate::LocalUpdate(ClusterProblem cluster,
       photometric_options_(photometric_options),
       problem_(std::make_unique<PhotometricProblem>(
           std::move(cluster.data), std::move(images), photometric_options,
-          options.min_inv_dist, options.solver)),
+          options.lm.min_inv_dist, options.lm.solver)),
       initial_lambda_(options.max_initial_lambda) {}
 
 LocalUpdateResult LocalUpdate::Step(
@@ -131,9 +128,7 @@ LocalUpdateResult LocalUpdate::Step(
   solve_options.max_iterations = options_.max_iterations;
   solve_options.max_successful_iterations = options_.max_successful_iterations;
   solve_options.initial_trust_region_radius = 1.0 / initial_lambda_;
-  solve_options.num_threads = options_.num_threads;
-  solve_options.linear_solver = options_.linear_solver;
-  solve_options.sparse_library = options_.sparse_library;
+  solve_options.SetSolver(options_.lm);
   solve_options.count_invalid_pixels = false;
   solve_options.line_search = false;
   solve_options.function_tolerance = 0.0;
@@ -163,7 +158,7 @@ void LocalUpdate::SetResolution(const Camera& camera,
   data.patches = std::move(patches);
   problem_ = std::make_unique<PhotometricProblem>(
       std::move(data), std::move(images), photometric_options_,
-      options_.min_inv_dist, options_.solver);
+      options_.lm.min_inv_dist, options_.lm.solver);
 }
 
 LocalUpdate::State LocalUpdate::StateAtGlobals(
@@ -192,7 +187,7 @@ PhotometricCostSummary LocalUpdate::GlobalCostShare(
   return EvaluatePhotometricCost(data.camera, problem_->images(), state.frames,
                                  data.patches, state.inv_dist,
                                  owned_observations_, photometric_options_,
-                                 options_.num_threads);
+                                 options_.lm.num_threads);
 }
 
 void LocalUpdate::AdoptGlobals(
@@ -232,13 +227,11 @@ PhotometricSolveSummary LocalUpdate::Refit() {
     }
   }
   PhotometricProblem problem(std::move(refit), problem_->images(),
-                             photometric_options_, options_.min_inv_dist,
-                             options_.solver);
+                             photometric_options_, options_.lm.min_inv_dist,
+                             options_.lm.solver);
   PhotometricSolveOptions solve_options;
   solve_options.max_iterations = options_.refit_iterations;
-  solve_options.num_threads = options_.num_threads;
-  solve_options.linear_solver = options_.linear_solver;
-  solve_options.sparse_library = options_.sparse_library;
+  solve_options.SetSolver(options_.lm);
   solve_options.count_invalid_pixels = false;
   summary = problem.Solve(solve_options);
   if (!summary.IsSolutionUsable()) {
@@ -260,6 +253,28 @@ LocalUpdate::OwnedFrames LocalUpdate::GetOwnedFrames() const {
     owned.local.push_back(problem_->frames()[k]);
   }
   return owned;
+}
+
+LocalUpdate::SavedState LocalUpdate::Save() const {
+  return {problem_->frames(), problem_->inv_dist(), initial_lambda_};
+}
+
+void LocalUpdate::Restore(const SavedState& state) {
+  const std::string where = "cluster " + std::to_string(scope_.cluster);
+  if (state.frames.size() != scope_.frames.size() ||
+      state.inv_dist.size() != scope_.points.size()) {
+    throw std::invalid_argument(
+        where + ": a saved state of " + std::to_string(state.frames.size()) +
+        " frames and " + std::to_string(state.inv_dist.size()) +
+        " points for a scope of " + std::to_string(scope_.frames.size()) +
+        " and " + std::to_string(scope_.points.size()));
+  }
+  if (!(std::isfinite(state.initial_lambda) && state.initial_lambda > 0.0)) {
+    throw std::invalid_argument(where + ": saved initial lambda " +
+                                std::to_string(state.initial_lambda));
+  }
+  problem_->RestoreState(state.frames, state.inv_dist);
+  initial_lambda_ = state.initial_lambda;
 }
 
 LocalUpdate::OwnedPoints LocalUpdate::GetOwnedPoints() const {

@@ -35,11 +35,7 @@ struct LocalUpdateOptions {
   // limit.
   int max_successful_iterations = 1;
   double max_initial_lambda = 1e-4;  // λ_max^init, > 0
-  int num_threads = 1;               // >= 1
-  PhotometricSolver solver = PhotometricSolver::kNative;
-  LinearSolver linear_solver = LinearSolver::kSparseSchur;  // solver kCeres
-  SparseLibrary sparse_library = SparseLibrary::kEigen;
-  double min_inv_dist = 1e-6;  // 1/m, lower bound of d_q, > 0
+  LmSolverOptions lm;  // its keys in place: dpba.local.num_threads, ...
   // LM iterations of the final refit (LocalUpdate::Refit), >= 0; 0: none.
   int refit_iterations = 10;
 
@@ -52,16 +48,7 @@ struct LocalUpdateOptions {
       "limit)");
     v("max_initial_lambda", &max_initial_lambda,
       "largest initial LM damping lambda of a local update, > 0");
-    v("num_threads", &num_threads, "threads of the LM solver, >= 1");
-    v("solver", &solver,
-      "native | ceres: the LM solver (ceres: the reference)");
-    v("linear_solver", &linear_solver,
-      "sparse_schur | iterative_schur: Ceres' linear solver (solver: ceres)");
-    v("sparse_library", &sparse_library,
-      "eigen | suite_sparse: factors the reduced camera system (Eigen's "
-      "simplicial LDLT or CHOLMOD; for ceres, with sparse_schur)");
-    v("min_inv_dist", &min_inv_dist,
-      "1/m, lower bound of the inverse distances, > 0");
+    lm.VisitFields(v);
     v("refit_iterations", &refit_iterations,
       "LM iterations of the final refit of the points and single-copy "
       "frames to the final globals, >= 0 (0: none)");
@@ -162,6 +149,18 @@ class LocalUpdate {
     std::vector<double> inv_dist;
   };
   OwnedPoints GetOwnedPoints() const;
+
+  // What a bit-identical continuation of the local updates needs
+  // (docs/design.md "Checkpoints"): θ^l and d^l in scope order and the next
+  // update's first λ. Restore throws std::invalid_argument naming the sizes
+  // or the λ when `state` does not fit this cluster.
+  struct SavedState {
+    std::vector<FrameParameters> frames;
+    std::vector<double> inv_dist;
+    double initial_lambda = 0.0;
+  };
+  SavedState Save() const;
+  void Restore(const SavedState& state);
 
   const ClusterScope& scope() const { return scope_; }
   // Whole-problem indices of the consensus frames (those with a penalty).

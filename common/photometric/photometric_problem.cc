@@ -244,6 +244,19 @@ ceres::CostFunction* CreateFramePenaltyCostFunction(
       new FramePenaltyAutoDiffCost(penalty));
 }
 
+bool LmSolverOptions::Check(std::string* why) const {
+  return CheckField(num_threads >= 1, "num_threads", ">= 1", num_threads,
+                    why) &&
+         CheckField(std::isfinite(min_inv_dist) && min_inv_dist > 0.0,
+                    "min_inv_dist", "> 0 and finite", min_inv_dist, why);
+}
+
+void PhotometricSolveOptions::SetSolver(const LmSolverOptions& lm) {
+  num_threads = lm.num_threads;
+  linear_solver = lm.linear_solver;
+  sparse_library = lm.sparse_library;
+}
+
 bool PhotometricSolveOptions::Check(std::string* why) const {
   return CheckField(max_iterations >= 1, "max_iterations", ">= 1",
                     max_iterations, why) &&
@@ -576,6 +589,28 @@ void PhotometricProblem::SetState(const std::vector<FrameParameters>& frames,
     NormaliseQuaternion(&data_.frames[i]);
   }
   std::copy(checked.begin(), checked.end(), data_.inv_dist.begin());
+}
+
+void PhotometricProblem::RestoreState(
+    const std::vector<FrameParameters>& frames,
+    const std::vector<double>& inv_dist) {
+  if (frames.size() != data_.frames.size() ||
+      inv_dist.size() != data_.inv_dist.size()) {
+    Invalid("RestoreState: size mismatch");
+  }
+  for (const FrameParameters& frame : frames) {
+    for (double value : frame) {
+      if (!std::isfinite(value)) Invalid("RestoreState: a frame is not finite");
+    }
+  }
+  for (double d : inv_dist) {
+    if (!(std::isfinite(d) && d >= min_inv_dist_)) {
+      Invalid("RestoreState: inverse distance " + std::to_string(d) +
+              " below min_inv_dist or not finite");
+    }
+  }
+  data_.frames = frames;
+  data_.inv_dist = inv_dist;
 }
 
 void PhotometricProblem::SetPenalty(size_t k, const FrameParameters& global,

@@ -122,6 +122,32 @@ int64_t PreparePhotometricProblemData(PhotometricProblemData* data,
                                       const std::vector<const Image*>& images,
                                       double min_inv_dist);
 
+// The LM solver's choices that pba and the workers' local updates share:
+// declared once here, visited in place by PbaOptions and LocalUpdateOptions
+// (config keys pba.num_threads, dpba.local.num_threads, ...).
+struct LmSolverOptions {
+  int num_threads = 1;  // >= 1
+  PhotometricSolver solver = PhotometricSolver::kNative;
+  LinearSolver linear_solver = LinearSolver::kSparseSchur;  // solver kCeres
+  SparseLibrary sparse_library = SparseLibrary::kEigen;
+  double min_inv_dist = 1e-6;  // 1/m, lower bound of d_q, > 0
+
+  template <class Visitor>
+  void VisitFields(Visitor& v) {
+    v("num_threads", &num_threads, "threads of the LM solver, >= 1");
+    v("solver", &solver,
+      "native | ceres: the LM solver (ceres: the reference)");
+    v("linear_solver", &linear_solver,
+      "sparse_schur | iterative_schur: Ceres' linear solver (solver: ceres)");
+    v("sparse_library", &sparse_library,
+      "eigen | suite_sparse: factors the reduced camera system (Eigen's "
+      "simplicial LDLT or CHOLMOD; for ceres, with sparse_schur)");
+    v("min_inv_dist", &min_inv_dist,
+      "1/m, lower bound of the inverse distances, > 0");
+  }
+  bool Check(std::string* why) const;
+};
+
 struct PhotometricSolveOptions {
   int max_iterations = 10;  // LM iterations, >= 1
   // Stop after this many successful LM steps (suppl. B: 2); 0: no limit.
@@ -147,6 +173,8 @@ struct PhotometricSolveOptions {
   bool line_search = true;
 
   bool Check(std::string* why) const;
+  // num_threads, linear_solver and sparse_library from `lm`.
+  void SetSolver(const LmSolverOptions& lm);
 };
 
 struct PhotometricIterationRecord {
@@ -274,6 +302,12 @@ class PhotometricProblem {
   // raised as in the constructor, quaternions normalised.
   void SetState(const std::vector<FrameParameters>& frames,
                 const std::vector<double>& inv_dist);
+  // A state this problem had, restored bit for bit (a checkpoint's): the
+  // values as given, without normalising; throws std::invalid_argument
+  // unless the sizes match, every value is finite and every inverse
+  // distance at least min_inv_dist.
+  void RestoreState(const std::vector<FrameParameters>& frames,
+                    const std::vector<double>& inv_dist);
 
   const std::vector<FramePenalty>& penalties() const { return data_.penalties; }
   // New target and weights of penalties()[k] (k < penalties().size()).

@@ -74,13 +74,10 @@ bool PbaOptions::Check(std::string* why) const {
                     gradient_tolerance, why) &&
          CheckField(parameter_tolerance >= 0.0, "parameter_tolerance", ">= 0",
                     parameter_tolerance, why) &&
-         CheckField(num_threads >= 1, "num_threads", ">= 1", num_threads,
-                    why) &&
          CheckField(initial_trust_region_radius > 0.0,
                     "initial_trust_region_radius", "> 0",
                     initial_trust_region_radius, why) &&
-         CheckField(min_inv_dist > 0.0, "min_inv_dist", "> 0", min_inv_dist,
-                    why);
+         lm.Check(why);
 }
 
 namespace {
@@ -98,8 +95,8 @@ PbaResult SolveLevel(const PbaOptions& options,
   result.num_points = static_cast<int64_t>(data.inv_dist.size());
   result.num_observations = static_cast<int64_t>(data.observations.size());
   PhotometricProblem problem(std::move(data), ImagePointers(images),
-                             photometric_options, options.min_inv_dist,
-                             options.solver);
+                             photometric_options, options.lm.min_inv_dist,
+                             options.lm.solver);
 
   PhotometricSolveOptions solve_options;
   solve_options.max_iterations = options.max_iterations;
@@ -108,9 +105,7 @@ PbaResult SolveLevel(const PbaOptions& options,
   solve_options.function_tolerance = options.function_tolerance;
   solve_options.gradient_tolerance = options.gradient_tolerance;
   solve_options.parameter_tolerance = options.parameter_tolerance;
-  solve_options.num_threads = options.num_threads;
-  solve_options.linear_solver = options.linear_solver;
-  solve_options.sparse_library = options.sparse_library;
+  solve_options.SetSolver(options.lm);
 
   result.num_inv_dist_raised = problem.num_inv_dist_raised();
   result.structure_seconds = problem.structure_seconds();
@@ -118,9 +113,9 @@ PbaResult SolveLevel(const PbaOptions& options,
     spdlog::warn(
         "pba: {} inverse distance(s) below min_inv_dist {} raised "
         "to it",
-        result.num_inv_dist_raised, options.min_inv_dist);
+        result.num_inv_dist_raised, options.lm.min_inv_dist);
   }
-  if (options.solver == PhotometricSolver::kNative) {
+  if (options.lm.solver == PhotometricSolver::kNative) {
     spdlog::info(
         "pba: {} frames, {} points, {} observations; native solver, "
         "structure built in {:.2f} s",

@@ -61,16 +61,12 @@ struct PyramidOptions {
 };
 
 struct PbaOptions {
-  int max_iterations = 100;           // LM iterations, >= 1
-  double function_tolerance = 1e-6;   // relative cost change, >= 0
-  double gradient_tolerance = 1e-10;  // max-norm of the gradient, >= 0
-  double parameter_tolerance = 1e-8;  // relative step size, >= 0
-  int num_threads = 1;                // >= 1
-  PhotometricSolver solver = PhotometricSolver::kNative;
-  LinearSolver linear_solver = LinearSolver::kSparseSchur;  // solver kCeres
-  SparseLibrary sparse_library = SparseLibrary::kEigen;
+  int max_iterations = 100;                  // LM iterations, >= 1
+  double function_tolerance = 1e-6;          // relative cost change, >= 0
+  double gradient_tolerance = 1e-10;         // max-norm of the gradient, >= 0
+  double parameter_tolerance = 1e-8;         // relative step size, >= 0
   double initial_trust_region_radius = 1e4;  // 1/λ, > 0 (Ceres' default)
-  double min_inv_dist = 1e-6;                // 1/m, lower bound of d_q, > 0
+  LmSolverOptions lm;  // its keys in place: pba.num_threads, pba.solver, ...
   PyramidOptions pyramid;
 
   template <class Visitor>
@@ -82,19 +78,9 @@ struct PbaOptions {
       "max-norm of the gradient that stops LM, >= 0");
     v("parameter_tolerance", &parameter_tolerance,
       "relative step size that stops LM, >= 0");
-    v("num_threads", &num_threads, "threads of the LM solver, >= 1");
-    v("solver", &solver,
-      "native | ceres: the LM solver (ceres: the reference, with Ceres' "
-      "projected line search)");
-    v("linear_solver", &linear_solver,
-      "sparse_schur | iterative_schur: Ceres' linear solver (solver: ceres)");
-    v("sparse_library", &sparse_library,
-      "eigen | suite_sparse: factors the reduced camera system (Eigen's "
-      "simplicial LDLT or CHOLMOD; for ceres, with sparse_schur)");
     v("initial_trust_region_radius", &initial_trust_region_radius,
       "initial LM trust-region radius 1/lambda, > 0");
-    v("min_inv_dist", &min_inv_dist,
-      "1/m, lower bound of the inverse distances, > 0");
+    lm.VisitFields(v);
     v("pyramid", &pyramid, "coarse-to-fine image pyramid");
   }
   bool Check(std::string* why) const;

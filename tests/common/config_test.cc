@@ -151,9 +151,9 @@ TEST_F(ConfigTest, AutodiffJacobiansNeedTheCeresSolvers) {
   const RunConfig config = LoadRunConfig(
       Write("map: m\noutput: o\nphotometric:\n  jacobians: autodiff\n"
             "pba:\n  solver: ceres\ndpba:\n  local:\n    solver: ceres\n"));
-  EXPECT_EQ(config.pba.solver, PhotometricSolver::kCeres);
-  EXPECT_EQ(config.dpba.local.solver, PhotometricSolver::kCeres);
-  EXPECT_EQ(LoadRunConfig(Write("map: m\noutput: o\n")).pba.solver,
+  EXPECT_EQ(config.pba.lm.solver, PhotometricSolver::kCeres);
+  EXPECT_EQ(config.dpba.local.lm.solver, PhotometricSolver::kCeres);
+  EXPECT_EQ(LoadRunConfig(Write("map: m\noutput: o\n")).pba.lm.solver,
             PhotometricSolver::kNative);
 }
 

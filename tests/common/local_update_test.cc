@@ -108,10 +108,10 @@ TEST(LocalUpdateOptions, DefaultsAreSupplementBsButOneStep) {
   EXPECT_EQ(options.max_successful_iterations, 1);
   EXPECT_EQ(options.refit_iterations, 10);
   EXPECT_EQ(options.max_initial_lambda, 1e-4);
-  EXPECT_EQ(options.num_threads, 1);
-  EXPECT_EQ(options.linear_solver, LinearSolver::kSparseSchur);
-  EXPECT_EQ(options.sparse_library, SparseLibrary::kEigen);
-  EXPECT_EQ(options.min_inv_dist, 1e-6);
+  EXPECT_EQ(options.lm.num_threads, 1);
+  EXPECT_EQ(options.lm.linear_solver, LinearSolver::kSparseSchur);
+  EXPECT_EQ(options.lm.sparse_library, SparseLibrary::kEigen);
+  EXPECT_EQ(options.lm.min_inv_dist, 1e-6);
   std::string why;
   EXPECT_TRUE(options.Check(&why)) << why;
 }
@@ -129,10 +129,10 @@ TEST(LocalUpdateOptions, CheckRejectionsNameKeyAndValue) {
   options.max_initial_lambda = std::nan("");
   EXPECT_TRUE(CheckRejects(options, "max_initial_lambda", std::nan("")));
   options = LocalUpdateOptions();
-  options.num_threads = 0;
+  options.lm.num_threads = 0;
   EXPECT_TRUE(CheckRejects(options, "num_threads", 0));
   options = LocalUpdateOptions();
-  options.min_inv_dist = -1.0;
+  options.lm.min_inv_dist = -1.0;
   EXPECT_TRUE(CheckRejects(options, "min_inv_dist", -1.0));
   options = LocalUpdateOptions();
   options.refit_iterations = -1;
@@ -271,7 +271,7 @@ TEST_F(LocalUpdateTinyScene, NativeAndCeresLocalUpdatesAgree) {
   for (int l = 0; l < kNumClusters; ++l) {
     SCOPED_TRACE("cluster " + std::to_string(l));
     LocalUpdateOptions ceres_options;
-    ceres_options.solver = PhotometricSolver::kCeres;
+    ceres_options.lm.solver = PhotometricSolver::kCeres;
     const auto native = MakeUpdate(Cluster(l));
     const auto ceres = MakeUpdate(Cluster(l), ceres_options);
     ASSERT_EQ(native->problem().solver(), PhotometricSolver::kNative);

@@ -182,7 +182,7 @@ TEST_P(PbaSolvers, CallbackSeesEveryIterationAtItsState) {
   Map& map = scene.synthetic.map;
   PbaOptions options;
   options.max_iterations = 4;
-  options.solver = GetParam();
+  options.lm.solver = GetParam();
   std::vector<PhotometricIterationRecord> seen;
   const PbaResult result =
       RunPba(options, PhotometricOptions(), scene.images, &map,
@@ -227,13 +227,13 @@ TEST(Pba, IterativeSchurLowersCostLikeSparseSchur) {
   TinyScene scene = MakeTinyScene(14);
   PbaOptions options;
   options.max_iterations = 5;
-  options.solver = PhotometricSolver::kCeres;
+  options.lm.solver = PhotometricSolver::kCeres;
   double final_cost[2];
   int k = 0;
   for (LinearSolver solver :
        {LinearSolver::kSparseSchur, LinearSolver::kIterativeSchur}) {
     Map map = scene.synthetic.map;
-    options.linear_solver = solver;
+    options.lm.linear_solver = solver;
     const PbaResult result =
         RunPba(options, PhotometricOptions(), scene.images, &map);
     ASSERT_TRUE(result.summary.IsSolutionUsable()) << result.summary.message;
@@ -250,14 +250,14 @@ TEST(Pba, SparseLibrariesTakeTheSameSteps) {
   TinyScene scene = MakeTinyScene(15);
   PbaOptions options;
   options.max_iterations = 5;
-  options.solver = PhotometricSolver::kCeres;
+  options.lm.solver = PhotometricSolver::kCeres;
   Map refined[2];
   double final_cost[2];
   int k = 0;
   for (SparseLibrary library :
        {SparseLibrary::kEigen, SparseLibrary::kSuiteSparse}) {
     refined[k] = scene.synthetic.map;
-    options.sparse_library = library;
+    options.lm.sparse_library = library;
     const PbaResult result =
         RunPba(options, PhotometricOptions(), scene.images, &refined[k]);
     ASSERT_TRUE(result.summary.IsSolutionUsable()) << result.summary.message;
@@ -357,7 +357,7 @@ TEST(PbaOptions, CheckRejectsOutOfRangeValues) {
   options.max_iterations = 0;
   EXPECT_TRUE(CheckRejects(options, "max_iterations"));
   options = PbaOptions();
-  options.min_inv_dist = 0.0;
+  options.lm.min_inv_dist = 0.0;
   EXPECT_TRUE(CheckRejects(options, "min_inv_dist"));
   options = PbaOptions();
   options.initial_trust_region_radius = -1.0;

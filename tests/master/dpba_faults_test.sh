@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
-# What only mpirun shows of dpba's faults (docs/design.md "Faults"; the
+# What only mpirun shows of dpba's faults (docs/design.md "Faults",
+# "Checkpoints"; the
 # faults a worker reports, replies that do not fit or do not decode and a
 # worker that ends are tests/master/dpba_loop_test.cc, in one process): a
 # worker rank killed (SIGKILL) in the middle of the outer loop. The job must
 # exit nonzero within seconds, mpirun must name the rank, no rank may be
 # left running, the outputs of an earlier run must be untouched, and the
-# next run must work. Usage: dpba_faults_test.sh BIN_DIR WORK_DIR
+# next run must work. A run killed after a checkpoint and resumed ends as
+# the uninterrupted run does. Usage: dpba_faults_test.sh BIN_DIR WORK_DIR
 set -uo pipefail
 bin=$1
 work=$2
@@ -40,6 +42,21 @@ pid_of_rank() {
   done
 }
 
+# kill_rank_2_after TEXT LOG: once LOG.out or LOG.err (a run's) contains
+# TEXT, within 60 s, kills rank 2 with SIGKILL; sets `killed` to its pid ("":
+# none was killed).
+kill_rank_2_after() {
+  killed=""
+  for _ in $(seq 1 600); do
+    if grep -q "$1" "$2.out" "$2.err" 2>/dev/null; then
+      killed=$(pid_of_rank 2)
+      [ -n "$killed" ] && kill -KILL "$killed"
+      return
+    fi
+    sleep 0.1
+  done
+}
+
 rm -rf "$work"
 mkdir -p "$work"
 "$bin/dpba_synth" --preset tiny --seed 3 --out "$work/map" >/dev/null || {
@@ -57,15 +74,7 @@ timeout 120 mpirun -np 4 --oversubscribe "$bin/dpba_master" "$work/config.yaml" 
   --set dpba.max_outer_iterations=100000 --set dpba.function_tolerance=0 \
   >"$work/killed.out" 2>"$work/killed.err" &
 job=$!
-killed=""
-for _ in $(seq 1 600); do
-  if grep -q "dpba outer 2/" "$work/killed.out" "$work/killed.err" 2>/dev/null; then
-    killed=$(pid_of_rank 2)
-    [ -n "$killed" ] && kill -KILL "$killed"
-    break
-  fi
-  sleep 0.1
-done
+kill_rank_2_after "dpba outer 2/" "$work/killed"
 kill_time=$SECONDS
 wait "$job"
 code=$?
@@ -77,6 +86,45 @@ check "killed: mpirun names the killed rank ($(grep -i "rank" "$work/killed.err"
   contains "$work/killed.err" "rank 2"
 check "killed: no rank is left running" no_rank_left
 check "killed: the earlier outputs are untouched" test "$(outputs_digest)" = "$before"
+
+# Checkpoint and resume: a run killed (rank 2, SIGKILL) after a checkpoint
+# and resumed with --resume, on 2 workers instead of 3, ends with the poses
+# and points of the uninterrupted run, bit for bit.
+resume_config() { # NAME: 3 clusters, 60 outer iterations, a checkpoint every 5
+  printf 'map: map\noutput: %s\nclustering:\n  num_clusters: 3\ndpba:\n  max_outer_iterations: 60\n  function_tolerance: 0\n  checkpoint_every: 5\n' \
+    "$1" >"$work/$1.yaml"
+}
+resume_config whole
+resume_config resumed
+timeout 120 mpirun -np 4 --oversubscribe "$bin/dpba_master" "$work/whole.yaml" \
+  >"$work/whole.out" 2>"$work/whole.err"
+check "resume: the uninterrupted run exits 0 (got $?)" test "$?" -eq 0
+timeout 120 mpirun -np 4 --oversubscribe "$bin/dpba_master" "$work/resumed.yaml" \
+  >"$work/interrupted.out" 2>"$work/interrupted.err" &
+job=$!
+kill_rank_2_after "checkpoint after outer iteration 10" "$work/interrupted"
+wait "$job"
+code=$?
+check "resume: rank 2 was killed after the checkpoint of outer iteration 10" test -n "$killed"
+check "resume: the killed run exits nonzero (got $code)" test "$code" -ne 0 -a "$code" -ne 124
+check "resume: the killed run left its checkpoint" test -s "$work/resumed/.running/dpba_checkpoint.bin"
+timeout 120 mpirun -np 3 --oversubscribe "$bin/dpba_master" "$work/resumed.yaml" --resume \
+  >"$work/resume.out" 2>"$work/resume.err"
+code=$?
+check "resume: --resume exits 0 (got $code; $(tail -n 1 "$work/resume.err"))" test "$code" -eq 0
+check "resume: it continued from a checkpoint" \
+  contains "$work/resume.err" "dpba: resumed at outer iteration 11"
+for file in map/frames.csv map/points.csv trajectory_dpba.tum; do
+  check "resume: $file equals the uninterrupted run's" cmp -s "$work/whole/$file" "$work/resumed/$file"
+done
+check "resume: the finished run keeps no checkpoint" test ! -e "$work/resumed/dpba_checkpoint.bin"
+timeout 60 mpirun -np 3 --oversubscribe "$bin/dpba_master" "$work/resumed.yaml" --resume \
+  >"$work/no_checkpoint.out" 2>"$work/no_checkpoint.err"
+code=$?
+check "resume: --resume without a checkpoint exits 1 (got $code)" test "$code" -eq 1
+check "resume: ... naming the checkpoint it looked for" \
+  contains "$work/no_checkpoint.err" "--resume: no checkpoint $work/resumed/.running/dpba_checkpoint.bin"
+check "resume: no rank is left running" no_rank_left
 
 # A run after the kill works and leaves no staging folder behind.
 run_master good_again

@@ -21,6 +21,8 @@
 #include "common/partition/decomposition.h"
 #include "common/photometric/map_problem.h"
 #include "common/synth/scene_generator.h"
+#include "common/util/error.h"
+#include "master/checkpoint.h"
 #include "master/dpba.h"
 #include "master/master.h"
 #include "tests/support/in_process_comm.h"
@@ -194,6 +196,134 @@ TEST_F(DpbaLoopTest, ResultDoesNotDependOnTheNumberOfWorkers) {
   }
 }
 
+// A run resumed from a checkpoint, on another number of workers, ends where
+// the uninterrupted run ends (docs/design.md "Checkpoints"), with the same
+// records; the checkpoint goes through its file.
+TEST_F(DpbaLoopTest, ResumedRunEqualsTheUninterruptedOne) {
+  DpbaOptions options = Options();
+  options.max_outer_iterations = 7;
+  options.checkpoint_every = 3;
+  const test_support::ScopedTempDir out("dpba_loop_test_checkpoint");
+  const std::string path = out.File(kCheckpointFile);
+  std::vector<int> checkpoints;
+  Map uninterrupted = ReadTinyMap();
+  DpbaResult expected;
+  {
+    InProcessNetwork network(3);
+    WorkerThreads workers(&network);
+    expected =
+        RunDpba(options, PhotometricOptions{}, DecomposeTinyMap(uninterrupted),
+                1, &uninterrupted, network.rank(0), {}, nullptr,
+                [&](const DpbaCheckpoint& checkpoint) {
+                  checkpoints.push_back(checkpoint.next_iteration);
+                  if (checkpoint.next_iteration == 3) {
+                    WriteCheckpoint(path, "config", checkpoint);
+                  }
+                });
+    workers.Stop(proto::Command::kFinish);
+  }
+  EXPECT_EQ(checkpoints, (std::vector<int>{3, 6}));
+  std::string config;
+  const DpbaCheckpoint checkpoint = ReadCheckpoint(path, &config);
+  EXPECT_EQ(config, "config");
+  Map resumed = ReadTinyMap();
+  InProcessNetwork network(5);
+  WorkerThreads workers(&network);
+  std::vector<int> replayed;
+  const DpbaResult result = RunDpba(
+      options, PhotometricOptions{}, DecomposeTinyMap(resumed), 1, &resumed,
+      network.rank(0),
+      [&](DpbaIterationRecord* record, const Map&) {
+        replayed.push_back(record->iteration);
+      },
+      &checkpoint);
+  workers.Stop(proto::Command::kFinish);
+  EXPECT_EQ(replayed, (std::vector<int>{1, 2, 3, 4, 5, 6, 7}));
+  ASSERT_EQ(result.iterations.size(), expected.iterations.size());
+  for (size_t n = 0; n < result.iterations.size(); ++n) {
+    EXPECT_EQ(result.iterations[n].global_cost,
+              expected.iterations[n].global_cost)
+        << n;
+  }
+  EXPECT_EQ(result.final_global_cost, expected.final_global_cost);
+  for (size_t i = 0; i < resumed.frames.size(); ++i) {
+    EXPECT_EQ(resumed.frames[i].cam_from_world.translation,
+              uninterrupted.frames[i].cam_from_world.translation)
+        << "frame " << i;
+    EXPECT_EQ(resumed.frames[i].a, uninterrupted.frames[i].a);
+  }
+  for (size_t q = 0; q < resumed.points.size(); ++q) {
+    EXPECT_EQ(resumed.points[q].inv_dist_host,
+              uninterrupted.points[q].inv_dist_host)
+        << "point " << q;
+  }
+}
+
+// --resume names the first config key that differs from the checkpoint's.
+TEST(ConfigDifference, NamesTheFirstKeyThatDiffers) {
+  EXPECT_EQ(ConfigDifference("a: 1\nb:\n  c: x\n", "b:\n  c: x\na: 1\n"), "");
+  EXPECT_EQ(ConfigDifference("a: 1\nb:\n  c: x\n  d: [1, 2]\n",
+                             "a: 1\nb:\n  c: y\n  d: [1, 3]\n"),
+            "b.c: x in the checkpoint, y now");
+  EXPECT_EQ(ConfigDifference("b:\n  d: [1, 2]\n", "b:\n  d: [1, 3]\n"),
+            "b.d[1]: 2 in the checkpoint, 3 now");
+  EXPECT_EQ(ConfigDifference("a: 1\n", "a: 1\nz: 2\n"),
+            "z: (unset) in the checkpoint, 2 now");
+}
+
+// A file that is not a checkpoint, or a truncated one, is an InputError
+// naming it.
+TEST(ReadCheckpoint, RejectsWhatIsNotACheckpointNamingTheFile) {
+  const test_support::ScopedTempDir dir("dpba_checkpoint_test");
+  std::string config;
+  const std::string other = dir.File("other.bin");
+  std::ofstream(other) << "not a checkpoint";
+  try {
+    ReadCheckpoint(other, &config);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(other + ": not a dpba checkpoint"),
+              std::string::npos)
+        << e.what();
+  }
+  DpbaCheckpoint checkpoint;
+  checkpoint.state.resize(3);
+  const std::string truncated = dir.File("truncated.bin");
+  WriteCheckpoint(truncated, "a: 1\n", checkpoint);
+  fs::resize_file(truncated, fs::file_size(truncated) - 5);
+  try {
+    ReadCheckpoint(truncated, &config);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("the checkpoint does not decode"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// A checkpoint of other clusters is refused before the workers are busy.
+TEST_F(DpbaLoopTest, CheckpointOfOtherClustersIsRefused) {
+  DpbaCheckpoint checkpoint;
+  checkpoint.clusters.resize(kNumClusters + 1);
+  Map map = ReadTinyMap();
+  InProcessNetwork network(3);
+  WorkerThreads workers(&network);
+  std::string error;
+  try {
+    RunDpba(Options(), PhotometricOptions{}, DecomposeTinyMap(map), 1, &map,
+            network.rank(0), {}, &checkpoint);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  EXPECT_EQ(error.rfind("dpba: cannot resume: the checkpoint has 5 clusters, "
+                        "this run 4",
+                        0),
+            0u)
+      << error;
+  EXPECT_FALSE(network.rank(0).in_exchange());
+  workers.Stop(proto::Command::kAbort);
+}
+
 // A worker's error in a local update (here: a command for a cluster it does
 // not hold, in the third outer iteration) comes back in its reply; the
 // master stops every worker and names the worker.
@@ -234,9 +364,8 @@ TEST_F(DpbaLoopTest, ImageThatDoesNotDecodeNamesWorkerClusterAndImage) {
       RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map);
   ASSERT_FALSE(image.empty());
   // Worker 1 holds clusters 0 and 2.
-  EXPECT_EQ(error.rfind("worker 1: building the local problem of cluster 0: ",
-                        0),
-            0u)
+  EXPECT_EQ(
+      error.rfind("worker 1: building the local problem of cluster 0: ", 0), 0u)
       << error;
   EXPECT_NE(error.find(image + ": cannot decode the image"), std::string::npos)
       << error;

@@ -253,7 +253,7 @@ TEST_P(PipelineSolvers, NativeAndCeresReachTheSameResult) {
     RunConfig config;
     config.map = dir.File("map");
     config.output = dir.File("out_" + ToString(solver));
-    config.pba.solver = solver;
+    config.pba.lm.solver = solver;
     fs::create_directories(config.output);
     Map map = ReadMap(config.map);
     RunReport report;

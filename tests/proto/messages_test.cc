@@ -79,8 +79,7 @@ TEST(ClusterSetup, DefaultRoundTrip) {
 
 TEST(LocalSolveSettings, RoundTripsEveryOptionField) {
   const LocalSolveSettings settings = test_support::SampleLocalSolveSettings();
-  ExpectSame(settings,
-             Deserialize<LocalSolveSettings>(Serialize(settings)));
+  ExpectSame(settings, Deserialize<LocalSolveSettings>(Serialize(settings)));
 }
 
 // Enums cross the wire as their names; one the receiver does not know
