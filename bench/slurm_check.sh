@@ -2,9 +2,12 @@
 # Runs deploy/slurm_job.sh under a real SLURM on this host: a throwaway
 # single-node cluster (munged, slurmctld, slurmd) configured in a temporary
 # directory; the `tiny` synthetic scene on 3 ranks, then a job with a missing
-# config and one with a dpba_master usage error. Checks the jobs' exit codes
-# and states, the outputs and the job's log; stops the daemons and removes
-# the directory at exit, whatever happens.
+# config and one with a dpba_master usage error, then a long job signalled
+# as before its time limit (it checkpoints and requeues itself) and one
+# cancelled and resubmitted with --resume, against the same run
+# uninterrupted. Checks the jobs' exit codes and states, the outputs and the
+# job's log; stops the daemons and removes the directory at exit, whatever
+# happens.
 # Installs slurm-wlm and munge (Debian) only when they are missing.
 # Usage (as root, after the build): bench/slurm_check.sh
 # Exits 0 only when every check passed.
@@ -12,6 +15,8 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 start_time=$SECONDS
 ranks=3
+# Open MPI refuses root without these (the uninterrupted run below).
+source "$root/deploy/mpi_env.sh"
 
 say() { echo "slurm_check: $*"; }
 die() {
@@ -217,5 +222,74 @@ fi
 grep -q "slurm_job: dpba_master exited with 2" "$work/run/dpba-$usage_job.log" ||
   die "unknown option: job $usage_job: its log lacks dpba_master's exit code"
 say "job $usage_job (dpba_master --no-such-option): $(job_field "$usage_job" JobState), exit code $usage_exit"
+
+# Checkpoint, requeue and resume (docs/design.md "Checkpoints"): the same
+# long run three times, differing only in its output folder: uninterrupted
+# (mpirun, outside SLURM), signalled with USR1 (what --signal=B:USR1@300
+# sends before the time limit: the job checkpoints, stops and requeues
+# itself, and the requeued job resumes), and cancelled after a checkpoint
+# and submitted again with --resume. Both must end with the uninterrupted
+# run's poses and points, byte for byte.
+long_run() { # NAME: the config run/NAME.yaml, output run/NAME
+  printf 'map: map\noutput: %s\nclustering:\n  num_clusters: 3\ndpba:\n  max_outer_iterations: 150\n  function_tolerance: 0\n  checkpoint_every: 5\n' \
+    "$1" >"$work/run/$1.yaml"
+}
+for name in whole requeued cancelled; do long_run "$name"; done
+(cd "$work/run" && timeout 300 mpirun -np "$ranks" --oversubscribe "$root/build/bin/dpba_master" whole.yaml \
+  >whole.log 2>&1) || die "the uninterrupted run failed: $(tail -n 3 "$work/run/whole.log")"
+submit_job() { # CONFIG [DPBA_MASTER OPTIONS]: sets job, without waiting
+  job=$(cd "$root" && env -u DPBA_ROOT sbatch --parsable --nodes=1 --ntasks="$ranks" \
+    "${overcommit[@]}" --mem-per-cpu=1G --time=10 --chdir="$work/run" deploy/slurm_job.sh "$@" | cut -d';' -f1)
+  [ -n "$job" ] || die "sbatch submitted no job"
+}
+wait_for_log() { # JOB TEXT: up to 120 s
+  local _
+  for _ in $(seq 1 1200); do
+    grep -q "$2" "$work/run/dpba-$1.log" 2>/dev/null && return 0
+    sleep 0.1
+  done
+  die "job $1: no '$2' in its log within 120 s"
+}
+wait_for_state() { # JOB STATE: up to 300 s
+  local _ state=""
+  for _ in $(seq 1 600); do
+    state=$(job_field "$1" JobState)
+    [ "$state" = "$2" ] && return 0
+    sleep 0.5
+  done
+  die "job $1: state $state after 300 s, not $2"
+}
+same_result() { # NAME: its outputs equal the uninterrupted run's
+  local file
+  for file in map/frames.csv map/points.csv trajectory_dpba.tum; do
+    cmp -s "$work/run/whole/$file" "$work/run/$1/$file" ||
+      die "$1: $file differs from the uninterrupted run's"
+  done
+}
+
+submit_job "$work/run/requeued.yaml"
+wait_for_log "$job" "checkpoint after outer iteration 10"
+scancel --signal=USR1 --batch "$job"
+wait_for_log "$job" "requeueing job $job"
+wait_for_state "$job" COMPLETED
+grep -q "restart 1;.*--resume" "$work/run/dpba-$job.log" ||
+  die "job $job: the requeued run did not resume: $(grep '^slurm_job:' "$work/run/dpba-$job.log" | tr '\n' ' ')"
+grep -q "slurm_job: dpba_master exited with 0" "$work/run/dpba-$job.log" || die "job $job: the resumed run did not exit 0"
+same_result requeued
+say "job $job (USR1): checkpointed, stopped with 3, requeued, resumed at outer iteration" \
+  "$(sed -n 's/.*dpba: resumed at outer iteration \([0-9]*\).*/\1/p' "$work/run/dpba-$job.log" | head -n 1)," \
+  "COMPLETED with the uninterrupted run's result"
+
+submit_job "$work/run/cancelled.yaml"
+wait_for_log "$job" "checkpoint after outer iteration 10"
+scancel "$job"
+wait_for_state "$job" CANCELLED
+cancelled_job=$job
+[ -f "$work/run/cancelled/.running/dpba_checkpoint.bin" ] || die "job $job: no checkpoint after scancel"
+submit "$work/run/cancelled.yaml" --resume
+[ "$status" -eq 0 ] || die "job $job (--resume): sbatch --wait exited with $status"
+same_result cancelled
+say "job $cancelled_job cancelled after a checkpoint, job $job resubmitted with --resume:" \
+  "$(job_field "$job" JobState) with the uninterrupted run's result"
 
 say "passed in $((SECONDS - start_time)) s"

@@ -35,8 +35,18 @@
 #   SLURM's MPI plugins. DPBA_LAUNCHER=srun starts the ranks with
 #   `srun --mpi=pmix` instead, where SLURM has PMIx (Debian's slurm-wlm and
 #   openmpi-bin do; plain `srun` without --mpi=pmix does not start them).
+# Time limit and preemption: dpba writes a checkpoint every
+#   dpba.checkpoint_every outer iterations. Five minutes before the time
+#   limit SLURM signals this script (--signal=B:USR1@300); it passes USR1 to
+#   the ranks, dpba_master checkpoints after its current outer iteration and
+#   stops (exit 3), and the script requeues the job (scontrol requeue). A
+#   requeued job (--requeue; also after a preemption or a node failure,
+#   SLURM_RESTART_COUNT > 0) runs dpba_master with --resume when its
+#   checkpoint is there, and continues from it. `--signal`'s lead time must
+#   cover one outer iteration and the checkpoint.
 # Exit code: dpba_master's (0 success, 1 bad input or failed run, 2 usage);
-#   this script's own errors exit 1 (missing config or build) or 2 (usage).
+#   this script's own errors exit 1 (missing config or build) or 2 (usage);
+#   0 after it requeued the job.
 #
 #SBATCH --job-name=dpba
 #SBATCH --ntasks=6
@@ -44,6 +54,9 @@
 #SBATCH --mem-per-cpu=4G
 #SBATCH --time=04:00:00
 #SBATCH --output=dpba-%j.log
+#SBATCH --open-mode=append
+#SBATCH --requeue
+#SBATCH --signal=B:USR1@300
 set -euo pipefail
 
 die() {
@@ -86,10 +99,42 @@ case ${DPBA_LAUNCHER:-mpirun} in
   srun) launch=(srun --mpi=pmix) ;;
   *) die 2 "DPBA_LAUNCHER must be mpirun or srun, not ${DPBA_LAUNCHER}" ;;
 esac
+args=("$@")
+restarts=${SLURM_RESTART_COUNT:-0}
+if [ "$restarts" -gt 0 ]; then
+  # The checkpoint's path: the config's output folder, as dpba_master
+  # resolves it (relative to the config file).
+  output=$("$master" "$config" "$@" --print-config | sed -n 's/^output: *//p' | sed 's/ *#.*//' | head -n 1)
+  case $output in /*) ;; *) output=$(dirname "$config")/$output ;; esac
+  if [ -f "$output/.running/dpba_checkpoint.bin" ]; then
+    args+=(--resume)
+  else
+    echo "slurm_job: restart $restarts without a checkpoint in $output/.running: starting over"
+  fi
+fi
 echo "slurm_job: job ${SLURM_JOB_ID:-none} on ${SLURM_JOB_NODELIST:-$(hostname -s)}," \
-  "$ntasks ranks, ${SLURM_CPUS_PER_TASK:-1} CPU(s) per rank; $master $config $*"
+  "$ntasks ranks, ${SLURM_CPUS_PER_TASK:-1} CPU(s) per rank, restart $restarts; $master $config ${args[*]}"
 
+# USR1 (SLURM's warning before the time limit) goes to the launcher, which
+# passes it to the ranks.
+launcher=""
+forward_usr1() {
+  echo "slurm_job: USR1: dpba checkpoints and stops"
+  [ -n "$launcher" ] && kill -USR1 "$launcher" 2>/dev/null || true
+}
+trap forward_usr1 USR1
+"${launch[@]}" "$master" "$config" "${args[@]}" &
+launcher=$!
 status=0
-"${launch[@]}" "$master" "$config" "$@" || status=$?
+# A trapped signal interrupts `wait`; wait again until the launcher is gone.
+while true; do
+  wait "$launcher" && status=0 || status=$?
+  kill -0 "$launcher" 2>/dev/null || break
+done
 echo "slurm_job: dpba_master exited with $status"
+if [ "$status" -eq 3 ] && [ -n "${SLURM_JOB_ID:-}" ]; then
+  echo "slurm_job: requeueing job $SLURM_JOB_ID to resume from the checkpoint"
+  scontrol requeue "$SLURM_JOB_ID"
+  exit 0
+fi
 exit "$status"

@@ -12,6 +12,7 @@
 #include "common/util/file_util.h"
 #include "common/util/memory.h"
 #include "common/util/options.h"
+#include "common/util/signals.h"
 #include "common/util/timer.h"
 
 namespace dpba {
@@ -265,6 +266,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
     }
     setup.settings = settings;
     comm.Send(setup, rank_of(l), proto::Tag::kClusterSetup);
+    decomposition.clusters[l] = ClusterScope();  // sent: not needed again
     for (size_t k = 0; k < scope.frames.size(); ++k) {
       if (!scope.frame_needs_image[k]) continue;
       proto::ImageFile image;
@@ -297,6 +299,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
   const std::vector<int> copies_of_frame =
       std::move(decomposition.copies_of_frame);
   decomposition = Decomposition();
+  ReleaseFreedMemory();
   std::vector<Gauge> gauges(num_clusters, Gauge::Identity());
   // u_i^l per cluster and consensus frame, with consensus.multipliers.
   std::vector<std::vector<CopyDual>> duals(num_clusters);
@@ -506,8 +509,9 @@ DpbaResult RunDpba(const DpbaOptions& options,
     for (size_t i = 0; i < state.size(); ++i) {
       SetFrameState(state[i], &map->frames[i]);
     }
-    if (on_checkpoint && options.checkpoint_every > 0 &&
-        (k + 1) % options.checkpoint_every == 0) {
+    const bool stop = on_checkpoint && TakeCheckpointRequest();
+    if (stop || (on_checkpoint && options.checkpoint_every > 0 &&
+                 (k + 1) % options.checkpoint_every == 0)) {
       const auto checkpoint_start = Clock::now();
       proto::IterationCommand command;
       command.action = proto::IterationAction::kCheckpoint;
@@ -544,6 +548,15 @@ DpbaResult RunDpba(const DpbaOptions& options,
       on_checkpoint(checkpoint);
       spdlog::info("dpba: checkpoint after outer iteration {} in {:.2f} s",
                    k + 1, SecondsSince(checkpoint_start));
+    }
+    if (stop) {
+      proto::IterationCommand abort;
+      abort.action = proto::IterationAction::kAbort;
+      abort.reason = "stopped after a checkpoint";
+      SendToWorkers(comm,
+                    std::vector<proto::IterationCommand>(num_workers, abort));
+      comm.set_in_exchange(false);
+      throw DpbaStopped(k + 1);
     }
   }
 

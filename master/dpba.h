@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -125,6 +126,17 @@ struct DpbaCheckpoint {
   std::vector<DpbaIterationRecord> iterations;
 };
 
+// Thrown by RunDpba after the checkpoint that SIGUSR1 asked for
+// (common/util/signals.h); the workers are back in their control loop.
+class DpbaStopped : public std::runtime_error {
+ public:
+  explicit DpbaStopped(int iteration)
+      : std::runtime_error("stopped after the checkpoint of outer iteration " +
+                           std::to_string(iteration) + " on SIGUSR1"),
+        iteration(iteration) {}
+  int iteration;
+};
+
 // Called after every outer iteration with its record and the map at the
 // current globals (frames; points keep their input values until the end),
 // before the iteration is logged; it may set record->ate_rmse.
@@ -145,11 +157,12 @@ using DpbaIterationCallback =
 // then back in their control loop.
 //
 // Every options.checkpoint_every outer iterations it gathers a checkpoint
-// and hands it to `on_checkpoint`. With `resume` it continues from that
-// checkpoint instead of the start: the decomposition must be the one it was
-// made with (same clusters; the number of workers may differ), and the
-// result equals the uninterrupted run's; the restored records are passed to
-// on_iteration again, in order, with their ATE as recorded.
+// and hands it to `on_checkpoint`; after SIGUSR1 it does so at the end of
+// the current outer iteration and throws DpbaStopped. With `resume` it
+// continues from that checkpoint instead of the start: the decomposition must
+// be the one it was made with (same clusters; the number of workers may
+// differ), and the result equals the uninterrupted run's; the restored records
+// are passed to on_iteration again, in order, with their ATE as recorded.
 using DpbaCheckpointCallback = std::function<void(const DpbaCheckpoint&)>;
 DpbaResult RunDpba(const DpbaOptions& options,
                    const PhotometricOptions& photometric_options,

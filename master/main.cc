@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "common/util/logging.h"
+#include "common/util/signals.h"
 #include "master/master.h"
 #include "proto/mpi_comm.h"
 #include "worker/worker.h"
@@ -11,6 +12,7 @@ int main(int argc, char** argv) {
   try {
     dpba::proto::MpiEnvironment environment(&argc, &argv);
     dpba::proto::MpiCommunicator comm;
+    dpba::InstallCheckpointSignal();
     if (comm.rank() == 0) {
       return dpba::RunMaster(argc, argv, comm);
     }

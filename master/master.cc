@@ -28,7 +28,8 @@ constexpr char kDescription[] =
     "dpba_master: photometric bundle adjustment of a direct SLAM map.\n"
     "Run it through MPI: mpirun -np N dpba_master CONFIG.yaml. Rank 0 is the\n"
     "master; N = 1 runs the central solver, N > 1 adds N-1 workers.\n"
-    "Exit codes: 0 success, 1 bad input or a failed run, 2 usage.";
+    "Exit codes: 0 success, 1 bad input or a failed run, 2 usage, 3 stopped\n"
+    "after a checkpoint on SIGUSR1 (continue with --resume).";
 
 void SendToAllWorkers(proto::Communicator& comm,
                       const proto::ControlMessage& control) {
@@ -185,6 +186,15 @@ int Run(const CommandLine& command_line, proto::Communicator& comm,
   try {
     RunPipeline(config, outputs.staging(), num_workers, &map, &report, &comm,
                 resume ? &*resume : nullptr);
+  } catch (const DpbaStopped& stopped) {
+    // The staging folder stays, with its checkpoint, for --resume.
+    *workers_released = true;
+    FinishWorkers(comm);
+    spdlog::warn("dpba {}; continue with --resume", stopped.what());
+    std::cerr << "dpba_master: " << stopped.what()
+              << "; continue with: dpba_master " << command_line.config
+              << " --resume" << std::endl;
+    return kExitCheckpointed;
   } catch (const StageFailure& failure) {
     report.ranks.push_back(proto::DescribeRank(comm));
     finish_report();

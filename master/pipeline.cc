@@ -399,6 +399,8 @@ auto RunStage(const std::string& name, RunReport* report, Body body) {
     return result;
   } catch (const StageFailure&) {
     throw;
+  } catch (const DpbaStopped&) {
+    throw;
   } catch (const std::exception& e) {
     Fail(StageReport{name}, e.what(), report);
   }

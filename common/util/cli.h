@@ -18,6 +18,8 @@ enum ExitCode : int {
   kExitSuccess = 0,  // the work was done
   kExitFailure = 1,  // bad input (files, config, data) or a failed run
   kExitUsage = 2,    // a bad command line
+  // dpba_master: stopped after a checkpoint on SIGUSR1; --resume goes on.
+  kExitCheckpointed = 3,
 };
 
 // Parses argv into `app`. Returns the exit code to end the program with now:

@@ -1,5 +1,7 @@
 #include "common/util/memory.h"
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <atomic>
 #include <fstream>
@@ -38,5 +40,7 @@ bool ResetPeakRss() {
   clear_refs.flush();
   return static_cast<bool>(clear_refs);
 }
+
+void ReleaseFreedMemory() { malloc_trim(0); }
 
 }  // namespace dpba

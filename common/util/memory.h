@@ -16,5 +16,8 @@ int64_t CurrentRssBytes();
 bool ResetPeakRss();
 // VmHWM: the peak since the last ResetPeakRss that worked, in bytes.
 int64_t PeakRssSinceResetBytes();
+// Gives the heap's free memory back to the system (glibc's malloc_trim), so
+// that the RSS falls after large structures are freed.
+void ReleaseFreedMemory();
 
 }  // namespace dpba

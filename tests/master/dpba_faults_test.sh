@@ -7,7 +7,7 @@
 # exit nonzero within seconds, mpirun must name the rank, no rank may be
 # left running, the outputs of an earlier run must be untouched, and the
 # next run must work. A run killed after a checkpoint and resumed ends as
-# the uninterrupted run does. Usage: dpba_faults_test.sh BIN_DIR WORK_DIR
+# the uninterrupted run does, and so does one stopped by SIGUSR1. Usage: dpba_faults_test.sh BIN_DIR WORK_DIR
 set -uo pipefail
 bin=$1
 work=$2
@@ -125,6 +125,32 @@ check "resume: --resume without a checkpoint exits 1 (got $code)" test "$code" -
 check "resume: ... naming the checkpoint it looked for" \
   contains "$work/no_checkpoint.err" "--resume: no checkpoint $work/resumed/.running/dpba_checkpoint.bin"
 check "resume: no rank is left running" no_rank_left
+
+# SIGUSR1 to mpirun (a scheduler's warning before its time limit): the
+# master checkpoints after its current outer iteration and stops with exit
+# code 3; --resume then ends as the uninterrupted run.
+resume_config signalled
+timeout 120 mpirun -np 4 --oversubscribe "$bin/dpba_master" "$work/signalled.yaml" \
+  >"$work/signalled.out" 2>"$work/signalled.err" &
+job=$!
+for _ in $(seq 1 600); do
+  grep -q "dpba outer 7/" "$work/signalled.out" "$work/signalled.err" 2>/dev/null && break
+  sleep 0.1
+done
+pkill -USR1 -P "$job"  # mpirun, the child of timeout
+wait "$job"
+code=$?
+check "signal: the signalled run exits 3 (got $code)" test "$code" -eq 3
+check "signal: ... saying where it stopped" \
+  contains "$work/signalled.err" "dpba_master: stopped after the checkpoint of outer iteration"
+check "signal: its checkpoint is there" test -s "$work/signalled/.running/dpba_checkpoint.bin"
+timeout 120 mpirun -np 4 --oversubscribe "$bin/dpba_master" "$work/signalled.yaml" --resume \
+  >"$work/signalled_resume.out" 2>"$work/signalled_resume.err"
+code=$?
+check "signal: --resume exits 0 (got $code)" test "$code" -eq 0
+for file in map/frames.csv map/points.csv trajectory_dpba.tum; do
+  check "signal: $file equals the uninterrupted run's" cmp -s "$work/whole/$file" "$work/signalled/$file"
+done
 
 # A run after the kill works and leaves no staging folder behind.
 run_master good_again

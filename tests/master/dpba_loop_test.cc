@@ -22,6 +22,7 @@
 #include "common/photometric/map_problem.h"
 #include "common/synth/scene_generator.h"
 #include "common/util/error.h"
+#include "common/util/signals.h"
 #include "master/checkpoint.h"
 #include "master/dpba.h"
 #include "master/master.h"
@@ -298,6 +299,53 @@ TEST(ReadCheckpoint, RejectsWhatIsNotACheckpointNamingTheFile) {
     EXPECT_NE(std::string(e.what()).find("the checkpoint does not decode"),
               std::string::npos)
         << e.what();
+  }
+}
+
+// SIGUSR1 (RequestCheckpoint here) makes dpba checkpoint at the end of the
+// current outer iteration and stop, the workers back in their control loop;
+// the resumed run ends as the uninterrupted one.
+TEST_F(DpbaLoopTest, SignalledRunCheckpointsStopsAndResumes) {
+  DpbaOptions options = Options();
+  options.checkpoint_every = 0;
+  Map uninterrupted = ReadTinyMap();
+  {
+    InProcessNetwork network(3);
+    WorkerThreads workers(&network);
+    ASSERT_EQ(RunDpbaOn(&network, options, DecomposeTinyMap(uninterrupted),
+                        &uninterrupted),
+              "");
+    workers.Stop(proto::Command::kFinish);
+  }
+  Map map = ReadTinyMap();
+  std::vector<DpbaCheckpoint> checkpoints;
+  {
+    InProcessNetwork network(3);
+    WorkerThreads workers(&network);
+    RequestCheckpoint();
+    EXPECT_THROW(RunDpba(options, PhotometricOptions{}, DecomposeTinyMap(map),
+                         1, &map, network.rank(0), {}, nullptr,
+                         [&](const DpbaCheckpoint& checkpoint) {
+                           checkpoints.push_back(checkpoint);
+                         }),
+                 DpbaStopped);
+    EXPECT_FALSE(network.rank(0).in_exchange());
+    workers.Stop(proto::Command::kFinish);
+    EXPECT_EQ(workers.exit_code(1), 0);
+  }
+  ASSERT_EQ(checkpoints.size(), 1u);
+  EXPECT_EQ(checkpoints[0].next_iteration, 1);
+  EXPECT_FALSE(TakeCheckpointRequest());
+  Map resumed = ReadTinyMap();
+  InProcessNetwork network(2);
+  WorkerThreads workers(&network);
+  RunDpba(options, PhotometricOptions{}, DecomposeTinyMap(resumed), 1, &resumed,
+          network.rank(0), {}, &checkpoints[0]);
+  workers.Stop(proto::Command::kFinish);
+  for (size_t i = 0; i < resumed.frames.size(); ++i) {
+    EXPECT_EQ(resumed.frames[i].cam_from_world.translation,
+              uninterrupted.frames[i].cam_from_world.translation)
+        << "frame " << i;
   }
 }
 
