@@ -10,7 +10,8 @@ ranks=${1:-6}
 out=$(realpath -m "${2:-$root/out/demo}")
 
 "$root/deploy/install_deps.sh"
-"$root/deploy/build.sh"
+# Only what the demo runs; deploy/run_tests.sh builds the rest.
+"$root/deploy/build.sh" "$(nproc)" dpba_master dpba_synth
 source "$root/deploy/mpi_env.sh"
 
 if [ ! -f "$out/map/map.yaml" ]; then

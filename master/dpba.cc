@@ -77,6 +77,11 @@ std::string ClusterSetMismatch(const std::vector<ClusterMessage>& messages,
   return "";
 }
 
+bool IsFinite(const FrameParameters& frame) {
+  return std::all_of(frame.begin(), frame.end(),
+                     [](double value) { return std::isfinite(value); });
+}
+
 // What is wrong with a worker's reply to kIterate, "" when nothing: it must
 // hold exactly the worker's clusters, each with one value per consensus
 // frame and its partition frames in range.
@@ -107,6 +112,25 @@ std::string ReplyMismatch(
         return where + ": partition frame " + std::to_string(i) +
                " out of range";
       }
+    }
+    // A NaN or an infinity from a local update never reaches the state.
+    for (size_t k = 0; k < expected; ++k) {
+      if (!IsFinite(cluster.consensus_frames[k])) {
+        return where + ": frame " +
+               std::to_string(consensus_frames[cluster.cluster][k]) +
+               " is not finite after the local update";
+      }
+    }
+    for (size_t n = 0; n < cluster.partition_frames.size(); ++n) {
+      if (!IsFinite(cluster.partition_frame_values[n])) {
+        return where + ": frame " +
+               std::to_string(cluster.partition_frames[n]) +
+               " is not finite after the local update";
+      }
+    }
+    if (!std::isfinite(cluster.global_cost_share) ||
+        !std::isfinite(cluster.local_cost)) {
+      return where + ": its cost is not finite";
     }
   }
   return "";
@@ -149,16 +173,22 @@ std::string ResumeMismatch(
   return "";
 }
 
-// Ends the exchange on every worker and throws the first worker error.
-[[noreturn]] void AbortWorkers(proto::Communicator& comm, int rank,
-                               const std::string& error) {
+// Ends the exchange on every worker and throws `error`.
+[[noreturn]] void AbortExchange(proto::Communicator& comm,
+                                const std::string& error) {
   proto::IterationCommand abort;
   abort.action = proto::IterationAction::kAbort;
   abort.reason = error;
   SendToWorkers(comm,
                 std::vector<proto::IterationCommand>(comm.size() - 1, abort));
   comm.set_in_exchange(false);
-  throw std::runtime_error("worker " + std::to_string(rank) + ": " + error);
+  throw std::runtime_error(error);
+}
+
+// AbortExchange with the first worker error, naming the worker.
+[[noreturn]] void AbortWorkers(proto::Communicator& comm, int rank,
+                               const std::string& error) {
+  AbortExchange(comm, "worker " + std::to_string(rank) + ": " + error);
 }
 
 }  // namespace
@@ -484,6 +514,19 @@ DpbaResult RunDpba(const DpbaOptions& options,
         if (copies_of_frame[i] < 2) {
           state[i] =
               ApplyGauge(consensus.gauges[l], reply.partition_frame_values[n]);
+        }
+      }
+    }
+    for (int l = 0; l < num_clusters; ++l) {
+      const Gauge& gauge = consensus.gauges[l];
+      const bool gauge_finite =
+          gauge.R_tilde.allFinite() && gauge.t_tilde.allFinite() &&
+          std::isfinite(gauge.s_tilde) && std::isfinite(gauge.a_tilde);
+      for (int64_t i : consensus_frames[l]) {
+        if (!gauge_finite || !IsFinite(state[i])) {
+          AbortExchange(comm, "the consensus: cluster " + std::to_string(l) +
+                                  ": frame " + std::to_string(i) +
+                                  " or the gauge is not finite");
         }
       }
     }

@@ -5,6 +5,7 @@
 // that vanished end the run with an error naming the worker, the cluster or
 // the file, with no thread left waiting (docs/design.md "Faults"). What only
 // mpirun shows, a killed rank, stays in dpba_faults_test.sh.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -431,6 +432,35 @@ TEST_F(DpbaLoopTest, ReplyWithoutOneOfItsClustersNamesWorkerAndCluster) {
   EXPECT_EQ(RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map),
             "worker 1: cluster 2 is missing from the reply");
   workers.Stop(proto::Command::kAbort);
+}
+
+// A NaN from a local update fails the run naming the worker, the cluster
+// and the frame; it never reaches the map.
+TEST_F(DpbaLoopTest, NanFromALocalUpdateNamesWorkerClusterAndFrame) {
+  Map map = ReadTinyMap();
+  const Decomposition decomposition = DecomposeTinyMap(map);
+  int64_t frame = -1;
+  for (size_t k = 0; k < decomposition.clusters[1].frames.size(); ++k) {
+    if (decomposition.clusters[1].frame_is_shared[k]) {
+      frame = decomposition.clusters[1].frames[k];
+      break;
+    }
+  }
+  ASSERT_GE(frame, 0);
+  InProcessNetwork network(3);
+  int replies = 0;
+  FilterMessages<proto::IterationReply>(
+      &network, 2, 0, Tag::kIterationReply, [&](proto::IterationReply* reply) {
+        if (++replies == 2) reply->clusters[0].consensus_frames[0][4] = NAN;
+      });
+  WorkerThreads workers(&network);
+  EXPECT_EQ(RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map),
+            "worker 2: cluster 1: frame " + std::to_string(frame) +
+                " is not finite after the local update");
+  workers.Stop(proto::Command::kAbort);
+  for (const Frame& f : map.frames) {
+    EXPECT_TRUE(f.cam_from_world.translation.allFinite());
+  }
 }
 
 // Final points for another number of points than the cluster owns.
