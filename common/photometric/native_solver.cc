@@ -217,7 +217,9 @@ NativeSolver::NativeSolver(PhotometricProblemData* data,
   // so that block column c's pairs are consecutive in every column.
   const int64_t size = kTangent * num_blocks;
   S_.resize(size, size);
-  {
+  // Without a free frame (a refit of points only) S is empty, and Eigen's
+  // reserve would read past its empty outer index.
+  if (num_blocks > 0) {
     std::vector<int> column_sizes(static_cast<size_t>(size));
     for (int64_t c = 0; c < num_blocks; ++c) {
       for (int col = 0; col < kTangent; ++col) {

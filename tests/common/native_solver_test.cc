@@ -410,6 +410,21 @@ TEST(NativeSolver, StopsAfterMaxSuccessfulIterationsAsCeres) {
   ExpectSameSolve(MakeData(true), kMinInvDist, options, true);
 }
 
+// Every frame constant (a refit of the points alone, LocalUpdate::Refit):
+// the reduced camera system is empty, and the solve still matches Ceres'.
+// Under deploy/sanitize_tests.sh this once read past Eigen's empty outer
+// index when the structure was built.
+TEST(NativeSolver, PointsOnlyWhenEveryFrameIsConstant) {
+  PhotometricProblemData data = MakeData(false);
+  for (int64_t i = 0; i < static_cast<int64_t>(data.frames.size()); ++i) {
+    data.constant_frames.push_back(i);
+  }
+  PhotometricSolveOptions options;
+  options.line_search = false;
+  options.max_iterations = 5;
+  ExpectSameSolve(std::move(data), kMinInvDist, options, true);
+}
+
 // A lower bound above many inverse distances: raised at the start, and
 // steps below it clipped, as Ceres clips them.
 TEST(NativeSolver, ClipsInverseDistancesAsCeres) {
