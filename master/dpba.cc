@@ -318,18 +318,18 @@ DpbaResult RunDpba(const DpbaOptions& options,
   spdlog::info("dpba: {} clusters on {} workers sent in {:.2f} s, kappa {:.3f}",
                num_clusters, num_workers, SecondsSince(start), result.kappa);
   result.peak_rss.push_back({"setup", PeakRssSinceResetBytes()});
-  ResetPeakRss();
 
   // The global state of every frame; consensus frames are overwritten by
   // the global update, single-copy frames by their cluster's local value.
   // Of the problem and its decomposition only the copies of each frame are
-  // kept from here on.
+  // kept from here on; the outer loop's peak is measured from there.
   std::vector<FrameParameters> state = std::move(data.frames);
   data = PhotometricProblemData();
   const std::vector<int> copies_of_frame =
       std::move(decomposition.copies_of_frame);
   decomposition = Decomposition();
   ReleaseFreedMemory();
+  ResetPeakRss();
   std::vector<Gauge> gauges(num_clusters, Gauge::Identity());
   // u_i^l per cluster and consensus frame, with consensus.multipliers.
   std::vector<std::vector<CopyDual>> duals(num_clusters);
