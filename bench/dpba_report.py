@@ -143,7 +143,11 @@ def convergence(out, specs):
 
 def gnu_time_check(run_dir, metrics):
     """Largest relative difference between GNU time's maximum RSS and the
-    process's own peak RSS over the ranks; "" without GNU time's files."""
+    process's own peak RSS over the ranks; "" without GNU time's files.
+    The master is left out when it measured its stages apart: resetting the
+    peak per stage (ResetPeakRss) resets the kernel's maximum RSS too, so
+    GNU time sees only the last stage's."""
+    per_stage = metrics.get("master_memory", {}).get("per_stage", False)
     diffs = []
     for path in glob.glob(os.path.join(run_dir, "gnu_time.*")):
         try:
@@ -151,6 +155,8 @@ def gnu_time_check(run_dir, metrics):
             outside = int(open(path).read().split()[-1]) * 1024  # KiB
         except (OSError, ValueError, IndexError) as e:
             raise InputError("%s: %s" % (path, e))
+        if rank == 0 and per_stage:
+            continue
         inside = metrics["ranks"][rank]["peak_rss_bytes"]
         diffs.append(abs(outside - inside) / outside)
     return max(diffs) if diffs else ""
