@@ -173,15 +173,21 @@ std::string ResumeMismatch(
   return "";
 }
 
-// Ends the exchange on every worker and throws `error`.
-[[noreturn]] void AbortExchange(proto::Communicator& comm,
-                                const std::string& error) {
+// Ends the exchange on every worker (kAbort with `reason`): they are back
+// in their control loop.
+void EndExchange(proto::Communicator& comm, const std::string& reason) {
   proto::IterationCommand abort;
   abort.action = proto::IterationAction::kAbort;
-  abort.reason = error;
+  abort.reason = reason;
   SendToWorkers(comm,
                 std::vector<proto::IterationCommand>(comm.size() - 1, abort));
   comm.set_in_exchange(false);
+}
+
+// EndExchange, then throws `error`.
+[[noreturn]] void AbortExchange(proto::Communicator& comm,
+                                const std::string& error) {
+  EndExchange(comm, error);
   throw std::runtime_error(error);
 }
 
@@ -593,12 +599,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
                    k + 1, SecondsSince(checkpoint_start));
     }
     if (stop) {
-      proto::IterationCommand abort;
-      abort.action = proto::IterationAction::kAbort;
-      abort.reason = "stopped after a checkpoint";
-      SendToWorkers(comm,
-                    std::vector<proto::IterationCommand>(num_workers, abort));
-      comm.set_in_exchange(false);
+      EndExchange(comm, "stopped after a checkpoint");
       throw DpbaStopped(k + 1);
     }
   }

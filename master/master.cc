@@ -153,6 +153,7 @@ int Run(const CommandLine& command_line, proto::Communicator& comm,
 
   // --resume: the checkpoint of the interrupted run, read before the new
   // staging folder replaces its own, and written into the new one at once.
+  const std::string config_yaml = RunConfigToYaml(config);
   std::optional<DpbaCheckpoint> resume;
   if (command_line.resume) {
     const std::string path =
@@ -164,7 +165,7 @@ int Run(const CommandLine& command_line, proto::Communicator& comm,
     std::string checkpoint_config;
     resume = ReadCheckpoint(path, &checkpoint_config);
     const std::string difference =
-        ConfigDifference(checkpoint_config, RunConfigToYaml(config));
+        ConfigDifference(checkpoint_config, config_yaml);
     if (!difference.empty()) {
       throw std::runtime_error(
           "--resume: the config is not the interrupted run's: " + difference);
@@ -173,10 +174,9 @@ int Run(const CommandLine& command_line, proto::Communicator& comm,
                  resume->next_iteration);
   }
   RunOutputs outputs(config.output);
-  WriteFileAtomic(outputs.Path("config.yaml"), RunConfigToYaml(config));
+  WriteFileAtomic(outputs.Path("config.yaml"), config_yaml);
   if (resume) {
-    WriteCheckpoint(outputs.Path(kCheckpointFile), RunConfigToYaml(config),
-                    *resume);
+    WriteCheckpoint(outputs.Path(kCheckpointFile), config_yaml, *resume);
   }
   const auto finish_report = [&]() {
     report.total_time_s = SecondsSince(start);
