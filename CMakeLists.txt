@@ -20,6 +20,19 @@ if(DPBA_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# The libFuzzer harnesses (tests/fuzz/, deploy/fuzz.sh), clang only: every
+# target instrumented for coverage, with AddressSanitizer and
+# UndefinedBehaviorSanitizer; build the target fuzz_harnesses.
+option(DPBA_FUZZ "Build the libFuzzer harnesses (clang)" OFF)
+if(DPBA_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DPBA_FUZZ needs clang (CMAKE_CXX_COMPILER=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined
+    -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d)

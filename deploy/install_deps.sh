@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Installs every build and run dependency of dpba from Debian's packages.
+# Installs every build and run dependency of dpba from Debian's packages,
+# with --fuzz also clang and libFuzzer for deploy/fuzz.sh.
 # Idempotent and non-interactive; needs root (or sudo).
+# Usage: deploy/install_deps.sh [--fuzz]
 set -euo pipefail
 
 packages=(
@@ -14,6 +16,11 @@ packages=(
   python3 python3-matplotlib
   time procps
 )
+case "${1:-}" in
+  "") ;;
+  --fuzz) packages+=(clang-14 libclang-rt-14-dev libomp-14-dev) ;;
+  *) echo "usage: install_deps.sh [--fuzz]" >&2; exit 2 ;;
+esac
 
 missing=()
 for package in "${packages[@]}"; do

@@ -92,7 +92,7 @@ Sequence ReadEurocSequence(const std::string& mav0_folder,
                     (root / "cam1" / "data").string());
 
   std::vector<TimedPose> world_from_body;
-  if (poses_path.empty() || fs::exists(groundtruth_file)) {
+  if (poses_path.empty() || PathExists(groundtruth_file)) {
     world_from_body = ReadBodyGroundtruth(groundtruth_file);
   }
   const SE3& body_from_cam0 = *left.body_from_sensor;

@@ -228,7 +228,7 @@ std::vector<ListedImage> ReadImageList(const std::string& list_path,
       listed.timestamp = Seconds(listed.image.timestamp_ns);
     }
     listed.image.path = (fs::path(image_folder) / row.Text(1)).string();
-    if (!fs::is_regular_file(listed.image.path)) {
+    if (!IsRegularFile(listed.image.path)) {
       row.Fail(1, "image file not found: " + listed.image.path);
     }
     images.push_back(std::move(listed));

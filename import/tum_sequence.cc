@@ -90,7 +90,7 @@ Sequence ReadTumSequence(const std::string& folder, const Camera& camera,
       rgb, depth, options.depth_time_offset, options.max_depth_time_difference);
 
   std::vector<TimedPose> groundtruth;
-  if (poses_path.empty() || fs::exists(groundtruth_file)) {
+  if (poses_path.empty() || PathExists(groundtruth_file)) {
     groundtruth = ReadTum(groundtruth_file);
     std::stable_sort(groundtruth.begin(), groundtruth.end(),
                      [](const TimedPose& a, const TimedPose& b) {

@@ -5,6 +5,7 @@
 
 #include "common/util/enum_names.h"
 #include "common/util/error.h"
+#include "common/util/file_util.h"
 #include "common/util/options.h"
 
 namespace dpba {
@@ -58,7 +59,7 @@ RunConfig LoadRunConfig(const std::string& path,
                         const std::vector<std::string>& overrides,
                         std::vector<std::string>* given_keys) {
   namespace fs = std::filesystem;
-  if (!fs::is_regular_file(path)) {
+  if (!IsRegularFile(path)) {
     ThrowInputError(path, 0, "", "config file not found");
   }
   YAML::Node root;

@@ -14,6 +14,7 @@
 #include "common/util/options.h"
 #include "common/util/signals.h"
 #include "common/util/timer.h"
+#include "master/worker_messages.h"
 
 namespace dpba {
 namespace {
@@ -46,94 +47,6 @@ void SendToWorkers(proto::Communicator& comm,
   for (int rank = 1; rank < comm.size(); ++rank) {
     comm.Send(commands[rank - 1], rank, proto::Tag::kIterationCommand);
   }
-}
-
-// What is wrong with the clusters of a worker's message (`what`, "the
-// reply" or "the final points"), "" when nothing: they must be exactly the
-// clusters it holds (ascending).
-template <class ClusterMessage>
-std::string ClusterSetMismatch(const std::vector<ClusterMessage>& messages,
-                               const std::vector<int>& held,
-                               const std::string& what) {
-  std::vector<int> received;
-  for (const ClusterMessage& message : messages) {
-    received.push_back(message.cluster);
-  }
-  std::sort(received.begin(), received.end());
-  for (size_t n = 0; n < received.size(); ++n) {
-    const std::string where = "cluster " + std::to_string(received[n]);
-    if (!std::binary_search(held.begin(), held.end(), received[n])) {
-      return where + ", which this worker does not hold, is in " + what;
-    }
-    if (n > 0 && received[n] == received[n - 1]) {
-      return where + " appears twice in " + what;
-    }
-  }
-  for (int l : held) {
-    if (!std::binary_search(received.begin(), received.end(), l)) {
-      return "cluster " + std::to_string(l) + " is missing from " + what;
-    }
-  }
-  return "";
-}
-
-bool IsFinite(const FrameParameters& frame) {
-  return std::all_of(frame.begin(), frame.end(),
-                     [](double value) { return std::isfinite(value); });
-}
-
-// What is wrong with a worker's reply to kIterate, "" when nothing: it must
-// hold exactly the worker's clusters, each with one value per consensus
-// frame and its partition frames in range.
-std::string ReplyMismatch(
-    const proto::IterationReply& reply, const std::vector<int>& clusters,
-    const std::vector<std::vector<int64_t>>& consensus_frames,
-    int64_t num_frames) {
-  const std::string mismatch =
-      ClusterSetMismatch(reply.clusters, clusters, "the reply");
-  if (!mismatch.empty()) return mismatch;
-  for (const proto::ClusterReply& cluster : reply.clusters) {
-    const std::string where = "cluster " + std::to_string(cluster.cluster);
-    const size_t expected = consensus_frames[cluster.cluster].size();
-    if (cluster.consensus_frames.size() != expected) {
-      return where + ": " + std::to_string(cluster.consensus_frames.size()) +
-             " consensus frames in the reply, " + std::to_string(expected) +
-             " in the setup";
-    }
-    if (cluster.partition_frame_values.size() !=
-        cluster.partition_frames.size()) {
-      return where + ": " +
-             std::to_string(cluster.partition_frame_values.size()) +
-             " values for " + std::to_string(cluster.partition_frames.size()) +
-             " partition frames";
-    }
-    for (int64_t i : cluster.partition_frames) {
-      if (i < 0 || i >= num_frames) {
-        return where + ": partition frame " + std::to_string(i) +
-               " out of range";
-      }
-    }
-    // A NaN or an infinity from a local update never reaches the state.
-    for (size_t k = 0; k < expected; ++k) {
-      if (!IsFinite(cluster.consensus_frames[k])) {
-        return where + ": frame " +
-               std::to_string(consensus_frames[cluster.cluster][k]) +
-               " is not finite after the local update";
-      }
-    }
-    for (size_t n = 0; n < cluster.partition_frames.size(); ++n) {
-      if (!IsFinite(cluster.partition_frame_values[n])) {
-        return where + ": frame " +
-               std::to_string(cluster.partition_frames[n]) +
-               " is not finite after the local update";
-      }
-    }
-    if (!std::isfinite(cluster.global_cost_share) ||
-        !std::isfinite(cluster.local_cost)) {
-      return where + ": its cost is not finite";
-    }
-  }
-  return "";
 }
 
 // What keeps `checkpoint` from continuing on this decomposition, "" when
@@ -227,6 +140,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
     throw std::invalid_argument("dpba: pyramid levels " +
                                 std::to_string(pyramid_levels) + " (>= 1)");
   }
+  map->camera.AtLevel(pyramid_levels - 1);  // throws when the camera is small
   const int num_workers = comm.size() - 1;
   if (num_workers < 1) throw std::invalid_argument("dpba needs workers");
   const auto start = Clock::now();
@@ -624,50 +538,24 @@ DpbaResult RunDpba(const DpbaOptions& options,
       throw std::runtime_error("worker " + std::to_string(w + 1) + ": " +
                                points[w].error);
     }
-    const std::string mismatch = ClusterSetMismatch(
-        points[w].clusters, clusters_of_worker[w], "the final points");
+    const std::string mismatch =
+        FinalPointsMismatch(points[w], clusters_of_worker[w], owned_points,
+                            static_cast<int64_t>(map->points.size()),
+                            static_cast<int64_t>(state.size()));
     if (!mismatch.empty()) {
       throw std::runtime_error("worker " + std::to_string(w + 1) + ": " +
                                mismatch);
     }
     for (const proto::ClusterPoints& cluster : points[w].clusters) {
       final_cost_shares[cluster.cluster] = cluster.global_cost_share;
-      if (cluster.points.size() != owned_points[cluster.cluster] ||
-          cluster.inv_dist.size() != cluster.points.size() ||
-          cluster.host_intensity.size() != cluster.points.size()) {
-        throw std::runtime_error(
-            "worker " + std::to_string(w + 1) + ": cluster " +
-            std::to_string(cluster.cluster) + " sent " +
-            std::to_string(cluster.points.size()) + " points, " +
-            std::to_string(cluster.inv_dist.size()) +
-            " inverse distances and " +
-            std::to_string(cluster.host_intensity.size()) +
-            " intensities for the " +
-            std::to_string(owned_points[cluster.cluster]) + " points it owns");
-      }
       for (size_t n = 0; n < cluster.points.size(); ++n) {
         const auto q = static_cast<size_t>(cluster.points[n]);
-        map->points.at(q).inv_dist_host = cluster.inv_dist[n];
+        map->points[q].inv_dist_host = cluster.inv_dist[n];
         result.host_intensity[q] = cluster.host_intensity[n];
-      }
-      if (cluster.partition_frame_values.size() !=
-          cluster.partition_frames.size()) {
-        throw std::runtime_error(
-            "worker " + std::to_string(w + 1) + ": cluster " +
-            std::to_string(cluster.cluster) + " sent " +
-            std::to_string(cluster.partition_frame_values.size()) +
-            " values for " + std::to_string(cluster.partition_frames.size()) +
-            " final partition frames");
       }
       // The refit single-copy frames, already in the globals' gauge.
       for (size_t n = 0; n < cluster.partition_frames.size(); ++n) {
         const int64_t i = cluster.partition_frames[n];
-        if (i < 0 || i >= static_cast<int64_t>(state.size())) {
-          throw std::runtime_error(
-              "worker " + std::to_string(w + 1) + ": cluster " +
-              std::to_string(cluster.cluster) + ": final partition frame " +
-              std::to_string(i) + " out of range");
-        }
         if (copies_of_frame[i] < 2) {
           SetFrameState(cluster.partition_frame_values[n], &map->frames[i]);
         }

@@ -158,7 +158,7 @@ int Run(const CommandLine& command_line, proto::Communicator& comm,
   if (command_line.resume) {
     const std::string path =
         RunOutputs::StagingOf(config.output) + "/" + kCheckpointFile;
-    if (!std::filesystem::is_regular_file(path)) {
+    if (!IsRegularFile(path)) {
       throw std::runtime_error("--resume: no checkpoint " + path +
                                " of an interrupted run");
     }

@@ -10,7 +10,6 @@
 
 #include <cstdint>
 #include <exception>
-#include <istream>
 #include <ostream>
 #include <stdexcept>
 #include <streambuf>
@@ -19,6 +18,7 @@
 #include <cereal/archives/binary.hpp>
 
 #include "proto/messages.h"
+#include "proto/payload_archive.h"
 
 namespace dpba::proto {
 
@@ -27,8 +27,8 @@ class CommError : public std::runtime_error {
   explicit CommError(const std::string& what) : std::runtime_error(what) {}
 };
 
-// The stream buffers Serialize and DecodeMessage use: one counts the bytes
-// written to it, one appends them to a string, one reads a string in place.
+// The stream buffers Serialize uses: one counts the bytes written to it, one
+// appends them to a string.
 class ByteCountingBuffer : public std::streambuf {
  public:
   int64_t count() const { return count_; }
@@ -67,18 +67,9 @@ class StringAppendBuffer : public std::streambuf {
   std::string* bytes_;
 };
 
-class ByteReadBuffer : public std::streambuf {
- public:
-  explicit ByteReadBuffer(const std::string& bytes) {
-    // The get area is only read from.
-    char* begin = const_cast<char*>(bytes.data());
-    setg(begin, begin, begin + bytes.size());
-  }
-  size_t consumed() const { return static_cast<size_t>(gptr() - eback()); }
-};
-
 // Serialises a message into one buffer of exactly its size (a first pass
-// counts the bytes), and back from a payload without copying it.
+// counts the bytes), and back from a payload in place
+// (PayloadInputArchive).
 template <class Message>
 std::string Serialize(const Message& message) {
   ByteCountingBuffer counter;
@@ -101,9 +92,7 @@ std::string Serialize(const Message& message) {
 template <class Message>
 Message Deserialize(const std::string& bytes) {
   Message message;
-  ByteReadBuffer buffer(bytes);
-  std::istream stream(&buffer);
-  cereal::BinaryInputArchive archive(stream);
+  PayloadInputArchive archive(bytes.data(), bytes.size());
   archive(message);
   return message;
 }
@@ -128,17 +117,15 @@ template <class Message>
 Message DecodeMessage(const std::string& payload, int source, Tag tag) {
   CheckProtocolVersion(PeekProtocolVersion(payload, source, tag), source, tag);
   Message message;
-  ByteReadBuffer buffer(payload);
-  std::istream stream(&buffer);
+  PayloadInputArchive archive(payload.data(), payload.size());
   try {
-    cereal::BinaryInputArchive archive(stream);
     archive(message);
   } catch (const std::exception& e) {
     throw CommError(DescribeOrigin(source, tag) + ": the " +
                     std::to_string(payload.size()) +
                     "-byte payload does not deserialise: " + e.what());
   }
-  const size_t consumed = buffer.consumed();
+  const size_t consumed = archive.consumed();
   if (consumed != payload.size()) {
     throw CommError(DescribeOrigin(source, tag) + ": the message ends after " +
                     std::to_string(consumed) + " of the payload's " +

@@ -97,6 +97,7 @@ set_tests_properties(chunked_transfer PROPERTIES TIMEOUT 60 ENVIRONMENT
 dpba_add_test(photometric_problem_test common/photometric_problem_test.cc LINK dpba_stages dpba_synth_lib)
 dpba_add_test(pba_test common/pba_test.cc LINK dpba_stages dpba_synth_lib)
 dpba_add_test(pipeline_test master/pipeline_test.cc LINK dpba_master_lib dpba_synth_lib)
+dpba_add_test(message_checks_test worker/message_checks_test.cc LINK dpba_master_lib dpba_proto_samples)
 dpba_add_test(dpba_loop_test master/dpba_loop_test.cc LINK dpba_master_lib dpba_synth_lib)
 dpba_add_test(clustering_test common/clustering_test.cc LINK dpba_partition)
 dpba_add_test(observation_graph_test common/observation_graph_test.cc LINK dpba_map)
@@ -144,3 +145,7 @@ dpba_add_test(euroc_pipeline_test import/euroc_pipeline_test.cc)
 add_dependencies(euroc_pipeline_test dpba_import dpba_master)
 target_compile_definitions(euroc_pipeline_test PRIVATE
   DPBA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+if(DPBA_FUZZ)
+  add_subdirectory(fuzz)
+endif()

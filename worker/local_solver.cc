@@ -75,11 +75,9 @@ void BuildLevels(int num_levels, const proto::ClusterSetup& setup,
   const ClusterScope& scope = setup.problem.scope;
   const PhotometricProblemData& data = setup.problem.data;
   const std::string where = "cluster " + std::to_string(local->cluster);
-  if (image_files->size() != scope.frames.size() ||
-      setup.image_names.size() != scope.frames.size()) {
+  if (image_files->size() != scope.frames.size()) {
     throw std::invalid_argument(
-        where + ": " + std::to_string(image_files->size()) + " images and " +
-        std::to_string(setup.image_names.size()) + " image names for " +
+        where + ": " + std::to_string(image_files->size()) + " images for " +
         std::to_string(scope.frames.size()) + " frames");
   }
   local->levels.resize(num_levels);
@@ -149,13 +147,10 @@ void MoveToLevel(int level, LocalCluster* local) {
 
 std::unique_ptr<LocalCluster> BuildCluster(
     proto::ClusterSetup setup, std::vector<std::string> image_files) {
+  CheckClusterSetup(setup);
   auto local = std::make_unique<LocalCluster>();
   local->cluster = setup.cluster();
   const int num_levels = setup.settings.pyramid_levels;
-  if (num_levels < 1) {
-    throw std::invalid_argument("pyramid_levels " + std::to_string(num_levels) +
-                                " (>= 1)");
-  }
   BuildLevels(num_levels, setup, &image_files, local.get());
   // The solve starts on the coarsest level.
   local->level = num_levels - 1;
@@ -164,11 +159,6 @@ std::unique_ptr<LocalCluster> BuildCluster(
   setup.problem.data.patches = std::move(coarsest.patches);
   coarsest.patches = std::vector<HostPatch>();
   std::vector<const Image*> images = ImagePointers(coarsest.images);
-  std::string why;
-  if (!setup.settings.local.Check(&why) ||
-      !setup.settings.photometric.Check(&why)) {
-    throw std::invalid_argument("the local update's settings: " + why);
-  }
   local->update = std::make_unique<LocalUpdate>(
       std::move(setup.problem), std::move(images), setup.settings.photometric,
       setup.settings.local);
@@ -224,6 +214,28 @@ proto::ClusterPoints FinalPointsOf(const LocalCluster& local,
 }
 
 }  // namespace
+
+void CheckClusterSetup(const proto::ClusterSetup& setup) {
+  const ClusterScope& scope = setup.problem.scope;
+  CheckClusterProblem(scope, setup.problem.data);
+  const std::string where = "cluster " + std::to_string(scope.cluster) + ": ";
+  if (setup.image_names.size() != scope.frames.size()) {
+    throw std::invalid_argument(
+        where + std::to_string(setup.image_names.size()) + " image names for " +
+        std::to_string(scope.frames.size()) + " frames");
+  }
+  std::string why;
+  if (!setup.settings.local.Check(&why) ||
+      !setup.settings.photometric.Check(&why)) {
+    throw std::invalid_argument(where + "the local update's settings: " + why);
+  }
+  const int num_levels = setup.settings.pyramid_levels;
+  if (num_levels < 1) {
+    throw std::invalid_argument(where + "pyramid_levels " +
+                                std::to_string(num_levels) + " (>= 1)");
+  }
+  setup.problem.data.camera.AtLevel(num_levels - 1);  // throws when too small
+}
 
 LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm, int num_clusters,
                                    bool restore) {

@@ -7,6 +7,13 @@
 
 namespace dpba {
 
+// Throws std::invalid_argument naming the cluster and what in `setup` a
+// worker cannot build a local problem from: a scope that does not describe
+// the data (CheckClusterProblem), an image name missing or too many,
+// settings that fail their Check(), or more pyramid levels than the camera
+// has pixels for.
+void CheckClusterSetup(const proto::ClusterSetup& setup);
+
 // Receives `num_clusters` ClusterSetup messages, builds each cluster's local
 // problem once (with `restore`, then sets the local states of the
 // ClusterStates that follows), then answers every IterationCommand: kIterate

@@ -326,7 +326,7 @@ MapFiles ReadMapYaml(const std::string& directory, Map* map) {
     std::string name;
     ReadYamlScalar(node, file, key, &name);
     const std::string path = (fs::path(directory) / name).string();
-    if (!fs::is_regular_file(path)) {
+    if (!IsRegularFile(path)) {
       ThrowInputError(file, YamlLine(node), key,
                       "file '" + path + "' not found");
     }
@@ -343,7 +343,7 @@ MapFiles ReadMapYaml(const std::string& directory, Map* map) {
 
 void CheckImage(const RowParser& row, const std::string& path,
                 const Camera& camera) {
-  if (!fs::is_regular_file(path)) row.Fail(2, "image '" + path + "' not found");
+  if (!IsRegularFile(path)) row.Fail(2, "image '" + path + "' not found");
   const cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (image.empty()) row.Fail(2, "cannot read image '" + path + "'");
   if (image.depth() != CV_8U && image.depth() != CV_16U) {
@@ -679,7 +679,7 @@ Map ReadMap(const std::string& directory, const MapReadOptions& options) {
   if (!files.loops.empty()) ReadLoops(files.loops, &map);
   if (!files.groundtruth.empty()) map.groundtruth = ReadTum(files.groundtruth);
   const fs::path provenance = fs::path(directory) / kProvenanceFile;
-  if (fs::exists(provenance)) {
+  if (PathExists(provenance)) {
     map.applied_stages = ReadProvenance(provenance.string());
   }
   return map;

@@ -133,6 +133,61 @@ Decomposition Decompose(const PhotometricProblemData& problem,
                             cluster_of_frame, num_clusters);
 }
 
+void CheckClusterProblem(const ClusterScope& scope,
+                         const PhotometricProblemData& data) {
+  const std::string where = "cluster " + std::to_string(scope.cluster) + ": ";
+  const size_t num_frames = scope.frames.size();
+  const size_t num_points = scope.points.size();
+  const auto sized = [](size_t size, size_t expected, bool may_be_empty) {
+    return size == expected || (may_be_empty && size == 0);
+  };
+  if (!sized(data.frames.size(), num_frames, false) ||
+      !sized(scope.frame_is_shared.size(), num_frames, false) ||
+      !sized(scope.frame_in_partition.size(), num_frames, false) ||
+      !sized(scope.frame_needs_image.size(), num_frames, false)) {
+    throw std::invalid_argument(where +
+                                "the per-frame lists differ in size "
+                                "from the scope's " +
+                                std::to_string(num_frames) + " frames");
+  }
+  if (!sized(data.inv_dist.size(), num_points, false) ||
+      !sized(data.point_hosts.size(), num_points, false) ||
+      !sized(scope.point_is_owned.size(), num_points, false) ||
+      !sized(data.host_pixels.size(), num_points, true) ||
+      !sized(data.patches.size(), num_points, true)) {
+    throw std::invalid_argument(where +
+                                "the per-point lists differ in size "
+                                "from the scope's " +
+                                std::to_string(num_points) + " points");
+  }
+  if (!sized(data.observations.size(), scope.observations.size(), false) ||
+      !sized(scope.weights.size(), scope.observations.size(), false)) {
+    throw std::invalid_argument(
+        where + "the per-observation lists differ in size from the scope's " +
+        std::to_string(scope.observations.size()) + " observations");
+  }
+  const auto has_image = [&](int64_t frame) {
+    return frame >= 0 && frame < static_cast<int64_t>(num_frames) &&
+           scope.frame_needs_image[frame];
+  };
+  for (int64_t host : data.point_hosts) {
+    if (!has_image(host)) {
+      throw std::invalid_argument(where + "point host " + std::to_string(host) +
+                                  " out of range or without an image");
+    }
+  }
+  for (size_t n = 0; n < data.observations.size(); ++n) {
+    const PhotometricObservation& obs = data.observations[n];
+    if (obs.point < 0 || obs.point >= static_cast<int64_t>(num_points) ||
+        !has_image(obs.target)) {
+      throw std::invalid_argument(
+          where + "observation " + std::to_string(n) +
+          ": point out of range or target frame out of range or without an "
+          "image");
+    }
+  }
+}
+
 ClusterProblem MakeClusterProblem(const PhotometricProblemData& problem,
                                   const Decomposition& decomposition,
                                   int cluster) {

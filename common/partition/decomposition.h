@@ -82,6 +82,15 @@ struct ClusterProblem {
   PhotometricProblemData data;
 };
 
+// Throws std::invalid_argument naming what keeps `scope` from describing
+// `data`: a per-frame, per-point or per-observation list of another size
+// than the data's (host pixels and patches may be empty), or an
+// observation's point or target frame out of range or without an image
+// (frame_needs_image). What a worker checks on a setup before it reads it,
+// and LocalUpdate before it builds the local problem.
+void CheckClusterProblem(const ClusterScope& scope,
+                         const PhotometricProblemData& data);
+
 // Cluster `cluster` of `decomposition`, made from `problem`, the whole
 // problem it was decomposed from (e.g. MakeCentralProblemData).
 ClusterProblem MakeClusterProblem(const PhotometricProblemData& problem,

@@ -24,17 +24,11 @@ const LocalUpdateOptions& Checked(const LocalUpdateOptions& options) {
 }
 
 // The whole-problem indices of the penalised frames, which must be exactly
-// the scope's shared frames (MakeClusterProblem).
+// the scope's shared frames (MakeClusterProblem), once the scope is checked
+// against the data.
 std::vector<int64_t> ConsensusFrames(const ClusterScope& scope,
                                      const PhotometricProblemData& data) {
-  if (scope.frames.size() != data.frames.size() ||
-      scope.frame_is_shared.size() != scope.frames.size() ||
-      scope.frame_in_partition.size() != scope.frames.size() ||
-      scope.points.size() != data.inv_dist.size() ||
-      scope.point_is_owned.size() != scope.points.size() ||
-      scope.weights.size() != data.observations.size()) {
-    Invalid("the scope does not describe the cluster's data");
-  }
+  CheckClusterProblem(scope, data);
   std::vector<bool> has_penalty(scope.frames.size(), false);
   std::vector<int64_t> frames;
   for (const FramePenalty& penalty : data.penalties) {
@@ -53,16 +47,12 @@ std::vector<int64_t> ConsensusFrames(const ClusterScope& scope,
 }
 
 // The observations of the owned points, weighted back from w/n_iqj to the
-// whole problem's w.
+// whole problem's w (the data checked by ConsensusFrames).
 std::vector<PhotometricObservation> OwnedObservations(
     const ClusterScope& scope, const PhotometricProblemData& data) {
   std::vector<PhotometricObservation> owned;
   for (size_t k = 0; k < data.observations.size(); ++k) {
     PhotometricObservation obs = data.observations[k];
-    if (obs.point < 0 ||
-        obs.point >= static_cast<int64_t>(scope.points.size())) {
-      Invalid("observation " + std::to_string(k) + ": point out of range");
-    }
     if (!scope.point_is_owned[obs.point]) continue;
     obs.weight /= scope.weights[k];
     owned.push_back(obs);

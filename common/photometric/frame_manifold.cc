@@ -1,5 +1,8 @@
 #include "common/photometric/frame_manifold.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <Eigen/Core>
 
 namespace dpba {
@@ -14,6 +17,11 @@ FrameParameters ToFrameParameters(const SE3& cam_from_world, double a,
 SE3 CamFromWorld(const FrameParameters& parameters) {
   return SE3(Eigen::Map<const Quat>(parameters.data()),
              Eigen::Map<const Vec3>(parameters.data() + 4));
+}
+
+bool IsFinite(const FrameParameters& parameters) {
+  return std::all_of(parameters.begin(), parameters.end(),
+                     [](double value) { return std::isfinite(value); });
 }
 
 bool FrameManifold::Plus(const double* x, const double* delta,

@@ -28,6 +28,8 @@ constexpr int kFrameTangentSize = 8;
 FrameParameters ToFrameParameters(const SE3& cam_from_world, double a,
                                   double b);
 SE3 CamFromWorld(const FrameParameters& parameters);
+// Every coefficient is finite.
+bool IsFinite(const FrameParameters& parameters);
 
 // Manifold of the frame block for cost functions that write their Jacobians
 // directly in the tangent δ (PhotometricCostFunction): a cost function

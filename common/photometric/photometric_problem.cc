@@ -307,8 +307,11 @@ int64_t PreparePhotometricProblemData(PhotometricProblemData* data,
   std::vector<bool> has_penalty(data->frames.size(), false);
   for (FramePenalty& penalty : data->penalties) {
     if (penalty.frame < 0 || penalty.frame >= num_frames ||
-        has_penalty[penalty.frame] || !ValidWeights(penalty.rho)) {
-      Invalid("penalty frame out of range or repeated, or a weight < 0");
+        has_penalty[penalty.frame] || !ValidWeights(penalty.rho) ||
+        !IsFinite(penalty.global)) {
+      Invalid(
+          "penalty frame out of range or repeated, a weight < 0 or a global "
+          "that is not finite");
     }
     has_penalty[penalty.frame] = true;
     NormaliseQuaternion(&penalty.global);
@@ -317,7 +320,12 @@ int64_t PreparePhotometricProblemData(PhotometricProblemData* data,
     if (frame < 0 || frame >= num_frames)
       Invalid("constant frame out of range");
   }
-  for (FrameParameters& frame : data->frames) NormaliseQuaternion(&frame);
+  for (size_t i = 0; i < data->frames.size(); ++i) {
+    if (!IsFinite(data->frames[i])) {
+      Invalid("frame " + std::to_string(i) + " is not finite");
+    }
+    NormaliseQuaternion(&data->frames[i]);
+  }
   int64_t num_raised = 0;
   for (size_t q = 0; q < data->inv_dist.size(); ++q) {
     data->inv_dist[q] =
@@ -579,6 +587,11 @@ void PhotometricProblem::SetState(const std::vector<FrameParameters>& frames,
     Invalid("SetState: size mismatch");
   }
   // Checked before anything changes: a rejected state leaves the old one.
+  for (size_t i = 0; i < frames.size(); ++i) {
+    if (!IsFinite(frames[i])) {
+      Invalid("SetState: frame " + std::to_string(i) + " is not finite");
+    }
+  }
   std::vector<double> checked(inv_dist.size());
   for (size_t q = 0; q < inv_dist.size(); ++q) {
     checked[q] =
@@ -599,9 +612,7 @@ void PhotometricProblem::RestoreState(
     Invalid("RestoreState: size mismatch");
   }
   for (const FrameParameters& frame : frames) {
-    for (double value : frame) {
-      if (!std::isfinite(value)) Invalid("RestoreState: a frame is not finite");
-    }
+    if (!IsFinite(frame)) Invalid("RestoreState: a frame is not finite");
   }
   for (double d : inv_dist) {
     if (!(std::isfinite(d) && d >= min_inv_dist_)) {
@@ -615,8 +626,10 @@ void PhotometricProblem::RestoreState(
 
 void PhotometricProblem::SetPenalty(size_t k, const FrameParameters& global,
                                     const PenaltyWeights& rho) {
-  if (k >= data_.penalties.size() || !ValidWeights(rho)) {
-    Invalid("SetPenalty: index out of range or a weight < 0");
+  if (k >= data_.penalties.size() || !ValidWeights(rho) || !IsFinite(global)) {
+    Invalid(
+        "SetPenalty: index out of range, a weight < 0 or a global that "
+        "is not finite");
   }
   data_.penalties[k].global = global;
   NormaliseQuaternion(&data_.penalties[k].global);

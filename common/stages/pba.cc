@@ -212,6 +212,7 @@ PbaResult RunPba(const PbaOptions& options,
           "reassociation_threshold < outlier_threshold when it is on", &why)) {
     throw std::invalid_argument("PbaOptions: " + why);
   }
+  map->camera.AtLevel(options.pyramid.levels - 1);  // throws when too small
   std::vector<PbaLevelResult> coarse_levels;
   if (options.pyramid.levels > 1) {
     // pyramid[l - 1]: the images at level l.

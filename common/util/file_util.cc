@@ -99,9 +99,18 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
   }
 }
 
-std::string ReadFileBytes(const std::string& path) {
+bool IsRegularFile(const std::string& path) {
   std::error_code error;
-  if (!fs::is_regular_file(path, error)) {
+  return fs::is_regular_file(path, error);
+}
+
+bool PathExists(const std::string& path) {
+  std::error_code error;
+  return fs::exists(path, error);
+}
+
+std::string ReadFileBytes(const std::string& path) {
+  if (!IsRegularFile(path)) {
     ThrowInputError(path, 0, "", "file does not exist");
   }
   std::ifstream file(path, std::ios::binary);

@@ -20,6 +20,12 @@ void WriteFileAtomic(const std::string& path, const std::string& content);
 // when it is missing or cannot be read.
 std::string ReadFileBytes(const std::string& path);
 
+// Whether `path` names a regular file, or anything; false also when it
+// cannot be examined (a name too long, no permission), so that a path read
+// from a file never throws std::filesystem's errors.
+bool IsRegularFile(const std::string& path);
+bool PathExists(const std::string& path);
+
 // Creates a directory and its parents; throws InputError naming the path.
 void CreateDirectories(const std::string& path);
 

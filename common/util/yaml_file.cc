@@ -1,15 +1,14 @@
 #include "common/util/yaml_file.h"
 
 #include <algorithm>
-#include <filesystem>
-
 #include "common/util/error.h"
+#include "common/util/file_util.h"
 #include "common/util/options.h"
 
 namespace dpba {
 
 YAML::Node LoadYamlFile(const std::string& file) {
-  if (!std::filesystem::is_regular_file(file)) {
+  if (!IsRegularFile(file)) {
     ThrowInputError(file, 0, "", "file not found");
   }
   try {

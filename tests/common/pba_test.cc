@@ -379,6 +379,15 @@ TEST(PbaOptions, CheckRejectsOutOfRangeValues) {
   photometric.outlier_threshold = 7.0;
   EXPECT_THROW(RunPba(options, photometric, scene.images, &scene.synthetic.map),
                std::invalid_argument);
+  // More levels than the 160x120 camera halves to (7 to 1 pixel rows), and
+  // a billion: rejected before any level is made.
+  for (int levels : {8, 1000000000}) {
+    options = PbaOptions();
+    options.pyramid.levels = levels;
+    EXPECT_THROW(RunPba(options, PhotometricOptions(), scene.images,
+                        &scene.synthetic.map),
+                 std::invalid_argument);
+  }
   LinearSolver solver = LinearSolver::kSparseSchur;
   EXPECT_TRUE(FromString("iterative_schur", &solver));
   EXPECT_EQ(ToString(solver), "iterative_schur");

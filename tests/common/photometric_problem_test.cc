@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
 #include <string>
@@ -584,6 +585,26 @@ TEST_P(PhotometricProblemSolvers, RejectsInconsistentData) {
   repeated.data.penalties = {twice, twice};
   EXPECT_THROW(PhotometricProblem(repeated.data, repeated.images,
                                   PhotometricOptions(), 1e-6, GetParam()),
+               std::invalid_argument);
+  // A NaN frame (Ceres' manifold check would abort the process on it) or a
+  // NaN global of a penalty.
+  Subset nan_frame = subset;
+  nan_frame.data.frames[2][0] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(PhotometricProblem(nan_frame.data, nan_frame.images,
+                                  PhotometricOptions(), 1e-6, GetParam()),
+               std::invalid_argument);
+  Subset nan_global = subset;
+  FramePenalty penalty{1, ToFrameParameters(SE3(), 0.0, 0.0), {}};
+  penalty.global[5] = std::numeric_limits<double>::infinity();
+  nan_global.data.penalties = {penalty};
+  EXPECT_THROW(PhotometricProblem(nan_global.data, nan_global.images,
+                                  PhotometricOptions(), 1e-6, GetParam()),
+               std::invalid_argument);
+  PhotometricProblem problem(subset.data, subset.images, PhotometricOptions(),
+                             1e-6, GetParam());
+  std::vector<FrameParameters> frames = problem.frames();
+  frames[0][3] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(problem.SetState(frames, problem.inv_dist()),
                std::invalid_argument);
 }
 

@@ -321,6 +321,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadTumRow{"NaNStamp", "nan rgb/2.000.png", "timestamp"},
         BadTumRow{"NegativeStamp", "-2 rgb/2.000.png", "timestamp"},
         BadTumRow{"MissingImage", "2.000 rgb/missing.png", "filename"},
+        // A name the file system refuses to look up (ENAMETOOLONG).
+        BadTumRow{"FileNameTooLong",
+                  "2.000 rgb/" + std::string(300, 'x') + ".png", "filename"},
         BadTumRow{"RepeatedStamp", "1.0 rgb/2.000.png", "timestamp"}),
     [](const ::testing::TestParamInfo<BadTumRow>& info) {
       return info.param.name;

@@ -233,6 +233,44 @@ TEST(DecodeMessage, NamesAGarbledClusterSetup) {
       << error;
 }
 
+TEST(DecodeMessage, RejectsALengthBeyondThePayloadBeforeAllocating) {
+  // An image file whose byte count claims a terabyte: the decoder fails on
+  // the length instead of allocating it.
+  ImageFile file;
+  file.bytes = "png";
+  std::string payload = Serialize(file);
+  const size_t length_offset =
+      sizeof(file.version) + sizeof(file.cluster) + sizeof(file.frame);
+  const uint64_t claimed = uint64_t{1} << 40;
+  payload.replace(length_offset, sizeof(claimed),
+                  reinterpret_cast<const char*>(&claimed), sizeof(claimed));
+  const std::string error = CommErrorOf(
+      [&] { DecodeMessage<ImageFile>(payload, 3, Tag::kImageFile); });
+  EXPECT_NE(error.find("image_file message (tag 7) from rank 3"),
+            std::string::npos)
+      << error;
+  EXPECT_NE(error.find("a length of 1099511627776 with 3 bytes left"),
+            std::string::npos)
+      << error;
+}
+
+TEST(DecodeMessage, RejectsABoolThatIsNeitherZeroNorOne) {
+  // The scope's first frame_is_shared flag, after the version, the cluster
+  // and the frames, set to 63.
+  const ClusterSetup setup = test_support::SampleClusterSetup(4, 6);
+  std::string payload = Serialize(setup);
+  const size_t flag_offset = sizeof(setup.version) + sizeof(int32_t) +
+                             Serialize(setup.problem.scope.frames).size() +
+                             sizeof(uint64_t);
+  payload[flag_offset] = 63;
+  const std::string error = CommErrorOf(
+      [&] { DecodeMessage<ClusterSetup>(payload, 2, Tag::kClusterSetup); });
+  EXPECT_NE(
+      error.find("a bool of value 63 at offset " + std::to_string(flag_offset)),
+      std::string::npos)
+      << error;
+}
+
 TEST(DecodeMessage, NamesAPayloadTooShortForAVersion) {
   const std::string error = CommErrorOf(
       [] { DecodeMessage<ControlMessage>("ab", 2, Tag::kControl); });
