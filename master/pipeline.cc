@@ -144,9 +144,9 @@ Partition RunClusteringStage(const Context& run, int num_workers,
                              const Map& map, StageReport* stage) {
   const ClusteringResult clustering =
       ClusterFrames(map, run.config.clustering, num_workers);
-  Decomposition decomposition =
-      Decompose(MakeProblemStructure(ObservationGraph(map)),
-                clustering.cluster_of_frame, clustering.num_clusters);
+  Decomposition decomposition = Decompose(
+      MakeProblemStructure(ObservationGraph(map)), clustering.cluster_of_frame,
+      clustering.num_clusters, run.config.clustering.max_copies_per_camera);
   stage->time_s = clustering.seconds;
 
   std::string csv = "frame,cluster\n";
@@ -180,12 +180,23 @@ Partition RunClusteringStage(const Context& run, int num_workers,
       {"landmarks_per_cluster", fraction(points, map.points.size())},
       {"observations_per_cluster",
        fraction(observations, map.observations.size())},
-      {"copies_per_camera", copies_per_camera}};
+      {"copies_per_camera", copies_per_camera},
+      {"dropped_observations",
+       static_cast<double>(decomposition.num_dropped_observations)}};
   spdlog::info(
       "cluster ({}): {} clusters of {}..{} host frames, {:.2f} copies per "
-      "camera, {} fusion(s)",
+      "camera, {} fusion(s), {} observation(s) in no cluster",
       ToString(clustering.strategy), num_clusters, *min_size, *max_size,
-      copies_per_camera, clustering.fusions.size());
+      copies_per_camera, clustering.fusions.size(),
+      decomposition.num_dropped_observations);
+  if (copies_per_camera > 2.0 &&
+      run.config.clustering.max_copies_per_camera == 0.0) {
+    spdlog::warn(
+        "cluster: {:.2f} copies per camera: the workers hold most of the map "
+        "each; clustering.max_copies_per_camera bounds the copies "
+        "(docs/design.md \"The copies bound\")",
+        copies_per_camera);
+  }
   std::vector<int> owner_of_point = decomposition.owner_of_point;
   return {std::move(decomposition), std::move(owner_of_point)};
 }

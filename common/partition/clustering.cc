@@ -334,7 +334,10 @@ bool ClusteringOptions::Check(std::string* why) const {
                     "balance_tolerance", "in [0, 1)", balance_tolerance, why) &&
          CheckField(max_iterations >= 1, "max_iterations", ">= 1",
                     max_iterations, why) &&
-         CheckField(seed >= 0, "seed", ">= 0", seed, why);
+         CheckField(seed >= 0, "seed", ">= 0", seed, why) &&
+         CheckField(
+             max_copies_per_camera == 0.0 || max_copies_per_camera >= 1.0,
+             "max_copies_per_camera", "0 or >= 1", max_copies_per_camera, why);
 }
 
 std::vector<int> CountClusterComponents(

@@ -58,6 +58,9 @@ struct ClusteringOptions {
   double balance_tolerance = 0.1;  // b_tol of Table 4, [0, 1)
   int max_iterations = 100;        // k-means alternations, >= 1
   int64_t seed = 1;                // k-means++ and METIS seed, >= 0
+  // Σ_l |C^l| / |F| at most, 0 or >= 1; 0: the scopes of eq. (4) as they
+  // come (Decompose).
+  double max_copies_per_camera = 0.0;
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
@@ -70,6 +73,11 @@ struct ClusteringOptions {
     v("max_iterations", &max_iterations,
       "k-means assignment/medoid alternations, >= 1");
     v("seed", &seed, "seed of the k-means++ initialisation and METIS, >= 0");
+    v("max_copies_per_camera", &max_copies_per_camera,
+      "0 (no bound) or >= 1: at most this many copies per camera on "
+      "average; the frames outside a cluster that the fewest of its "
+      "residuals reach leave its scope first, their residuals kept in the "
+      "clusters that hold both frames or dropped (counted)");
   }
   bool Check(std::string* why) const;
 };

@@ -1,8 +1,13 @@
 #include "common/partition/decomposition.h"
 
 #include <algorithm>
+#include <functional>
+#include <queue>
 #include <stdexcept>
 #include <string>
+#include <tuple>
+#include <unordered_map>
+#include <utility>
 
 namespace dpba {
 namespace {
@@ -14,14 +19,107 @@ int64_t LocalIndex(const std::vector<int64_t>& globals, int64_t global) {
          globals.begin();
 }
 
+// The copies bound: takes frames outside F^l out of the scopes C^l until
+// Σ_l |C^l| <= max_copies_per_frame |F|, greedily: each time the largest
+// scope gives up the frame whose removal leaves the fewest residuals in no
+// cluster, then the one the fewest of l's own residuals (hosted in F^l)
+// reach. A residual F_{i,q,j}
+// is in every cluster that holds i and j (eq. 6), so it is lost only when
+// the last of them drops one of the two. A frame's own cluster keeps it.
+void BoundCopies(double max_copies_per_frame,
+                 const std::vector<PhotometricObservation>& observations,
+                 const std::vector<int>& cluster_of_frame,
+                 std::vector<std::vector<bool>>* in_scope) {
+  const auto num_frames = static_cast<int64_t>(cluster_of_frame.size());
+  const auto num_clusters = static_cast<int>(in_scope->size());
+  // Per frame pair {a, b} with residuals: how many, and in how many scopes
+  // both frames are.
+  struct FramePair {
+    int64_t residuals = 0;
+    int coverage = 0;
+  };
+  std::unordered_map<int64_t, FramePair> pairs;
+  const auto key = [num_frames](int64_t a, int64_t b) {
+    return std::min(a, b) * num_frames + std::max(a, b);
+  };
+  std::vector<std::vector<int64_t>> neighbours(num_frames);
+  // reach[l][j]: residuals hosted in F^l with target j.
+  std::vector<std::vector<int64_t>> reach(num_clusters,
+                                          std::vector<int64_t>(num_frames, 0));
+  for (const PhotometricObservation& obs : observations) {
+    ++reach[cluster_of_frame[obs.host]][obs.target];
+    FramePair& pair = pairs[key(obs.host, obs.target)];
+    if (pair.residuals++ == 0) {
+      neighbours[obs.host].push_back(obs.target);
+      neighbours[obs.target].push_back(obs.host);
+    }
+  }
+  for (auto& [k, pair] : pairs) {
+    const int64_t a = k / num_frames, b = k % num_frames;
+    for (int l = 0; l < num_clusters; ++l) {
+      pair.coverage += (*in_scope)[l][a] && (*in_scope)[l][b];
+    }
+  }
+  // The residuals that taking j out of C^l leaves in no cluster.
+  const auto lost_by = [&](int l, int64_t j) {
+    int64_t lost = 0;
+    for (int64_t i : neighbours[j]) {
+      const FramePair& pair = pairs[key(i, j)];
+      if ((*in_scope)[l][i] && pair.coverage == 1) lost += pair.residuals;
+    }
+    return lost;
+  };
+  // Candidates by (-|C^l|, lost, reach, cluster, frame), smallest first:
+  // the largest scope gives up a frame, so that the scopes stay balanced,
+  // the one that loses the fewest residuals. The key only grows as frames
+  // leave, so a candidate whose recomputed key is unchanged is the best.
+  using Candidate = std::tuple<int64_t, int64_t, int64_t, int, int64_t>;
+  std::priority_queue<Candidate, std::vector<Candidate>, std::greater<>> queue;
+  std::vector<int64_t> scope_size(num_clusters, 0);
+  for (int l = 0; l < num_clusters; ++l) {
+    for (int64_t j = 0; j < num_frames; ++j) scope_size[l] += (*in_scope)[l][j];
+  }
+  int64_t num_copies = 0;
+  for (int l = 0; l < num_clusters; ++l) {
+    num_copies += scope_size[l];
+    for (int64_t j = 0; j < num_frames; ++j) {
+      if ((*in_scope)[l][j] && cluster_of_frame[j] != l) {
+        queue.emplace(-scope_size[l], lost_by(l, j), reach[l][j], l, j);
+      }
+    }
+  }
+  const double max_copies =
+      max_copies_per_frame * static_cast<double>(num_frames);
+  while (static_cast<double>(num_copies) > max_copies && !queue.empty()) {
+    const Candidate candidate = queue.top();
+    queue.pop();
+    const auto [minus_size, lost, frame_reach, l, j] = candidate;
+    const Candidate now{-scope_size[l], lost_by(l, j), frame_reach, l, j};
+    if (now != candidate) {
+      queue.push(now);
+      continue;
+    }
+    for (int64_t i : neighbours[j]) {
+      if ((*in_scope)[l][i]) --pairs[key(i, j)].coverage;
+    }
+    (*in_scope)[l][j] = false;
+    --scope_size[l];
+    --num_copies;
+  }
+}
+
 Decomposition DecomposeStructure(
     int64_t num_frames, const std::vector<int64_t>& point_hosts,
     const std::vector<PhotometricObservation>& observations,
-    const std::vector<int>& cluster_of_frame, int num_clusters) {
+    const std::vector<int>& cluster_of_frame, int num_clusters,
+    double max_copies_per_frame) {
   const auto fail = [](const std::string& what) {
     throw std::invalid_argument("Decompose: " + what);
   };
   if (num_clusters < 1) fail("need at least one cluster");
+  if (!(max_copies_per_frame == 0.0 || max_copies_per_frame >= 1.0)) {
+    fail("max_copies_per_frame must be 0 (no bound) or >= 1");
+  }
   if (static_cast<int64_t>(cluster_of_frame.size()) != num_frames) {
     fail("need one cluster per frame");
   }
@@ -49,6 +147,10 @@ Decomposition DecomposeStructure(
   for (const PhotometricObservation& obs : observations) {
     in_scope[cluster_of_frame[obs.host]][obs.target] = true;
   }
+  if (max_copies_per_frame > 0.0) {
+    BoundCopies(max_copies_per_frame, observations, cluster_of_frame,
+                &in_scope);
+  }
   Decomposition decomposition;
   decomposition.clusters.resize(num_clusters);
   decomposition.copies_of_frame.assign(num_frames, 0);
@@ -66,7 +168,7 @@ Decomposition DecomposeStructure(
 
   // With j ∈ C^l, Q_q^l ≠ ∅, so q ∈ P_i^l whenever i ∈ C^l (eq. 5): F_{i,q,j}
   // occurs in cluster l exactly when i and j are both in C^l, and n_iqj
-  // counts those l (eq. 6).
+  // counts those l (eq. 6); under the copies bound it may be in none.
   decomposition.copies_of_observation.assign(observations.size(), 0);
   for (size_t n = 0; n < observations.size(); ++n) {
     const PhotometricObservation& obs = observations[n];
@@ -76,6 +178,9 @@ Decomposition DecomposeStructure(
       ++decomposition.copies_of_observation[n];
     }
   }
+  decomposition.num_dropped_observations =
+      std::count(decomposition.copies_of_observation.begin(),
+                 decomposition.copies_of_observation.end(), 0);
 
   decomposition.owner_of_point.resize(num_points);
   for (int64_t q = 0; q < num_points; ++q) {
@@ -119,18 +224,19 @@ Decomposition DecomposeStructure(
 
 Decomposition Decompose(const ProblemStructure& structure,
                         const std::vector<int>& cluster_of_frame,
-                        int num_clusters) {
+                        int num_clusters, double max_copies_per_frame) {
   return DecomposeStructure(structure.num_frames, structure.point_hosts,
                             structure.observations, cluster_of_frame,
-                            num_clusters);
+                            num_clusters, max_copies_per_frame);
 }
 
 Decomposition Decompose(const PhotometricProblemData& problem,
                         const std::vector<int>& cluster_of_frame,
-                        int num_clusters) {
+                        int num_clusters, double max_copies_per_frame) {
   return DecomposeStructure(static_cast<int64_t>(problem.frames.size()),
                             problem.point_hosts, problem.observations,
-                            cluster_of_frame, num_clusters);
+                            cluster_of_frame, num_clusters,
+                            max_copies_per_frame);
 }
 
 void CheckClusterProblem(const ClusterScope& scope,

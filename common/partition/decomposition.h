@@ -55,18 +55,26 @@ struct Decomposition {
   std::vector<int> copies_of_frame;        // m_i = |{l : i ∈ C^l}|
   std::vector<int> copies_of_observation;  // n_iqj (eq. 6); 0: in no cluster
   std::vector<int> owner_of_point;         // cluster of the host's F^l
+  // Observations in no cluster (copies_of_observation 0), under the copies
+  // bound only.
+  int64_t num_dropped_observations = 0;
 };
 
 // Decomposes `structure` by the partition cluster_of_frame (per frame, in
-// [0, num_clusters); the hosts of F^l are the frames of cluster l). Throws
-// std::invalid_argument on sizes or indices out of range.
+// [0, num_clusters); the hosts of F^l are the frames of cluster l). With
+// max_copies_per_frame >= 1 (0: no bound) the scopes of eq. (4) are cut to
+// at most that many copies per frame on average: the frames outside F^l
+// that the fewest of l's own residuals reach leave C^l first; their
+// residuals stay in the clusters that hold both of their frames, or are
+// dropped (num_dropped_observations). Throws std::invalid_argument on
+// sizes or indices out of range.
 Decomposition Decompose(const ProblemStructure& structure,
                         const std::vector<int>& cluster_of_frame,
-                        int num_clusters);
+                        int num_clusters, double max_copies_per_frame = 0.0);
 // The same on the structure of a whole problem's data.
 Decomposition Decompose(const PhotometricProblemData& problem,
                         const std::vector<int>& cluster_of_frame,
-                        int num_clusters);
+                        int num_clusters, double max_copies_per_frame = 0.0);
 
 // A self-contained cluster problem: what a worker needs besides its images.
 struct ClusterProblem {

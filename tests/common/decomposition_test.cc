@@ -1,5 +1,6 @@
 #include "common/partition/decomposition.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -38,6 +39,90 @@ ProblemStructure Figure4Structure() {
   structure.observations = {{0, 0, 1, 1.0}, {1, 1, 2, 1.0}, {1, 4, 0, 1.0},
                             {2, 2, 3, 1.0}, {2, 2, 1, 1.0}, {3, 3, 2, 1.0}};
   return structure;
+}
+
+// 12 frames in 3 clusters of 4, two points per frame, each seen by every
+// other frame: without a bound every scope holds every frame (3 copies per
+// camera), as on a densely co-visible real map.
+ProblemStructure CoVisibleStructure() {
+  ProblemStructure structure;
+  structure.num_frames = 12;
+  for (int64_t i = 0; i < 12; ++i) {
+    for (int k = 0; k < 2; ++k) {
+      const auto q = static_cast<int64_t>(structure.point_hosts.size());
+      structure.point_hosts.push_back(i);
+      for (int64_t j = 0; j < 12; ++j) {
+        if (j != i) structure.observations.push_back({i, q, j, 1.0});
+      }
+    }
+  }
+  return structure;
+}
+
+const std::vector<int> kCoVisibleClusters = {0, 0, 0, 0, 1, 1,
+                                             1, 1, 2, 2, 2, 2};
+
+int64_t NumCopies(const Decomposition& d) {
+  int64_t copies = 0;
+  for (const ClusterScope& scope : d.clusters) copies += scope.frames.size();
+  return copies;
+}
+
+TEST(Decompose, CopiesBoundCutsTheScopesOfACoVisibleMap) {
+  const ProblemStructure structure = CoVisibleStructure();
+  const Decomposition unbounded = Decompose(structure, kCoVisibleClusters, 3);
+  EXPECT_EQ(NumCopies(unbounded), 36);
+  EXPECT_EQ(unbounded.num_dropped_observations, 0);
+  // A bound above the scopes' copies changes nothing.
+  const Decomposition loose = Decompose(structure, kCoVisibleClusters, 3, 3.0);
+  EXPECT_EQ(NumCopies(loose), 36);
+  EXPECT_EQ(loose.copies_of_observation, unbounded.copies_of_observation);
+
+  const Decomposition bounded =
+      Decompose(structure, kCoVisibleClusters, 3, 1.6);
+  EXPECT_LE(NumCopies(bounded), 19);  // 1.6 x 12
+  EXPECT_GE(NumCopies(bounded), 18);
+  size_t min_scope = 12, max_scope = 0;
+  for (const ClusterScope& scope : bounded.clusters) {
+    min_scope = std::min(min_scope, scope.frames.size());
+    max_scope = std::max(max_scope, scope.frames.size());
+    // Every cluster keeps its own frames.
+    for (int64_t i = 0; i < 12; ++i) {
+      if (kCoVisibleClusters[i] != scope.cluster) continue;
+      EXPECT_TRUE(
+          std::binary_search(scope.frames.begin(), scope.frames.end(), i));
+    }
+  }
+  EXPECT_LE(max_scope - min_scope, 1u);  // equal reaches leave in turn
+  // The kept copies of each residual weigh 1; the rest are counted.
+  std::vector<double> weight_sum(structure.observations.size(), 0.0);
+  for (const ClusterScope& scope : bounded.clusters) {
+    for (size_t k = 0; k < scope.observations.size(); ++k) {
+      weight_sum[scope.observations[k]] += scope.weights[k];
+    }
+  }
+  int64_t dropped = 0;
+  for (size_t n = 0; n < weight_sum.size(); ++n) {
+    if (bounded.copies_of_observation[n] == 0) {
+      ++dropped;
+      EXPECT_EQ(weight_sum[n], 0.0);
+    } else {
+      EXPECT_NEAR(weight_sum[n], 1.0, kWeightSumTol);
+    }
+  }
+  EXPECT_EQ(bounded.num_dropped_observations, dropped);
+  EXPECT_LT(dropped, static_cast<int64_t>(structure.observations.size()) / 2);
+
+  // At one copy per camera only the residuals inside a cluster are left.
+  const Decomposition own = Decompose(structure, kCoVisibleClusters, 3, 1.0);
+  EXPECT_EQ(NumCopies(own), 12);
+  int64_t across = 0;
+  for (const PhotometricObservation& obs : structure.observations) {
+    across += kCoVisibleClusters[obs.host] != kCoVisibleClusters[obs.target];
+  }
+  EXPECT_EQ(own.num_dropped_observations, across);
+  EXPECT_THROW(Decompose(structure, kCoVisibleClusters, 3, 0.5),
+               std::invalid_argument);
 }
 
 TEST(Decompose, Figure4ScopesCopiesAndMultiplicities) {

@@ -56,12 +56,15 @@ class DpbaLoopTest : public ::testing::Test {
 
   // The map as read, and its decomposition into kNumClusters clusters.
   static Map ReadTinyMap() { return ReadMap(dir_->File("map")); }
-  static Decomposition DecomposeTinyMap(const Map& map) {
+  // With max_copies_per_camera > 0 the scopes are cut to that bound.
+  static Decomposition DecomposeTinyMap(const Map& map,
+                                        double max_copies_per_camera = 0.0) {
     ClusteringOptions clustering;
     clustering.num_clusters = kNumClusters;
     const ClusteringResult result = ClusterFrames(map, clustering, 0);
     return Decompose(MakeProblemStructure(ObservationGraph(map)),
-                     result.cluster_of_frame, result.num_clusters);
+                     result.cluster_of_frame, result.num_clusters,
+                     max_copies_per_camera);
   }
   static DpbaOptions Options() {
     DpbaOptions options;
@@ -196,6 +199,30 @@ TEST_F(DpbaLoopTest, ResultDoesNotDependOnTheNumberOfWorkers) {
           << "point " << q;
     }
   }
+}
+
+// Under the copies bound some residuals are in no cluster and the scopes are
+// smaller; the loop runs on them as on any decomposition and still lowers
+// its global cost (the cost of the residuals the owners hold).
+TEST_F(DpbaLoopTest, RunsOnADecompositionUnderTheCopiesBound) {
+  Map map = ReadTinyMap();
+  const Decomposition unbounded = DecomposeTinyMap(map);
+  Decomposition bounded = DecomposeTinyMap(map, 1.1);
+  int64_t unbounded_copies = 0, bounded_copies = 0;
+  for (int l = 0; l < kNumClusters; ++l) {
+    unbounded_copies += unbounded.clusters[l].frames.size();
+    bounded_copies += bounded.clusters[l].frames.size();
+  }
+  ASSERT_LT(bounded_copies, unbounded_copies);
+  EXPECT_LE(bounded_copies, 1.1 * map.frames.size());
+  EXPECT_GT(bounded.num_dropped_observations, 0);
+  InProcessNetwork network(3);
+  WorkerThreads workers(&network);
+  DpbaResult result;
+  ASSERT_EQ(RunDpbaOn(&network, Options(), std::move(bounded), &map, &result),
+            "");
+  workers.Stop(proto::Command::kFinish);
+  EXPECT_LT(result.final_global_cost, 0.9 * result.initial_global_cost);
 }
 
 // A run resumed from a checkpoint, on another number of workers, ends where
