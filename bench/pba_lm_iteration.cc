@@ -259,13 +259,13 @@ LmFigures RunLm(PhotometricProblemData data,
   figures.build_seconds = SecondsSince(start);
   figures.structure_seconds = problem.structure_seconds();
   PhotometricSolveOptions solve;
-  solve.num_threads = choice.threads;
+  solve.linear_system.num_threads = choice.threads;
   solve.max_iterations = options.iterations;
   solve.function_tolerance = 0.0;
   solve.gradient_tolerance = 0.0;
   solve.parameter_tolerance = 0.0;
-  solve.linear_solver = options.linear_solver;
-  solve.sparse_library = choice.library;
+  solve.linear_system.linear_solver = options.linear_solver;
+  solve.linear_system.sparse_library = choice.library;
   solve.count_invalid_pixels = false;
   if (make_cost)
     solve.initial_trust_region_radius = kReferenceTrustRegionRadius;

@@ -25,7 +25,7 @@
 
 namespace dpba::proto {
 
-constexpr uint32_t kProtocolVersion = 11;
+constexpr uint32_t kProtocolVersion = 12;
 
 // MPI tags, one per message type.
 enum class Tag : int {

@@ -118,7 +118,7 @@ LocalUpdateResult LocalUpdate::Step(
   solve_options.max_iterations = options_.max_iterations;
   solve_options.max_successful_iterations = options_.max_successful_iterations;
   solve_options.initial_trust_region_radius = 1.0 / initial_lambda_;
-  solve_options.SetSolver(options_.lm);
+  solve_options.linear_system = options_.lm.linear_system;
   solve_options.count_invalid_pixels = false;
   solve_options.line_search = false;
   solve_options.function_tolerance = 0.0;
@@ -177,7 +177,7 @@ PhotometricCostSummary LocalUpdate::GlobalCostShare(
   return EvaluatePhotometricCost(data.camera, problem_->images(), state.frames,
                                  data.patches, state.inv_dist,
                                  owned_observations_, photometric_options_,
-                                 options_.lm.num_threads);
+                                 options_.lm.linear_system.num_threads);
 }
 
 void LocalUpdate::AdoptGlobals(
@@ -221,7 +221,7 @@ PhotometricSolveSummary LocalUpdate::Refit() {
                              options_.lm.solver);
   PhotometricSolveOptions solve_options;
   solve_options.max_iterations = options_.refit_iterations;
-  solve_options.SetSolver(options_.lm);
+  solve_options.linear_system = options_.lm.linear_system;
   solve_options.count_invalid_pixels = false;
   summary = problem.Solve(solve_options);
   if (!summary.IsSolutionUsable()) {

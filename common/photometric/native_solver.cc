@@ -648,7 +648,8 @@ double NativeSolver::EvaluateCandidate(const Eigen::VectorXd& frame_step,
   auto evaluate = [&](double alpha) {
     Plus(alpha * frame_step, alpha * point_step, frames, inv_dist);
     const auto start = std::chrono::steady_clock::now();
-    const double value = EvaluateCost(*frames, *inv_dist, options.num_threads);
+    const double value =
+        EvaluateCost(*frames, *inv_dist, options.linear_system.num_threads);
     summary->evaluation_seconds += SecondsSince(start);
     ++summary->num_residual_evaluations;
     return value;
@@ -692,9 +693,9 @@ PhotometricSolveSummary NativeSolver::Solve(
   const auto start = std::chrono::steady_clock::now();
   const double cpu_start = ProcessCpuSeconds();
   PhotometricSolveSummary summary;
-  if (factorization_->library() != options.sparse_library) {
-    factorization_ =
-        std::make_unique<ReducedCameraFactorization>(options.sparse_library);
+  if (factorization_->library() != options.linear_system.sparse_library) {
+    factorization_ = std::make_unique<ReducedCameraFactorization>(
+        options.linear_system.sparse_library);
     factorization_->AnalyzePattern(S_);
     summary.preprocessor_seconds = SecondsSince(start);
   }
@@ -704,7 +705,7 @@ PhotometricSolveSummary NativeSolver::Solve(
 
   auto timed_linearize = [&] {
     const auto t = std::chrono::steady_clock::now();
-    const double cost = Linearize(options.num_threads);
+    const double cost = Linearize(options.linear_system.num_threads);
     const double seconds = SecondsSince(t);
     summary.evaluation_seconds += seconds;
     summary.jacobian_evaluation_seconds += seconds;
@@ -762,8 +763,9 @@ PhotometricSolveSummary NativeSolver::Solve(
     record = PhotometricIterationRecord();
     successful = false;
     const auto solve_start = std::chrono::steady_clock::now();
-    const bool solved = ComputeStep(lambda, &frame_step, &point_step,
-                                    options.num_threads, &summary);
+    const bool solved =
+        ComputeStep(lambda, &frame_step, &point_step,
+                    options.linear_system.num_threads, &summary);
     summary.linear_solver_seconds += SecondsSince(solve_start);
     const double model_cost_change =
         solved ? ModelCostChange(frame_step, point_step) : 0.0;

@@ -244,17 +244,14 @@ ceres::CostFunction* CreateFramePenaltyCostFunction(
       new FramePenaltyAutoDiffCost(penalty));
 }
 
-bool LmSolverOptions::Check(std::string* why) const {
-  return CheckField(num_threads >= 1, "num_threads", ">= 1", num_threads,
-                    why) &&
-         CheckField(std::isfinite(min_inv_dist) && min_inv_dist > 0.0,
-                    "min_inv_dist", "> 0 and finite", min_inv_dist, why);
+bool LinearSystemOptions::Check(std::string* why) const {
+  return CheckField(num_threads >= 1, "num_threads", ">= 1", num_threads, why);
 }
 
-void PhotometricSolveOptions::SetSolver(const LmSolverOptions& lm) {
-  num_threads = lm.num_threads;
-  linear_solver = lm.linear_solver;
-  sparse_library = lm.sparse_library;
+bool LmSolverOptions::Check(std::string* why) const {
+  return linear_system.Check(why) &&
+         CheckField(std::isfinite(min_inv_dist) && min_inv_dist > 0.0,
+                    "min_inv_dist", "> 0 and finite", min_inv_dist, why);
 }
 
 bool PhotometricSolveOptions::Check(std::string* why) const {
@@ -272,7 +269,7 @@ bool PhotometricSolveOptions::Check(std::string* why) const {
                     gradient_tolerance, why) &&
          CheckField(parameter_tolerance >= 0.0, "parameter_tolerance", ">= 0",
                     parameter_tolerance, why) &&
-         CheckField(num_threads >= 1, "num_threads", ">= 1", num_threads, why);
+         linear_system.Check(why);
 }
 
 int64_t PreparePhotometricProblemData(PhotometricProblemData* data,
@@ -447,7 +444,8 @@ PhotometricSolveSummary PhotometricProblem::Solve(
           if (on_iteration) on_iteration(record, *this);
         });
     if (options.count_invalid_pixels) {
-      const PhotometricCost final_cost = EvaluateCost(options.num_threads);
+      const PhotometricCost final_cost =
+          EvaluateCost(options.linear_system.num_threads);
       summary.num_out_of_image = final_cost.num_out_of_image;
       summary.num_behind_camera = final_cost.num_behind_camera;
     }
@@ -457,20 +455,21 @@ PhotometricSolveSummary PhotometricProblem::Solve(
   solver_options.minimizer_type = ceres::TRUST_REGION;
   solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
   solver_options.linear_solver_type =
-      options.linear_solver == LinearSolver::kSparseSchur
+      options.linear_system.linear_solver == LinearSolver::kSparseSchur
           ? ceres::SPARSE_SCHUR
           : ceres::ITERATIVE_SCHUR;
   solver_options.preconditioner_type = ceres::SCHUR_JACOBI;
   solver_options.sparse_linear_algebra_library_type =
-      options.sparse_library == SparseLibrary::kEigen ? ceres::EIGEN_SPARSE
-                                                      : ceres::SUITE_SPARSE;
+      options.linear_system.sparse_library == SparseLibrary::kEigen
+          ? ceres::EIGEN_SPARSE
+          : ceres::SUITE_SPARSE;
   solver_options.max_num_iterations = options.max_iterations;
   solver_options.function_tolerance = options.function_tolerance;
   solver_options.gradient_tolerance = options.gradient_tolerance;
   solver_options.parameter_tolerance = options.parameter_tolerance;
   solver_options.initial_trust_region_radius =
       options.initial_trust_region_radius;
-  solver_options.num_threads = options.num_threads;
+  solver_options.num_threads = options.linear_system.num_threads;
   solver_options.update_state_every_iteration = true;
   // LM's damping is Marquardt's diag(JᵀJ), which makes the step invariant
   // to column scaling: Jacobi scaling would only cost two more passes over
@@ -532,7 +531,8 @@ PhotometricSolveSummary PhotometricProblem::Solve(
   const bool need_final_pass =
       options.count_invalid_pixels || !summary.IsSolutionUsable();
   const PhotometricCost final_cost =
-      need_final_pass ? EvaluateCost(options.num_threads) : PhotometricCost();
+      need_final_pass ? EvaluateCost(options.linear_system.num_threads)
+                      : PhotometricCost();
   const double final_penalty = TotalPenaltyCost(data_.penalties, data_.frames);
   summary.initial_penalty_cost = initial_penalty;
   summary.final_penalty_cost = final_penalty;

@@ -122,26 +122,38 @@ int64_t PreparePhotometricProblemData(PhotometricProblemData* data,
                                       const std::vector<const Image*>& images,
                                       double min_inv_dist);
 
-// The LM solver's choices that pba and the workers' local updates share:
-// declared once here, visited in place by PbaOptions and LocalUpdateOptions
-// (config keys pba.num_threads, dpba.local.num_threads, ...).
-struct LmSolverOptions {
-  int num_threads = 1;  // >= 1
-  PhotometricSolver solver = PhotometricSolver::kNative;
+// The linear system of one LM solve: threads, and how the reduced camera
+// system is solved. Part of LmSolverOptions and of PhotometricSolveOptions.
+struct LinearSystemOptions {
+  int num_threads = 1;                                      // >= 1
   LinearSolver linear_solver = LinearSolver::kSparseSchur;  // solver kCeres
   SparseLibrary sparse_library = SparseLibrary::kEigen;
-  double min_inv_dist = 1e-6;  // 1/m, lower bound of d_q, > 0
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
     v("num_threads", &num_threads, "threads of the LM solver, >= 1");
-    v("solver", &solver,
-      "native | ceres: the LM solver (ceres: the reference)");
     v("linear_solver", &linear_solver,
       "sparse_schur | iterative_schur: Ceres' linear solver (solver: ceres)");
     v("sparse_library", &sparse_library,
       "eigen | suite_sparse: factors the reduced camera system (Eigen's "
       "simplicial LDLT or CHOLMOD; for ceres, with sparse_schur)");
+  }
+  bool Check(std::string* why) const;
+};
+
+// The LM solver's choices that pba and the workers' local updates share:
+// declared once here, visited in place by PbaOptions and LocalUpdateOptions
+// (config keys pba.num_threads, dpba.local.num_threads, ...).
+struct LmSolverOptions {
+  LinearSystemOptions linear_system;  // its keys in place
+  PhotometricSolver solver = PhotometricSolver::kNative;
+  double min_inv_dist = 1e-6;  // 1/m, lower bound of d_q, > 0
+
+  template <class Visitor>
+  void VisitFields(Visitor& v) {
+    linear_system.VisitFields(v);
+    v("solver", &solver,
+      "native | ceres: the LM solver (ceres: the reference)");
     v("min_inv_dist", &min_inv_dist,
       "1/m, lower bound of the inverse distances, > 0");
   }
@@ -156,12 +168,10 @@ struct PhotometricSolveOptions {
   double function_tolerance = 1e-6;          // Ceres' meaning, >= 0
   double gradient_tolerance = 1e-10;         // >= 0
   double parameter_tolerance = 1e-8;         // >= 0
-  int num_threads = 1;                       // >= 1
-  // The Ceres path's linear solver (the native one always factors the
-  // reduced camera system) and the library that factors that system (for
-  // Ceres with kSparseSchur).
-  LinearSolver linear_solver = LinearSolver::kSparseSchur;
-  SparseLibrary sparse_library = SparseLibrary::kEigen;
+  // Threads, the Ceres path's linear solver (the native one always factors
+  // the reduced camera system) and the library that factors that system
+  // (for Ceres with kSparseSchur).
+  LinearSystemOptions linear_system;
   // Evaluate the final state once more for the invalid-pixel counts.
   bool count_invalid_pixels = true;
   // With a bounded parameter (the lower bound on d_q) Ceres runs a
@@ -173,8 +183,6 @@ struct PhotometricSolveOptions {
   bool line_search = true;
 
   bool Check(std::string* why) const;
-  // num_threads, linear_solver and sparse_library from `lm`.
-  void SetSolver(const LmSolverOptions& lm);
 };
 
 struct PhotometricIterationRecord {

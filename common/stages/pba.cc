@@ -105,7 +105,7 @@ PbaResult SolveLevel(const PbaOptions& options,
   solve_options.function_tolerance = options.function_tolerance;
   solve_options.gradient_tolerance = options.gradient_tolerance;
   solve_options.parameter_tolerance = options.parameter_tolerance;
-  solve_options.SetSolver(options.lm);
+  solve_options.linear_system = options.lm.linear_system;
 
   result.num_inv_dist_raised = problem.num_inv_dist_raised();
   result.structure_seconds = problem.structure_seconds();

@@ -108,9 +108,9 @@ TEST(LocalUpdateOptions, DefaultsAreSupplementBsButOneStep) {
   EXPECT_EQ(options.max_successful_iterations, 1);
   EXPECT_EQ(options.refit_iterations, 10);
   EXPECT_EQ(options.max_initial_lambda, 1e-4);
-  EXPECT_EQ(options.lm.num_threads, 1);
-  EXPECT_EQ(options.lm.linear_solver, LinearSolver::kSparseSchur);
-  EXPECT_EQ(options.lm.sparse_library, SparseLibrary::kEigen);
+  EXPECT_EQ(options.lm.linear_system.num_threads, 1);
+  EXPECT_EQ(options.lm.linear_system.linear_solver, LinearSolver::kSparseSchur);
+  EXPECT_EQ(options.lm.linear_system.sparse_library, SparseLibrary::kEigen);
   EXPECT_EQ(options.lm.min_inv_dist, 1e-6);
   std::string why;
   EXPECT_TRUE(options.Check(&why)) << why;
@@ -129,7 +129,7 @@ TEST(LocalUpdateOptions, CheckRejectionsNameKeyAndValue) {
   options.max_initial_lambda = std::nan("");
   EXPECT_TRUE(CheckRejects(options, "max_initial_lambda", std::nan("")));
   options = LocalUpdateOptions();
-  options.lm.num_threads = 0;
+  options.lm.linear_system.num_threads = 0;
   EXPECT_TRUE(CheckRejects(options, "num_threads", 0));
   options = LocalUpdateOptions();
   options.lm.min_inv_dist = -1.0;

@@ -450,7 +450,7 @@ TEST(NativeSolver, ThreadCountsGiveTheSamePoses) {
     PhotometricProblem problem(MakeData(true), ImagePointers(Tiny()),
                                PhotometricOptions(), kMinInvDist,
                                PhotometricSolver::kNative);
-    options.num_threads = num_threads;
+    options.linear_system.num_threads = num_threads;
     const PhotometricSolveSummary summary = problem.Solve(options);
     ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
     std::vector<double> costs;
@@ -523,7 +523,7 @@ TEST(NativeSolver, SparseLibrariesTakeTheSameSteps) {
     PhotometricProblem problem(MakeData(true), ImagePointers(Tiny()),
                                PhotometricOptions(), kMinInvDist,
                                PhotometricSolver::kNative);
-    options.sparse_library = library;
+    options.linear_system.sparse_library = library;
     summaries.push_back(problem.Solve(options));
     ASSERT_TRUE(summaries.back().IsSolutionUsable());
     frames.push_back(problem.frames());

@@ -233,7 +233,7 @@ TEST(Pba, IterativeSchurLowersCostLikeSparseSchur) {
   for (LinearSolver solver :
        {LinearSolver::kSparseSchur, LinearSolver::kIterativeSchur}) {
     Map map = scene.synthetic.map;
-    options.lm.linear_solver = solver;
+    options.lm.linear_system.linear_solver = solver;
     const PbaResult result =
         RunPba(options, PhotometricOptions(), scene.images, &map);
     ASSERT_TRUE(result.summary.IsSolutionUsable()) << result.summary.message;
@@ -257,7 +257,7 @@ TEST(Pba, SparseLibrariesTakeTheSameSteps) {
   for (SparseLibrary library :
        {SparseLibrary::kEigen, SparseLibrary::kSuiteSparse}) {
     refined[k] = scene.synthetic.map;
-    options.lm.sparse_library = library;
+    options.lm.linear_system.sparse_library = library;
     const PbaResult result =
         RunPba(options, PhotometricOptions(), scene.images, &refined[k]);
     ASSERT_TRUE(result.summary.IsSolutionUsable()) << result.summary.message;

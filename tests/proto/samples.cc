@@ -119,10 +119,10 @@ proto::LocalSolveSettings SampleLocalSolveSettings() {
   settings.local.max_iterations = 7;
   settings.local.max_successful_iterations = 3;
   settings.local.max_initial_lambda = 3e-5;
-  settings.local.lm.num_threads = 4;
+  settings.local.lm.linear_system.num_threads = 4;
   settings.local.lm.solver = PhotometricSolver::kCeres;
-  settings.local.lm.linear_solver = LinearSolver::kIterativeSchur;
-  settings.local.lm.sparse_library = SparseLibrary::kSuiteSparse;
+  settings.local.lm.linear_system.linear_solver = LinearSolver::kIterativeSchur;
+  settings.local.lm.linear_system.sparse_library = SparseLibrary::kSuiteSparse;
   settings.local.lm.min_inv_dist = 2.5e-5;
   settings.local.refit_iterations = 6;
   settings.photometric.huber_gamma = 9.0;
