@@ -23,9 +23,9 @@ int64_t LocalIndex(const std::vector<int64_t>& globals, int64_t global) {
 // Σ_l |C^l| <= max_copies_per_frame |F|, greedily: each time the largest
 // scope gives up the frame whose removal leaves the fewest residuals in no
 // cluster, then the one the fewest of l's own residuals (hosted in F^l)
-// reach. A residual F_{i,q,j}
-// is in every cluster that holds i and j (eq. 6), so it is lost only when
-// the last of them drops one of the two. A frame's own cluster keeps it.
+// reach. A residual F_{i,q,j} is in every cluster that holds i and j
+// (eq. 6), so it is lost only when the last of them drops one of the two.
+// A frame's own cluster keeps it.
 void BoundCopies(double max_copies_per_frame,
                  const std::vector<PhotometricObservation>& observations,
                  const std::vector<int>& cluster_of_frame,
@@ -64,7 +64,7 @@ void BoundCopies(double max_copies_per_frame,
   const auto lost_by = [&](int l, int64_t j) {
     int64_t lost = 0;
     for (int64_t i : neighbours[j]) {
-      const FramePair& pair = pairs[key(i, j)];
+      const FramePair& pair = pairs.at(key(i, j));
       if ((*in_scope)[l][i] && pair.coverage == 1) lost += pair.residuals;
     }
     return lost;
@@ -100,7 +100,7 @@ void BoundCopies(double max_copies_per_frame,
       continue;
     }
     for (int64_t i : neighbours[j]) {
-      if ((*in_scope)[l][i]) --pairs[key(i, j)].coverage;
+      if ((*in_scope)[l][i]) --pairs.at(key(i, j)).coverage;
     }
     (*in_scope)[l][j] = false;
     --scope_size[l];
