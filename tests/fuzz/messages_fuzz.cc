@@ -24,7 +24,8 @@
 namespace dpba {
 namespace {
 
-// The blank images a small setup's local problem reads, per local frame.
+// Builds the local problem of a small setup as a worker does (host patches,
+// LocalUpdate), on blank images; larger setups stop at the checks.
 void BuildLocalProblem(proto::ClusterSetup setup) {
   const Camera& camera = setup.problem.data.camera;
   const ClusterScope& scope = setup.problem.scope;
