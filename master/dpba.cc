@@ -4,10 +4,12 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 
 #include <spdlog/spdlog.h>
 
+#include "common/map/map_spill.h"
 #include "common/photometric/map_problem.h"
 #include "common/util/file_util.h"
 #include "common/util/memory.h"
@@ -129,11 +131,12 @@ bool DpbaOptions::Check(std::string* why) const {
 
 DpbaResult RunDpba(const DpbaOptions& options,
                    const PhotometricOptions& photometric_options,
-                   Decomposition decomposition, int pyramid_levels, Map* map,
-                   proto::Communicator& comm,
+                   ProblemStructure structure, Decomposition decomposition,
+                   int pyramid_levels, Map* map, proto::Communicator& comm,
                    const DpbaIterationCallback& on_iteration,
                    const DpbaCheckpoint* resume,
-                   const DpbaCheckpointCallback& on_checkpoint) {
+                   const DpbaCheckpointCallback& on_checkpoint,
+                   const std::string& spill_path) {
   std::string why;
   if (!options.Check(&why)) throw std::invalid_argument("DpbaOptions: " + why);
   if (pyramid_levels < 1) {
@@ -148,7 +151,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
 
   // The whole problem's data without host patches (the workers make them
   // from the images).
-  PhotometricProblemData data = MakeMapProblemData(*map);
+  PhotometricProblemData data = MakeMapProblemData(*map, std::move(structure));
   const int num_clusters = static_cast<int>(decomposition.clusters.size());
   if (decomposition.copies_of_frame.size() != data.frames.size()) {
     throw std::invalid_argument(
@@ -176,6 +179,14 @@ DpbaResult RunDpba(const DpbaOptions& options,
           path, 0, "",
           "image of frame " + std::to_string(frame.id) + " does not exist");
     }
+  }
+  // From here to the finish the master needs the map's frames only.
+  std::optional<SpilledMapStructure> spilled;
+  if (!spill_path.empty()) {
+    spilled.emplace(map, spill_path);
+    spdlog::info(
+        "dpba: the map's points and observations wait in {} ({:.1f} MB)",
+        spilled->path(), spilled->bytes() / 1e6);
   }
   std::vector<std::vector<int64_t>> consensus_frames(num_clusters);
   for (int l = 0; l < num_clusters; ++l) {
@@ -520,6 +531,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
 
   result.peak_rss.push_back({"outer_loop", PeakRssSinceResetBytes()});
   ResetPeakRss();
+  if (spilled) spilled->Restore();
   // Finish: the global cost at the final globals and the owned points after
   // the last gauge (eq. 12).
   level = 0;

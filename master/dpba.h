@@ -14,6 +14,7 @@
 #include "common/partition/consensus.h"
 #include "common/partition/decomposition.h"
 #include "common/partition/local_update.h"
+#include "common/photometric/map_problem.h"
 #include "common/photometric/photometric_residual.h"
 #include "proto/communicator.h"
 
@@ -138,14 +139,17 @@ class DpbaStopped : public std::runtime_error {
 };
 
 // Called after every outer iteration with its record and the map at the
-// current globals (frames; points keep their input values until the end),
+// current globals (frames; points keep their input values until the end,
+// and are not in the map at all while they wait in the spill file, that is
+// for every record but the last, completed at the finish),
 // before the iteration is logged; it may set record->ate_rmse.
 using DpbaIterationCallback =
     std::function<void(DpbaIterationRecord* record, const Map& map)>;
 
 // Runs dpba on `map` with the workers of `comm` (ranks 1..size-1; cluster l
 // goes to rank 1 + l % workers), its host frames partitioned as
-// `decomposition` says (Decompose of the map's problem structure, eq. 4-6),
+// `decomposition` says (Decompose of `structure`, the map's
+// MakeProblemStructure, eq. 4-6),
 // and writes the refined frames and points back into `map`. After the
 // setup the master keeps of the map's problem only the frames' state, the
 // copies of each frame and the consensus lists (docs/design.md "Master
@@ -163,13 +167,18 @@ using DpbaIterationCallback =
 // be the one it was made with (same clusters; the number of workers may
 // differ), and the result equals the uninterrupted run's; the restored records
 // are passed to on_iteration again, in order, with their ATE as recorded.
+//
+// With a `spill_path` the map's points and observations wait in a file next
+// to it from the setup to the finish (SpilledMapStructure), so that the
+// outer loop holds no more of the map than its frames.
 using DpbaCheckpointCallback = std::function<void(const DpbaCheckpoint&)>;
 DpbaResult RunDpba(const DpbaOptions& options,
                    const PhotometricOptions& photometric_options,
-                   Decomposition decomposition, int pyramid_levels, Map* map,
-                   proto::Communicator& comm,
+                   ProblemStructure structure, Decomposition decomposition,
+                   int pyramid_levels, Map* map, proto::Communicator& comm,
                    const DpbaIterationCallback& on_iteration = {},
                    const DpbaCheckpoint* resume = nullptr,
-                   const DpbaCheckpointCallback& on_checkpoint = {});
+                   const DpbaCheckpointCallback& on_checkpoint = {},
+                   const std::string& spill_path = "");
 
 }  // namespace dpba

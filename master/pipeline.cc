@@ -134,6 +134,7 @@ StageReport RunAugmentationStage(const RunConfig& config, Map* map) {
 // takes over; the owner cluster of each point stays, for the colours of
 // points.ply.
 struct Partition {
+  ProblemStructure structure;  // what `decomposition` was made of
   Decomposition decomposition;
   std::vector<int> owner_of_point;
 };
@@ -142,11 +143,17 @@ struct Partition {
 // of the cluster problems (suppl. A, Table 6); writes clusters.csv.
 Partition RunClusteringStage(const Context& run, int num_workers,
                              const Map& map, StageReport* stage) {
-  const ClusteringResult clustering =
-      ClusterFrames(map, run.config.clustering, num_workers);
-  Decomposition decomposition = Decompose(
-      MakeProblemStructure(ObservationGraph(map)), clustering.cluster_of_frame,
-      clustering.num_clusters, run.config.clustering.max_copies_per_camera);
+  // The observation graph is made once, and gone before the decomposition.
+  ClusteringResult clustering;
+  ProblemStructure structure;
+  {
+    const ObservationGraph graph(map);
+    clustering = ClusterFrames(map, graph, run.config.clustering, num_workers);
+    structure = MakeProblemStructure(graph);
+  }
+  Decomposition decomposition =
+      Decompose(structure, clustering.cluster_of_frame, clustering.num_clusters,
+                run.config.clustering.max_copies_per_camera);
   stage->time_s = clustering.seconds;
 
   std::string csv = "frame,cluster\n";
@@ -198,7 +205,8 @@ Partition RunClusteringStage(const Context& run, int num_workers,
         copies_per_camera);
   }
   std::vector<int> owner_of_point = decomposition.owner_of_point;
-  return {std::move(decomposition), std::move(owner_of_point)};
+  return {std::move(structure), std::move(decomposition),
+          std::move(owner_of_point)};
 }
 
 // The grey level at each point's host pixel, for points.ply.
@@ -339,10 +347,11 @@ std::vector<double> RunDpbaStage(const Context& run, Partition* partition,
   const auto on_checkpoint = [&](const DpbaCheckpoint& checkpoint) {
     WriteCheckpoint(run.Path(kCheckpointFile), config_yaml, checkpoint);
   };
-  const DpbaResult result = RunDpba(run.config.dpba, run.config.photometric,
-                                    std::move(partition->decomposition),
-                                    run.config.pba.pyramid.levels, map, comm,
-                                    on_iteration, resume, on_checkpoint);
+  const DpbaResult result = RunDpba(
+      run.config.dpba, run.config.photometric, std::move(partition->structure),
+      std::move(partition->decomposition), run.config.pba.pyramid.levels, map,
+      comm, on_iteration, resume, on_checkpoint,
+      run.Path("points_and_observations"));
   // A finished run needs no checkpoint among its outputs.
   std::filesystem::remove(run.Path(kCheckpointFile));
   stage.time_s = SecondsSince(start);

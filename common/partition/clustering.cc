@@ -429,6 +429,12 @@ void BalanceBounds(int num_frames, int num_clusters, double balance_tolerance,
 
 ClusteringResult ClusterFrames(const Map& map, const ClusteringOptions& options,
                                int num_workers) {
+  return ClusterFrames(map, ObservationGraph(map), options, num_workers);
+}
+
+ClusteringResult ClusterFrames(const Map& map, const ObservationGraph& graph,
+                               const ClusteringOptions& options,
+                               int num_workers) {
   const auto start = std::chrono::steady_clock::now();
   std::string why;
   if (!options.Check(&why)) {
@@ -442,7 +448,11 @@ ClusteringResult ClusterFrames(const Map& map, const ClusteringOptions& options,
         "ClusterFrames: " + std::to_string(num_clusters) + " clusters for " +
         std::to_string(num_frames) + " frames");
   }
-  const ObservationGraph graph(map);
+  if (graph.num_frames() != num_frames) {
+    throw std::invalid_argument(
+        "ClusterFrames: the graph has " + std::to_string(graph.num_frames()) +
+        " frames, the map " + std::to_string(num_frames));
+  }
   std::vector<Vec3> camera_centers(num_frames);
   for (int i = 0; i < num_frames; ++i) {
     camera_centers[i] = map.frames[i].cam_from_world.Inverse().translation;

@@ -130,5 +130,9 @@ void BalanceBounds(int num_frames, int num_clusters, double balance_tolerance,
 // or unless 1 <= L <= number of frames, std::runtime_error when METIS fails.
 ClusteringResult ClusterFrames(const Map& map, const ClusteringOptions& options,
                                int num_workers);
+// The same with the map's observation graph, when the caller needs it too.
+ClusteringResult ClusterFrames(const Map& map, const ObservationGraph& graph,
+                               const ClusteringOptions& options,
+                               int num_workers);
 
 }  // namespace dpba

@@ -1,6 +1,5 @@
 #include "common/photometric/map_problem.h"
 
-#include <algorithm>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -21,28 +20,51 @@ ProblemStructure MakeProblemStructure(const ObservationGraph& graph) {
   ProblemStructure structure;
   structure.num_frames = graph.num_frames();
   structure.point_hosts = graph.point_hosts();
-  structure.observations.reserve(graph.observations().size());
-  for (const ResolvedObservation& observation : graph.observations()) {
-    structure.observations.push_back({graph.host(observation.point),
-                                      observation.point, observation.target,
-                                      1.0});
+  // Grouped by host frame, then by point, each point's targets in map order
+  // (the order a stable sort of the map's observations by host and point
+  // gives), read from the graph's targets per point: no sort and no second
+  // copy of the observations.
+  std::vector<int64_t> first_point_of_host(structure.num_frames + 1, 0);
+  for (int64_t host : structure.point_hosts) ++first_point_of_host[host + 1];
+  for (int64_t i = 0; i < structure.num_frames; ++i) {
+    first_point_of_host[i + 1] += first_point_of_host[i];
   }
-  std::stable_sort(
-      structure.observations.begin(), structure.observations.end(),
-      [](const PhotometricObservation& x, const PhotometricObservation& y) {
-        return x.host != y.host ? x.host < y.host : x.point < y.point;
-      });
+  std::vector<int64_t> points_by_host(structure.point_hosts.size());
+  for (size_t q = 0; q < structure.point_hosts.size(); ++q) {
+    points_by_host[first_point_of_host[structure.point_hosts[q]]++] =
+        static_cast<int64_t>(q);
+  }
+  structure.observations.reserve(graph.observations().size());
+  for (int64_t q : points_by_host) {
+    for (const int64_t* target = graph.targets_begin(q);
+         target != graph.targets_end(q); ++target) {
+      structure.observations.push_back({graph.host(q), q, *target, 1.0});
+    }
+  }
   return structure;
 }
 
 PhotometricProblemData MakeMapProblemData(const Map& map) {
+  return MakeMapProblemData(map, MakeProblemStructure(ObservationGraph(map)));
+}
+
+PhotometricProblemData MakeMapProblemData(const Map& map,
+                                          ProblemStructure structure) {
+  if (structure.num_frames != static_cast<int64_t>(map.frames.size()) ||
+      structure.point_hosts.size() != map.points.size()) {
+    throw std::invalid_argument(
+        "MakeMapProblemData: a structure of " +
+        std::to_string(structure.num_frames) + " frames and " +
+        std::to_string(structure.point_hosts.size()) + " points for a map of " +
+        std::to_string(map.frames.size()) + " and " +
+        std::to_string(map.points.size()));
+  }
   PhotometricProblemData data;
   data.camera = map.camera;
   data.frames.reserve(map.frames.size());
   for (const Frame& frame : map.frames) {
     data.frames.push_back(ToFrameParameters(frame));
   }
-  ProblemStructure structure = MakeProblemStructure(ObservationGraph(map));
   data.point_hosts = std::move(structure.point_hosts);
   data.observations = std::move(structure.observations);
   data.inv_dist.reserve(map.points.size());

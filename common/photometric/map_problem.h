@@ -34,6 +34,10 @@ ProblemStructure MakeProblemStructure(const ObservationGraph& graph);
 // the points' host pixels but no host patches (no images needed). Throws
 // std::invalid_argument on an observation naming an unknown point or frame.
 PhotometricProblemData MakeMapProblemData(const Map& map);
+// The same on the map's structure (MakeProblemStructure of its graph), made
+// already; throws std::invalid_argument when its sizes are not the map's.
+PhotometricProblemData MakeMapProblemData(const Map& map,
+                                          ProblemStructure structure);
 
 // The host patches of the points hosted in frames point_hosts[q] at pixels
 // host_pixels[q] of `camera` (images[k] belongs to frame k; only the hosts

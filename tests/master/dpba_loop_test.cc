@@ -62,9 +62,11 @@ class DpbaLoopTest : public ::testing::Test {
     ClusteringOptions clustering;
     clustering.num_clusters = kNumClusters;
     const ClusteringResult result = ClusterFrames(map, clustering, 0);
-    return Decompose(MakeProblemStructure(ObservationGraph(map)),
-                     result.cluster_of_frame, result.num_clusters,
-                     max_copies_per_camera);
+    return Decompose(TinyMapStructure(map), result.cluster_of_frame,
+                     result.num_clusters, max_copies_per_camera);
+  }
+  static ProblemStructure TinyMapStructure(const Map& map) {
+    return MakeProblemStructure(ObservationGraph(map));
   }
   static DpbaOptions Options() {
     DpbaOptions options;
@@ -148,8 +150,9 @@ std::string RunDpbaOn(InProcessNetwork* network, const DpbaOptions& options,
                       DpbaResult* result = nullptr) {
   try {
     DpbaResult run =
-        RunDpba(options, PhotometricOptions{}, std::move(decomposition), 1, map,
-                network->rank(0));
+        RunDpba(options, PhotometricOptions{},
+                MakeProblemStructure(ObservationGraph(*map)),
+                std::move(decomposition), 1, map, network->rank(0));
     if (result) *result = std::move(run);
     return "";
   } catch (const std::exception& e) {
@@ -201,6 +204,50 @@ TEST_F(DpbaLoopTest, ResultDoesNotDependOnTheNumberOfWorkers) {
   }
 }
 
+// With a spill path the map's points and observations wait in a file during
+// the outer loop (the map handed to on_iteration has none, but for the last
+// record, completed at the finish) and come back for the finish: the result
+// is the one kept in memory, and the file is gone.
+TEST_F(DpbaLoopTest, SpillingThePointsAndObservationsChangesNothing) {
+  Map kept = ReadTinyMap();
+  {
+    InProcessNetwork network(3);
+    WorkerThreads workers(&network);
+    ASSERT_EQ(RunDpbaOn(&network, Options(), DecomposeTinyMap(kept), &kept),
+              "");
+    workers.Stop(proto::Command::kFinish);
+  }
+  const test_support::ScopedTempDir spill_dir("dpba_loop_test_spill");
+  Map spilled = ReadTinyMap();
+  InProcessNetwork network(3);
+  WorkerThreads workers(&network);
+  int iterations_without_points = 0;
+  RunDpba(
+      Options(), PhotometricOptions{}, TinyMapStructure(spilled),
+      DecomposeTinyMap(spilled), 1, &spilled, network.rank(0),
+      [&](DpbaIterationRecord*, const Map& current) {
+        iterations_without_points +=
+            current.points.empty() && current.observations.empty();
+      },
+      nullptr, {}, spill_dir.File("structure"));
+  workers.Stop(proto::Command::kFinish);
+  EXPECT_EQ(iterations_without_points, kOuterIterations - 1);
+  EXPECT_TRUE(fs::is_empty(spill_dir.path()));
+  ASSERT_EQ(spilled.points.size(), kept.points.size());
+  ASSERT_EQ(spilled.observations.size(), kept.observations.size());
+  for (size_t q = 0; q < kept.points.size(); ++q) {
+    EXPECT_EQ(spilled.points[q].id, kept.points[q].id);
+    EXPECT_EQ(spilled.points[q].inv_dist_host, kept.points[q].inv_dist_host)
+        << "point " << q;
+  }
+  for (size_t i = 0; i < kept.frames.size(); ++i) {
+    EXPECT_EQ(spilled.frames[i].cam_from_world.translation,
+              kept.frames[i].cam_from_world.translation)
+        << "frame " << i;
+  }
+  EXPECT_EQ(spilled.PointIndex(kept.points[0].id), 0);
+}
+
 // Under the copies bound some residuals are in no cluster and the scopes are
 // smaller; the loop runs on them as on any decomposition and still lowers
 // its global cost (the cost of the residuals the owners hold).
@@ -240,15 +287,15 @@ TEST_F(DpbaLoopTest, ResumedRunEqualsTheUninterruptedOne) {
   {
     InProcessNetwork network(3);
     WorkerThreads workers(&network);
-    expected =
-        RunDpba(options, PhotometricOptions{}, DecomposeTinyMap(uninterrupted),
-                1, &uninterrupted, network.rank(0), {}, nullptr,
-                [&](const DpbaCheckpoint& checkpoint) {
-                  checkpoints.push_back(checkpoint.next_iteration);
-                  if (checkpoint.next_iteration == 3) {
-                    WriteCheckpoint(path, "config", checkpoint);
-                  }
-                });
+    expected = RunDpba(
+        options, PhotometricOptions{}, TinyMapStructure(uninterrupted),
+        DecomposeTinyMap(uninterrupted), 1, &uninterrupted, network.rank(0), {},
+        nullptr, [&](const DpbaCheckpoint& checkpoint) {
+          checkpoints.push_back(checkpoint.next_iteration);
+          if (checkpoint.next_iteration == 3) {
+            WriteCheckpoint(path, "config", checkpoint);
+          }
+        });
     workers.Stop(proto::Command::kFinish);
   }
   EXPECT_EQ(checkpoints, (std::vector<int>{3, 6}));
@@ -260,8 +307,8 @@ TEST_F(DpbaLoopTest, ResumedRunEqualsTheUninterruptedOne) {
   WorkerThreads workers(&network);
   std::vector<int> replayed;
   const DpbaResult result = RunDpba(
-      options, PhotometricOptions{}, DecomposeTinyMap(resumed), 1, &resumed,
-      network.rank(0),
+      options, PhotometricOptions{}, TinyMapStructure(resumed),
+      DecomposeTinyMap(resumed), 1, &resumed, network.rank(0),
       [&](DpbaIterationRecord* record, const Map&) {
         replayed.push_back(record->iteration);
       },
@@ -351,12 +398,13 @@ TEST_F(DpbaLoopTest, SignalledRunCheckpointsStopsAndResumes) {
     InProcessNetwork network(3);
     WorkerThreads workers(&network);
     RequestCheckpoint();
-    EXPECT_THROW(RunDpba(options, PhotometricOptions{}, DecomposeTinyMap(map),
-                         1, &map, network.rank(0), {}, nullptr,
-                         [&](const DpbaCheckpoint& checkpoint) {
-                           checkpoints.push_back(checkpoint);
-                         }),
-                 DpbaStopped);
+    EXPECT_THROW(
+        RunDpba(options, PhotometricOptions{}, TinyMapStructure(map),
+                DecomposeTinyMap(map), 1, &map, network.rank(0), {}, nullptr,
+                [&](const DpbaCheckpoint& checkpoint) {
+                  checkpoints.push_back(checkpoint);
+                }),
+        DpbaStopped);
     EXPECT_FALSE(network.rank(0).in_exchange());
     workers.Stop(proto::Command::kFinish);
     EXPECT_EQ(workers.exit_code(1), 0);
@@ -367,8 +415,9 @@ TEST_F(DpbaLoopTest, SignalledRunCheckpointsStopsAndResumes) {
   Map resumed = ReadTinyMap();
   InProcessNetwork network(2);
   WorkerThreads workers(&network);
-  RunDpba(options, PhotometricOptions{}, DecomposeTinyMap(resumed), 1, &resumed,
-          network.rank(0), {}, &checkpoints[0]);
+  RunDpba(options, PhotometricOptions{}, TinyMapStructure(resumed),
+          DecomposeTinyMap(resumed), 1, &resumed, network.rank(0), {},
+          &checkpoints[0]);
   workers.Stop(proto::Command::kFinish);
   for (size_t i = 0; i < resumed.frames.size(); ++i) {
     EXPECT_EQ(resumed.frames[i].cam_from_world.translation,
@@ -386,8 +435,8 @@ TEST_F(DpbaLoopTest, CheckpointOfOtherClustersIsRefused) {
   WorkerThreads workers(&network);
   std::string error;
   try {
-    RunDpba(Options(), PhotometricOptions{}, DecomposeTinyMap(map), 1, &map,
-            network.rank(0), {}, &checkpoint);
+    RunDpba(Options(), PhotometricOptions{}, TinyMapStructure(map),
+            DecomposeTinyMap(map), 1, &map, network.rank(0), {}, &checkpoint);
   } catch (const std::exception& e) {
     error = e.what();
   }
