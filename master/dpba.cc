@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <optional>
 #include <stdexcept>
 
 #include <spdlog/spdlog.h>
@@ -131,12 +130,12 @@ bool DpbaOptions::Check(std::string* why) const {
 
 DpbaResult RunDpba(const DpbaOptions& options,
                    const PhotometricOptions& photometric_options,
-                   ProblemStructure structure, Decomposition decomposition,
+                   PhotometricProblemData data, Decomposition decomposition,
                    int pyramid_levels, Map* map, proto::Communicator& comm,
                    const DpbaIterationCallback& on_iteration,
                    const DpbaCheckpoint* resume,
                    const DpbaCheckpointCallback& on_checkpoint,
-                   const std::string& spill_path) {
+                   SpilledMapStructure* spilled) {
   std::string why;
   if (!options.Check(&why)) throw std::invalid_argument("DpbaOptions: " + why);
   if (pyramid_levels < 1) {
@@ -149,15 +148,14 @@ DpbaResult RunDpba(const DpbaOptions& options,
   const auto start = Clock::now();
   map->RebuildIndex();
 
-  // The whole problem's data without host patches (the workers make them
-  // from the images).
-  PhotometricProblemData data = MakeMapProblemData(*map, std::move(structure));
   const int num_clusters = static_cast<int>(decomposition.clusters.size());
-  if (decomposition.copies_of_frame.size() != data.frames.size()) {
+  if (decomposition.copies_of_frame.size() != data.frames.size() ||
+      data.frames.size() != map->frames.size()) {
     throw std::invalid_argument(
         "dpba: the decomposition has " +
         std::to_string(decomposition.copies_of_frame.size()) +
-        " frames, the map " + std::to_string(data.frames.size()));
+        " frames, the problem " + std::to_string(data.frames.size()) +
+        ", the map " + std::to_string(map->frames.size()));
   }
   DpbaResult result;
   result.num_clusters = num_clusters;
@@ -179,14 +177,6 @@ DpbaResult RunDpba(const DpbaOptions& options,
           path, 0, "",
           "image of frame " + std::to_string(frame.id) + " does not exist");
     }
-  }
-  // From here to the finish the master needs the map's frames only.
-  std::optional<SpilledMapStructure> spilled;
-  if (!spill_path.empty()) {
-    spilled.emplace(map, spill_path);
-    spdlog::info(
-        "dpba: the map's points and observations wait in {} ({:.1f} MB)",
-        spilled->path(), spilled->bytes() / 1e6);
   }
   std::vector<std::vector<int64_t>> consensus_frames(num_clusters);
   for (int l = 0; l < num_clusters; ++l) {
@@ -215,7 +205,8 @@ DpbaResult RunDpba(const DpbaOptions& options,
   std::vector<size_t> owned_points(num_clusters, 0);  // per cluster
   for (int l = 0; l < num_clusters; ++l) {
     proto::ClusterSetup setup;
-    setup.problem = MakeClusterProblem(data, decomposition, l);
+    setup.problem =
+        TakeClusterProblemWithoutObservations(data, &decomposition, l);
     const ClusterScope& scope = setup.problem.scope;
     owned_points[l] = static_cast<size_t>(std::count(
         scope.point_is_owned.begin(), scope.point_is_owned.end(), true));
@@ -227,7 +218,16 @@ DpbaResult RunDpba(const DpbaOptions& options,
     }
     setup.settings = settings;
     comm.Send(setup, rank_of(l), proto::Tag::kClusterSetup);
-    decomposition.clusters[l] = ClusterScope();  // sent: not needed again
+    const size_t num_observations = scope.observations.size();
+    const size_t chunk_size = proto::kObservationsPerChunk;
+    for (size_t first = 0; first < num_observations; first += chunk_size) {
+      proto::ObservationChunk chunk;
+      chunk.cluster = l;
+      chunk.first = static_cast<int64_t>(first);
+      chunk.observations = ClusterObservations(
+          data, scope, first, std::min(num_observations, first + chunk_size));
+      comm.Send(chunk, rank_of(l), proto::Tag::kObservationChunk);
+    }
     for (size_t k = 0; k < scope.frames.size(); ++k) {
       if (!scope.frame_needs_image[k]) continue;
       proto::ImageFile image;

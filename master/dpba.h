@@ -11,10 +11,11 @@
 #include <vector>
 
 #include "common/map/map.h"
+#include "common/map/map_spill.h"
 #include "common/partition/consensus.h"
 #include "common/partition/decomposition.h"
 #include "common/partition/local_update.h"
-#include "common/photometric/map_problem.h"
+#include "common/photometric/photometric_problem.h"
 #include "common/photometric/photometric_residual.h"
 #include "proto/communicator.h"
 
@@ -140,19 +141,18 @@ class DpbaStopped : public std::runtime_error {
 
 // Called after every outer iteration with its record and the map at the
 // current globals (frames; points keep their input values until the end,
-// and are not in the map at all while they wait in the spill file, that is
-// for every record but the last, completed at the finish),
-// before the iteration is logged; it may set record->ate_rmse.
+// and are not in the map at all while they wait in a spill file, that is
+// for every record but the last, completed at the finish), before the
+// iteration is logged; it may set record->ate_rmse.
 using DpbaIterationCallback =
     std::function<void(DpbaIterationRecord* record, const Map& map)>;
 
 // Runs dpba on `map` with the workers of `comm` (ranks 1..size-1; cluster l
 // goes to rank 1 + l % workers), its host frames partitioned as
-// `decomposition` says (Decompose of `structure`, the map's
-// MakeProblemStructure, eq. 4-6),
-// and writes the refined frames and points back into `map`. After the
-// setup the master keeps of the map's problem only the frames' state, the
-// copies of each frame and the consensus lists (docs/design.md "Master
+// `decomposition` says (Decompose of `data`, the map's MakeMapProblemData,
+// eq. 4-6), and writes the refined frames and points back into `map`. After
+// the setup the master keeps of the map's problem only the frames' state,
+// the copies of each frame and the consensus lists (docs/design.md "Master
 // memory"). With pyramid_levels > 1 the outer iterations run coarse to
 // fine as pba's (docs/design.md "Coarse to fine"): coarse_outer_iterations
 // on each coarser level, coarsest first, then the full level; the penalty
@@ -168,17 +168,17 @@ using DpbaIterationCallback =
 // differ), and the result equals the uninterrupted run's; the restored records
 // are passed to on_iteration again, in order, with their ATE as recorded.
 //
-// With a `spill_path` the map's points and observations wait in a file next
-// to it from the setup to the finish (SpilledMapStructure), so that the
-// outer loop holds no more of the map than its frames.
+// When the map's points and observations wait in `spilled` (spilled once
+// `data` was made, SpilledMapStructure), they are read back before the
+// finish; until then the master holds no more of the map than its frames.
 using DpbaCheckpointCallback = std::function<void(const DpbaCheckpoint&)>;
 DpbaResult RunDpba(const DpbaOptions& options,
                    const PhotometricOptions& photometric_options,
-                   ProblemStructure structure, Decomposition decomposition,
+                   PhotometricProblemData data, Decomposition decomposition,
                    int pyramid_levels, Map* map, proto::Communicator& comm,
                    const DpbaIterationCallback& on_iteration = {},
                    const DpbaCheckpoint* resume = nullptr,
                    const DpbaCheckpointCallback& on_checkpoint = {},
-                   const std::string& spill_path = "");
+                   SpilledMapStructure* spilled = nullptr);
 
 }  // namespace dpba

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -10,9 +11,12 @@
 
 #include "common/geometry/image.h"
 #include "common/map/map_io.h"
+#include "common/map/map_spill.h"
+#include "common/map/observation_graph.h"
 #include "common/map/trajectory.h"
 #include "common/partition/clustering.h"
 #include "common/partition/decomposition.h"
+#include "common/photometric/map_problem.h"
 #include "common/stages/augmentation.h"
 #include "common/stages/pba.h"
 #include "common/stages/pgo.h"
@@ -130,35 +134,54 @@ StageReport RunAugmentationStage(const RunConfig& config, Map* map) {
   return stage;
 }
 
-// The host-frame partition and its decomposition (eq. 4-6), which dpba
-// takes over; the owner cluster of each point stays, for the colours of
-// points.ply.
+// The host-frame partition and its decomposition (eq. 4-6) with the map's
+// problem data it was made of, which dpba takes over, and the map's points
+// and observations in their spill file until dpba's finish; the owner
+// cluster of each point stays, for the colours of points.ply.
 struct Partition {
-  ProblemStructure structure;  // what `decomposition` was made of
+  PhotometricProblemData data;  // MakeMapProblemData, without host patches
   Decomposition decomposition;
+  std::unique_ptr<SpilledMapStructure> spilled;
   std::vector<int> owner_of_point;
 };
 
 // Partitions the host frames for num_workers workers and reports the sizes
-// of the cluster problems (suppl. A, Table 6); writes clusters.csv.
-Partition RunClusteringStage(const Context& run, int num_workers,
-                             const Map& map, StageReport* stage) {
-  // The observation graph is made once, and gone before the decomposition.
+// of the cluster problems (suppl. A, Table 6); writes clusters.csv. For dpba
+// the map's points and observations then wait in a spill file: from here to
+// dpba's finish the master needs the map's frames only (docs/design.md
+// "Master memory"); otherwise only the owners of the points are kept.
+Partition RunClusteringStage(const Context& run, int num_workers, bool for_dpba,
+                             Map* map, StageReport* stage) {
+  // The observation graph is made once, and gone before the decomposition;
+  // for dpba the map's points and observations are spilled before the
+  // problem structure is made from it.
   ClusteringResult clustering;
-  ProblemStructure structure;
+  Partition partition;
+  const size_t num_points = map->points.size();
+  const size_t num_observations = map->observations.size();
   {
-    const ObservationGraph graph(map);
-    clustering = ClusterFrames(map, graph, run.config.clustering, num_workers);
-    structure = MakeProblemStructure(graph);
+    const ObservationGraph graph(*map);
+    clustering = ClusterFrames(*map, graph, run.config.clustering, num_workers);
+    partition.data = MakeMapProblemVariables(*map);
+    if (for_dpba) {
+      partition.spilled = std::make_unique<SpilledMapStructure>(
+          map, run.Path("points_and_observations"));
+      spdlog::info(
+          "cluster: the map's points and observations wait in {} ({:.1f} MB) "
+          "until dpba's finish",
+          partition.spilled->path(), partition.spilled->bytes() / 1e6);
+    }
+    SetProblemStructure(MakeProblemStructure(graph), &partition.data);
   }
-  Decomposition decomposition =
-      Decompose(structure, clustering.cluster_of_frame, clustering.num_clusters,
-                run.config.clustering.max_copies_per_camera);
+  partition.decomposition = Decompose(
+      partition.data, clustering.cluster_of_frame, clustering.num_clusters,
+      run.config.clustering.max_copies_per_camera);
+  const Decomposition& decomposition = partition.decomposition;
   stage->time_s = clustering.seconds;
 
   std::string csv = "frame,cluster\n";
-  for (size_t i = 0; i < map.frames.size(); ++i) {
-    csv += std::to_string(map.frames[i].id) + "," +
+  for (size_t i = 0; i < map->frames.size(); ++i) {
+    csv += std::to_string(map->frames[i].id) + "," +
            std::to_string(clustering.cluster_of_frame[i]) + "\n";
   }
   WriteFileAtomic(run.Path("clusters.csv"), csv);
@@ -176,17 +199,16 @@ Partition RunClusteringStage(const Context& run, int num_workers,
   const auto [min_size, max_size] = std::minmax_element(
       clustering.cluster_sizes.begin(), clustering.cluster_sizes.end());
   const double copies_per_camera =
-      frames / static_cast<double>(map.frames.size());
+      frames / static_cast<double>(map->frames.size());
   stage->figures = {
       {"clusters", num_clusters},
       {"min_host_frames", *min_size},
       {"max_host_frames", *max_size},
       {"balanced", clustering.balanced ? 1.0 : 0.0},
       {"fusions", static_cast<double>(clustering.fusions.size())},
-      {"cameras_per_cluster", fraction(frames, map.frames.size())},
-      {"landmarks_per_cluster", fraction(points, map.points.size())},
-      {"observations_per_cluster",
-       fraction(observations, map.observations.size())},
+      {"cameras_per_cluster", fraction(frames, map->frames.size())},
+      {"landmarks_per_cluster", fraction(points, num_points)},
+      {"observations_per_cluster", fraction(observations, num_observations)},
       {"copies_per_camera", copies_per_camera},
       {"dropped_observations",
        static_cast<double>(decomposition.num_dropped_observations)}};
@@ -204,9 +226,12 @@ Partition RunClusteringStage(const Context& run, int num_workers,
         "(docs/design.md \"The copies bound\")",
         copies_per_camera);
   }
-  std::vector<int> owner_of_point = decomposition.owner_of_point;
-  return {std::move(structure), std::move(decomposition),
-          std::move(owner_of_point)};
+  partition.owner_of_point = decomposition.owner_of_point;
+  if (!for_dpba) {
+    partition.data = PhotometricProblemData();
+    partition.decomposition = Decomposition();
+  }
+  return partition;
 }
 
 // The grey level at each point's host pixel, for points.ply.
@@ -348,10 +373,9 @@ std::vector<double> RunDpbaStage(const Context& run, Partition* partition,
     WriteCheckpoint(run.Path(kCheckpointFile), config_yaml, checkpoint);
   };
   const DpbaResult result = RunDpba(
-      run.config.dpba, run.config.photometric, std::move(partition->structure),
+      run.config.dpba, run.config.photometric, std::move(partition->data),
       std::move(partition->decomposition), run.config.pba.pyramid.levels, map,
-      comm, on_iteration, resume, on_checkpoint,
-      run.Path("points_and_observations"));
+      comm, on_iteration, resume, on_checkpoint, partition->spilled.get());
   // A finished run needs no checkpoint among its outputs.
   std::filesystem::remove(run.Path(kCheckpointFile));
   stage.time_s = SecondsSince(start);
@@ -446,7 +470,8 @@ void RunPipeline(const RunConfig& config, const std::string& output_dir,
   if (num_workers > 0) {
     report->stages.push_back(RunStage("cluster", report, [&] {
       StageReport cluster{"cluster"};
-      partition = RunClusteringStage(run, num_workers, *map, &cluster);
+      partition =
+          RunClusteringStage(run, num_workers, distributed, map, &cluster);
       return cluster;
     }));
   }

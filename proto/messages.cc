@@ -20,6 +20,8 @@ std::string ToString(Tag tag) {
       return "image_file";
     case Tag::kClusterState:
       return "cluster_state";
+    case Tag::kObservationChunk:
+      return "observation_chunk";
   }
   return "unknown";
 }

@@ -25,7 +25,7 @@
 
 namespace dpba::proto {
 
-constexpr uint32_t kProtocolVersion = 12;
+constexpr uint32_t kProtocolVersion = 13;
 
 // MPI tags, one per message type.
 enum class Tag : int {
@@ -37,6 +37,7 @@ enum class Tag : int {
   kFinalPoints = 6,
   kImageFile = 7,
   kClusterState = 8,
+  kObservationChunk = 9,
 };
 // "control", "worker_report", "cluster_setup", ...; "unknown" for a value
 // without a name.
@@ -111,12 +112,14 @@ struct LocalSolveSettings {
   }
 };
 
-// Master -> worker, once per cluster the worker holds: the cluster problem;
-// the images its residuals read follow it as ImageFile messages.
+// Master -> worker, once per cluster the worker holds: the cluster problem
+// without its observations, which follow it as ObservationChunk messages,
+// then the images its residuals read as ImageFile messages.
 struct ClusterSetup {
   uint32_t version = kProtocolVersion;
   // Scope C^l and local data (MakeClusterProblem) with the host pixels but
-  // no host patches: the worker makes them from the images.
+  // no host patches (the worker makes them from the images), and no
+  // observations: problem.data.observations is empty.
   ClusterProblem problem;
   // Per local frame, when scope.frame_needs_image (empty otherwise): the
   // name of the frame's image in the map, for error messages.
@@ -131,9 +134,27 @@ struct ClusterSetup {
   }
 };
 
-// Master -> worker, after each ClusterSetup: one per local frame with
-// scope.frame_needs_image, in local order, so that the master holds one
-// image file at a time.
+// Master -> worker, after each ClusterSetup: its observations
+// (ClusterObservations) in local order, at most kObservationsPerChunk a
+// message, so that the master never holds a cluster's list with its
+// encoding (docs/design.md "Master memory"); as many as the scope's
+// observations fill.
+constexpr int64_t kObservationsPerChunk = int64_t{1} << 18;
+struct ObservationChunk {
+  uint32_t version = kProtocolVersion;
+  int32_t cluster = 0;  // l
+  int64_t first = 0;    // local index of observations[0]
+  std::vector<PhotometricObservation> observations;
+
+  template <class Archive>
+  void serialize(Archive& ar) {
+    ar(version, cluster, first, observations);
+  }
+};
+
+// Master -> worker, after each ClusterSetup's observations: one per local
+// frame with scope.frame_needs_image, in local order, so that the master
+// holds one image file at a time.
 struct ImageFile {
   uint32_t version = kProtocolVersion;
   int32_t cluster = 0;  // l

@@ -42,6 +42,46 @@ struct LocalCluster {
   std::unique_ptr<LocalUpdate> update;
 };
 
+// Receives the observation chunks that follow `setup` into its
+// problem.data.observations, until they fill the scope's observations.
+// Throws CommError when the setup already carries observations or a chunk
+// is not the one due (another cluster, a gap or an overlap, an empty chunk,
+// one beyond the scope's count).
+void ReceiveObservations(proto::Communicator& comm,
+                         proto::ClusterSetup* setup) {
+  const ClusterScope& scope = setup->problem.scope;
+  std::vector<PhotometricObservation>& observations =
+      setup->problem.data.observations;
+  const std::string origin =
+      proto::DescribeOrigin(kMasterRank, proto::Tag::kObservationChunk);
+  if (!observations.empty()) {
+    throw proto::CommError(
+        proto::DescribeOrigin(kMasterRank, proto::Tag::kClusterSetup) +
+        ": the setup of cluster " + std::to_string(scope.cluster) +
+        " carries observations; they are due in observation chunks");
+  }
+  const size_t total = scope.observations.size();
+  observations.reserve(total);
+  while (observations.size() < total) {
+    proto::ObservationChunk chunk = comm.Recv<proto::ObservationChunk>(
+        kMasterRank, proto::Tag::kObservationChunk);
+    if (chunk.cluster != scope.cluster ||
+        chunk.first != static_cast<int64_t>(observations.size()) ||
+        chunk.observations.empty() ||
+        chunk.observations.size() > total - observations.size()) {
+      throw proto::CommError(origin + ": observations [" +
+                             std::to_string(chunk.first) + ", +" +
+                             std::to_string(chunk.observations.size()) +
+                             ") of cluster " + std::to_string(chunk.cluster) +
+                             " where " + std::to_string(observations.size()) +
+                             " of cluster " + std::to_string(scope.cluster) +
+                             "'s " + std::to_string(total) + " were due next");
+    }
+    observations.insert(observations.end(), chunk.observations.begin(),
+                        chunk.observations.end());
+  }
+}
+
 // Receives the image files that follow the setup of `scope` (one per frame
 // with frame_needs_image, in local order): the encoded bytes per local
 // frame, empty for the others. Throws CommError when a file is not the one
@@ -245,6 +285,7 @@ LocalSolverTimes ServeLocalUpdates(proto::Communicator& comm, int num_clusters,
   for (int n = 0; n < num_clusters; ++n) {
     proto::ClusterSetup setup =
         comm.Recv<proto::ClusterSetup>(kMasterRank, proto::Tag::kClusterSetup);
+    ReceiveObservations(comm, &setup);
     std::vector<std::string> image_files =
         ReceiveImageFiles(comm, setup.problem.scope);
     if (!error.empty()) continue;  // receive the rest, report the first error

@@ -169,7 +169,17 @@ Decomposition DecomposeStructure(
   // With j ∈ C^l, Q_q^l ≠ ∅, so q ∈ P_i^l whenever i ∈ C^l (eq. 5): F_{i,q,j}
   // occurs in cluster l exactly when i and j are both in C^l, and n_iqj
   // counts those l (eq. 6); under the copies bound it may be in none.
+  // Counted first, so that each cluster's list is allocated at its size.
   decomposition.copies_of_observation.assign(observations.size(), 0);
+  std::vector<size_t> num_local_observations(num_clusters, 0);
+  for (const PhotometricObservation& obs : observations) {
+    for (int l : scopes_of_frame[obs.host]) {
+      num_local_observations[l] += in_scope[l][obs.target] ? 1 : 0;
+    }
+  }
+  for (int l = 0; l < num_clusters; ++l) {
+    decomposition.clusters[l].observations.reserve(num_local_observations[l]);
+  }
   for (size_t n = 0; n < observations.size(); ++n) {
     const PhotometricObservation& obs = observations[n];
     for (int l : scopes_of_frame[obs.host]) {
@@ -199,7 +209,10 @@ Decomposition DecomposeStructure(
     scope.weights.reserve(scope.observations.size());
     for (int64_t n : scope.observations) {
       const PhotometricObservation& obs = observations[n];
-      scope.points.push_back(obs.point);
+      // A point's observations are listed together (MakeProblemStructure).
+      if (scope.points.empty() || scope.points.back() != obs.point) {
+        scope.points.push_back(obs.point);
+      }
       scope.weights.push_back(1.0 / decomposition.copies_of_observation[n]);
       scope.frame_needs_image[LocalIndex(scope.frames, obs.target)] = true;
       scope.frame_needs_image[LocalIndex(scope.frames, obs.host)] = true;
@@ -207,6 +220,7 @@ Decomposition DecomposeStructure(
     std::sort(scope.points.begin(), scope.points.end());
     scope.points.erase(std::unique(scope.points.begin(), scope.points.end()),
                        scope.points.end());
+    scope.points.shrink_to_fit();
     scope.point_is_owned.resize(scope.points.size());
     for (size_t k = 0; k < scope.points.size(); ++k) {
       scope.point_is_owned[k] =
@@ -294,14 +308,22 @@ void CheckClusterProblem(const ClusterScope& scope,
   }
 }
 
-ClusterProblem MakeClusterProblem(const PhotometricProblemData& problem,
-                                  const Decomposition& decomposition,
-                                  int cluster) {
+namespace {
+
+// Throws unless `cluster` is one of the decomposition's.
+void CheckClusterIndex(const Decomposition& decomposition, int cluster) {
   if (cluster < 0 ||
       cluster >= static_cast<int>(decomposition.clusters.size())) {
     throw std::invalid_argument("MakeClusterProblem: no cluster " +
                                 std::to_string(cluster));
   }
+}
+
+// MakeClusterProblem with the cluster's scope given, without the
+// observations.
+ClusterProblem ClusterProblemWithoutObservations(
+    const PhotometricProblemData& problem, const Decomposition& decomposition,
+    ClusterScope scope_of_cluster) {
   if (problem.frames.size() != decomposition.copies_of_frame.size() ||
       problem.inv_dist.size() != decomposition.owner_of_point.size() ||
       (!problem.patches.empty() &&
@@ -315,7 +337,7 @@ ClusterProblem MakeClusterProblem(const PhotometricProblemData& problem,
         "one that was decomposed");
   }
   ClusterProblem cluster_problem;
-  cluster_problem.scope = decomposition.clusters[cluster];
+  cluster_problem.scope = std::move(scope_of_cluster);
   const ClusterScope& scope = cluster_problem.scope;
   PhotometricProblemData& data = cluster_problem.data;
   data.camera = problem.camera;
@@ -340,16 +362,54 @@ ClusterProblem MakeClusterProblem(const PhotometricProblemData& problem,
       data.host_pixels.push_back(problem.host_pixels[q]);
     }
   }
-  data.observations.reserve(scope.observations.size());
-  for (size_t k = 0; k < scope.observations.size(); ++k) {
-    const PhotometricObservation& obs =
-        problem.observations[scope.observations[k]];
-    data.observations.push_back({LocalIndex(scope.frames, obs.host),
-                                 LocalIndex(scope.points, obs.point),
-                                 LocalIndex(scope.frames, obs.target),
-                                 obs.weight * scope.weights[k]});
-  }
   return cluster_problem;
+}
+
+}  // namespace
+
+ClusterProblem MakeClusterProblem(const PhotometricProblemData& problem,
+                                  const Decomposition& decomposition,
+                                  int cluster) {
+  CheckClusterIndex(decomposition, cluster);
+  ClusterProblem cluster_problem = ClusterProblemWithoutObservations(
+      problem, decomposition, decomposition.clusters[cluster]);
+  cluster_problem.data.observations =
+      ClusterObservations(problem, cluster_problem.scope, 0,
+                          cluster_problem.scope.observations.size());
+  return cluster_problem;
+}
+
+ClusterProblem TakeClusterProblemWithoutObservations(
+    const PhotometricProblemData& problem, Decomposition* decomposition,
+    int cluster) {
+  CheckClusterIndex(*decomposition, cluster);
+  ClusterProblem cluster_problem = ClusterProblemWithoutObservations(
+      problem, *decomposition, std::move(decomposition->clusters[cluster]));
+  decomposition->clusters[cluster] = ClusterScope();
+  return cluster_problem;
+}
+
+std::vector<PhotometricObservation> ClusterObservations(
+    const PhotometricProblemData& problem, const ClusterScope& scope,
+    size_t begin, size_t end) {
+  if (begin > end || end > scope.observations.size() ||
+      scope.weights.size() != scope.observations.size()) {
+    throw std::invalid_argument("ClusterObservations: observations [" +
+                                std::to_string(begin) + ", " +
+                                std::to_string(end) + ") of a cluster of " +
+                                std::to_string(scope.observations.size()));
+  }
+  std::vector<PhotometricObservation> observations;
+  observations.reserve(end - begin);
+  for (size_t k = begin; k < end; ++k) {
+    const PhotometricObservation& obs =
+        problem.observations.at(scope.observations[k]);
+    observations.push_back({LocalIndex(scope.frames, obs.host),
+                            LocalIndex(scope.points, obs.point),
+                            LocalIndex(scope.frames, obs.target),
+                            obs.weight * scope.weights[k]});
+  }
+  return observations;
 }
 
 std::vector<const Image*> ClusterImages(const ClusterScope& scope,

@@ -104,6 +104,19 @@ void CheckClusterProblem(const ClusterScope& scope,
 ClusterProblem MakeClusterProblem(const PhotometricProblemData& problem,
                                   const Decomposition& decomposition,
                                   int cluster);
+// The same without the observations (data.observations stays empty, for
+// ClusterObservations to make in pieces), and with the cluster's scope moved
+// out of the decomposition instead of copied: the decomposition's scope of
+// `cluster` is left empty.
+ClusterProblem TakeClusterProblemWithoutObservations(
+    const PhotometricProblemData& problem, Decomposition* decomposition,
+    int cluster);
+// Observations [begin, end) of the cluster problem of `scope`, in local
+// order and numbering, as MakeClusterProblem makes them. Throws
+// std::invalid_argument on a range outside the scope's observations.
+std::vector<PhotometricObservation> ClusterObservations(
+    const PhotometricProblemData& problem, const ClusterScope& scope,
+    size_t begin, size_t end);
 
 // The images of a cluster problem, by local frame: pointers into the whole
 // map's `images` (by frame index) for the frames that need one, null for

@@ -45,28 +45,18 @@ ProblemStructure MakeProblemStructure(const ObservationGraph& graph) {
 }
 
 PhotometricProblemData MakeMapProblemData(const Map& map) {
-  return MakeMapProblemData(map, MakeProblemStructure(ObservationGraph(map)));
+  PhotometricProblemData data = MakeMapProblemVariables(map);
+  SetProblemStructure(MakeProblemStructure(ObservationGraph(map)), &data);
+  return data;
 }
 
-PhotometricProblemData MakeMapProblemData(const Map& map,
-                                          ProblemStructure structure) {
-  if (structure.num_frames != static_cast<int64_t>(map.frames.size()) ||
-      structure.point_hosts.size() != map.points.size()) {
-    throw std::invalid_argument(
-        "MakeMapProblemData: a structure of " +
-        std::to_string(structure.num_frames) + " frames and " +
-        std::to_string(structure.point_hosts.size()) + " points for a map of " +
-        std::to_string(map.frames.size()) + " and " +
-        std::to_string(map.points.size()));
-  }
+PhotometricProblemData MakeMapProblemVariables(const Map& map) {
   PhotometricProblemData data;
   data.camera = map.camera;
   data.frames.reserve(map.frames.size());
   for (const Frame& frame : map.frames) {
     data.frames.push_back(ToFrameParameters(frame));
   }
-  data.point_hosts = std::move(structure.point_hosts);
-  data.observations = std::move(structure.observations);
   data.inv_dist.reserve(map.points.size());
   data.host_pixels.reserve(map.points.size());
   for (const Point& point : map.points) {
@@ -74,6 +64,21 @@ PhotometricProblemData MakeMapProblemData(const Map& map,
     data.host_pixels.push_back(point.uv_host);
   }
   return data;
+}
+
+void SetProblemStructure(ProblemStructure structure,
+                         PhotometricProblemData* data) {
+  if (structure.num_frames != static_cast<int64_t>(data->frames.size()) ||
+      structure.point_hosts.size() != data->inv_dist.size()) {
+    throw std::invalid_argument(
+        "SetProblemStructure: a structure of " +
+        std::to_string(structure.num_frames) + " frames and " +
+        std::to_string(structure.point_hosts.size()) +
+        " points for a problem of " + std::to_string(data->frames.size()) +
+        " and " + std::to_string(data->inv_dist.size()));
+  }
+  data->point_hosts = std::move(structure.point_hosts);
+  data->observations = std::move(structure.observations);
 }
 
 std::vector<HostPatch> MakeHostPatches(

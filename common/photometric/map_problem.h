@@ -34,10 +34,14 @@ ProblemStructure MakeProblemStructure(const ObservationGraph& graph);
 // the points' host pixels but no host patches (no images needed). Throws
 // std::invalid_argument on an observation naming an unknown point or frame.
 PhotometricProblemData MakeMapProblemData(const Map& map);
-// The same on the map's structure (MakeProblemStructure of its graph), made
-// already; throws std::invalid_argument when its sizes are not the map's.
-PhotometricProblemData MakeMapProblemData(const Map& map,
-                                          ProblemStructure structure);
+// The same in two steps, for a caller that frees the map's points and
+// observations between them (the dpba master, docs/design.md "Master
+// memory"): the frames, inverse distances and host pixels of the map, then
+// the point hosts and observations of its MakeProblemStructure (throws
+// std::invalid_argument when the sizes differ).
+PhotometricProblemData MakeMapProblemVariables(const Map& map);
+void SetProblemStructure(ProblemStructure structure,
+                         PhotometricProblemData* data);
 
 // The host patches of the points hosted in frames point_hosts[q] at pixels
 // host_pixels[q] of `camera` (images[k] belongs to frame k; only the hosts

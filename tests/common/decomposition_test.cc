@@ -301,6 +301,59 @@ TEST_F(DecomposeTinyScene, WeightedLocalCostsSumToTheCentralCost) {
   }
 }
 
+// TakeClusterProblemWithoutObservations and ClusterObservations in pieces
+// make what MakeClusterProblem makes; the cluster's scope in the
+// decomposition is left empty.
+TEST_F(DecomposeTinyScene, TakingAClusterProblemMovesItsScopeOut) {
+  constexpr int kNumClusters = 3;
+  const Decomposition whole = Decompose(
+      *central_,
+      Cluster(ClusteringStrategy::kKMeans, kNumClusters).cluster_of_frame,
+      kNumClusters);
+  Decomposition d = whole;
+  for (int l = 0; l < kNumClusters; ++l) {
+    const ClusterProblem expected = MakeClusterProblem(*central_, whole, l);
+    ClusterProblem taken =
+        TakeClusterProblemWithoutObservations(*central_, &d, l);
+    EXPECT_TRUE(taken.data.observations.empty());
+    const size_t num_observations = taken.scope.observations.size();
+    for (size_t first = 0; first < num_observations; first += 7) {
+      const std::vector<PhotometricObservation> piece = ClusterObservations(
+          *central_, taken.scope, first, std::min(num_observations, first + 7));
+      taken.data.observations.insert(taken.data.observations.end(),
+                                     piece.begin(), piece.end());
+    }
+    EXPECT_EQ(taken.scope.frames, expected.scope.frames);
+    EXPECT_EQ(taken.scope.points, expected.scope.points);
+    EXPECT_EQ(taken.scope.observations, expected.scope.observations);
+    EXPECT_EQ(taken.scope.weights, expected.scope.weights);
+    EXPECT_EQ(taken.data.frames, expected.data.frames);
+    EXPECT_EQ(taken.data.inv_dist, expected.data.inv_dist);
+    ASSERT_EQ(taken.data.observations.size(),
+              expected.data.observations.size());
+    for (size_t n = 0; n < taken.data.observations.size(); ++n) {
+      EXPECT_EQ(taken.data.observations[n].point,
+                expected.data.observations[n].point);
+      EXPECT_EQ(taken.data.observations[n].target,
+                expected.data.observations[n].target);
+      EXPECT_EQ(taken.data.observations[n].weight,
+                expected.data.observations[n].weight);
+    }
+    EXPECT_TRUE(d.clusters[l].frames.empty());
+    EXPECT_TRUE(d.clusters[l].observations.empty());
+  }
+  EXPECT_THROW(
+      TakeClusterProblemWithoutObservations(*central_, &d, kNumClusters),
+      std::invalid_argument);
+  const ClusterProblem cluster = MakeClusterProblem(*central_, whole, 0);
+  const size_t n = cluster.scope.observations.size();
+  EXPECT_TRUE(ClusterObservations(*central_, cluster.scope, n, n).empty());
+  EXPECT_THROW(ClusterObservations(*central_, cluster.scope, 0, n + 1),
+               std::invalid_argument);
+  EXPECT_THROW(ClusterObservations(*central_, cluster.scope, 2, 1),
+               std::invalid_argument);
+}
+
 TEST_F(DecomposeTinyScene, OneClusterIsTheWholeProblem) {
   const int64_t num_frames = static_cast<int64_t>(central_->frames.size());
   const Decomposition d =

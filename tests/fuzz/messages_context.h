@@ -9,7 +9,7 @@
 
 namespace dpba::fuzz {
 
-// An input's first byte modulo 8.
+// An input's first byte modulo 9.
 enum class FuzzedMessage : uint8_t {
   kControl = 0,
   kWorkerReport = 1,
@@ -19,6 +19,7 @@ enum class FuzzedMessage : uint8_t {
   kFinalPoints = 5,
   kImageFile = 6,
   kClusterStates = 7,
+  kObservationChunk = 8,
 };
 
 // The worker holds clusters 0 and 2 of three, in a map of 4 frames and 6

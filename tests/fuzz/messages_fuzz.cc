@@ -8,6 +8,7 @@
 // else, or a crash, is a finding.
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -55,7 +56,7 @@ void Decode(uint8_t selector, const std::string& payload) {
   using fuzz::FuzzedMessage;
   using proto::DecodeMessage;
   using proto::Tag;
-  switch (static_cast<FuzzedMessage>(selector % 8)) {
+  switch (static_cast<FuzzedMessage>(selector % 9)) {
     case FuzzedMessage::kControl:
       DecodeMessage<proto::ControlMessage>(payload, kSource, Tag::kControl);
       break;
@@ -91,6 +92,10 @@ void Decode(uint8_t selector, const std::string& payload) {
     case FuzzedMessage::kClusterStates:
       DecodeMessage<proto::ClusterStates>(payload, kSource, Tag::kClusterState);
       break;
+    case FuzzedMessage::kObservationChunk:
+      DecodeMessage<proto::ObservationChunk>(payload, kSource,
+                                             Tag::kObservationChunk);
+      break;
   }
 }
 
@@ -99,7 +104,14 @@ void Decode(uint8_t selector, const std::string& payload) {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
-  const std::string payload(reinterpret_cast<const char*>(data) + 1, size - 1);
+  std::string payload(reinterpret_cast<const char*>(data) + 1, size - 1);
+  // The payload's version is taken as the current one, so that an input
+  // (a seed, a regression) reaches the message's body across version
+  // changes; the version check itself is messages_test's.
+  if (payload.size() >= sizeof(uint32_t)) {
+    const uint32_t version = dpba::proto::kProtocolVersion;
+    std::memcpy(payload.data(), &version, sizeof(version));
+  }
   try {
     dpba::Decode(data[0], payload);
   } catch (const dpba::proto::CommError&) {

@@ -48,23 +48,6 @@ proto::IterationReply FittingReply() {
   return reply;
 }
 
-proto::FinalPoints FittingFinalPoints() {
-  proto::FinalPoints points = test_support::SampleFinalPoints();
-  for (size_t n = 0; n < points.clusters.size(); ++n) {
-    proto::ClusterPoints& cluster = points.clusters[n];
-    cluster.cluster = kHeldClusters[n];
-    const size_t owned = kOwnedPoints[cluster.cluster];
-    cluster.points.resize(owned);
-    for (size_t k = 0; k < owned; ++k) {
-      cluster.points[k] = static_cast<int64_t>(k + 3 * n);
-    }
-    cluster.inv_dist.resize(owned);
-    cluster.host_intensity.resize(owned);
-    for (int64_t& i : cluster.partition_frames) i %= kNumFrames;
-  }
-  return points;
-}
-
 }  // namespace
 }  // namespace dpba::fuzz
 
@@ -92,8 +75,10 @@ int main(int argc, char** argv) {
                   test_support::SampleIterationCommand());
   fuzz::WriteSeed(folder, "iteration_reply", FuzzedMessage::kIterationReply,
                   fuzz::FittingReply());
-  fuzz::WriteSeed(folder, "final_points", FuzzedMessage::kFinalPoints,
-                  fuzz::FittingFinalPoints());
+  fuzz::WriteSeed(
+      folder, "final_points", FuzzedMessage::kFinalPoints,
+      test_support::SampleFittingFinalPoints(
+          fuzz::kHeldClusters, fuzz::kOwnedPoints, fuzz::kNumFrames));
   fuzz::WriteSeed(folder, "image_file", FuzzedMessage::kImageFile,
                   test_support::SampleImageFile(24));
   proto::ClusterStates states;
@@ -101,5 +86,7 @@ int main(int argc, char** argv) {
       {2, 1, {test_support::SampleFrame(3)}, {0.5}, 1e-4});
   fuzz::WriteSeed(folder, "cluster_states", FuzzedMessage::kClusterStates,
                   states);
+  fuzz::WriteSeed(folder, "observation_chunk", FuzzedMessage::kObservationChunk,
+                  test_support::SampleObservationChunk(3));
   return 0;
 }

@@ -62,11 +62,9 @@ class DpbaLoopTest : public ::testing::Test {
     ClusteringOptions clustering;
     clustering.num_clusters = kNumClusters;
     const ClusteringResult result = ClusterFrames(map, clustering, 0);
-    return Decompose(TinyMapStructure(map), result.cluster_of_frame,
-                     result.num_clusters, max_copies_per_camera);
-  }
-  static ProblemStructure TinyMapStructure(const Map& map) {
-    return MakeProblemStructure(ObservationGraph(map));
+    return Decompose(MakeProblemStructure(ObservationGraph(map)),
+                     result.cluster_of_frame, result.num_clusters,
+                     max_copies_per_camera);
   }
   static DpbaOptions Options() {
     DpbaOptions options;
@@ -150,8 +148,7 @@ std::string RunDpbaOn(InProcessNetwork* network, const DpbaOptions& options,
                       DpbaResult* result = nullptr) {
   try {
     DpbaResult run =
-        RunDpba(options, PhotometricOptions{},
-                MakeProblemStructure(ObservationGraph(*map)),
+        RunDpba(options, PhotometricOptions{}, MakeMapProblemData(*map),
                 std::move(decomposition), 1, map, network->rank(0));
     if (result) *result = std::move(run);
     return "";
@@ -218,34 +215,37 @@ TEST_F(DpbaLoopTest, SpillingThePointsAndObservationsChangesNothing) {
     workers.Stop(proto::Command::kFinish);
   }
   const test_support::ScopedTempDir spill_dir("dpba_loop_test_spill");
-  Map spilled = ReadTinyMap();
+  Map spilled_map = ReadTinyMap();
+  Decomposition decomposition = DecomposeTinyMap(spilled_map);
+  PhotometricProblemData data = MakeMapProblemData(spilled_map);
+  SpilledMapStructure spilled(&spilled_map, spill_dir.File("structure"));
   InProcessNetwork network(3);
   WorkerThreads workers(&network);
   int iterations_without_points = 0;
   RunDpba(
-      Options(), PhotometricOptions{}, TinyMapStructure(spilled),
-      DecomposeTinyMap(spilled), 1, &spilled, network.rank(0),
+      Options(), PhotometricOptions{}, std::move(data),
+      std::move(decomposition), 1, &spilled_map, network.rank(0),
       [&](DpbaIterationRecord*, const Map& current) {
         iterations_without_points +=
             current.points.empty() && current.observations.empty();
       },
-      nullptr, {}, spill_dir.File("structure"));
+      nullptr, {}, &spilled);
   workers.Stop(proto::Command::kFinish);
   EXPECT_EQ(iterations_without_points, kOuterIterations - 1);
   EXPECT_TRUE(fs::is_empty(spill_dir.path()));
-  ASSERT_EQ(spilled.points.size(), kept.points.size());
-  ASSERT_EQ(spilled.observations.size(), kept.observations.size());
+  ASSERT_EQ(spilled_map.points.size(), kept.points.size());
+  ASSERT_EQ(spilled_map.observations.size(), kept.observations.size());
   for (size_t q = 0; q < kept.points.size(); ++q) {
-    EXPECT_EQ(spilled.points[q].id, kept.points[q].id);
-    EXPECT_EQ(spilled.points[q].inv_dist_host, kept.points[q].inv_dist_host)
+    EXPECT_EQ(spilled_map.points[q].id, kept.points[q].id);
+    EXPECT_EQ(spilled_map.points[q].inv_dist_host, kept.points[q].inv_dist_host)
         << "point " << q;
   }
   for (size_t i = 0; i < kept.frames.size(); ++i) {
-    EXPECT_EQ(spilled.frames[i].cam_from_world.translation,
+    EXPECT_EQ(spilled_map.frames[i].cam_from_world.translation,
               kept.frames[i].cam_from_world.translation)
         << "frame " << i;
   }
-  EXPECT_EQ(spilled.PointIndex(kept.points[0].id), 0);
+  EXPECT_EQ(spilled_map.PointIndex(kept.points[0].id), 0);
 }
 
 // Under the copies bound some residuals are in no cluster and the scopes are
@@ -288,7 +288,7 @@ TEST_F(DpbaLoopTest, ResumedRunEqualsTheUninterruptedOne) {
     InProcessNetwork network(3);
     WorkerThreads workers(&network);
     expected = RunDpba(
-        options, PhotometricOptions{}, TinyMapStructure(uninterrupted),
+        options, PhotometricOptions{}, MakeMapProblemData(uninterrupted),
         DecomposeTinyMap(uninterrupted), 1, &uninterrupted, network.rank(0), {},
         nullptr, [&](const DpbaCheckpoint& checkpoint) {
           checkpoints.push_back(checkpoint.next_iteration);
@@ -307,7 +307,7 @@ TEST_F(DpbaLoopTest, ResumedRunEqualsTheUninterruptedOne) {
   WorkerThreads workers(&network);
   std::vector<int> replayed;
   const DpbaResult result = RunDpba(
-      options, PhotometricOptions{}, TinyMapStructure(resumed),
+      options, PhotometricOptions{}, MakeMapProblemData(resumed),
       DecomposeTinyMap(resumed), 1, &resumed, network.rank(0),
       [&](DpbaIterationRecord* record, const Map&) {
         replayed.push_back(record->iteration);
@@ -399,7 +399,7 @@ TEST_F(DpbaLoopTest, SignalledRunCheckpointsStopsAndResumes) {
     WorkerThreads workers(&network);
     RequestCheckpoint();
     EXPECT_THROW(
-        RunDpba(options, PhotometricOptions{}, TinyMapStructure(map),
+        RunDpba(options, PhotometricOptions{}, MakeMapProblemData(map),
                 DecomposeTinyMap(map), 1, &map, network.rank(0), {}, nullptr,
                 [&](const DpbaCheckpoint& checkpoint) {
                   checkpoints.push_back(checkpoint);
@@ -415,7 +415,7 @@ TEST_F(DpbaLoopTest, SignalledRunCheckpointsStopsAndResumes) {
   Map resumed = ReadTinyMap();
   InProcessNetwork network(2);
   WorkerThreads workers(&network);
-  RunDpba(options, PhotometricOptions{}, TinyMapStructure(resumed),
+  RunDpba(options, PhotometricOptions{}, MakeMapProblemData(resumed),
           DecomposeTinyMap(resumed), 1, &resumed, network.rank(0), {},
           &checkpoints[0]);
   workers.Stop(proto::Command::kFinish);
@@ -435,7 +435,7 @@ TEST_F(DpbaLoopTest, CheckpointOfOtherClustersIsRefused) {
   WorkerThreads workers(&network);
   std::string error;
   try {
-    RunDpba(Options(), PhotometricOptions{}, TinyMapStructure(map),
+    RunDpba(Options(), PhotometricOptions{}, MakeMapProblemData(map),
             DecomposeTinyMap(map), 1, &map, network.rank(0), {}, &checkpoint);
   } catch (const std::exception& e) {
     error = e.what();
@@ -468,6 +468,23 @@ TEST_F(DpbaLoopTest, WorkerErrorInALocalUpdateNamesTheWorker) {
   workers.Stop(proto::Command::kAbort);
   EXPECT_EQ(workers.exit_code(1), 1);
   EXPECT_EQ(workers.exit_code(2), 1);
+}
+
+// An observation chunk that is not the one due (here: one that starts after
+// the first observation) is a CommError on the worker, which ends the job
+// as one in any message does (it logs the chunk, the cluster and the
+// observations due).
+TEST_F(DpbaLoopTest, AnObservationChunkOutOfOrderEndsTheJob) {
+  Map map = ReadTinyMap();
+  InProcessNetwork network(3);
+  FilterMessages<proto::ObservationChunk>(
+      &network, 0, 1, Tag::kObservationChunk,
+      [](proto::ObservationChunk* chunk) { chunk->first += 1; });
+  WorkerThreads workers(&network);
+  EXPECT_EQ(RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map),
+            "the job was aborted with code 1");
+  workers.Join();
+  for (int r = 1; r <= 2; ++r) EXPECT_EQ(workers.exit_code(r), 1) << r;
 }
 
 // An image that does not decode fails the worker's setup; the error comes

@@ -102,6 +102,12 @@ TEST(ImageFile, RoundTrip) {
   ExpectSame(image, Deserialize<ImageFile>(Serialize(image)));
 }
 
+TEST(ObservationChunk, RoundTrip) {
+  const ObservationChunk chunk =
+      WithOtherVersion(test_support::SampleObservationChunk(5));
+  ExpectSame(chunk, Deserialize<ObservationChunk>(Serialize(chunk)));
+}
+
 TEST(IterationCommand, RoundTrip) {
   const IterationCommand command =
       WithOtherVersion(test_support::SampleIterationCommand());
@@ -158,6 +164,8 @@ TEST(Tag, NamesEveryTag) {
   EXPECT_EQ(ToString(Tag::kIterationReply), "iteration_reply");
   EXPECT_EQ(ToString(Tag::kFinalPoints), "final_points");
   EXPECT_EQ(ToString(Tag::kImageFile), "image_file");
+  EXPECT_EQ(ToString(Tag::kClusterState), "cluster_state");
+  EXPECT_EQ(ToString(Tag::kObservationChunk), "observation_chunk");
   EXPECT_EQ(ToString(static_cast<Tag>(99)), "unknown");
   EXPECT_EQ(DescribeOrigin(3, Tag::kWorkerReport),
             "worker_report message (tag 2) from rank 3");

@@ -156,6 +156,16 @@ proto::ImageFile SampleImageFile(int bytes) {
   return image;
 }
 
+proto::ObservationChunk SampleObservationChunk(int num_observations) {
+  proto::ObservationChunk chunk;
+  chunk.cluster = 2;
+  chunk.first = 262144;
+  for (int k = 0; k < num_observations; ++k) {
+    chunk.observations.push_back(SampleObservation(k));
+  }
+  return chunk;
+}
+
 proto::IterationCommand SampleIterationCommand() {
   proto::IterationCommand command;
   command.action = proto::IterationAction::kAbort;
@@ -222,6 +232,25 @@ proto::FinalPoints SampleFinalPoints() {
     final_points.clusters.push_back(cluster);
   }
   return final_points;
+}
+
+proto::FinalPoints SampleFittingFinalPoints(
+    const std::vector<int>& held_clusters,
+    const std::vector<size_t>& owned_points, int64_t num_frames) {
+  proto::FinalPoints points = SampleFinalPoints();
+  EXPECT_EQ(held_clusters.size(), points.clusters.size());
+  int64_t next_point = 0;
+  for (size_t n = 0; n < points.clusters.size(); ++n) {
+    proto::ClusterPoints& cluster = points.clusters[n];
+    cluster.cluster = held_clusters.at(n);
+    const size_t owned = owned_points.at(cluster.cluster);
+    cluster.points.resize(owned);
+    for (int64_t& q : cluster.points) q = next_point++;
+    cluster.inv_dist.resize(owned);
+    cluster.host_intensity.resize(owned);
+    for (int64_t& i : cluster.partition_frames) i %= num_frames;
+  }
+  return points;
 }
 
 void ExpectSame(const Camera& expected, const Camera& actual) {
@@ -329,6 +358,14 @@ void ExpectSame(const proto::ImageFile& expected,
   EXPECT_EQ(actual.cluster, expected.cluster);
   EXPECT_EQ(actual.frame, expected.frame);
   EXPECT_EQ(actual.bytes, expected.bytes);
+}
+
+void ExpectSame(const proto::ObservationChunk& expected,
+                const proto::ObservationChunk& actual) {
+  EXPECT_EQ(actual.version, expected.version);
+  EXPECT_EQ(actual.cluster, expected.cluster);
+  EXPECT_EQ(actual.first, expected.first);
+  ExpectSameElements(expected.observations, actual.observations);
 }
 
 void ExpectSame(const proto::ClusterCommand& expected,

@@ -35,10 +35,18 @@ proto::LocalSolveSettings SampleLocalSolveSettings();
 proto::ClusterSetup SampleClusterSetup(int num_frames, int num_points);
 // An image file of `bytes` bytes (every byte value, NUL included).
 proto::ImageFile SampleImageFile(int bytes);
+proto::ObservationChunk SampleObservationChunk(int num_observations);
 // Two clusters each.
 proto::IterationCommand SampleIterationCommand();
 proto::IterationReply SampleIterationReply();
 proto::FinalPoints SampleFinalPoints();
+// SampleFinalPoints fitted to a worker that holds the two clusters
+// `held_clusters`, cluster l owning owned_points[l] points (numbered from 0
+// on, in the order held), with partition frames below num_frames: what
+// FinalPointsMismatch accepts for that worker.
+proto::FinalPoints SampleFittingFinalPoints(
+    const std::vector<int>& held_clusters,
+    const std::vector<size_t>& owned_points, int64_t num_frames);
 
 void ExpectSame(const Camera& expected, const Camera& actual);
 void ExpectSame(const HostPatch& expected, const HostPatch& actual);
@@ -57,6 +65,8 @@ void ExpectSame(const proto::ClusterSetup& expected,
                 const proto::ClusterSetup& actual);
 void ExpectSame(const proto::ImageFile& expected,
                 const proto::ImageFile& actual);
+void ExpectSame(const proto::ObservationChunk& expected,
+                const proto::ObservationChunk& actual);
 void ExpectSame(const proto::ClusterCommand& expected,
                 const proto::ClusterCommand& actual);
 void ExpectSame(const proto::IterationCommand& expected,

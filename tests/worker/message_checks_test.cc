@@ -100,20 +100,7 @@ TEST(CheckClusterSetup, RejectsSettingsThatFailTheirCheck) {
 // Final points of clusters 0 and 2 (3 and 2 owned points) in a map of 10
 // points and 5 frames.
 proto::FinalPoints FittingFinalPoints() {
-  proto::FinalPoints points = test_support::SampleFinalPoints();
-  points.clusters[0].cluster = 0;
-  points.clusters[1].cluster = 2;
-  for (proto::ClusterPoints& cluster : points.clusters) {
-    const size_t owned = cluster.cluster == 0 ? 3 : 2;
-    cluster.points.resize(owned);
-    for (size_t k = 0; k < owned; ++k) {
-      cluster.points[k] = static_cast<int64_t>(k + 4 * cluster.cluster);
-    }
-    cluster.inv_dist.resize(owned);
-    cluster.host_intensity.resize(owned);
-    for (int64_t& i : cluster.partition_frames) i %= 5;
-  }
-  return points;
+  return test_support::SampleFittingFinalPoints({0, 2}, {3, 0, 2}, 5);
 }
 
 std::string FinalPointsMismatchOf(const proto::FinalPoints& points) {
