@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <filesystem>
 #include <stdexcept>
 
 #include <spdlog/spdlog.h>
@@ -171,8 +170,7 @@ DpbaResult RunDpba(const DpbaOptions& options,
   // the run can still fail cleanly.
   for (const Frame& frame : map->frames) {
     const std::string path = map->directory + "/" + frame.image;
-    std::error_code error;
-    if (!std::filesystem::is_regular_file(path, error)) {
+    if (!IsRegularFile(path)) {
       ThrowInputError(
           path, 0, "",
           "image of frame " + std::to_string(frame.id) + " does not exist");
