@@ -215,15 +215,31 @@ DpbaResult RunDpba(const DpbaOptions& options,
       }
     }
     setup.settings = settings;
+    // The scope's per-observation lists travel in the chunks: they are set
+    // aside while the setup is encoded and sent, then the chunks are made
+    // from them.
+    std::vector<int64_t> indices;
+    std::vector<double> weights;
+    const auto swap_lists = [&] {
+      indices.swap(setup.problem.scope.observations);
+      weights.swap(setup.problem.scope.weights);
+    };
+    swap_lists();
+    const size_t num_observations = indices.size();
+    setup.num_observations = static_cast<int64_t>(num_observations);
     comm.Send(setup, rank_of(l), proto::Tag::kClusterSetup);
-    const size_t num_observations = scope.observations.size();
+    swap_lists();  // back into the scope
     const size_t chunk_size = proto::kObservationsPerChunk;
     for (size_t first = 0; first < num_observations; first += chunk_size) {
+      const size_t end = std::min(num_observations, first + chunk_size);
       proto::ObservationChunk chunk;
       chunk.cluster = l;
       chunk.first = static_cast<int64_t>(first);
-      chunk.observations = ClusterObservations(
-          data, scope, first, std::min(num_observations, first + chunk_size));
+      chunk.observations = ClusterObservations(data, scope, first, end);
+      chunk.indices.assign(scope.observations.begin() + first,
+                           scope.observations.begin() + end);
+      chunk.weights.assign(scope.weights.begin() + first,
+                           scope.weights.begin() + end);
       comm.Send(chunk, rank_of(l), proto::Tag::kObservationChunk);
     }
     for (size_t k = 0; k < scope.frames.size(); ++k) {

@@ -25,7 +25,7 @@
 
 namespace dpba::proto {
 
-constexpr uint32_t kProtocolVersion = 13;
+constexpr uint32_t kProtocolVersion = 14;
 
 // MPI tags, one per message type.
 enum class Tag : int {
@@ -118,9 +118,11 @@ struct LocalSolveSettings {
 struct ClusterSetup {
   uint32_t version = kProtocolVersion;
   // Scope C^l and local data (MakeClusterProblem) with the host pixels but
-  // no host patches (the worker makes them from the images), and no
-  // observations: problem.data.observations is empty.
+  // no host patches (the worker makes them from the images), and nothing
+  // per observation: problem.data.observations and the scope's
+  // observations and weights are empty; the chunks bring them.
   ClusterProblem problem;
+  int64_t num_observations = 0;  // |scope.observations|, in the chunks
   // Per local frame, when scope.frame_needs_image (empty otherwise): the
   // name of the frame's image in the map, for error messages.
   std::vector<std::string> image_names;
@@ -130,25 +132,30 @@ struct ClusterSetup {
 
   template <class Archive>
   void serialize(Archive& ar) {
-    ar(version, problem, image_names, settings);
+    ar(version, problem, num_observations, image_names, settings);
   }
 };
 
-// Master -> worker, after each ClusterSetup: its observations
-// (ClusterObservations) in local order, at most kObservationsPerChunk a
-// message, so that the master never holds a cluster's list with its
-// encoding (docs/design.md "Master memory"); as many as the scope's
-// observations fill.
+// Master -> worker, after each ClusterSetup: its observations in local
+// order with the scope's entries for them, at most kObservationsPerChunk a
+// message, so that the master never holds a cluster's per-observation
+// lists with their encoding (docs/design.md "Master memory"); as many as
+// the setup's num_observations.
 constexpr int64_t kObservationsPerChunk = int64_t{1} << 18;
 struct ObservationChunk {
   uint32_t version = kProtocolVersion;
   int32_t cluster = 0;  // l
   int64_t first = 0;    // local index of observations[0]
+  // Local observations [first, first + n) (ClusterObservations).
   std::vector<PhotometricObservation> observations;
+  // The scope's observations and weights [first, first + n): whole-problem
+  // index and 1/n_iqj of each.
+  std::vector<int64_t> indices;
+  std::vector<double> weights;
 
   template <class Archive>
   void serialize(Archive& ar) {
-    ar(version, cluster, first, observations);
+    ar(version, cluster, first, observations, indices, weights);
   }
 };
 

@@ -43,42 +43,65 @@ struct LocalCluster {
 };
 
 // Receives the observation chunks that follow `setup` into its
-// problem.data.observations, until they fill the scope's observations.
-// Throws CommError when the setup already carries observations or a chunk
-// is not the one due (another cluster, a gap or an overlap, an empty chunk,
-// one beyond the scope's count).
+// problem.data.observations and its scope's observations and weights, until
+// they hold the setup's num_observations. Throws CommError when the setup
+// already carries any of them or a chunk is not the one due (another
+// cluster, a gap or an overlap, an empty chunk, one beyond the count, lists
+// of unequal sizes).
 void ReceiveObservations(proto::Communicator& comm,
                          proto::ClusterSetup* setup) {
-  const ClusterScope& scope = setup->problem.scope;
+  ClusterScope& scope = setup->problem.scope;
   std::vector<PhotometricObservation>& observations =
       setup->problem.data.observations;
+  const std::string setup_origin =
+      proto::DescribeOrigin(kMasterRank, proto::Tag::kClusterSetup);
   const std::string origin =
       proto::DescribeOrigin(kMasterRank, proto::Tag::kObservationChunk);
-  if (!observations.empty()) {
-    throw proto::CommError(
-        proto::DescribeOrigin(kMasterRank, proto::Tag::kClusterSetup) +
-        ": the setup of cluster " + std::to_string(scope.cluster) +
-        " carries observations; they are due in observation chunks");
+  const std::string of_cluster = " of cluster " + std::to_string(scope.cluster);
+  if (!observations.empty() || !scope.observations.empty() ||
+      !scope.weights.empty()) {
+    throw proto::CommError(setup_origin + ": the setup" + of_cluster +
+                           " carries observations; they are due in "
+                           "observation chunks");
   }
-  const size_t total = scope.observations.size();
+  // Each observation is one (point, target) pair of the scope.
+  const int64_t total = setup->num_observations;
+  if (total < 0 ||
+      (total > 0 && static_cast<double>(total) >
+                        static_cast<double>(scope.points.size()) *
+                            static_cast<double>(scope.frames.size()))) {
+    throw proto::CommError(setup_origin + ": " + std::to_string(total) +
+                           " observations announced" + of_cluster + " for " +
+                           std::to_string(scope.points.size()) +
+                           " points and " +
+                           std::to_string(scope.frames.size()) + " frames");
+  }
   observations.reserve(total);
-  while (observations.size() < total) {
+  scope.observations.reserve(total);
+  scope.weights.reserve(total);
+  while (static_cast<int64_t>(observations.size()) < total) {
     proto::ObservationChunk chunk = comm.Recv<proto::ObservationChunk>(
         kMasterRank, proto::Tag::kObservationChunk);
+    const size_t size = chunk.observations.size();
     if (chunk.cluster != scope.cluster ||
-        chunk.first != static_cast<int64_t>(observations.size()) ||
-        chunk.observations.empty() ||
-        chunk.observations.size() > total - observations.size()) {
-      throw proto::CommError(origin + ": observations [" +
-                             std::to_string(chunk.first) + ", +" +
-                             std::to_string(chunk.observations.size()) +
-                             ") of cluster " + std::to_string(chunk.cluster) +
-                             " where " + std::to_string(observations.size()) +
-                             " of cluster " + std::to_string(scope.cluster) +
-                             "'s " + std::to_string(total) + " were due next");
+        chunk.first != static_cast<int64_t>(observations.size()) || size == 0 ||
+        static_cast<int64_t>(size) > total - chunk.first ||
+        chunk.indices.size() != size || chunk.weights.size() != size) {
+      throw proto::CommError(
+          origin + ": observations [" + std::to_string(chunk.first) + ", +" +
+          std::to_string(size) + ") of cluster " +
+          std::to_string(chunk.cluster) + " with " +
+          std::to_string(chunk.indices.size()) + " indices and " +
+          std::to_string(chunk.weights.size()) + " weights where " +
+          std::to_string(observations.size()) + of_cluster + "'s " +
+          std::to_string(total) + " were due next");
     }
     observations.insert(observations.end(), chunk.observations.begin(),
                         chunk.observations.end());
+    scope.observations.insert(scope.observations.end(), chunk.indices.begin(),
+                              chunk.indices.end());
+    scope.weights.insert(scope.weights.end(), chunk.weights.begin(),
+                         chunk.weights.end());
   }
 }
 

@@ -470,21 +470,44 @@ TEST_F(DpbaLoopTest, WorkerErrorInALocalUpdateNamesTheWorker) {
   EXPECT_EQ(workers.exit_code(2), 1);
 }
 
-// An observation chunk that is not the one due (here: one that starts after
-// the first observation) is a CommError on the worker, which ends the job
-// as one in any message does (it logs the chunk, the cluster and the
-// observations due).
-TEST_F(DpbaLoopTest, AnObservationChunkOutOfOrderEndsTheJob) {
-  Map map = ReadTinyMap();
-  InProcessNetwork network(3);
-  FilterMessages<proto::ObservationChunk>(
-      &network, 0, 1, Tag::kObservationChunk,
-      [](proto::ObservationChunk* chunk) { chunk->first += 1; });
-  WorkerThreads workers(&network);
-  EXPECT_EQ(RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map),
-            "the job was aborted with code 1");
-  workers.Join();
-  for (int r = 1; r <= 2; ++r) EXPECT_EQ(workers.exit_code(r), 1) << r;
+// An observation chunk that is not the one due (one that starts after the
+// first observation, or whose scope entries are short of its observations)
+// or a setup that announces an observation count its scope cannot have (a
+// negative one, more than its points times its frames) is a CommError on
+// the worker, which ends the job as one in any message does (it logs the
+// message, the cluster and the observations due).
+TEST_F(DpbaLoopTest, ObservationsNotAsDueEndTheJob) {
+  using Corrupt = std::function<void(InProcessNetwork*)>;
+  const auto chunk = [](std::function<void(proto::ObservationChunk*)> edit) {
+    return Corrupt([edit](InProcessNetwork* network) {
+      FilterMessages<proto::ObservationChunk>(network, 0, 1,
+                                              Tag::kObservationChunk, edit);
+    });
+  };
+  const auto setup_count = [](int64_t count) {
+    return Corrupt([count](InProcessNetwork* network) {
+      FilterMessages<proto::ClusterSetup>(network, 0, 2, Tag::kClusterSetup,
+                                          [count](proto::ClusterSetup* setup) {
+                                            setup->num_observations = count;
+                                          });
+    });
+  };
+  const std::vector<Corrupt> corruptions = {
+      chunk([](proto::ObservationChunk* c) { c->first += 1; }),
+      chunk([](proto::ObservationChunk* c) { c->weights.pop_back(); }),
+      chunk([](proto::ObservationChunk* c) { c->indices.clear(); }),
+      setup_count(-1), setup_count(int64_t{1} << 40)};
+  for (size_t n = 0; n < corruptions.size(); ++n) {
+    SCOPED_TRACE("corruption " + std::to_string(n));
+    Map map = ReadTinyMap();
+    InProcessNetwork network(3);
+    corruptions[n](&network);
+    WorkerThreads workers(&network);
+    EXPECT_EQ(RunDpbaOn(&network, Options(), DecomposeTinyMap(map), &map),
+              "the job was aborted with code 1");
+    workers.Join();
+    for (int r = 1; r <= 2; ++r) EXPECT_EQ(workers.exit_code(r), 1) << r;
+  }
 }
 
 // An image that does not decode fails the worker's setup; the error comes

@@ -142,6 +142,7 @@ proto::ClusterSetup SampleClusterSetup(int num_frames, int num_points) {
                                     ? "images/" + std::to_string(i) + ".png"
                                     : std::string());
   }
+  setup.num_observations = int64_t{3} << 33;
   setup.settings = SampleLocalSolveSettings();
   return setup;
 }
@@ -162,6 +163,8 @@ proto::ObservationChunk SampleObservationChunk(int num_observations) {
   chunk.first = 262144;
   for (int k = 0; k < num_observations; ++k) {
     chunk.observations.push_back(SampleObservation(k));
+    chunk.indices.push_back(int64_t{5} << 32 | (3 * k + 1));
+    chunk.weights.push_back(1.0 / (k % 3 + 1));
   }
   return chunk;
 }
@@ -348,6 +351,7 @@ void ExpectSame(const proto::ClusterSetup& expected,
                 const proto::ClusterSetup& actual) {
   EXPECT_EQ(actual.version, expected.version);
   ExpectSame(expected.problem, actual.problem);
+  EXPECT_EQ(actual.num_observations, expected.num_observations);
   EXPECT_EQ(actual.image_names, expected.image_names);
   ExpectSame(expected.settings, actual.settings);
 }
@@ -366,6 +370,8 @@ void ExpectSame(const proto::ObservationChunk& expected,
   EXPECT_EQ(actual.cluster, expected.cluster);
   EXPECT_EQ(actual.first, expected.first);
   ExpectSameElements(expected.observations, actual.observations);
+  EXPECT_EQ(actual.indices, expected.indices);
+  EXPECT_EQ(actual.weights, expected.weights);
 }
 
 void ExpectSame(const proto::ClusterCommand& expected,
