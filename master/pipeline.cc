@@ -175,7 +175,8 @@ Partition RunClusteringStage(const Context& run, int num_workers, bool for_dpba,
   }
   partition.decomposition = Decompose(
       partition.data, clustering.cluster_of_frame, clustering.num_clusters,
-      run.config.clustering.max_copies_per_camera);
+      run.config.clustering.max_copies_per_camera,
+      run.config.clustering.residuals);
   const Decomposition& decomposition = partition.decomposition;
   stage->time_s = clustering.seconds;
 

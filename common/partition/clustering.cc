@@ -337,7 +337,12 @@ bool ClusteringOptions::Check(std::string* why) const {
          CheckField(seed >= 0, "seed", ">= 0", seed, why) &&
          CheckField(
              max_copies_per_camera == 0.0 || max_copies_per_camera >= 1.0,
-             "max_copies_per_camera", "0 or >= 1", max_copies_per_camera, why);
+             "max_copies_per_camera", "0 or >= 1", max_copies_per_camera,
+             why) &&
+         CheckField(max_copies_per_camera == 0.0 ||
+                        residuals == ResidualAssignment::kShared,
+                    "residuals", "shared under max_copies_per_camera",
+                    ToString(residuals), why);
 }
 
 std::vector<int> CountClusterComponents(

@@ -43,6 +43,7 @@
 
 #include "common/map/map.h"
 #include "common/map/observation_graph.h"
+#include "common/partition/decomposition.h"
 
 namespace dpba {
 
@@ -61,6 +62,8 @@ struct ClusteringOptions {
   // Σ_l |C^l| / |F| at most, 0 or >= 1; 0: the scopes of eq. (4) as they
   // come (Decompose).
   double max_copies_per_camera = 0.0;
+  // The clusters each residual occurs in (Decompose).
+  ResidualAssignment residuals = ResidualAssignment::kShared;
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
@@ -78,6 +81,10 @@ struct ClusteringOptions {
       "average; the frames outside a cluster that the fewest of its "
       "residuals reach leave its scope first, their residuals kept in the "
       "clusters that hold both frames or dropped (counted)");
+    v("residuals", &residuals,
+      "shared (every cluster that holds both frames, weighted 1/n, eq. 6) | "
+      "owner (only the cluster of the point's host: no copy of a point in "
+      "another cluster; needs max_copies_per_camera 0)");
   }
   bool Check(std::string* why) const;
 };

@@ -9,6 +9,8 @@
 #include <unordered_map>
 #include <utility>
 
+#include "common/util/enum_names.h"
+
 namespace dpba {
 namespace {
 
@@ -112,13 +114,16 @@ Decomposition DecomposeStructure(
     int64_t num_frames, const std::vector<int64_t>& point_hosts,
     const std::vector<PhotometricObservation>& observations,
     const std::vector<int>& cluster_of_frame, int num_clusters,
-    double max_copies_per_frame) {
+    double max_copies_per_frame, ResidualAssignment residuals) {
   const auto fail = [](const std::string& what) {
     throw std::invalid_argument("Decompose: " + what);
   };
   if (num_clusters < 1) fail("need at least one cluster");
   if (!(max_copies_per_frame == 0.0 || max_copies_per_frame >= 1.0)) {
     fail("max_copies_per_frame must be 0 (no bound) or >= 1");
+  }
+  if (max_copies_per_frame > 0.0 && residuals == ResidualAssignment::kOwner) {
+    fail("the copies bound needs the residuals shared");
   }
   if (static_cast<int64_t>(cluster_of_frame.size()) != num_frames) {
     fail("need one cluster per frame");
@@ -168,13 +173,20 @@ Decomposition DecomposeStructure(
 
   // With j ∈ C^l, Q_q^l ≠ ∅, so q ∈ P_i^l whenever i ∈ C^l (eq. 5): F_{i,q,j}
   // occurs in cluster l exactly when i and j are both in C^l, and n_iqj
-  // counts those l (eq. 6); under the copies bound it may be in none.
-  // Counted first, so that each cluster's list is allocated at its size.
+  // counts those l (eq. 6); under the copies bound it may be in none. With
+  // kOwner it occurs only in the cluster of its host (whose scope holds j,
+  // eq. 4). Counted first, so that each cluster's list is allocated at its
+  // size.
+  const auto holds = [&](int l, const PhotometricObservation& obs) {
+    return in_scope[l][obs.target] &&
+           (residuals == ResidualAssignment::kShared ||
+            l == cluster_of_frame[obs.host]);
+  };
   decomposition.copies_of_observation.assign(observations.size(), 0);
   std::vector<size_t> num_local_observations(num_clusters, 0);
   for (const PhotometricObservation& obs : observations) {
     for (int l : scopes_of_frame[obs.host]) {
-      num_local_observations[l] += in_scope[l][obs.target] ? 1 : 0;
+      num_local_observations[l] += holds(l, obs) ? 1 : 0;
     }
   }
   for (int l = 0; l < num_clusters; ++l) {
@@ -183,7 +195,7 @@ Decomposition DecomposeStructure(
   for (size_t n = 0; n < observations.size(); ++n) {
     const PhotometricObservation& obs = observations[n];
     for (int l : scopes_of_frame[obs.host]) {
-      if (!in_scope[l][obs.target]) continue;
+      if (!holds(l, obs)) continue;
       decomposition.clusters[l].observations.push_back(static_cast<int64_t>(n));
       ++decomposition.copies_of_observation[n];
     }
@@ -236,21 +248,33 @@ Decomposition DecomposeStructure(
 
 }  // namespace
 
+std::string ToString(ResidualAssignment residuals) {
+  return residuals == ResidualAssignment::kShared ? "shared" : "owner";
+}
+
+bool FromString(const std::string& name, ResidualAssignment* residuals) {
+  return EnumFromName(name,
+                      {ResidualAssignment::kShared, ResidualAssignment::kOwner},
+                      residuals);
+}
+
 Decomposition Decompose(const ProblemStructure& structure,
                         const std::vector<int>& cluster_of_frame,
-                        int num_clusters, double max_copies_per_frame) {
+                        int num_clusters, double max_copies_per_frame,
+                        ResidualAssignment residuals) {
   return DecomposeStructure(structure.num_frames, structure.point_hosts,
                             structure.observations, cluster_of_frame,
-                            num_clusters, max_copies_per_frame);
+                            num_clusters, max_copies_per_frame, residuals);
 }
 
 Decomposition Decompose(const PhotometricProblemData& problem,
                         const std::vector<int>& cluster_of_frame,
-                        int num_clusters, double max_copies_per_frame) {
+                        int num_clusters, double max_copies_per_frame,
+                        ResidualAssignment residuals) {
   return DecomposeStructure(static_cast<int64_t>(problem.frames.size()),
                             problem.point_hosts, problem.observations,
                             cluster_of_frame, num_clusters,
-                            max_copies_per_frame);
+                            max_copies_per_frame, residuals);
 }
 
 void CheckClusterProblem(const ClusterScope& scope,

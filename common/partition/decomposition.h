@@ -22,6 +22,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "common/geometry/image.h"
@@ -60,21 +61,37 @@ struct Decomposition {
   int64_t num_dropped_observations = 0;
 };
 
+// Which clusters a residual F_{i,q,j} occurs in. kShared: every cluster
+// whose scope holds both i and j, weighted 1/n_iqj (eq. 5-6). kOwner: only
+// the cluster that owns q, weight 1, so that each cluster holds only the
+// points it owns and the local costs at equal frames are eq. (1) split,
+// with no free copy d_q^l of another cluster's point (docs/design.md
+// "Residual assignment").
+enum class ResidualAssignment { kShared, kOwner };
+// "shared" | "owner"; FromString is false on unknown.
+std::string ToString(ResidualAssignment residuals);
+bool FromString(const std::string& name, ResidualAssignment* residuals);
+
 // Decomposes `structure` by the partition cluster_of_frame (per frame, in
-// [0, num_clusters); the hosts of F^l are the frames of cluster l). With
+// [0, num_clusters); the hosts of F^l are the frames of cluster l), its
+// residuals assigned by `residuals`. With
 // max_copies_per_frame >= 1 (0: no bound) the scopes of eq. (4) are cut to
 // at most that many copies per frame on average: the frames outside F^l
 // that the fewest of l's own residuals reach leave C^l first; their
 // residuals stay in the clusters that hold both of their frames, or are
-// dropped (num_dropped_observations). Throws std::invalid_argument on
-// sizes or indices out of range.
-Decomposition Decompose(const ProblemStructure& structure,
-                        const std::vector<int>& cluster_of_frame,
-                        int num_clusters, double max_copies_per_frame = 0.0);
+// dropped (num_dropped_observations); the bound needs kShared. Throws
+// std::invalid_argument on sizes or indices out of range, or a bound with
+// kOwner.
+Decomposition Decompose(
+    const ProblemStructure& structure, const std::vector<int>& cluster_of_frame,
+    int num_clusters, double max_copies_per_frame = 0.0,
+    ResidualAssignment residuals = ResidualAssignment::kShared);
 // The same on the structure of a whole problem's data.
-Decomposition Decompose(const PhotometricProblemData& problem,
-                        const std::vector<int>& cluster_of_frame,
-                        int num_clusters, double max_copies_per_frame = 0.0);
+Decomposition Decompose(
+    const PhotometricProblemData& problem,
+    const std::vector<int>& cluster_of_frame, int num_clusters,
+    double max_copies_per_frame = 0.0,
+    ResidualAssignment residuals = ResidualAssignment::kShared);
 
 // A self-contained cluster problem: what a worker needs besides its images.
 struct ClusterProblem {

@@ -106,7 +106,7 @@ void ExpectValidPartition(const ClusteringResult& result, int num_frames) {
   for (int size : sizes) EXPECT_GT(size, 0);
 }
 
-TEST(ClusteringOptions, CheckAndStrategyNames) {
+TEST(ClusteringOptions, CheckAndEnumNames) {
   ClusteringOptions options;
   std::string why;
   EXPECT_TRUE(options.Check(&why));
@@ -119,6 +119,18 @@ TEST(ClusteringOptions, CheckAndStrategyNames) {
   options = ClusteringOptions();
   options.num_clusters = -1;
   EXPECT_TRUE(CheckRejects(options, "num_clusters"));
+  options = ClusteringOptions();
+  options.max_copies_per_camera = 1.5;
+  options.residuals = ResidualAssignment::kOwner;
+  EXPECT_TRUE(CheckRejects(options, "residuals"));
+  options.max_copies_per_camera = 0.0;
+  EXPECT_TRUE(options.Check(&why));
+
+  ResidualAssignment residuals = ResidualAssignment::kShared;
+  EXPECT_TRUE(FromString("owner", &residuals));
+  EXPECT_EQ(residuals, ResidualAssignment::kOwner);
+  EXPECT_EQ(ToString(ResidualAssignment::kShared), "shared");
+  EXPECT_FALSE(FromString("all", &residuals));
 
   ClusteringStrategy strategy = ClusteringStrategy::kKMeans;
   EXPECT_TRUE(FromString("metis", &strategy));

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -174,6 +176,10 @@ TEST(Decompose, RejectsInconsistentInput) {
   wrong_host.observations[0].host = 1;
   EXPECT_THROW(Decompose(wrong_host, {0, 0, 1, 1, 1}, 2),
                std::invalid_argument);
+  // The copies bound moves residuals between the clusters that share them.
+  EXPECT_THROW(
+      Decompose(structure, {0, 0, 1, 1, 1}, 2, 1.5, ResidualAssignment::kOwner),
+      std::invalid_argument);
 }
 
 class DecomposeTinyScene : public ::testing::Test {
@@ -194,6 +200,22 @@ class DecomposeTinyScene : public ::testing::Test {
     options.strategy = strategy;
     options.num_clusters = num_clusters;
     return ClusterFrames(scene_->synthetic.map, options, 1);
+  }
+
+  // (strategy, L, assignment): both strategies at each of `shared_counts`
+  // with shared residuals, then `owner` at L = owner_count with each.
+  using Case = std::tuple<ClusteringStrategy, int, ResidualAssignment>;
+  static std::vector<Case> Cases(std::initializer_list<int> shared_counts,
+                                 int owner_count) {
+    std::vector<Case> cases;
+    for (ClusteringStrategy strategy :
+         {ClusteringStrategy::kKMeans, ClusteringStrategy::kMetis}) {
+      for (int num_clusters : shared_counts) {
+        cases.emplace_back(strategy, num_clusters, ResidualAssignment::kShared);
+      }
+      cases.emplace_back(strategy, owner_count, ResidualAssignment::kOwner);
+    }
+    return cases;
   }
 
   static TinyScene* scene_;
@@ -218,44 +240,52 @@ TEST_F(DecomposeTinyScene, MapStructureMatchesTheCentralProblem) {
   }
 }
 
+// With either assignment; with kOwner each residual is in one cluster, its
+// point's owner, with weight 1, and a cluster holds only its own points.
 TEST_F(DecomposeTinyScene, EveryResidualsCopiesWeighOne) {
-  for (ClusteringStrategy strategy :
-       {ClusteringStrategy::kKMeans, ClusteringStrategy::kMetis}) {
-    for (int num_clusters : {2, 3, 5, 8}) {
-      SCOPED_TRACE(ToString(strategy) + " L = " + std::to_string(num_clusters));
-      const ClusteringResult clustering = Cluster(strategy, num_clusters);
-      const Decomposition d =
-          Decompose(*central_, clustering.cluster_of_frame, num_clusters);
-      const size_t num_observations = central_->observations.size();
-      std::vector<double> weight_sum(num_observations, 0.0);
-      std::vector<int> copies(num_observations, 0);
-      bool some_shared = false;
+  for (const auto& [strategy, num_clusters, residuals] :
+       Cases({2, 3, 5, 8}, 5)) {
+    SCOPED_TRACE(ToString(strategy) + " L = " + std::to_string(num_clusters) +
+                 " " + ToString(residuals));
+    const ClusteringResult clustering = Cluster(strategy, num_clusters);
+    const Decomposition d = Decompose(*central_, clustering.cluster_of_frame,
+                                      num_clusters, 0.0, residuals);
+    if (residuals == ResidualAssignment::kOwner) {
       for (const ClusterScope& scope : d.clusters) {
-        ASSERT_EQ(scope.weights.size(), scope.observations.size());
-        for (size_t k = 0; k < scope.observations.size(); ++k) {
-          weight_sum[scope.observations[k]] += scope.weights[k];
-          ++copies[scope.observations[k]];
-        }
-        for (bool shared : scope.frame_is_shared) some_shared |= shared;
+        for (bool owned : scope.point_is_owned) EXPECT_TRUE(owned);
+        for (double weight : scope.weights) EXPECT_EQ(weight, 1.0);
       }
-      EXPECT_TRUE(some_shared);
-      for (size_t n = 0; n < num_observations; ++n) {
-        ASSERT_GE(copies[n], 1) << "observation " << n;
-        EXPECT_EQ(copies[n], d.copies_of_observation[n]);
-        EXPECT_NEAR(weight_sum[n], 1.0, kWeightSumTol) << "observation " << n;
-      }
-      // Every point is owned by exactly the cluster of its host, and that
-      // cluster holds it (all its targets are in the host's scope, eq. 4).
-      std::vector<int> owners(central_->inv_dist.size(), 0);
-      for (const ClusterScope& scope : d.clusters) {
-        for (size_t k = 0; k < scope.points.size(); ++k) {
-          if (!scope.point_is_owned[k]) continue;
-          ++owners[scope.points[k]];
-          EXPECT_EQ(d.owner_of_point[scope.points[k]], scope.cluster);
-        }
-      }
-      for (int count : owners) EXPECT_EQ(count, 1);
+      for (int n : d.copies_of_observation) EXPECT_EQ(n, 1);
     }
+    const size_t num_observations = central_->observations.size();
+    std::vector<double> weight_sum(num_observations, 0.0);
+    std::vector<int> copies(num_observations, 0);
+    bool some_shared = false;
+    for (const ClusterScope& scope : d.clusters) {
+      ASSERT_EQ(scope.weights.size(), scope.observations.size());
+      for (size_t k = 0; k < scope.observations.size(); ++k) {
+        weight_sum[scope.observations[k]] += scope.weights[k];
+        ++copies[scope.observations[k]];
+      }
+      for (bool shared : scope.frame_is_shared) some_shared |= shared;
+    }
+    EXPECT_TRUE(some_shared);
+    for (size_t n = 0; n < num_observations; ++n) {
+      ASSERT_GE(copies[n], 1) << "observation " << n;
+      EXPECT_EQ(copies[n], d.copies_of_observation[n]);
+      EXPECT_NEAR(weight_sum[n], 1.0, kWeightSumTol) << "observation " << n;
+    }
+    // Every point is owned by exactly the cluster of its host, and that
+    // cluster holds it (all its targets are in the host's scope, eq. 4).
+    std::vector<int> owners(central_->inv_dist.size(), 0);
+    for (const ClusterScope& scope : d.clusters) {
+      for (size_t k = 0; k < scope.points.size(); ++k) {
+        if (!scope.point_is_owned[k]) continue;
+        ++owners[scope.points[k]];
+        EXPECT_EQ(d.owner_of_point[scope.points[k]], scope.cluster);
+      }
+    }
+    for (int count : owners) EXPECT_EQ(count, 1);
   }
 }
 
@@ -269,35 +299,33 @@ TEST_F(DecomposeTinyScene, WeightedLocalCostsSumToTheCentralCost) {
                               central_->observations, options)
           .cost;
   ASSERT_GT(central_cost, 0.0);
-  for (ClusteringStrategy strategy :
-       {ClusteringStrategy::kKMeans, ClusteringStrategy::kMetis}) {
-    for (int num_clusters : {1, 3, 6}) {
-      SCOPED_TRACE(ToString(strategy) + " L = " + std::to_string(num_clusters));
-      const ClusteringResult clustering = Cluster(strategy, num_clusters);
-      const Decomposition d =
-          Decompose(*central_, clustering.cluster_of_frame, num_clusters);
-      double sum = 0.0;
-      for (int l = 0; l < num_clusters; ++l) {
-        const ClusterProblem cluster = MakeClusterProblem(*central_, d, l);
-        const std::vector<const Image*> local_images =
-            ClusterImages(cluster.scope, scene_->images);
-        for (size_t k = 0; k < local_images.size(); ++k) {
-          EXPECT_EQ(local_images[k] != nullptr,
-                    cluster.scope.frame_needs_image[k]);
-        }
-        const PhotometricProblemData& data = cluster.data;
-        sum += EvaluatePhotometricCost(data.camera, local_images, data.frames,
-                                       data.patches, data.inv_dist,
-                                       data.observations, options)
-                   .cost;
-        // A worker builds its problem from exactly this data and these images.
-        PhotometricProblem problem(data, local_images, options, 1e-6);
-        EXPECT_EQ(problem.num_residual_blocks(),
-                  static_cast<int64_t>(data.observations.size() +
-                                       data.penalties.size()));
+  for (const auto& [strategy, num_clusters, residuals] : Cases({1, 3, 6}, 3)) {
+    SCOPED_TRACE(ToString(strategy) + " L = " + std::to_string(num_clusters) +
+                 " " + ToString(residuals));
+    const ClusteringResult clustering = Cluster(strategy, num_clusters);
+    const Decomposition d = Decompose(*central_, clustering.cluster_of_frame,
+                                      num_clusters, 0.0, residuals);
+    double sum = 0.0;
+    for (int l = 0; l < num_clusters; ++l) {
+      const ClusterProblem cluster = MakeClusterProblem(*central_, d, l);
+      const std::vector<const Image*> local_images =
+          ClusterImages(cluster.scope, scene_->images);
+      for (size_t k = 0; k < local_images.size(); ++k) {
+        EXPECT_EQ(local_images[k] != nullptr,
+                  cluster.scope.frame_needs_image[k]);
       }
-      EXPECT_NEAR(sum, central_cost, kCostSumRelTol * central_cost);
+      const PhotometricProblemData& data = cluster.data;
+      sum += EvaluatePhotometricCost(data.camera, local_images, data.frames,
+                                     data.patches, data.inv_dist,
+                                     data.observations, options)
+                 .cost;
+      // A worker builds its problem from exactly this data and these images.
+      PhotometricProblem problem(data, local_images, options, 1e-6);
+      EXPECT_EQ(problem.num_residual_blocks(),
+                static_cast<int64_t>(data.observations.size() +
+                                     data.penalties.size()));
     }
+    EXPECT_NEAR(sum, central_cost, kCostSumRelTol * central_cost);
   }
 }
 

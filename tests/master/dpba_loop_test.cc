@@ -57,14 +57,15 @@ class DpbaLoopTest : public ::testing::Test {
   // The map as read, and its decomposition into kNumClusters clusters.
   static Map ReadTinyMap() { return ReadMap(dir_->File("map")); }
   // With max_copies_per_camera > 0 the scopes are cut to that bound.
-  static Decomposition DecomposeTinyMap(const Map& map,
-                                        double max_copies_per_camera = 0.0) {
+  static Decomposition DecomposeTinyMap(
+      const Map& map, double max_copies_per_camera = 0.0,
+      ResidualAssignment residuals = ResidualAssignment::kShared) {
     ClusteringOptions clustering;
     clustering.num_clusters = kNumClusters;
     const ClusteringResult result = ClusterFrames(map, clustering, 0);
     return Decompose(MakeProblemStructure(ObservationGraph(map)),
                      result.cluster_of_frame, result.num_clusters,
-                     max_copies_per_camera);
+                     max_copies_per_camera, residuals);
   }
   static DpbaOptions Options() {
     DpbaOptions options;
@@ -155,6 +156,19 @@ std::string RunDpbaOn(InProcessNetwork* network, const DpbaOptions& options,
   } catch (const std::exception& e) {
     return e.what();
   }
+}
+
+// RunDpbaOn `decomposition` with 2 workers: it ends without an error, below
+// 0.9x its initial global cost.
+void ExpectTheCostToFall(const DpbaOptions& options,
+                         Decomposition decomposition, Map* map) {
+  InProcessNetwork network(3);
+  WorkerThreads workers(&network);
+  DpbaResult result;
+  ASSERT_EQ(
+      RunDpbaOn(&network, options, std::move(decomposition), map, &result), "");
+  workers.Stop(proto::Command::kFinish);
+  EXPECT_LT(result.final_global_cost, 0.9 * result.initial_global_cost);
 }
 
 TEST_F(DpbaLoopTest, ResultDoesNotDependOnTheNumberOfWorkers) {
@@ -263,13 +277,29 @@ TEST_F(DpbaLoopTest, RunsOnADecompositionUnderTheCopiesBound) {
   ASSERT_LT(bounded_copies, unbounded_copies);
   EXPECT_LE(bounded_copies, 1.1 * map.frames.size());
   EXPECT_GT(bounded.num_dropped_observations, 0);
-  InProcessNetwork network(3);
-  WorkerThreads workers(&network);
-  DpbaResult result;
-  ASSERT_EQ(RunDpbaOn(&network, Options(), std::move(bounded), &map, &result),
-            "");
-  workers.Stop(proto::Command::kFinish);
-  EXPECT_LT(result.final_global_cost, 0.9 * result.initial_global_cost);
+  ExpectTheCostToFall(Options(), std::move(bounded), &map);
+}
+
+// With each residual only in its point's owner (clustering.residuals:
+// owner) a cluster holds only its own points, fewer residuals than with
+// shared ones; the run works as well and every point comes back refined.
+TEST_F(DpbaLoopTest, RunsWithEachResidualOnlyInItsOwner) {
+  Map map = ReadTinyMap();
+  const Map start = map;
+  Decomposition owner = DecomposeTinyMap(map, 0.0, ResidualAssignment::kOwner);
+  const Decomposition shared = DecomposeTinyMap(map);
+  size_t owner_residuals = 0, shared_residuals = 0;
+  for (int l = 0; l < kNumClusters; ++l) {
+    owner_residuals += owner.clusters[l].observations.size();
+    shared_residuals += shared.clusters[l].observations.size();
+  }
+  ASSERT_LT(owner_residuals, shared_residuals);
+  ExpectTheCostToFall(Options(), std::move(owner), &map);
+  size_t moved = 0;
+  for (size_t q = 0; q < map.points.size(); ++q) {
+    moved += map.points[q].inv_dist_host != start.points[q].inv_dist_host;
+  }
+  EXPECT_GT(moved, map.points.size() / 2);
 }
 
 // A run resumed from a checkpoint, on another number of workers, ends where
