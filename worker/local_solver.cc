@@ -242,6 +242,18 @@ proto::ClusterReply Iterate(LocalUpdate& update,
         "cluster " + std::to_string(command.cluster) +
         ": local update failed: " + result.summary.message);
   }
+  const PhotometricSolveSummary& summary = result.summary;
+  spdlog::debug(
+      "cluster {}: local update from lambda {:.3e}: {} of {} LM iterations "
+      "successful, cost {:.6e} -> {:.6e} (penalties {:.3e} -> {:.3e}), "
+      "last candidate {:.6e}, radius {:.3e} at the end: {}",
+      command.cluster, result.initial_lambda, summary.num_successful_iterations,
+      summary.num_iterations,
+      summary.initial_photometric_cost + summary.initial_penalty_cost,
+      summary.final_photometric_cost + summary.final_penalty_cost,
+      summary.initial_penalty_cost, summary.final_penalty_cost,
+      summary.iterations.back().candidate_cost,
+      summary.iterations.back().trust_region_radius, summary.message);
   reply.consensus_frames = result.copies.local;
   LocalUpdate::OwnedFrames owned = update.GetOwnedFrames();
   reply.partition_frames = std::move(owned.frames);
