@@ -243,6 +243,10 @@ proto::ClusterReply Iterate(LocalUpdate& update,
         ": local update failed: " + result.summary.message);
   }
   const PhotometricSolveSummary& summary = result.summary;
+  // Empty only for a solve Ceres ends before its first iteration.
+  const PhotometricIterationRecord last = summary.iterations.empty()
+                                              ? PhotometricIterationRecord()
+                                              : summary.iterations.back();
   spdlog::debug(
       "cluster {}: local update from lambda {:.3e}: {} of {} LM iterations "
       "successful, cost {:.6e} -> {:.6e} (penalties {:.3e} -> {:.3e}), "
@@ -252,8 +256,7 @@ proto::ClusterReply Iterate(LocalUpdate& update,
       summary.initial_photometric_cost + summary.initial_penalty_cost,
       summary.final_photometric_cost + summary.final_penalty_cost,
       summary.initial_penalty_cost, summary.final_penalty_cost,
-      summary.iterations.back().candidate_cost,
-      summary.iterations.back().trust_region_radius, summary.message);
+      last.candidate_cost, last.trust_region_radius, summary.message);
   reply.consensus_frames = result.copies.local;
   LocalUpdate::OwnedFrames owned = update.GetOwnedFrames();
   reply.partition_frames = std::move(owned.frames);
