@@ -1,6 +1,7 @@
 #include "import/euroc_calibration.h"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -73,9 +74,12 @@ EurocCamera ReadEurocCamera(const std::string& path) {
   const std::vector<double> resolution =
       ReadNumbers(resolution_node, path, "resolution", 2);
   for (double size : resolution) {
-    if (size <= 0.0 || size != std::floor(size)) {
+    if (size <= 0.0 || size != std::floor(size) ||
+        size > std::numeric_limits<int>::max()) {
       ThrowInputError(path, YamlLine(resolution_node), "resolution",
-                      "expected two positive integers [width, height]");
+                      "expected two positive integers [width, height] of "
+                      "at most " +
+                          std::to_string(std::numeric_limits<int>::max()));
     }
   }
   const YAML::Node intrinsics_node = RequiredKey(root, "intrinsics", path, "");

@@ -105,6 +105,7 @@ TEST(EurocCalibration, RejectsBadFieldsNamingFileAndField) {
       {"resolution: [752, 480]", "", "resolution"},
       {"resolution: [752, 480]", "resolution: [752]", "resolution"},
       {"resolution: [752, 480]", "resolution: [752, -480]", "resolution"},
+      {"resolution: [752, 480]", "resolution: [1e12, 480]", "resolution"},
       {"intrinsics: [458.654,", "intrinsics: [abc,", "intrinsics[0]"},
       {"intrinsics: [458.654,", "intrinsics: [", "intrinsics"},
       {"intrinsics: [458.654,", "intrinsics: [-458.654,", "intrinsics"},
