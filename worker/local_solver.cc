@@ -66,10 +66,9 @@ void ReceiveObservations(proto::Communicator& comm,
   }
   // Each observation is one (point, target) pair of the scope.
   const int64_t total = setup->num_observations;
-  if (total < 0 ||
-      (total > 0 && static_cast<double>(total) >
-                        static_cast<double>(scope.points.size()) *
-                            static_cast<double>(scope.frames.size()))) {
+  if (total < 0 || static_cast<double>(total) >
+                       static_cast<double>(scope.points.size()) *
+                           static_cast<double>(scope.frames.size())) {
     throw proto::CommError(setup_origin + ": " + std::to_string(total) +
                            " observations announced" + of_cluster + " for " +
                            std::to_string(scope.points.size()) +

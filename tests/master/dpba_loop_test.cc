@@ -282,7 +282,7 @@ TEST_F(DpbaLoopTest, RunsOnADecompositionUnderTheCopiesBound) {
 
 // With each residual only in its point's owner (clustering.residuals:
 // owner) a cluster holds only its own points, fewer residuals than with
-// shared ones; the run works as well and every point comes back refined.
+// shared ones; the run works as well and most points come back refined.
 TEST_F(DpbaLoopTest, RunsWithEachResidualOnlyInItsOwner) {
   Map map = ReadTinyMap();
   const Map start = map;
