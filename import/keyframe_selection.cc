@@ -53,7 +53,8 @@ FrameMotion MeasureMotion(const KeyframeReference& reference,
     sum_translation_flow2 += (uv_translated - reference.uv[k]).squaredNorm();
     if (reference.intensity[k] >= kMinIntensity &&
         image.InBounds(uv.x(), uv.y(), kBrightnessMargin)) {
-      ratios.push_back(image.InterpolateIntensity(uv.x(), uv.y()) /
+      ratios.push_back(image.InterpolateIntensity(
+                           uv.x(), uv.y(), ImageInterpolation::kBilinear) /
                        reference.intensity[k]);
     }
   }

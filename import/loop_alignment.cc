@@ -75,8 +75,8 @@ class Aligner {
         if (!camera_.Project(x_j, &uv, &d_uv_d_x)) continue;
         const Vec2 uv_level = ToLevel(uv, scale);
         if (!level.InBounds(uv_level.x(), uv_level.y(), 0.0)) continue;
-        const Eigen::Vector3f sample =
-            level.Interpolate(uv_level.x(), uv_level.y());
+        const Eigen::Vector3f sample = level.Interpolate(
+            uv_level.x(), uv_level.y(), ImageInterpolation::kDso);
         const double host = patch.intensity_host[k];
         const double r = sample[0] - gain * host - state.b;
         const double abs_r = std::abs(r);

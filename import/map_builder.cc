@@ -170,8 +170,8 @@ ImportedMap ReadKeyframes(const Sequence& sequence,
       const Vec3 point_cam = bearing / p.inv_dist;
       map.points.push_back(point);
       reference.uv.push_back(p.uv);
-      reference.intensity.push_back(
-          frame_image.InterpolateIntensity(p.uv.x(), p.uv.y()));
+      reference.intensity.push_back(frame_image.InterpolateIntensity(
+          p.uv.x(), p.uv.y(), ImageInterpolation::kBilinear));
       reference.point_cam.push_back(point_cam);
     }
     times.points += SecondsSince(start);
@@ -233,8 +233,8 @@ void ConnectKeyframes(const MapBuilderOptions& options, ImportedMap* imported) {
     point_progress.Advance();
     const Point& point = map.points[q];
     const auto host = static_cast<size_t>(point.host);
-    const float host_intensity =
-        grey[host].InterpolateIntensity(point.uv_host.x(), point.uv_host.y());
+    const float host_intensity = grey[host].InterpolateIntensity(
+        point.uv_host.x(), point.uv_host.y(), ImageInterpolation::kBilinear);
     for (const TargetView& view :
          Targets(map, centres, host, points_world[q], rules)) {
       ++report.candidates;
@@ -251,8 +251,8 @@ void ConnectKeyframes(const MapBuilderOptions& options, ImportedMap* imported) {
         ++report.rejected_intensity;
         continue;
       }
-      const Eigen::Vector3f target =
-          grey[view.frame].Interpolate(view.uv.x(), view.uv.y());
+      const Eigen::Vector3f target = grey[view.frame].Interpolate(
+          view.uv.x(), view.uv.y(), ImageInterpolation::kDso);
       candidates.push_back(
           {q, view.frame, target[0] - static_cast<double>(host_intensity),
            target.tail<2>().cast<double>().norm(), view.cos_view_angle});

@@ -242,7 +242,7 @@ std::vector<double> HostIntensities(const Map& map,
   for (size_t q = 0; q < map.points.size(); ++q) {
     const Point& point = map.points[q];
     intensity[q] = images[map.FrameIndex(point.host)].InterpolateIntensity(
-        point.uv_host.x(), point.uv_host.y());
+        point.uv_host.x(), point.uv_host.y(), ImageInterpolation::kBilinear);
   }
   return intensity;
 }

@@ -25,7 +25,7 @@
 
 namespace dpba::proto {
 
-constexpr uint32_t kProtocolVersion = 14;
+constexpr uint32_t kProtocolVersion = 15;
 
 // MPI tags, one per message type.
 enum class Tag : int {

@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "common/util/enum_names.h"
 #include "common/util/error.h"
 #include "common/util/file_util.h"
 
@@ -82,9 +83,71 @@ Eigen::Vector3f Image::RawPixelWithGradient(int x, int y) const {
                          y1 > y0 ? (Raw(x, y1) - Raw(x, y0)) / (y1 - y0) : 0.f);
 }
 
+namespace {
+
+// The cubic Hermite spline with Catmull-Rom slopes between p0 (t = 0) and
+// p1 (t = 1) of the samples pm, p0, p1, p2: its value and derivative at t.
+Eigen::Vector2f CatmullRom(float pm, float p0, float p1, float p2, float t) {
+  const float c1 = 0.5f * (p1 - pm);
+  const float c2 = pm - 2.5f * p0 + 2.f * p1 - 0.5f * p2;
+  const float c3 = 0.5f * (p2 - pm) + 1.5f * (p0 - p1);
+  return Eigen::Vector2f(p0 + t * (c1 + t * (c2 + t * c3)),
+                         c1 + t * (2.f * c2 + 3.f * t * c3));
+}
+
+// (I, dI/du, dI/dv) of the bicubic interpolant in the cell whose top-left
+// pixel is p, a row being w pixels: rows y-1..y+2 along u, then along v.
 template <typename Pixel>
-Eigen::Vector3f Image::RawInterpolate(const Pixel* pixels, double u,
-                                      double v) const {
+Eigen::Vector3f Bicubic(const Pixel* p, int w, float du, float dv) {
+  Eigen::Vector4f row_value, row_slope_u;
+  for (int r = 0; r < 4; ++r) {
+    const Pixel* q = p + (r - 1) * w;
+    const Eigen::Vector2f value_slope =
+        CatmullRom(float(q[-1]), float(q[0]), float(q[1]), float(q[2]), du);
+    row_value[r] = value_slope[0];
+    row_slope_u[r] = value_slope[1];
+  }
+  const Eigen::Vector2f along_v =
+      CatmullRom(row_value[0], row_value[1], row_value[2], row_value[3], dv);
+  const float slope_u = CatmullRom(row_slope_u[0], row_slope_u[1],
+                                   row_slope_u[2], row_slope_u[3], dv)[0];
+  return Eigen::Vector3f(along_v[0], slope_u, along_v[1]);
+}
+
+// (I, dI/du, dI/dv) of the bilinear interpolant between the corners i00
+// (top-left), i10, i01 and i11.
+Eigen::Vector3f Bilinear(float i00, float i10, float i01, float i11, float du,
+                         float dv) {
+  return Eigen::Vector3f((1.f - dv) * ((1.f - du) * i00 + du * i10) +
+                             dv * ((1.f - du) * i01 + du * i11),
+                         (1.f - dv) * (i10 - i00) + dv * (i11 - i01),
+                         (1.f - du) * (i01 - i00) + du * (i11 - i10));
+}
+
+}  // namespace
+
+std::string ToString(ImageInterpolation interpolation) {
+  switch (interpolation) {
+    case ImageInterpolation::kDso:
+      return "dso";
+    case ImageInterpolation::kBilinear:
+      return "bilinear";
+    case ImageInterpolation::kBicubic:
+      return "bicubic";
+  }
+  return "unknown";
+}
+
+bool FromString(const std::string& name, ImageInterpolation* interpolation) {
+  return EnumFromName(name,
+                      {ImageInterpolation::kDso, ImageInterpolation::kBilinear,
+                       ImageInterpolation::kBicubic},
+                      interpolation);
+}
+
+template <typename Pixel>
+Eigen::Vector3f Image::RawInterpolate(const Pixel* pixels, double u, double v,
+                                      ImageInterpolation interpolation) const {
   if (width_ < 4 || height_ < 4) {
     const int x = static_cast<int>(u);
     const int y = static_cast<int>(v);
@@ -93,6 +156,9 @@ Eigen::Vector3f Image::RawInterpolate(const Pixel* pixels, double u,
     // At u = width-2 (v = height-2) the far column (row) has weight 0.
     const int x1 = std::min(x + 1, width_ - 1);
     const int y1 = std::min(y + 1, height_ - 1);
+    if (interpolation != ImageInterpolation::kDso) {
+      return Bilinear(Raw(x, y), Raw(x1, y), Raw(x, y1), Raw(x1, y1), du, dv);
+    }
     return (1.f - dv) * ((1.f - du) * RawPixelWithGradient(x, y) +
                          du * RawPixelWithGradient(x1, y)) +
            dv * ((1.f - du) * RawPixelWithGradient(x, y1) +
@@ -100,13 +166,22 @@ Eigen::Vector3f Image::RawInterpolate(const Pixel* pixels, double u,
   }
   // At u = width-2 the cell [width-3, width-2] with du = 1 gives the same
   // value as [width-2, width-1] with du = 0, and keeps all four corners off
-  // the border, where the central differences below apply (likewise v).
+  // the border, where the central differences and the bicubic's outer
+  // samples apply (likewise v).
   const int x = std::min(static_cast<int>(u), width_ - 3);
   const int y = std::min(static_cast<int>(v), height_ - 3);
   const float du = static_cast<float>(u - x);
   const float dv = static_cast<float>(v - y);
   const int w = width_;
   const Pixel* p = &pixels[static_cast<size_t>(y) * w + x];
+  switch (interpolation) {
+    case ImageInterpolation::kBilinear:
+      return Bilinear(p[0], p[1], p[w], p[w + 1], du, dv);
+    case ImageInterpolation::kBicubic:
+      return Bicubic(p, w, du, dv);
+    case ImageInterpolation::kDso:
+      break;
+  }
   const auto corner = [w](const Pixel* q) {
     return Eigen::Vector3f(q[0], (float(q[1]) - float(q[-1])) / 2.f,
                            (float(q[w]) - float(q[-w])) / 2.f);
@@ -116,8 +191,8 @@ Eigen::Vector3f Image::RawInterpolate(const Pixel* pixels, double u,
 }
 
 template <typename Pixel>
-float Image::RawInterpolateIntensity(const Pixel* pixels, double u,
-                                     double v) const {
+float Image::RawInterpolateIntensity(const Pixel* pixels, double u, double v,
+                                     ImageInterpolation interpolation) const {
   // The cell of RawInterpolate: x + 1 <= width-1 and y + 1 <= height-1 in
   // both of its branches.
   const bool small = width_ < 4 || height_ < 4;
@@ -129,22 +204,29 @@ float Image::RawInterpolateIntensity(const Pixel* pixels, double u,
   const float dv = static_cast<float>(v - y);
   const int w = width_;
   const Pixel* p = &pixels[static_cast<size_t>(y) * w + x];
+  if (!small && interpolation == ImageInterpolation::kBicubic) {
+    return Bicubic(p, w, du, dv)[0];
+  }
   return (1.f - dv) * ((1.f - du) * float(p[0]) + du * float(p[1])) +
          dv * ((1.f - du) * float(p[w]) + du * float(p[w + 1]));
 }
 
-Eigen::Vector3f Image::Interpolate(double u, double v) const {
-  assert(InBounds(u, v, 0.0));
-  return grey_per_unit_ * (pixels8_.empty()
-                               ? RawInterpolate(pixels16_.data(), u, v)
-                               : RawInterpolate(pixels8_.data(), u, v));
-}
-
-float Image::InterpolateIntensity(double u, double v) const {
+Eigen::Vector3f Image::Interpolate(double u, double v,
+                                   ImageInterpolation interpolation) const {
   assert(InBounds(u, v, 0.0));
   return grey_per_unit_ *
-         (pixels8_.empty() ? RawInterpolateIntensity(pixels16_.data(), u, v)
-                           : RawInterpolateIntensity(pixels8_.data(), u, v));
+         (pixels8_.empty()
+              ? RawInterpolate(pixels16_.data(), u, v, interpolation)
+              : RawInterpolate(pixels8_.data(), u, v, interpolation));
+}
+
+float Image::InterpolateIntensity(double u, double v,
+                                  ImageInterpolation interpolation) const {
+  assert(InBounds(u, v, 0.0));
+  return grey_per_unit_ *
+         (pixels8_.empty()
+              ? RawInterpolateIntensity(pixels16_.data(), u, v, interpolation)
+              : RawInterpolateIntensity(pixels8_.data(), u, v, interpolation));
 }
 
 void Image::Prefetch(double u, double v, int radius) const {

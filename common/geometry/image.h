@@ -1,10 +1,10 @@
-// Grayscale image with bilinear interpolation of intensity and gradient
-// together (the idea of DSO's getInterpolatedElement33). Intensities are
+// Grayscale image with interpolation of intensity and gradient together
+// (the idea of DSO's getInterpolatedElement33). Intensities are
 // grey levels in 0..255. The images are a large part of a problem's memory,
 // so only the source pixels are stored, at their own depth (1 byte per
 // pixel for 8-bit images, 2 for 16-bit ones; a float image with gradients
-// would take 12); Interpolate computes the central differences of its 4x4
-// neighbourhood on the fly and converts to grey levels at the end.
+// would take 12); Interpolate reads the 2x2 or 4x4 neighbourhood it needs
+// on the fly and converts to grey levels at the end.
 #pragma once
 
 #include <cstdint>
@@ -18,6 +18,24 @@ class Mat;
 }
 
 namespace dpba {
+
+// How Image::Interpolate reads between pixels (photometric.interpolation,
+// docs/design.md "Residual").
+enum class ImageInterpolation {
+  // DSO's: bilinear intensity, and as its gradient the bilinear
+  // interpolation of the pixels' central differences, which is not the
+  // intensity's derivative.
+  kDso,
+  // Bilinear intensity and its derivative (piecewise linear across a cell).
+  kBilinear,
+  // Catmull-Rom bicubic intensity (Ceres' BiCubicInterpolator: a cubic
+  // Hermite spline through the pixels with central differences as their
+  // slopes) and its derivative, continuous across cells.
+  kBicubic,
+};
+// "dso" | "bilinear" | "bicubic"; FromString is false on unknown.
+std::string ToString(ImageInterpolation interpolation);
+bool FromString(const std::string& name, ImageInterpolation* interpolation);
 
 class Image {
  public:
@@ -40,16 +58,18 @@ class Image {
            v <= height_ - 2 - margin;
   }
 
-  // Bilinear interpolation of (I, dI/du, dI/dv) at (u, v), the gradient
-  // being the bilinear interpolation of the pixels' central differences
-  // (one-sided on the border rows and columns, zero along a dimension of
-  // size 1). Requires InBounds(u, v, 0).
-  Eigen::Vector3f Interpolate(double u, double v) const;
+  // (I, dI/du, dI/dv) at (u, v) by `interpolation`. The central
+  // differences are one-sided on the border rows and columns and zero along
+  // a dimension of size 1; an image narrower or lower than 4 px is read
+  // bilinearly in every mode but kDso. Requires InBounds(u, v, 0).
+  Eigen::Vector3f Interpolate(double u, double v,
+                              ImageInterpolation interpolation) const;
 
-  // Interpolate(u, v)[0] (the same cell and arithmetic, so bit for bit)
-  // without the gradient, for residual-only evaluations. Requires
-  // InBounds(u, v, 0).
-  float InterpolateIntensity(double u, double v) const;
+  // Interpolate(u, v, interpolation)[0] (the same cell and arithmetic, so
+  // bit for bit) without the gradient, for residual-only evaluations.
+  // Requires InBounds(u, v, 0).
+  float InterpolateIntensity(double u, double v,
+                             ImageInterpolation interpolation) const;
 
   // Asks the memory system for the pixels Interpolate reads at points within
   // `radius` px of (u, v) (any u, v; those outside the image are clamped to
@@ -76,9 +96,11 @@ class Image {
   // of Interpolate.
   Eigen::Vector3f RawPixelWithGradient(int x, int y) const;
   template <typename Pixel>
-  Eigen::Vector3f RawInterpolate(const Pixel* pixels, double u, double v) const;
+  Eigen::Vector3f RawInterpolate(const Pixel* pixels, double u, double v,
+                                 ImageInterpolation interpolation) const;
   template <typename Pixel>
-  float RawInterpolateIntensity(const Pixel* pixels, double u, double v) const;
+  float RawInterpolateIntensity(const Pixel* pixels, double u, double v,
+                                ImageInterpolation interpolation) const;
 
   // Row-major pixels of an 8-bit or of a 16-bit source (the other is empty).
   std::vector<uint8_t> pixels8_;

@@ -75,9 +75,11 @@ PhotometricPixelCounts EvaluatePatch(
   for (int k = 0; k < kPatternSize; ++k) {
     if (!valid[k]) continue;
     if (kJacobians) {
-      I[k] = target_image.Interpolate(uv[k].x(), uv[k].y());
+      I[k] = target_image.Interpolate(uv[k].x(), uv[k].y(),
+                                      target_data.interpolation);
     } else {
-      I[k][0] = target_image.InterpolateIntensity(uv[k].x(), uv[k].y());
+      I[k][0] = target_image.InterpolateIntensity(uv[k].x(), uv[k].y(),
+                                                  target_data.interpolation);
     }
   }
 
@@ -188,7 +190,8 @@ HostPatch MakeHostPatch(const Camera& camera, const Image& host_image,
     for (int c = 0; c < 3; ++c) {
       patch.bearing_host[k][c] = static_cast<float>(bearing[c]);
     }
-    patch.intensity_host[k] = host_image.InterpolateIntensity(uv.x(), uv.y());
+    patch.intensity_host[k] = host_image.InterpolateIntensity(
+        uv.x(), uv.y(), ImageInterpolation::kBilinear);
     patch.valid_mask |= static_cast<uint8_t>(1u << k);
   }
   return patch;
@@ -205,6 +208,7 @@ PhotometricTarget::PhotometricTarget(const Camera* camera, const Image* image,
                             ? options.outlier_threshold
                             : std::numeric_limits<double>::infinity()),
       outlier_cost(HuberNorm(options.outlier_threshold, options.huber_gamma)),
+      interpolation(options.interpolation),
       inbounds_margin(options.target_margin_px - 1.0) {
   std::string why;
   if (!options.Check(&why)) {

@@ -77,6 +77,7 @@ struct PhotometricOptions {
   double target_margin_px = 2.0;   // px from the image border, >= 1
   double outlier_threshold = 0.0;  // grey levels τ, 0 (off) or >= huber_gamma
   PhotometricJacobians jacobians = PhotometricJacobians::kAnalytic;
+  ImageInterpolation interpolation = ImageInterpolation::kDso;
 
   template <class Visitor>
   void VisitFields(Visitor& v) {
@@ -89,6 +90,10 @@ struct PhotometricOptions {
       "with a larger |residual| costs a constant, DSO's outlier rejection");
     v("jacobians", &jacobians,
       "analytic (FrameManifold) or autodiff (Ceres Jets, reference)");
+    v("interpolation", &interpolation,
+      "dso (bilinear intensity, interpolated central differences as its "
+      "gradient), bilinear or bicubic (Catmull-Rom; both with the "
+      "intensity's own derivative): how I_j of eq. (2) is read");
   }
   bool Check(std::string* why) const;
 };
@@ -156,6 +161,7 @@ struct PhotometricTarget {
   // alone tells an outlier.
   double outlier_threshold;
   double outlier_cost;  // ρ(τ)
+  ImageInterpolation interpolation;
   // Image::InBounds margin: target_margin_px - 1, since InBounds already
   // keeps 1 px from the border.
   double inbounds_margin;
@@ -357,7 +363,8 @@ bool PhotometricAutoDiffCost::operator()(const T* host, const T* target,
       ++num_out_of_image;
       continue;
     }
-    const Eigen::Vector3f I = target_data.image->Interpolate(u, v);
+    const Eigen::Vector3f I =
+        target_data.image->Interpolate(u, v, target_data.interpolation);
     // Value: bilinear intensity; derivative: interpolated gradient.
     const T intensity = static_cast<double>(I[0]) +
                         static_cast<double>(I[1]) * (uv[0] - u) +

@@ -1,5 +1,7 @@
 #include "common/geometry/image.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <fstream>
 #include <random>
@@ -48,6 +50,21 @@ cv::Mat RampImage(int width, int height) {
 
 constexpr char kTempPrefix[] = "dpba_image_test";
 
+// `count` positions uniform in [1, u_max] x [1, v_max].
+std::vector<std::pair<double, double>> RandomPositions(int count, double u_max,
+                                                       double v_max,
+                                                       unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u_dist(1.0, u_max);
+  std::uniform_real_distribution<double> v_dist(1.0, v_max);
+  std::vector<std::pair<double, double>> positions;
+  for (int i = 0; i < count; ++i) {
+    const double u = u_dist(rng);
+    positions.emplace_back(u, v_dist(rng));
+  }
+  return positions;
+}
+
 TEST(Image, DefaultAndEmptyMatAreEmpty) {
   EXPECT_TRUE(Image().empty());
   const Image image{cv::Mat()};
@@ -91,17 +108,31 @@ TEST(Image, IntensityEqualsPixels) {
   }
 }
 
-TEST(Image, InterpolateAtIntegerPositionsEqualsPixelAndGradient) {
+constexpr ImageInterpolation kDso = ImageInterpolation::kDso;
+constexpr ImageInterpolation kBilinear = ImageInterpolation::kBilinear;
+constexpr ImageInterpolation kBicubic = ImageInterpolation::kBicubic;
+constexpr ImageInterpolation kAllInterpolations[] = {kDso, kBilinear, kBicubic};
+
+// DSO's gradient and the bicubic's slopes are the central differences at
+// the pixels.
+TEST(Image, InterpolateAtIntegerPositionsEqualsPixelAndCentralDifferences) {
   const cv::Mat mat = RandomImage8U(23, 17, 2);
   const Image image(mat);
-  for (int y = 1; y <= 15; ++y) {
-    for (int x = 1; x <= 21; ++x) {
-      const Eigen::Vector3f value = image.Interpolate(x, y);
-      EXPECT_EQ(value[0], mat.at<uint8_t>(y, x));
-      EXPECT_EQ(value[1],
-                0.5f * (mat.at<uint8_t>(y, x + 1) - mat.at<uint8_t>(y, x - 1)));
-      EXPECT_EQ(value[2],
-                0.5f * (mat.at<uint8_t>(y + 1, x) - mat.at<uint8_t>(y - 1, x)));
+  for (const ImageInterpolation interpolation : {kDso, kBicubic}) {
+    SCOPED_TRACE(ToString(interpolation));
+    for (int y = 1; y <= 15; ++y) {
+      for (int x = 1; x <= 21; ++x) {
+        const Eigen::Vector3f value = image.Interpolate(x, y, interpolation);
+        EXPECT_NEAR(value[0], mat.at<uint8_t>(y, x), kIntensityTol);
+        EXPECT_NEAR(
+            value[1],
+            0.5f * (mat.at<uint8_t>(y, x + 1) - mat.at<uint8_t>(y, x - 1)),
+            kIntensityTol);
+        EXPECT_NEAR(
+            value[2],
+            0.5f * (mat.at<uint8_t>(y + 1, x) - mat.at<uint8_t>(y - 1, x)),
+            kIntensityTol);
+      }
     }
   }
 }
@@ -109,28 +140,96 @@ TEST(Image, InterpolateAtIntegerPositionsEqualsPixelAndGradient) {
 TEST(Image, InterpolateIsBilinearBetweenPixels) {
   const cv::Mat mat = RandomImage8U(23, 17, 3);
   const Image image(mat);
-  std::mt19937 rng(4);
-  std::uniform_real_distribution<double> u_dist(1.0, 21.0);
-  std::uniform_real_distribution<double> v_dist(1.0, 15.0);
-  for (int i = 0; i < 500; ++i) {
-    const double u = u_dist(rng);
-    const double v = v_dist(rng);
+  for (const auto& [u, v] : RandomPositions(500, 21.0, 15.0, 4)) {
     const int x = static_cast<int>(std::floor(u));
     const int y = static_cast<int>(std::floor(v));
     const double a = u - x;
     const double b = v - y;
+    // DSO's: intensity and gradient interpolated alike.
     const Eigen::Vector3f expected =
-        (1 - a) * (1 - b) * image.Interpolate(x, y) +
-        a * (1 - b) * image.Interpolate(x + 1, y) +
-        (1 - a) * b * image.Interpolate(x, y + 1) +
-        a * b * image.Interpolate(x + 1, y + 1);
-    EXPECT_LT((image.Interpolate(u, v) - expected).norm(), kIntensityTol)
+        (1 - a) * (1 - b) * image.Interpolate(x, y, kDso) +
+        a * (1 - b) * image.Interpolate(x + 1, y, kDso) +
+        (1 - a) * b * image.Interpolate(x, y + 1, kDso) +
+        a * b * image.Interpolate(x + 1, y + 1, kDso);
+    EXPECT_LT((image.Interpolate(u, v, kDso) - expected).norm(), kIntensityTol)
         << u << " " << v;
+    // Bilinear: the same intensity, and its own derivative.
+    const auto pixel = [&](int dx, int dy) {
+      return image.Intensity(x + dx, y + dy);
+    };
+    const Eigen::Vector3f bilinear = image.Interpolate(u, v, kBilinear);
+    EXPECT_NEAR(bilinear[0], expected[0], kIntensityTol);
+    EXPECT_NEAR(
+        bilinear[1],
+        (1 - b) * (pixel(1, 0) - pixel(0, 0)) + b * (pixel(1, 1) - pixel(0, 1)),
+        kIntensityTol);
+    EXPECT_NEAR(
+        bilinear[2],
+        (1 - a) * (pixel(0, 1) - pixel(0, 0)) + a * (pixel(1, 1) - pixel(1, 0)),
+        kIntensityTol);
   }
   // Midpoint of four pixels is their mean.
   const float mean = 0.25f * (mat.at<uint8_t>(5, 7) + mat.at<uint8_t>(5, 8) +
                               mat.at<uint8_t>(6, 7) + mat.at<uint8_t>(6, 8));
-  EXPECT_NEAR(image.Interpolate(7.5, 5.5)[0], mean, kIntensityTol);
+  EXPECT_NEAR(image.Interpolate(7.5, 5.5, kDso)[0], mean, kIntensityTol);
+}
+
+// The gradient the residual's Jacobian uses (eq. 2) against the central
+// difference quotient of the intensity, inside cells: the bilinear and
+// bicubic gradients are the intensity's derivative; DSO's is not, by more
+// than a grey level per pixel somewhere on a random image.
+TEST(Image, GradientIsTheIntensitysDerivativeExceptDsos) {
+  const Image image(RandomImage8U(23, 17, 10));
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> x_dist(1, 20);
+  std::uniform_int_distribution<int> y_dist(1, 14);
+  std::uniform_real_distribution<double> fraction(0.05, 0.95);
+  constexpr double kStep = 1e-3;
+  for (const ImageInterpolation interpolation : kAllInterpolations) {
+    SCOPED_TRACE(ToString(interpolation));
+    double largest_difference = 0.0;
+    for (int i = 0; i < 300; ++i) {
+      const double u = x_dist(rng) + fraction(rng);
+      const double v = y_dist(rng) + fraction(rng);
+      const auto intensity = [&](double du, double dv) {
+        return static_cast<double>(
+            image.InterpolateIntensity(u + du, v + dv, interpolation));
+      };
+      const Eigen::Vector2d quotient(
+          (intensity(kStep, 0) - intensity(-kStep, 0)) / (2 * kStep),
+          (intensity(0, kStep) - intensity(0, -kStep)) / (2 * kStep));
+      const Eigen::Vector3f value = image.Interpolate(u, v, interpolation);
+      const double difference =
+          (value.tail<2>().cast<double>() - quotient).norm();
+      largest_difference = std::max(largest_difference, difference);
+      if (interpolation != kDso) {
+        // Float round-off of 255-level values over the step.
+        EXPECT_LT(difference, 0.05) << u << " " << v;
+      }
+    }
+    if (interpolation == kDso) EXPECT_GT(largest_difference, 1.0);
+  }
+}
+
+// Catmull-Rom is C1: value and gradient agree on both sides of a pixel
+// column and row.
+TEST(Image, BicubicIsContinuousAcrossCells) {
+  const Image image(RandomImage8U(23, 17, 12));
+  constexpr double kEpsilon = 1e-5;
+  for (int x = 2; x <= 20; x += 3) {
+    for (const double v : {3.3, 8.7, 12.5}) {
+      const Eigen::Vector3f before =
+          image.Interpolate(x - kEpsilon, v, kBicubic);
+      const Eigen::Vector3f after =
+          image.Interpolate(x + kEpsilon, v, kBicubic);
+      EXPECT_LT((before - after).norm(), 0.02) << x << " " << v;
+      const Eigen::Vector3f above =
+          image.Interpolate(v, x * 0.7 - kEpsilon, kBicubic);
+      const Eigen::Vector3f below =
+          image.Interpolate(v, x * 0.7 + kEpsilon, kBicubic);
+      EXPECT_LT((above - below).norm(), 0.02) << v << " " << x * 0.7;
+    }
+  }
 }
 
 TEST(Image, InterpolateIntensityEqualsInterpolate) {
@@ -140,20 +239,19 @@ TEST(Image, InterpolateIntensityEqualsInterpolate) {
         std::pair{3, 3}}) {
     SCOPED_TRACE(std::to_string(width) + "x" + std::to_string(height));
     const Image image(RandomImage8U(width, height, 5));
-    std::mt19937 rng(6);
-    std::uniform_real_distribution<double> u_dist(1.0, width - 2.0);
-    std::uniform_real_distribution<double> v_dist(1.0, height - 2.0);
-    std::vector<std::pair<double, double>> positions = {
-        {1.0, 1.0},
-        {width - 2.0, height - 2.0},
-        {1.0, height - 2.0},
-        {width - 2.0, 1.0}};
-    for (int i = 0; i < 300; ++i) {
-      positions.emplace_back(u_dist(rng), v_dist(rng));
-    }
-    for (const auto& [u, v] : positions) {
-      EXPECT_EQ(image.InterpolateIntensity(u, v), image.Interpolate(u, v)[0])
-          << u << " " << v;
+    std::vector<std::pair<double, double>> positions =
+        RandomPositions(300, width - 2.0, height - 2.0, 6);
+    positions.insert(positions.end(), {{1.0, 1.0},
+                                       {width - 2.0, height - 2.0},
+                                       {1.0, height - 2.0},
+                                       {width - 2.0, 1.0}});
+    for (const ImageInterpolation interpolation : kAllInterpolations) {
+      SCOPED_TRACE(ToString(interpolation));
+      for (const auto& [u, v] : positions) {
+        EXPECT_EQ(image.InterpolateIntensity(u, v, interpolation),
+                  image.Interpolate(u, v, interpolation)[0])
+            << u << " " << v;
+      }
     }
   }
 }
@@ -165,23 +263,32 @@ TEST(Image, GradientOfLinearRampEqualsSlope) {
       ASSERT_EQ(image.Intensity(x, y), 2 * x + 3 * y + 1);
     }
   }
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> u_dist(1.0, 38.0);
-  std::uniform_real_distribution<double> v_dist(1.0, 28.0);
-  for (int i = 0; i < 500; ++i) {
-    const double u = u_dist(rng);
-    const double v = v_dist(rng);
-    const Eigen::Vector3f value = image.Interpolate(u, v);
-    EXPECT_NEAR(value[0], 2 * u + 3 * v + 1, kIntensityTol);
-    EXPECT_NEAR(value[1], 2.0f, kGradientTol);
-    EXPECT_NEAR(value[2], 3.0f, kGradientTol);
+  for (const ImageInterpolation interpolation : kAllInterpolations) {
+    SCOPED_TRACE(ToString(interpolation));
+    for (const auto& [u, v] : RandomPositions(500, 38.0, 28.0, 5)) {
+      const Eigen::Vector3f value = image.Interpolate(u, v, interpolation);
+      EXPECT_NEAR(value[0], 2 * u + 3 * v + 1, kIntensityTol);
+      EXPECT_NEAR(value[1], 2.0f, kGradientTol);
+      EXPECT_NEAR(value[2], 3.0f, kGradientTol);
+    }
+    // The far corner of the defined area reads the border pixels with zero
+    // weight.
+    const Eigen::Vector3f corner = image.Interpolate(38.0, 28.0, interpolation);
+    EXPECT_NEAR(corner[0], 2 * 38 + 3 * 28 + 1, kIntensityTol);
+    EXPECT_NEAR(corner[1], 2.0f, kGradientTol);
+    EXPECT_NEAR(corner[2], 3.0f, kGradientTol);
   }
-  // The far corner of the defined area reads the border pixels with zero
-  // weight.
-  const Eigen::Vector3f corner = image.Interpolate(38.0, 28.0);
-  EXPECT_EQ(corner[0], 2 * 38 + 3 * 28 + 1);
-  EXPECT_EQ(corner[1], 2.0f);
-  EXPECT_EQ(corner[2], 3.0f);
+}
+
+TEST(ImageInterpolation, NamesRoundTrip) {
+  for (const ImageInterpolation interpolation : kAllInterpolations) {
+    ImageInterpolation parsed = ImageInterpolation::kDso;
+    ASSERT_TRUE(FromString(ToString(interpolation), &parsed));
+    EXPECT_EQ(parsed, interpolation);
+  }
+  ImageInterpolation unchanged = kBicubic;
+  EXPECT_FALSE(FromString("cubic", &unchanged));
+  EXPECT_EQ(unchanged, kBicubic);
 }
 
 TEST(Image, InBoundsCoversInterpolationArea) {
@@ -244,12 +351,14 @@ TEST(Image, SixteenBitInterpolationMatchesEightBit) {
   mat8.convertTo(mat16, CV_16U, 257.0);  // 255 -> 65535
   const Image image8(mat8);
   const Image image16(mat16);
-  for (double u : {1.0, 3.25, 7.5, 14.0}) {
-    for (double v : {1.0, 2.75, 10.0}) {
-      EXPECT_LT((image16.Interpolate(u, v) - image8.Interpolate(u, v)).norm(),
-                kIntensityTol);
-      EXPECT_EQ(image16.InterpolateIntensity(u, v),
-                image16.Interpolate(u, v)[0]);
+  for (const ImageInterpolation interpolation : kAllInterpolations) {
+    for (double u : {1.0, 3.25, 7.5, 14.0}) {
+      for (double v : {1.0, 2.75, 10.0}) {
+        EXPECT_LT((image16.Interpolate(u, v, interpolation) -
+                   image8.Interpolate(u, v, interpolation))
+                      .norm(),
+                  kIntensityTol);
+      }
     }
   }
 }

@@ -100,7 +100,8 @@ double ReferenceCost(const Scene& scene,
       }
       const Image& image = scene.images[obs.target];
       const double r =
-          (image.Interpolate(uv.x(), uv.y())[0] - target[8]) -
+          (image.InterpolateIntensity(uv.x(), uv.y(), options.interpolation) -
+           target[8]) -
           std::exp(target[7] - host[7]) * (patch.intensity_host[k] - host[8]);
       cost += obs.weight *
               RobustNorm(r, options.huber_gamma, options.outlier_threshold);

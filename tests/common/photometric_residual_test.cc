@@ -217,78 +217,157 @@ Eigen::Matrix<double, 1, 17> TangentRow(const BlockEvaluation& evaluation,
 }
 
 TEST(PhotometricCostFunction, JacobianMatchesNumericGeometry) {
-  const PhotometricOptions options;
-  const double gamma = options.huber_gamma;
   const FrameManifold manifold;
   const double step = 1e-6;
-  for (CameraModel model : kCameraModels) {
-    SCOPED_TRACE(ToString(model));
-    const Scene& scene = GetScene(model);
+  for (const ImageInterpolation interpolation :
+       {ImageInterpolation::kDso, ImageInterpolation::kBilinear,
+        ImageInterpolation::kBicubic})
+    for (CameraModel model : kCameraModels) {
+      SCOPED_TRACE(ToString(model) + " " + ToString(interpolation));
+      PhotometricOptions options;
+      options.interpolation = interpolation;
+      const double gamma = options.huber_gamma;
+      const Scene& scene = GetScene(model);
+      std::vector<FrameParameters> frames = scene.frames;
+      std::vector<double> inv_dist = scene.inv_dist;
+      PerturbState(7, &frames, &inv_dist);
+      const std::vector<PhotometricObservation> observations =
+          InsideObservations(scene, frames, inv_dist, 5.0);
+      ASSERT_GT(observations.size(), 100u);
+      double worst = 0.0;
+      for (const PhotometricObservation& obs : observations) {
+        const HostPatch& patch = scene.patches[obs.point];
+        const Image& image = scene.images[obs.target];
+        const double weight = 0.7;
+        const PhotometricTarget target(&scene.camera, &image, options);
+        const PhotometricCostFunction cost(&patch, &target, weight);
+        const BlockEvaluation analytic = EvaluateBlock(
+            cost, frames[obs.host], frames[obs.target], inv_dist[obs.point]);
+        // Variable v in 0..16 moved by +-step: the pattern's pixels, and the
+        // residuals (for the affine columns, which do not move pixels).
+        auto moved = [&](int v, double h, Vec2 uv[kPatternSize]) {
+          FrameParameters host = frames[obs.host];
+          FrameParameters target = frames[obs.target];
+          double d = inv_dist[obs.point];
+          if (v == 16) {
+            d += h;
+          } else {
+            double delta[8] = {};
+            delta[v % 8] = h;
+            FrameParameters& x = v < 8 ? host : target;
+            const FrameParameters base = x;
+            manifold.Plus(base.data(), delta, x.data());
+          }
+          for (int k = 0; k < kPatternSize; ++k) {
+            EXPECT_TRUE(
+                ReferenceProjection(scene, host, target, d, patch, k, &uv[k]));
+          }
+          return EvaluateResiduals(cost, host, target, d);
+        };
+        Eigen::Matrix<double, 8, 17> numeric;
+        for (int v = 0; v < 17; ++v) {
+          Vec2 uv_plus[kPatternSize];
+          Vec2 uv_minus[kPatternSize];
+          const Residuals r_plus = moved(v, step, uv_plus);
+          const Residuals r_minus = moved(v, -step, uv_minus);
+          const bool affine = v % 8 == 6 || v % 8 == 7;
+          for (int k = 0; k < kPatternSize; ++k) {
+            if (affine && v != 16) {
+              numeric(k, v) = (r_plus[k] - r_minus[k]) / (2.0 * step);
+              continue;
+            }
+            // ∂f/∂p' = sqrt(w) s_k ∇I_j(p'), with s_k from the Huber branch.
+            const Vec2 uv = 0.5 * (uv_plus[k] + uv_minus[k]);
+            const Eigen::Vector3f I =
+                image.Interpolate(uv.x(), uv.y(), interpolation);
+            const double f = analytic.residuals[k] / std::sqrt(weight);
+            const double s = std::abs(f) <= gamma ? 1.0 : gamma / std::abs(f);
+            numeric(k, v) = std::sqrt(weight) * s *
+                            Eigen::RowVector2d(I[1], I[2])
+                                .dot((uv_plus[k] - uv_minus[k]) / (2.0 * step));
+          }
+        }
+        for (int k = 0; k < kPatternSize; ++k) {
+          worst = std::max(
+              worst, RowRelativeError(TangentRow(analytic, k), numeric.row(k)));
+        }
+      }
+      EXPECT_LT(worst, kGeometryJacobianRelTol);
+      RecordProperty(
+          ToString(model) + "_" + ToString(interpolation) + "_worst_rel_error",
+          Scientific(worst));
+    }
+}
+
+// With an interpolation whose gradient is the intensity's derivative, the
+// Jacobian is the residuals' own: their central differences match it, the
+// bicubic's everywhere, the bilinear's (whose derivative jumps where a step
+// crosses a pixel row or column) at the median. DSO's gradient is off by
+// more than twice the bound at the median (0.5 % on this smooth scene).
+TEST(PhotometricCostFunction, JacobianIsTheResidualsDerivative) {
+  const FrameManifold manifold;
+  // A fraction of a pixel of reprojection: float intensities round off
+  // below it.
+  const double step = 3e-4;
+  for (const ImageInterpolation interpolation :
+       {ImageInterpolation::kDso, ImageInterpolation::kBilinear,
+        ImageInterpolation::kBicubic}) {
+    SCOPED_TRACE(ToString(interpolation));
+    PhotometricOptions options;
+    options.interpolation = interpolation;
+    const Scene& scene = GetScene(CameraModel::kPinhole);
     std::vector<FrameParameters> frames = scene.frames;
     std::vector<double> inv_dist = scene.inv_dist;
-    PerturbState(7, &frames, &inv_dist);
-    const std::vector<PhotometricObservation> observations =
-        InsideObservations(scene, frames, inv_dist, 5.0);
-    ASSERT_GT(observations.size(), 100u);
-    double worst = 0.0;
-    for (const PhotometricObservation& obs : observations) {
-      const HostPatch& patch = scene.patches[obs.point];
-      const Image& image = scene.images[obs.target];
-      const double weight = 0.7;
-      const PhotometricTarget target(&scene.camera, &image, options);
-      const PhotometricCostFunction cost(&patch, &target, weight);
-      const BlockEvaluation analytic = EvaluateBlock(
-          cost, frames[obs.host], frames[obs.target], inv_dist[obs.point]);
-      // Variable v in 0..16 moved by +-step: the pattern's pixels, and the
-      // residuals (for the affine columns, which do not move pixels).
-      auto moved = [&](int v, double h, Vec2 uv[kPatternSize]) {
-        FrameParameters host = frames[obs.host];
-        FrameParameters target = frames[obs.target];
-        double d = inv_dist[obs.point];
-        if (v == 16) {
-          d += h;
-        } else {
-          double delta[8] = {};
-          delta[v % 8] = h;
-          FrameParameters& x = v < 8 ? host : target;
-          const FrameParameters base = x;
-          manifold.Plus(base.data(), delta, x.data());
-        }
-        for (int k = 0; k < kPatternSize; ++k) {
-          EXPECT_TRUE(
-              ReferenceProjection(scene, host, target, d, patch, k, &uv[k]));
-        }
-        return EvaluateResiduals(cost, host, target, d);
-      };
+    PerturbState(13, &frames, &inv_dist);
+    std::vector<double> errors;
+    for (const PhotometricObservation& obs :
+         InsideObservations(scene, frames, inv_dist, 5.0)) {
+      const PhotometricTarget target_data(
+          &scene.camera, scene.image_ptrs[obs.target], options);
+      const PhotometricCostFunction cost(&scene.patches[obs.point],
+                                         &target_data, 1.0);
+      const FrameParameters& host = frames[obs.host];
+      const FrameParameters& target = frames[obs.target];
+      const double d = inv_dist[obs.point];
+      const BlockEvaluation analytic = EvaluateBlock(cost, host, target, d);
       Eigen::Matrix<double, 8, 17> numeric;
-      for (int v = 0; v < 17; ++v) {
-        Vec2 uv_plus[kPatternSize];
-        Vec2 uv_minus[kPatternSize];
-        const Residuals r_plus = moved(v, step, uv_plus);
-        const Residuals r_minus = moved(v, -step, uv_minus);
-        const bool affine = v % 8 == 6 || v % 8 == 7;
-        for (int k = 0; k < kPatternSize; ++k) {
-          if (affine && v != 16) {
-            numeric(k, v) = (r_plus[k] - r_minus[k]) / (2.0 * step);
-            continue;
-          }
-          // ∂f/∂p' = sqrt(w) s_k ∇I_j(p'), with s_k from the Huber branch.
-          const Vec2 uv = 0.5 * (uv_plus[k] + uv_minus[k]);
-          const Eigen::Vector3f I = image.Interpolate(uv.x(), uv.y());
-          const double f = analytic.residuals[k] / std::sqrt(weight);
-          const double s = std::abs(f) <= gamma ? 1.0 : gamma / std::abs(f);
-          numeric(k, v) = std::sqrt(weight) * s *
-                          Eigen::RowVector2d(I[1], I[2])
-                              .dot((uv_plus[k] - uv_minus[k]) / (2.0 * step));
-        }
+      for (int v = 0; v < 16; ++v) {
+        const FrameParameters& x = v < 8 ? host : target;
+        double delta[8] = {};
+        FrameParameters plus;
+        FrameParameters minus;
+        delta[v % 8] = step;
+        manifold.Plus(x.data(), delta, plus.data());
+        delta[v % 8] = -step;
+        manifold.Plus(x.data(), delta, minus.data());
+        numeric.col(v) = (v < 8 ? EvaluateResiduals(cost, plus, target, d) -
+                                      EvaluateResiduals(cost, minus, target, d)
+                                : EvaluateResiduals(cost, host, plus, d) -
+                                      EvaluateResiduals(cost, host, minus, d)) /
+                         (2.0 * step);
       }
+      numeric.col(16) = (EvaluateResiduals(cost, host, target, d + step) -
+                         EvaluateResiduals(cost, host, target, d - step)) /
+                        (2.0 * step);
       for (int k = 0; k < kPatternSize; ++k) {
-        worst = std::max(
-            worst, RowRelativeError(TangentRow(analytic, k), numeric.row(k)));
+        if (analytic.residuals[k] == 0.0) continue;  // invalid pixel
+        errors.push_back(
+            RowRelativeError(TangentRow(analytic, k), numeric.row(k)));
       }
     }
-    EXPECT_LT(worst, kGeometryJacobianRelTol);
-    RecordProperty(ToString(model) + "_worst_rel_error", Scientific(worst));
+    ASSERT_GT(errors.size(), 200u);
+    std::sort(errors.begin(), errors.end());
+    const double median = errors[errors.size() / 2];
+    if (interpolation == ImageInterpolation::kDso) {
+      EXPECT_GT(median, 2e-3);
+    } else {
+      EXPECT_LT(median, 1e-3);
+    }
+    if (interpolation == ImageInterpolation::kBicubic) {
+      EXPECT_LT(errors.back(), 2e-2);
+    }
+    RecordProperty(ToString(interpolation) + "_worst_rel_error",
+                   Scientific(errors.back()));
   }
 }
 

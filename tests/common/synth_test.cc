@@ -132,7 +132,8 @@ std::vector<double> GroundTruthResiduals(const SyntheticMap& synthetic,
       }
       const double host_value = images[i].Intensity(
           static_cast<int>(uv_host.x()), static_cast<int>(uv_host.y()));
-      const double target_value = images[j].Interpolate(uv.x(), uv.y())[0];
+      const double target_value = images[j].InterpolateIntensity(
+          uv.x(), uv.y(), ImageInterpolation::kBilinear);
       residuals.push_back(std::abs((target_value - synthetic.b_true[j]) -
                                    gain * (host_value - synthetic.b_true[i])));
     }

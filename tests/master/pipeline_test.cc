@@ -192,7 +192,8 @@ TEST_F(PipelineTest, WritesTrajectoriesPointsConvergenceAndRefinedMap) {
       const Image host = LoadImage(refined.directory + "/" +
                                    refined.FrameById(point.host).image);
       expected_grey.push_back(static_cast<uint8_t>(std::lround(
-          host.InterpolateIntensity(point.uv_host.x(), point.uv_host.y()))));
+          host.InterpolateIntensity(point.uv_host.x(), point.uv_host.y(),
+                                    ImageInterpolation::kBilinear))));
     }
   }
   EXPECT_EQ(expected.size(), refined.points.size());

@@ -129,6 +129,7 @@ proto::LocalSolveSettings SampleLocalSolveSettings() {
   settings.photometric.target_margin_px = 3.5;
   settings.photometric.outlier_threshold = 14.0;
   settings.photometric.jacobians = PhotometricJacobians::kAutodiff;
+  settings.photometric.interpolation = ImageInterpolation::kBicubic;
   settings.pyramid_levels = 3;
   return settings;
 }
