@@ -63,6 +63,7 @@ struct BenchOptions {
   int threads = 2;  // the native solver's second run
   LinearSolver linear_solver = LinearSolver::kSparseSchur;
   SparseLibrary sparse_library = SparseLibrary::kEigen;
+  ImageInterpolation interpolation = ImageInterpolation::kDso;
 };
 
 // Ceres' Jacobian values of one photometric block: 8 rows over the tangent
@@ -109,11 +110,12 @@ struct CostFunctionFigures {
 };
 
 CostFunctionFigures TimeCostFunctions(const PhotometricProblemData& data,
-                                      const std::vector<const Image*>& images) {
+                                      const std::vector<const Image*>& images,
+                                      const PhotometricOptions& photometric) {
   std::vector<PhotometricTarget> targets;
   targets.reserve(images.size());
   for (const Image* image : images) {
-    targets.emplace_back(&data.camera, image, PhotometricOptions());
+    targets.emplace_back(&data.camera, image, photometric);
   }
   std::deque<PhotometricCostFunction> costs;
   std::vector<const ceres::CostFunction*> blocks;
@@ -247,6 +249,7 @@ LmFigures RunLm(PhotometricProblemData data,
   ResetPeakRss();
   PhotometricOptions photometric;
   photometric.jacobians = jacobians;
+  photometric.interpolation = options.interpolation;
   LmFigures figures;
   figures.observations = static_cast<int64_t>(data.observations.size());
   figures.threads = choice.threads;
@@ -460,8 +463,10 @@ int Run(const BenchOptions& options) {
   const LmFigures subset_autodiff =
       RunLm(subset, subset_images, PhotometricJacobians::kAutodiff, ceres,
             options, base_rss);
+  PhotometricOptions photometric;
+  photometric.interpolation = options.interpolation;
   const CostFunctionFigures cost_functions =
-      TimeCostFunctions(data, image_pointers);
+      TimeCostFunctions(data, image_pointers, photometric);
   // The cost functions' share of an LM iteration, at the evaluation counts
   // of the full run.
   const double cost_function_us =
@@ -480,9 +485,11 @@ int Run(const BenchOptions& options) {
       static_cast<long long>(num_observations));
   std::printf(
       "  \"setup_seconds\": %.1f,\n"
-      "  \"linear_solver\": \"%s\",\n  \"sparse_library\": \"%s\",\n",
+      "  \"linear_solver\": \"%s\",\n  \"sparse_library\": \"%s\",\n"
+      "  \"interpolation\": \"%s\",\n",
       setup_seconds, ToString(options.linear_solver).c_str(),
-      ToString(options.sparse_library).c_str());
+      ToString(options.sparse_library).c_str(),
+      ToString(options.interpolation).c_str());
   PrintLm("native", native, false);
   PrintLm("native_threads", native_threads, false);
   PrintLm("native_suite_sparse", native_suite_sparse, false);
@@ -572,6 +579,8 @@ int Main(int argc, char** argv) {
                 "Ceres linear solver");
   AddEnumOption(&app, "--sparse_library", &options.sparse_library,
                 "sparse linear algebra library");
+  AddEnumOption(&app, "--interpolation", &options.interpolation,
+                "how the target images are read (photometric.interpolation)");
   if (const auto exit_code = ParseCommandLine(&app, argc, argv)) {
     return *exit_code;
   }

@@ -33,7 +33,8 @@ check_cli() {
 }
 
 check_cli dpba_bench_pba --preset --seed --map --iterations \
-  --autodiff_observations --threads --linear_solver --sparse_library
+  --autodiff_observations --threads --linear_solver --sparse_library \
+  --interpolation
 check_cli dpba_bench_residual --observations --lm_observations --repeats --seed
 check_cli dpba_bench_clusters --map --clusters --seed --format
 
