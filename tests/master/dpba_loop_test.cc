@@ -21,6 +21,8 @@
 #include "common/partition/clustering.h"
 #include "common/partition/decomposition.h"
 #include "common/photometric/map_problem.h"
+#include "common/photometric/photometric_problem.h"
+#include "common/stages/pba.h"
 #include "common/synth/scene_generator.h"
 #include "common/util/error.h"
 #include "common/util/signals.h"
@@ -146,10 +148,11 @@ void FilterMessages(InProcessNetwork* network, int source, int destination,
 // error it throws, "" when none. The map keeps the result.
 std::string RunDpbaOn(InProcessNetwork* network, const DpbaOptions& options,
                       Decomposition decomposition, Map* map,
-                      DpbaResult* result = nullptr) {
+                      DpbaResult* result = nullptr,
+                      const PhotometricOptions& photometric = {}) {
   try {
     DpbaResult run =
-        RunDpba(options, PhotometricOptions{}, MakeMapProblemData(*map),
+        RunDpba(options, photometric, MakeMapProblemData(*map),
                 std::move(decomposition), 1, map, network->rank(0));
     if (result) *result = std::move(run);
     return "";
@@ -300,6 +303,38 @@ TEST_F(DpbaLoopTest, RunsWithEachResidualOnlyInItsOwner) {
     moved += map.points[q].inv_dist_host != start.points[q].inv_dist_host;
   }
   EXPECT_GT(moved, map.points.size() / 2);
+}
+
+// The workers read their images as the run's photometric options say: the
+// global cost they report at the start is eq. (1) evaluated centrally with
+// the same interpolation, which differs from DSO's.
+TEST_F(DpbaLoopTest, WorkersReadTheImagesAsThePhotometricOptionsSay) {
+  Map map = ReadTinyMap();
+  const std::vector<Image> images = LoadFrameImages(map);
+  const auto central_cost = [&](ImageInterpolation interpolation) {
+    PhotometricOptions photometric;
+    photometric.interpolation = interpolation;
+    const PhotometricProblem problem(MakeCentralProblemData(map, images),
+                                     ImagePointers(images), photometric,
+                                     PbaOptions().lm.min_inv_dist);
+    return problem.EvaluateCost().photometric;
+  };
+  const double dso = central_cost(ImageInterpolation::kDso);
+  const double bicubic = central_cost(ImageInterpolation::kBicubic);
+  ASSERT_GT(std::abs(bicubic - dso), 1e-3 * dso);
+
+  PhotometricOptions photometric;
+  photometric.interpolation = ImageInterpolation::kBicubic;
+  InProcessNetwork network(3);
+  WorkerThreads workers(&network);
+  DpbaOptions options = Options();
+  options.max_outer_iterations = 1;
+  DpbaResult result;
+  ASSERT_EQ(RunDpbaOn(&network, options, DecomposeTinyMap(map), &map, &result,
+                      photometric),
+            "");
+  workers.Stop(proto::Command::kFinish);
+  EXPECT_NEAR(result.initial_global_cost, bicubic, 1e-9 * bicubic);
 }
 
 // A run resumed from a checkpoint, on another number of workers, ends where
