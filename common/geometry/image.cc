@@ -37,6 +37,53 @@ void CopyRowMajor(const cv::Mat& grey, std::vector<Pixel>* pixels) {
   grey.copyTo(cv::Mat(grey.rows, grey.cols, grey.type(), pixels->data()));
 }
 
+// The cubic Hermite spline with Catmull-Rom slopes between p0 (t = 0) and
+// p1 (t = 1) of the samples pm, p0, p1, p2, as coefficients of 1, t, t², t³
+// made of sample differences (exact for integer grey levels, so that the
+// slopes lose nothing to cancellation).
+struct CatmullRom {
+  CatmullRom(float pm, float p0, float p1, float p2)
+      : c0(p0),
+        c1(0.5f * (p1 - pm)),
+        c2((pm - p0) + 1.5f * (p1 - p0) + 0.5f * (p1 - p2)),
+        c3(0.5f * (p2 - pm) + 1.5f * (p0 - p1)) {}
+  float Value(float t) const { return c0 + t * (c1 + t * (c2 + t * c3)); }
+  float Slope(float t) const { return c1 + t * (2.f * c2 + 3.f * t * c3); }
+  float c0, c1, c2, c3;
+};
+
+// (I, dI/du, dI/dv) of the bicubic interpolant in the cell whose top-left
+// pixel is p, a row being w pixels (rows y-1..y+2, columns x-1..x+2); the
+// slopes are left zero unless with_gradient.
+template <typename Pixel>
+Eigen::Vector3f Bicubic(const Pixel* p, int w, float du, float dv,
+                        bool with_gradient) {
+  float row_value[4], row_slope_u[4] = {};
+  for (int r = 0; r < 4; ++r) {
+    const Pixel* q = p + (r - 1) * w;
+    const CatmullRom row(q[-1], q[0], q[1], q[2]);
+    row_value[r] = row.Value(du);
+    if (with_gradient) row_slope_u[r] = row.Slope(du);
+  }
+  const CatmullRom along_v(row_value[0], row_value[1], row_value[2],
+                           row_value[3]);
+  if (!with_gradient) return Eigen::Vector3f(along_v.Value(dv), 0.f, 0.f);
+  const CatmullRom slope_u_along_v(row_slope_u[0], row_slope_u[1],
+                                   row_slope_u[2], row_slope_u[3]);
+  return Eigen::Vector3f(along_v.Value(dv), slope_u_along_v.Value(dv),
+                         along_v.Slope(dv));
+}
+
+// (I, dI/du, dI/dv) of the bilinear interpolant between the corners i00
+// (top-left), i10, i01 and i11.
+Eigen::Vector3f Bilinear(float i00, float i10, float i01, float i11, float du,
+                         float dv) {
+  return Eigen::Vector3f((1.f - dv) * ((1.f - du) * i00 + du * i10) +
+                             dv * ((1.f - du) * i01 + du * i11),
+                         (1.f - dv) * (i10 - i00) + dv * (i11 - i01),
+                         (1.f - du) * (i01 - i00) + du * (i11 - i10));
+}
+
 }  // namespace
 
 Image::Image(const cv::Mat& grey_or_colour) {
@@ -82,49 +129,6 @@ Eigen::Vector3f Image::RawPixelWithGradient(int x, int y) const {
                          x1 > x0 ? (Raw(x1, y) - Raw(x0, y)) / (x1 - x0) : 0.f,
                          y1 > y0 ? (Raw(x, y1) - Raw(x, y0)) / (y1 - y0) : 0.f);
 }
-
-namespace {
-
-// The cubic Hermite spline with Catmull-Rom slopes between p0 (t = 0) and
-// p1 (t = 1) of the samples pm, p0, p1, p2: its value and derivative at t.
-Eigen::Vector2f CatmullRom(float pm, float p0, float p1, float p2, float t) {
-  const float c1 = 0.5f * (p1 - pm);
-  const float c2 = pm - 2.5f * p0 + 2.f * p1 - 0.5f * p2;
-  const float c3 = 0.5f * (p2 - pm) + 1.5f * (p0 - p1);
-  return Eigen::Vector2f(p0 + t * (c1 + t * (c2 + t * c3)),
-                         c1 + t * (2.f * c2 + 3.f * t * c3));
-}
-
-// (I, dI/du, dI/dv) of the bicubic interpolant in the cell whose top-left
-// pixel is p, a row being w pixels: rows y-1..y+2 along u, then along v.
-template <typename Pixel>
-Eigen::Vector3f Bicubic(const Pixel* p, int w, float du, float dv) {
-  Eigen::Vector4f row_value, row_slope_u;
-  for (int r = 0; r < 4; ++r) {
-    const Pixel* q = p + (r - 1) * w;
-    const Eigen::Vector2f value_slope =
-        CatmullRom(float(q[-1]), float(q[0]), float(q[1]), float(q[2]), du);
-    row_value[r] = value_slope[0];
-    row_slope_u[r] = value_slope[1];
-  }
-  const Eigen::Vector2f along_v =
-      CatmullRom(row_value[0], row_value[1], row_value[2], row_value[3], dv);
-  const float slope_u = CatmullRom(row_slope_u[0], row_slope_u[1],
-                                   row_slope_u[2], row_slope_u[3], dv)[0];
-  return Eigen::Vector3f(along_v[0], slope_u, along_v[1]);
-}
-
-// (I, dI/du, dI/dv) of the bilinear interpolant between the corners i00
-// (top-left), i10, i01 and i11.
-Eigen::Vector3f Bilinear(float i00, float i10, float i01, float i11, float du,
-                         float dv) {
-  return Eigen::Vector3f((1.f - dv) * ((1.f - du) * i00 + du * i10) +
-                             dv * ((1.f - du) * i01 + du * i11),
-                         (1.f - dv) * (i10 - i00) + dv * (i11 - i01),
-                         (1.f - du) * (i01 - i00) + du * (i11 - i10));
-}
-
-}  // namespace
 
 std::string ToString(ImageInterpolation interpolation) {
   switch (interpolation) {
@@ -178,7 +182,7 @@ Eigen::Vector3f Image::RawInterpolate(const Pixel* pixels, double u, double v,
     case ImageInterpolation::kBilinear:
       return Bilinear(p[0], p[1], p[w], p[w + 1], du, dv);
     case ImageInterpolation::kBicubic:
-      return Bicubic(p, w, du, dv);
+      return Bicubic(p, w, du, dv, true);
     case ImageInterpolation::kDso:
       break;
   }
@@ -205,7 +209,7 @@ float Image::RawInterpolateIntensity(const Pixel* pixels, double u, double v,
   const int w = width_;
   const Pixel* p = &pixels[static_cast<size_t>(y) * w + x];
   if (!small && interpolation == ImageInterpolation::kBicubic) {
-    return Bicubic(p, w, du, dv)[0];
+    return Bicubic(p, w, du, dv, false)[0];
   }
   return (1.f - dv) * ((1.f - du) * float(p[0]) + du * float(p[1])) +
          dv * ((1.f - du) * float(p[w]) + du * float(p[w + 1]));
