@@ -39,13 +39,13 @@ void CopyRowMajor(const cv::Mat& grey, std::vector<Pixel>* pixels) {
 
 // The cubic Hermite spline with Catmull-Rom slopes between p0 (t = 0) and
 // p1 (t = 1) of the samples pm, p0, p1, p2, as coefficients of 1, t, t², t³
-// made of sample differences (exact for integer grey levels, so that the
-// slopes lose nothing to cancellation).
+// (exact for integer grey levels, so that the slopes lose nothing to
+// cancellation, as a sum of weighted samples would).
 struct CatmullRom {
   CatmullRom(float pm, float p0, float p1, float p2)
       : c0(p0),
         c1(0.5f * (p1 - pm)),
-        c2((pm - p0) + 1.5f * (p1 - p0) + 0.5f * (p1 - p2)),
+        c2(pm - 2.5f * p0 + 2.f * p1 - 0.5f * p2),
         c3(0.5f * (p2 - pm) + 1.5f * (p0 - p1)) {}
   float Value(float t) const { return c0 + t * (c1 + t * (c2 + t * c3)); }
   float Slope(float t) const { return c1 + t * (2.f * c2 + 3.f * t * c3); }
