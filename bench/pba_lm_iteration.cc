@@ -66,6 +66,16 @@ struct BenchOptions {
   ImageInterpolation interpolation = ImageInterpolation::kDso;
 };
 
+// The photometric options of the bench's runs: the defaults with
+// `jacobians` and the chosen interpolation.
+PhotometricOptions BenchPhotometricOptions(const BenchOptions& options,
+                                           PhotometricJacobians jacobians) {
+  PhotometricOptions photometric;
+  photometric.jacobians = jacobians;
+  photometric.interpolation = options.interpolation;
+  return photometric;
+}
+
 // Ceres' Jacobian values of one photometric block: 8 rows over the tangent
 // sizes 8 + 8 + 1.
 constexpr int64_t kJacobianBytesPerObservation =
@@ -247,9 +257,8 @@ LmFigures RunLm(PhotometricProblemData data,
                 const PhotometricCostFactory& make_cost = {}) {
   malloc_trim(0);
   ResetPeakRss();
-  PhotometricOptions photometric;
-  photometric.jacobians = jacobians;
-  photometric.interpolation = options.interpolation;
+  const PhotometricOptions photometric =
+      BenchPhotometricOptions(options, jacobians);
   LmFigures figures;
   figures.observations = static_cast<int64_t>(data.observations.size());
   figures.threads = choice.threads;
@@ -463,10 +472,9 @@ int Run(const BenchOptions& options) {
   const LmFigures subset_autodiff =
       RunLm(subset, subset_images, PhotometricJacobians::kAutodiff, ceres,
             options, base_rss);
-  PhotometricOptions photometric;
-  photometric.interpolation = options.interpolation;
-  const CostFunctionFigures cost_functions =
-      TimeCostFunctions(data, image_pointers, photometric);
+  const CostFunctionFigures cost_functions = TimeCostFunctions(
+      data, image_pointers,
+      BenchPhotometricOptions(options, PhotometricJacobians::kAnalytic));
   // The cost functions' share of an LM iteration, at the evaluation counts
   // of the full run.
   const double cost_function_us =

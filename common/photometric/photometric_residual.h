@@ -365,7 +365,7 @@ bool PhotometricAutoDiffCost::operator()(const T* host, const T* target,
     }
     const Eigen::Vector3f I =
         target_data.image->Interpolate(u, v, target_data.interpolation);
-    // Value: bilinear intensity; derivative: interpolated gradient.
+    // Value: the interpolated intensity; derivative: Interpolate's gradient.
     const T intensity = static_cast<double>(I[0]) +
                         static_cast<double>(I[1]) * (uv[0] - u) +
                         static_cast<double>(I[2]) * (uv[1] - v);

@@ -216,6 +216,40 @@ Eigen::Matrix<double, 1, 17> TangentRow(const BlockEvaluation& evaluation,
   return row;
 }
 
+// Central differences of the residuals of `cost`, columns as TangentRow's:
+// the frames moved along their tangent by ±frame_steps[c], d by
+// ±inv_dist_step.
+Eigen::Matrix<double, 8, 17> CentralDifferenceJacobian(
+    const PhotometricCostFunction& cost, const FrameParameters& host,
+    const FrameParameters& target, double d, const double frame_steps[8],
+    double inv_dist_step) {
+  const FrameManifold manifold;
+  Eigen::Matrix<double, 8, 17> numeric;
+  for (int frame = 0; frame < 2; ++frame) {
+    for (int c = 0; c < 8; ++c) {
+      double delta[8] = {};
+      FrameParameters plus;
+      FrameParameters minus;
+      const FrameParameters& x = frame == 0 ? host : target;
+      delta[c] = frame_steps[c];
+      manifold.Plus(x.data(), delta, plus.data());
+      delta[c] = -frame_steps[c];
+      manifold.Plus(x.data(), delta, minus.data());
+      const Residuals r_plus = frame == 0
+                                   ? EvaluateResiduals(cost, plus, target, d)
+                                   : EvaluateResiduals(cost, host, plus, d);
+      const Residuals r_minus = frame == 0
+                                    ? EvaluateResiduals(cost, minus, target, d)
+                                    : EvaluateResiduals(cost, host, minus, d);
+      numeric.col(8 * frame + c) = (r_plus - r_minus) / (2.0 * frame_steps[c]);
+    }
+  }
+  numeric.col(16) = (EvaluateResiduals(cost, host, target, d + inv_dist_step) -
+                     EvaluateResiduals(cost, host, target, d - inv_dist_step)) /
+                    (2.0 * inv_dist_step);
+  return numeric;
+}
+
 TEST(PhotometricCostFunction, JacobianMatchesNumericGeometry) {
   const FrameManifold manifold;
   const double step = 1e-6;
@@ -305,10 +339,10 @@ TEST(PhotometricCostFunction, JacobianMatchesNumericGeometry) {
 // crosses a pixel row or column) at the median. DSO's gradient is off by
 // more than twice the bound at the median (0.5 % on this smooth scene).
 TEST(PhotometricCostFunction, JacobianIsTheResidualsDerivative) {
-  const FrameManifold manifold;
   // A fraction of a pixel of reprojection: float intensities round off
   // below it.
   const double step = 3e-4;
+  const double steps[8] = {step, step, step, step, step, step, step, step};
   for (const ImageInterpolation interpolation :
        {ImageInterpolation::kDso, ImageInterpolation::kBilinear,
         ImageInterpolation::kBicubic}) {
@@ -330,25 +364,8 @@ TEST(PhotometricCostFunction, JacobianIsTheResidualsDerivative) {
       const FrameParameters& target = frames[obs.target];
       const double d = inv_dist[obs.point];
       const BlockEvaluation analytic = EvaluateBlock(cost, host, target, d);
-      Eigen::Matrix<double, 8, 17> numeric;
-      for (int v = 0; v < 16; ++v) {
-        const FrameParameters& x = v < 8 ? host : target;
-        double delta[8] = {};
-        FrameParameters plus;
-        FrameParameters minus;
-        delta[v % 8] = step;
-        manifold.Plus(x.data(), delta, plus.data());
-        delta[v % 8] = -step;
-        manifold.Plus(x.data(), delta, minus.data());
-        numeric.col(v) = (v < 8 ? EvaluateResiduals(cost, plus, target, d) -
-                                      EvaluateResiduals(cost, minus, target, d)
-                                : EvaluateResiduals(cost, host, plus, d) -
-                                      EvaluateResiduals(cost, host, minus, d)) /
-                         (2.0 * step);
-      }
-      numeric.col(16) = (EvaluateResiduals(cost, host, target, d + step) -
-                         EvaluateResiduals(cost, host, target, d - step)) /
-                        (2.0 * step);
+      const Eigen::Matrix<double, 8, 17> numeric =
+          CentralDifferenceJacobian(cost, host, target, d, steps, step);
       for (int k = 0; k < kPatternSize; ++k) {
         if (analytic.residuals[k] == 0.0) continue;  // invalid pixel
         errors.push_back(
@@ -373,7 +390,6 @@ TEST(PhotometricCostFunction, JacobianIsTheResidualsDerivative) {
 
 TEST(PhotometricCostFunction, JacobianMatchesNumericDifferentiation) {
   const PhotometricOptions options;
-  const FrameManifold manifold;
   // Steps: ~0.5 px of reprojection for pose and inverse distance.
   const double steps[8] = {1e-3, 1e-3, 1e-3, 5e-3, 5e-3, 5e-3, 1e-3, 1e-2};
   const double inv_dist_step = 3e-3;
@@ -401,30 +417,8 @@ TEST(PhotometricCostFunction, JacobianMatchesNumericDifferentiation) {
                ? num_huber
                : num_quadratic);
       }
-      Eigen::Matrix<double, 8, 17> numeric;
-      for (int frame = 0; frame < 2; ++frame) {
-        for (int c = 0; c < 8; ++c) {
-          double delta[8] = {};
-          FrameParameters plus;
-          FrameParameters minus;
-          const FrameParameters& x = frame == 0 ? host : target;
-          delta[c] = steps[c];
-          manifold.Plus(x.data(), delta, plus.data());
-          delta[c] = -steps[c];
-          manifold.Plus(x.data(), delta, minus.data());
-          const Residuals r_plus =
-              frame == 0 ? EvaluateResiduals(cost, plus, target, d)
-                         : EvaluateResiduals(cost, host, plus, d);
-          const Residuals r_minus =
-              frame == 0 ? EvaluateResiduals(cost, minus, target, d)
-                         : EvaluateResiduals(cost, host, minus, d);
-          numeric.col(8 * frame + c) = (r_plus - r_minus) / (2.0 * steps[c]);
-        }
-      }
-      numeric.col(16) =
-          (EvaluateResiduals(cost, host, target, d + inv_dist_step) -
-           EvaluateResiduals(cost, host, target, d - inv_dist_step)) /
-          (2.0 * inv_dist_step);
+      const Eigen::Matrix<double, 8, 17> numeric = CentralDifferenceJacobian(
+          cost, host, target, d, steps, inv_dist_step);
       EXPECT_TRUE(analytic.J_host.col(8).isZero());
       EXPECT_TRUE(analytic.J_target.col(8).isZero());
       for (int k = 0; k < kPatternSize; ++k) {
